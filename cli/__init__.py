@@ -1,0 +1,1 @@
+"""The thin command-line shell of briq (installed as ``briq.cli``)."""

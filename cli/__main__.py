@@ -1,0 +1,5 @@
+"""``python -m briq.cli`` runs the ``briq`` command."""
+
+from briq.cli.main import main
+
+main()

@@ -1,0 +1,230 @@
+"""``briq``: parse (pure) → core → format (pure) → echo. No logic lives here.
+
+Exit codes: 0 all fine; 65 (EX_DATAERR) some input line was bad; 2 usage error
+(click's); 1 an internal failure, reported in one line (``--debug`` for the
+traceback).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Iterable, Iterator
+from typing import Any
+
+import click
+
+import briq
+
+EX_DATAERR = 65
+MAX_LINE_BYTES = 1 << 20
+
+
+def _reject_constant(token: str) -> Any:
+    raise ValueError(f"{token} is not allowed (expected a finite number)")
+
+
+def dumps(obj: Any) -> str:
+    """One compact JSON line; NaN/Infinity can never be written."""
+    return json.dumps(obj, allow_nan=False, separators=(",", ":"))
+
+
+def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
+    """A JSON line ``[x1, x2, ...]`` or ``{"name": x, ...}`` → the inputs in rule-base order."""
+    try:
+        obj = json.loads(line, parse_constant=_reject_constant)
+    except ValueError as exc:
+        raise ValueError(f"not JSON: {exc}") from None
+    if isinstance(obj, dict):
+        missing = [n for n in names if n not in obj]
+        extra = [k for k in obj if k not in names]
+        if missing or extra:
+            raise ValueError(
+                f"expected the fields {', '.join(names)}"
+                + (f"; missing {', '.join(missing)}" if missing else "")
+                + (f"; unknown {', '.join(map(str, extra))}" if extra else "")
+            )
+        values = [obj[n] for n in names]
+    elif isinstance(obj, list):
+        if len(obj) != len(names):
+            raise ValueError(f"expected {len(names)} numbers ({', '.join(names)}), got {len(obj)}")
+        values = obj
+    else:
+        raise ValueError(f"expected a JSON array or object, got {type(obj).__name__}")
+    out = []
+    for n, v in zip(names, values, strict=True):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ValueError(f"{n}: expected a finite number, got {json.dumps(v)}")
+        out.append(float(v))
+    return tuple(out)
+
+
+def explanation_to_dict(e: briq.Explanation, rb: briq.RuleBase) -> dict[str, Any]:
+    return {
+        "output": e.output,
+        "empty": e.empty,
+        "inputs": dict(zip((v.name for v in rb.inputs), e.inputs, strict=True)),
+        "memberships": {
+            v.name: dict(m) for v, m in zip(rb.inputs, e.memberships, strict=True)
+        },
+        "fired": [
+            {
+                "rule": k + 1,
+                "if": {
+                    v.name: t
+                    for v, t in zip(rb.inputs, rb.rules[k].antecedent, strict=True)
+                    if t is not None
+                },
+                "then": rb.rules[k].consequent,
+                "strength": e.strengths[k],
+            }
+            for k in e.fired
+        ],
+        "levels": dict(e.levels),
+    }
+
+
+def format_explanation(e: briq.Explanation, rb: briq.RuleBase) -> Iterator[str]:
+    """The firing table as text lines."""
+    for v, x, m in zip(rb.inputs, e.inputs, e.memberships, strict=True):
+        terms = "  ".join(f"{t}={mu:.4g}" for t, mu in m if mu > 0)
+        yield f"{v.name} = {x:g}: {terms}"
+    width = max((len(v.name) for v in rb.inputs), default=1)
+    yield "rule  " + "  ".join(f"{v.name:>{width}}" for v in rb.inputs) + f"  -> {rb.output.name:<6} strength"
+    for k in e.fired:
+        r = rb.rules[k]
+        ante = "  ".join(f"{t or '-':>{width}}" for t in r.antecedent)
+        yield f"{k + 1:>4}  {ante}  -> {r.consequent:<6} {e.strengths[k]:.4g}"
+    levels = "  ".join(f"{t}={lv:.4g}" for t, lv in e.levels if lv > 0)
+    yield f"levels: {levels or '(none)'}"
+    tag = "  (no rule fired: the rule base's default)" if e.empty else ""
+    yield f"{rb.output.name} = {e.output!r}{tag}"
+
+
+def iter_lines(stream: Iterable[bytes]) -> Iterator[tuple[int, str | None, str | None]]:
+    """(line number, text, error) for each input line; an over-long or non-UTF-8 line is an error."""
+    for n, raw in enumerate(stream, start=1):
+        if len(raw) > MAX_LINE_BYTES:
+            yield n, None, f"line is longer than {MAX_LINE_BYTES} bytes"
+            continue
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            yield n, None, f"not UTF-8: {exc}"
+            continue
+        text = text.rstrip("\r\n")
+        if text.strip():
+            yield n, text, None
+
+
+def echo_line(s: str) -> None:
+    click.echo(s)
+    sys.stdout.flush()
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(briq.__version__, prog_name="briq")
+@click.option("--debug", is_flag=True, help="Show tracebacks of internal failures.")
+@click.pass_context
+def cli(ctx: click.Context, debug: bool) -> None:
+    """briq: a robot learns to entice a stag beetle with an odor puff (Son, 2015)."""
+    ctx.obj = {"debug": debug}
+
+
+@cli.command(context_settings={"ignore_unknown_options": True})
+@click.argument("rulebase")
+@click.argument("inputs", nargs=-1, type=float)
+@click.option("--explain", "show_explain", is_flag=True, help="Print the firing table.")
+@click.option("--fcl", "as_fcl", is_flag=True, help="Print the rule base as FCL and exit.")
+@click.option("--fll", "as_fll", is_flag=True, help="Print the rule base as FLL and exit.")
+@click.option(
+    "--resolution", type=click.IntRange(min=1), default=None,
+    help="Sampled (midpoint) centroid over N points instead of the exact one.",
+)
+def fuzzy(
+    rulebase: str, inputs: tuple[float, ...], show_explain: bool, as_fcl: bool, as_fll: bool,
+    resolution: int | None,
+) -> None:
+    """Evaluate RULEBASE (a shipped name or a .toml/.json/.fcl/.fll file).
+
+    With INPUTS, print the output; without, read one JSON line per input
+    ([dd, de] or {"dd": .., "de": ..}) from stdin and print one JSON line each.
+
+    \b
+    Examples:
+      briq fuzzy reward_ch4 30 -40
+      briq fuzzy reward_ch4 30 -40 --explain
+      briq fuzzy expertise_ch5 --fcl
+      echo '[30, -40]' | briq fuzzy reward_ch4
+    """
+    try:
+        rb = briq.load_rulebase(rulebase)
+    except briq.RuleBaseError as exc:
+        raise click.UsageError(str(exc)) from None
+    if as_fcl or as_fll:
+        click.echo(briq.to_fcl(rb) if as_fcl else briq.to_fll(rb), nl=False)
+        return
+    names = tuple(v.name for v in rb.inputs)
+    crb = briq.compile_rulebase(rb)
+    if inputs:
+        if len(inputs) != len(names):
+            raise click.UsageError(
+                f"{rb.name} takes {len(names)} inputs ({', '.join(names)}), got {len(inputs)}"
+            )
+        try:
+            if show_explain:
+                for line in format_explanation(briq.explain(crb, *inputs), rb):
+                    click.echo(line)
+            else:
+                click.echo(repr(briq.evaluate(crb, *inputs, resolution=resolution)))
+        except briq.InferenceError as exc:
+            raise click.UsageError(str(exc)) from None
+        return
+    bad = False
+    for n, text, err in iter_lines(click.get_binary_stream("stdin")):
+        try:
+            if err is not None or text is None:
+                raise ValueError(err or "empty line")
+            xs = parse_input_line(text, names)
+            if show_explain:
+                reply = explanation_to_dict(briq.explain(crb, *xs), rb)
+            else:
+                reply = {"output": briq.evaluate(crb, *xs, resolution=resolution)}
+        except ValueError as exc:
+            bad = True
+            msg = str(exc)
+            echo_line(dumps({"type": "error", "line": n, "error": msg}))
+            click.echo(f"briq: line {n}: {msg}", err=True)
+            continue
+        echo_line(dumps(reply))
+    if bad:
+        sys.exit(EX_DATAERR)
+
+
+def main() -> None:
+    """Entry point: run the CLI, turning internal failures into one line (exit 1)."""
+    debug = "--debug" in sys.argv[1:]
+    try:
+        cli.main(standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Abort:
+        click.echo("Aborted!", err=True)
+        sys.exit(1)
+    except BrokenPipeError:
+        sys.exit(0)
+    except SystemExit:
+        raise
+    except Exception as exc:
+        if debug:
+            raise
+        click.echo(f"briq: internal error: {type(exc).__name__}: {exc} (run with --debug for details)", err=True)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
