@@ -103,6 +103,14 @@ class _Parser:
         self.i += 1
         return tok
 
+    def at(self, text: str) -> bool:
+        tok = self.peek()
+        return tok is not None and tok.text == text
+
+    def at_ident(self) -> bool:
+        tok = self.peek()
+        return tok is not None and tok.kind == "id"
+
     def is_kw(self, *words: str) -> bool:
         tok = self.peek()
         return tok is not None and tok.kind == "id" and tok.text.upper() in words
@@ -135,7 +143,7 @@ class _Parser:
     def parse(self) -> RuleBase:
         self.expect_kw("FUNCTION_BLOCK")
         name = ""
-        if self.peek() is not None and self.peek().kind == "id" and not self.is_kw(*_SECTIONS):  # type: ignore[union-attr]
+        if self.at_ident() and not self.is_kw(*_SECTIONS):
             name = self.next("name").text
         inputs: list[str] = []
         outputs: list[tuple[str, int]] = []
@@ -162,8 +170,9 @@ class _Parser:
             else:
                 raise self.fail(f"unsupported section {tok.text!r}", tok)
         self.i += 1
-        if self.peek() is not None:
-            raise self.fail(f"text after END_FUNCTION_BLOCK: {self.peek().text!r}")  # type: ignore[union-attr]
+        extra = self.peek()
+        if extra is not None:
+            raise self.fail(f"text after END_FUNCTION_BLOCK: {extra.text!r}")
         return self.build(name, inputs, outputs, fuzz, defuzz, rules)
 
     def var_block(self) -> list[tuple[str, int]]:
@@ -175,7 +184,9 @@ class _Parser:
             self.expect_op(":")
             typ = self.ident("a type")
             if typ.upper() != "REAL":
-                raise self.fail(f"variable {tok.text!r}: only type REAL is supported, got {typ!r}", tok)
+                raise self.fail(
+                    f"variable {tok.text!r}: only type REAL is supported, got {typ!r}", tok
+                )
             self.expect_op(";")
             out.append((tok.text, tok.line))
         self.i += 1
@@ -185,7 +196,7 @@ class _Parser:
         tok = self.peek()
         if tok is not None and tok.text == "(":
             params: list[float] = []
-            while self.peek() is not None and self.peek().text == "(":  # type: ignore[union-attr]
+            while self.at("("):
                 self.expect_op("(")
                 params.append(self.number("x"))
                 self.expect_op(",")
@@ -197,7 +208,11 @@ class _Parser:
             n = 3 if kw == "TRIAN" else 4
             vals = tuple(self.number(f"{kw.lower()} parameter") for _ in range(n))
             return Term(name, "triangle" if n == 3 else "trapezoid", vals)
-        what = "a number (a singleton)" if tok is not None and tok.kind == "num" else repr(tok.text if tok else "end")
+        what = (
+            "a number (a singleton)"
+            if tok is not None and tok.kind == "num"
+            else repr(tok.text if tok else "end")
+        )
         raise self.fail(
             f"term {name!r}: unsupported term definition {what}; briq reads point lists "
             "(x, mu) ..., trian a b c and trape a b c d"
@@ -262,7 +277,9 @@ class _Parser:
             elif word == "DEFAULT":
                 self.expect_op(":=")
                 if self.is_kw("NC"):
-                    raise self.fail("DEFAULT := NC (keep the last value) is not supported: give a number")
+                    raise self.fail(
+                        "DEFAULT := NC (keep the last value) is not supported: give a number"
+                    )
                 default = self.number("the default value")
                 self.expect_op(";")
             else:
@@ -271,7 +288,7 @@ class _Parser:
         return rng, terms, default
 
     def ruleblock(self) -> list[tuple[dict[str, str], str, str, int]]:
-        if self.peek() is not None and self.peek().kind == "id" and not self.is_kw(*_RB_WORDS):  # type: ignore[union-attr]
+        if self.at_ident() and not self.is_kw(*_RB_WORDS):
             self.i += 1  # the block's name
         rules = []
         while not self.is_kw("END_RULEBLOCK"):
@@ -298,18 +315,21 @@ class _Parser:
         self.expect_kw("IF")
         conds: dict[str, str] = {}
         while True:
-            if self.peek() is not None and self.peek().text == "(":  # type: ignore[union-attr]
+            if self.at("("):
                 raise self.fail(f"rule {label}: parentheses in a condition are not supported")
             var_tok = self.next("a variable name")
             if var_tok.kind != "id":
-                raise self.fail(f"rule {label}: expected a variable name, got {var_tok.text!r}", var_tok)
+                raise self.fail(
+                    f"rule {label}: expected a variable name, got {var_tok.text!r}", var_tok
+                )
             self.expect_kw("IS")
             if self.is_kw("NOT"):
                 raise self.fail(f"rule {label}: NOT is not supported")
             term = self.ident("a term name")
-            if self.peek() is not None and self.peek().kind == "id" and not self.is_kw("AND", "OR", "THEN"):  # type: ignore[union-attr]
+            after = self.peek()
+            if after is not None and after.kind == "id" and not self.is_kw("AND", "OR", "THEN"):
                 raise self.fail(
-                    f"rule {label}: hedge {term!r} before {self.peek().text!r} is not supported"  # type: ignore[union-attr]
+                    f"rule {label}: hedge {term!r} before {after.text!r} is not supported"
                 )
             if var_tok.text in conds:
                 raise self.fail(f"rule {label}: variable {var_tok.text!r} appears twice", var_tok)
@@ -326,7 +346,7 @@ class _Parser:
         out_term = self.ident("an output term")
         if self.is_kw("WITH"):
             raise self.fail(f"rule {label}: WITH weights are not supported")
-        if self.peek() is not None and self.peek().text == ",":  # type: ignore[union-attr]
+        if self.at(","):
             raise self.fail(f"rule {label}: more than one consequent is not supported")
         self.expect_op(";")
         return conds, out_var, out_term, start.line
@@ -342,7 +362,9 @@ class _Parser:
     ) -> RuleBase:
         problems: list[str] = []
         if len(outputs) != 1:
-            raise FclError([f"briq needs exactly one output variable, got {len(outputs)}"], self.source)
+            raise FclError(
+                [f"briq needs exactly one output variable, got {len(outputs)}"], self.source
+            )
         out_name = outputs[0][0]
 
         def universe(rng: tuple[float, float] | None, terms: list[Term]) -> tuple[float, float]:
@@ -374,7 +396,9 @@ class _Parser:
                 if v not in inputs:
                     problems.append(f"line {line}: rule uses {v!r}, which is not an input variable")
             if ov != out_name:
-                problems.append(f"line {line}: rule concludes {ov!r}, which is not the output variable")
+                problems.append(
+                    f"line {line}: rule concludes {ov!r}, which is not the output variable"
+                )
             rb_rules.append(Rule(tuple(conds.get(v) for v in inputs), ot))
         if problems:
             raise FclError(problems, self.source)
@@ -435,7 +459,9 @@ def to_fcl(rb: RuleBase) -> str:
     ]
     for k, r in enumerate(rb.rules, start=1):
         cond = " AND ".join(
-            f"{v.name} IS {t}" for v, t in zip(rb.inputs, r.antecedent, strict=True) if t is not None
+            f"{v.name} IS {t}"
+            for v, t in zip(rb.inputs, r.antecedent, strict=True)
+            if t is not None
         )
         lines.append(f"    RULE {k} : IF {cond} THEN {rb.output.name} IS {r.consequent};")
     lines += ["END_RULEBLOCK", "END_FUNCTION_BLOCK", ""]

@@ -17,6 +17,8 @@ give a number), ``lock-previous: true``, disabled components, several outputs.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from briq.rulebase import Rule, RuleBase, RuleBaseError, Term, Variable, check
 
 _RESOLUTION = 10000
@@ -78,10 +80,20 @@ def to_fll(rb: RuleBase) -> str:
     ]
     for r in rb.rules:
         cond = " and ".join(
-            f"{v.name} is {t}" for v, t in zip(rb.inputs, r.antecedent, strict=True) if t is not None
+            f"{v.name} is {t}"
+            for v, t in zip(rb.inputs, r.antecedent, strict=True)
+            if t is not None
         )
         lines.append(f"  rule: if {cond} then {o.name} is {r.consequent}")
     return "\n".join(lines) + "\n"
+
+
+@dataclass
+class _VarDraft:
+    name: str
+    line: int
+    range: tuple[float, float] | None = None
+    terms: list[Term] = field(default_factory=list)
 
 
 class _Reader:
@@ -126,16 +138,19 @@ class _Reader:
             return Term(name, "rshoulder", (s, e)) if s < e else Term(name, "lshoulder", (e, s))
         if kind == "Discrete":
             if len(nums) < 2 or len(nums) % 2:
-                raise self.fail(line, f"term {name!r}: Discrete expects pairs x y, got {len(nums)} numbers")
+                raise self.fail(
+                    line, f"term {name!r}: Discrete expects pairs x y, got {len(nums)} numbers"
+                )
             return Term(name, "points", tuple(nums))
         raise self.fail(
-            line, f"term {name!r}: term type {kind!r} is not supported (Triangle, Trapezoid, Ramp, Discrete)"
+            line,
+            f"term {name!r}: term type {kind!r} is not supported (Triangle, Trapezoid, Ramp, Discrete)",
         )
 
-    def rule(self, line: int, value: str, inputs: list[str]) -> tuple[dict[str, str], str, str]:
+    def rule(self, line: int, value: str) -> tuple[dict[str, str], str, str]:
         words = value.split()
         low = [w.lower() for w in words]
-        for bad, what in (("or", "'or'"), ("not", "'not'"), ("with", "'with' weights")):
+        for bad, what in (("or", "'or'"), ("not", "'not'"), ("with", "'with' (a rule weight)")):
             if bad in low:
                 raise self.fail(line, f"rule {value!r}: {what} is not supported")
         if not low or low[0] != "if" or "then" not in low:
@@ -152,7 +167,8 @@ class _Reader:
         for c in chunks:
             if len(c) != 3 or c[1].lower() != "is":
                 raise self.fail(
-                    line, f"rule {value!r}: expected 'variable is term', got {' '.join(c)!r} (hedges are not supported)"
+                    line,
+                    f"rule {value!r}: expected 'variable is term', got {' '.join(c)!r} (hedges are not supported)",
                 )
             if c[0] in conds:
                 raise self.fail(line, f"rule {value!r}: variable {c[0]!r} appears twice")
@@ -166,10 +182,10 @@ class _Reader:
         name = ""
         description = ""
         section: str | None = None
-        variables: list[dict[str, object]] = []
-        outputs: list[dict[str, object]] = []
+        variables: list[_VarDraft] = []
+        outputs: list[_VarDraft] = []
         rules: list[tuple[int, dict[str, str], str, str]] = []
-        current: dict[str, object] | None = None
+        current: _VarDraft | None = None
         default: float | None = None
         for n, raw in enumerate(text.splitlines(), start=1):
             line = raw.split("#", 1)[0].strip()
@@ -183,18 +199,22 @@ class _Reader:
                 if key == "Engine":
                     name = value
                 elif key in ("InputVariable", "OutputVariable"):
-                    current = {"name": value, "range": None, "terms": [], "line": n}
+                    current = _VarDraft(value, n)
                     (variables if key == "InputVariable" else outputs).append(current)
                 continue
             if section is None:
-                raise self.fail(n, f"{key!r} before any Engine, InputVariable, OutputVariable or RuleBlock")
+                raise self.fail(
+                    n, f"{key!r} before any Engine, InputVariable, OutputVariable or RuleBlock"
+                )
             if key == "description":
                 if section == "Engine":
                     description = value
                 continue
             if key == "enabled":
                 if value != "true":
-                    raise self.fail(n, f"disabled components are not supported ({section} enabled: {value})")
+                    raise self.fail(
+                        n, f"disabled components are not supported ({section} enabled: {value})"
+                    )
                 continue
             if section in ("InputVariable", "OutputVariable"):
                 if current is None:  # unreachable: a variable section always sets it
@@ -203,11 +223,14 @@ class _Reader:
                     parts = value.split()
                     if len(parts) != 2:
                         raise self.fail(n, f"range: expected two numbers, got {value!r}")
-                    current["range"] = tuple(self.number(n, p, "range") for p in parts)
+                    current.range = (
+                        self.number(n, parts[0], "range"),
+                        self.number(n, parts[1], "range"),
+                    )
                 elif key == "lock-range":
                     pass
                 elif key == "term":
-                    current["terms"].append(self.term(n, value))  # type: ignore[attr-defined]
+                    current.terms.append(self.term(n, value))
                 elif section == "OutputVariable" and key == "aggregation":
                     if value != "Maximum":
                         raise self.fail(n, f"aggregation: {value} is not supported (Maximum)")
@@ -216,7 +239,10 @@ class _Reader:
                         raise self.fail(n, f"defuzzifier: {value} is not supported (Centroid)")
                 elif section == "OutputVariable" and key == "default":
                     if value.lower() in ("nan", "-nan"):
-                        raise self.fail(n, "default: nan is not supported: give a number (briq never returns NaN)")
+                        raise self.fail(
+                            n,
+                            "default: nan is not supported: give a number (briq never returns NaN)",
+                        )
                     default = self.number(n, value, "default")
                 elif section == "OutputVariable" and key == "lock-previous":
                     if value != "false":
@@ -232,19 +258,22 @@ class _Reader:
                 }
                 if key in allowed:
                     if value not in allowed[key]:
-                        raise self.fail(n, f"{key}: {value} is not supported ({' or '.join(allowed[key])})")
+                        raise self.fail(
+                            n, f"{key}: {value} is not supported ({' or '.join(allowed[key])})"
+                        )
                 elif key == "rule":
-                    rules.append((n, *self.rule(n, value, [str(v["name"]) for v in variables])))
+                    rules.append((n, *self.rule(n, value)))
                 else:
                     raise self.fail(n, f"{key!r} is not supported in RuleBlock")
         if len(outputs) != 1:
-            raise FllError([f"briq needs exactly one OutputVariable, got {len(outputs)}"], self.source)
+            raise FllError(
+                [f"briq needs exactly one OutputVariable, got {len(outputs)}"], self.source
+            )
 
-        def var(d: dict[str, object]) -> Variable:
-            rng = d["range"]
-            if rng is None:
-                raise self.fail(int(d["line"]), f"variable {d['name']!r} has no range")  # type: ignore[call-overload]
-            return Variable(str(d["name"]), rng, tuple(d["terms"]))  # type: ignore[arg-type]
+        def var(d: _VarDraft) -> Variable:
+            if d.range is None:
+                raise self.fail(d.line, f"variable {d.name!r} has no range")
+            return Variable(d.name, d.range, tuple(d.terms))
 
         ins = [var(v) for v in variables]
         out = var(outputs[0])
@@ -256,11 +285,15 @@ class _Reader:
                 if v not in names:
                     problems.append(f"line {n}: rule uses {v!r}, which is not an input variable")
             if ov != out.name:
-                problems.append(f"line {n}: rule concludes {ov!r}, which is not the output variable")
+                problems.append(
+                    f"line {n}: rule concludes {ov!r}, which is not the output variable"
+                )
             rb_rules.append(Rule(tuple(conds.get(v) for v in names), ot))
         if problems:
             raise FllError(problems, self.source)
-        rb = RuleBase(name, tuple(ins), out, tuple(rb_rules), 0.0 if default is None else default, description)
+        rb = RuleBase(
+            name, tuple(ins), out, tuple(rb_rules), 0.0 if default is None else default, description
+        )
         try:
             return check(rb, self.source)
         except RuleBaseError as exc:

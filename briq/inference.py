@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import bisect
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -80,9 +81,34 @@ def evaluate_points(pts: Sequence[tuple[float, float]], u: float) -> float:
 
 
 class _Fuzzifier:
-    """One input variable compiled to interval tables: μ_j(u) = y0[j,m] + s[j,m](u − x0[m])."""
+    """One variable's terms compiled to interval tables over their merged breakpoints.
 
-    __slots__ = ("active", "hi", "lo", "n_terms", "s", "x0", "x0_list", "xs", "xs_list", "y0")
+    On the interval m = (xs[m-1], xs[m]] term j is the line from ya[j, m] to
+    ya[j, m] + dy[j, m]; it is evaluated as ``ya + dy * t`` with
+    ``t = (u - xa[m]) / d[m]`` clipped to [0, 1]. This form is exact where it
+    matters: a membership is exactly 0 where the term is 0 and exactly its end
+    values at the breakpoints (``1 + (-1) * 1 == 0``), so "no rule fired" never
+    turns into a 1e-17 strength by rounding. (y0, s) = the same lines as
+    ``y0 + s (u - xa)``, used to compile output pieces.
+    """
+
+    __slots__ = (
+        "active",
+        "d",
+        "d_list",
+        "dy",
+        "hi",
+        "lo",
+        "n_terms",
+        "s",
+        "tab",
+        "xa",
+        "xa_list",
+        "xad",
+        "xs",
+        "xs_list",
+        "y0",
+    )
 
     def __init__(self, terms: Sequence[Term], universe: tuple[float, float]) -> None:
         self.lo, self.hi = float(universe[0]), float(universe[1])
@@ -91,41 +117,65 @@ class _Fuzzifier:
         self.n_terms = len(terms)
         n_int = len(xs) + 1
         y0 = np.zeros((len(terms), n_int))
+        dy = np.zeros((len(terms), n_int))
         s = np.zeros((len(terms), n_int))
-        x0 = np.zeros(n_int)
+        xa = np.zeros(n_int)
+        d = np.ones(n_int)  # the two outer intervals are constant: dy = 0, any d
         for j, p in enumerate(pts):
             y0[j, 0] = p[0][1]
             y0[j, -1] = p[-1][1]
             for m in range(1, len(xs)):
                 a, b = xs[m - 1], xs[m]
                 ya, yb = _right_value(p, a), _left_value(p, b)
-                x0[m] = a
-                y0[j, m] = ya
+                xa[m], d[m] = a, b - a
+                y0[j, m], dy[j, m] = ya, yb - ya
                 s[j, m] = (yb - ya) / (b - a)
         self.xs = np.asarray(xs)
-        self.y0, self.s, self.x0 = y0, s, x0
-        for arr in (self.xs, self.y0, self.s, self.x0):
+        self.y0, self.dy, self.s, self.xa, self.d = y0, dy, s, xa, d
+        for arr in (self.xs, self.y0, self.dy, self.s, self.xa, self.d):
+            arr.setflags(write=False)
+        self.tab = np.vstack([dy, y0])  # one gather per batch instead of two
+        self.xad = np.vstack([xa, d])
+        for arr in (self.tab, self.xad):
             arr.setflags(write=False)
         self.xs_list = xs
-        self.x0_list = x0.tolist()
+        self.xa_list = xa.tolist()
+        self.d_list = d.tolist()
         self.active = [
-            [(j, float(y0[j, m]), float(s[j, m])) for j in range(len(terms)) if y0[j, m] or s[j, m]]
+            [
+                (j, float(y0[j, m]), float(dy[j, m]), float(s[j, m]))
+                for j in range(len(terms))
+                if y0[j, m] or dy[j, m]
+            ]
             for m in range(n_int)
         ]
 
-    def scalar(self, u: float) -> list[float]:
+    def scalar(self, u: float) -> list[tuple[int, float]]:
+        """(term index, μ) of the terms with μ > 0 at u (clamped to the universe)."""
         u = min(max(u, self.lo), self.hi)
         m = bisect.bisect_left(self.xs_list, u)
-        mu = [0.0] * self.n_terms
-        dx = u - self.x0_list[m]
-        for j, y, sl in self.active[m]:
-            mu[j] = min(max(y + sl * dx, 0.0), 1.0)
-        return mu
+        t = (u - self.xa_list[m]) / self.d_list[m]
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        out = []
+        for j, ya, dy, _ in self.active[m]:
+            v = ya + dy * t
+            if v > 0.0:
+                out.append((j, v if v < 1.0 else 1.0))
+        return out
 
     def batch(self, u: FloatArray) -> FloatArray:
+        """(n_terms, N) memberships of a 1-D array (clamped to the universe)."""
         u = np.clip(u, self.lo, self.hi)
         m = np.searchsorted(self.xs, u, side="left")
-        mu = self.y0[:, m] + self.s[:, m] * (u - self.x0[m])
+        xa, d = np.take(self.xad, m, axis=1)
+        t = u - xa
+        t /= d
+        np.clip(t, 0.0, 1.0, out=t)
+        tab = np.take(self.tab, m, axis=1)
+        n = self.n_terms
+        mu = tab[:n]
+        mu *= t
+        mu += tab[n:]
         return np.clip(mu, 0.0, 1.0, out=mu)
 
 
@@ -156,27 +206,32 @@ class CompiledRuleBase:
     """
 
     __slots__ = (
+        "any_dont_care",
+        "combo_index",
         "default",
         "fuzzifiers",
         "has_dont_care",
+        "n_in",
+        "n_out",
         "out_hi",
         "out_lo",
+        "p_b",
+        "p_coef",
+        "p_invb",
+        "p_members",
         "p_momsign",
         "p_sign",
         "p_subset",
         "p_w",
         "p_x0",
-        "p_invb",
-        "p_b",
         "p_y0",
-        "piece_list",
         "rule_ante",
         "rule_by_key",
         "rule_out",
         "shift",
         "spec",
+        "subset_pieces",
         "subsets",
-        "n_out",
     )
 
     def __init__(self, rb: RuleBase) -> None:
@@ -198,13 +253,29 @@ class CompiledRuleBase:
             dtype=np.intp,
         ).reshape(len(rb.rules), len(rb.inputs))
         self.rule_ante = ante
-        self.rule_out = np.array([rb.output.term_index(r.consequent) for r in rb.rules], dtype=np.intp)
-        by_key: dict[tuple[int, ...], list[tuple[int, int]]] = {}
+        self.rule_out = np.array(
+            [rb.output.term_index(r.consequent) for r in rb.rules], dtype=np.intp
+        )
+        by_key: dict[tuple[int, ...], list[int]] = {}
         for k, row in enumerate(ante.tolist()):
             key = tuple(-1 if t == len(v.terms) else t for t, v in zip(row, rb.inputs, strict=True))
-            by_key.setdefault(key, []).append((k, int(self.rule_out[k])))
+            by_key.setdefault(key, []).append(int(self.rule_out[k]))
         self.rule_by_key = by_key
+        # Dense tables: flat index of each rule's combination in the broadcast min.
+        sizes = [len(v.terms) + dc for v, dc in zip(rb.inputs, self.has_dont_care, strict=True)]
+        self.combo_index: tuple[tuple[int, npt.NDArray[np.intp]], ...] | None = None
+        if math.prod(sizes) <= 4 * len(rb.rules):
+            flat = (
+                np.ravel_multi_index(tuple(ante.T), tuple(sizes)) if len(rb.rules) else ante[:, 0]
+            )
+            self.combo_index = tuple(
+                (j, np.asarray(flat[self.rule_out == j], dtype=np.intp))
+                for j in range(len(rb.output.terms))
+                if np.any(self.rule_out == j)
+            )
         self.n_out = len(rb.output.terms)
+        self.n_in = len(rb.inputs)
+        self.any_dont_care = any(self.has_dont_care)
         self._compile_output(rb)
         for arr in (self.rule_ante, self.rule_out):
             arr.setflags(write=False)
@@ -219,7 +290,7 @@ class CompiledRuleBase:
         pieces: list[tuple[int, float, float, float, float, int]] = []
         for a, b in itertools.pairwise(cuts):
             m = bisect.bisect_left(fz.xs_list, b)  # the interval (a, b] of the table
-            lines = {j: (y + sl * (a - fz.x0_list[m]), sl) for j, y, sl in fz.active[m]}
+            lines = {j: (y + sl * (a - fz.xa_list[m]), sl) for j, y, _, sl in fz.active[m]}
             for r in range(1, len(lines) + 1):
                 for subset in itertools.combinations(sorted(lines), r):
                     sign = 1 if r % 2 else -1
@@ -248,75 +319,162 @@ class CompiledRuleBase:
         self.p_b = np.array(b_l)
         self.p_invb = np.array([1.0 / v if v > 0 else _FLAT_INV_SLOPE for v in b_l])
         self.p_sign = np.array(sign_l, dtype=np.float64)
-        self.p_momsign = np.array([s * m for s, m in zip(sign_l, ms_l, strict=True)], dtype=np.float64)
-        for arr in (self.p_subset, self.p_x0, self.p_w, self.p_y0, self.p_b, self.p_invb,
-                    self.p_sign, self.p_momsign):
-            arr.setflags(write=False)
-        self.piece_list = [
-            (self.subsets[s], x0, w, y0, b, ib, sg, ms)
-            for s, x0, w, y0, b, ib, sg, ms in zip(
-                sid_l, x0_l, w_l, y0_l, b_l, self.p_invb.tolist(), sign_l,
-                self.p_momsign.tolist(), strict=True,
+        self.p_momsign = np.array(
+            [s * m for s, m in zip(sign_l, ms_l, strict=True)], dtype=np.float64
+        )
+        # area = y0 h + (b/2) h^2 + w L - L h
+        # moment = x0 y0 h + (x0 b/2 + y0/2) h^2 + (b/3) h^3 + w m L - x0 L h - L h^2 / 2
+        # with h the extent below the level, m = x0 + w/2; signs of inclusion-exclusion
+        # and of mirroring folded in. Feature order: h, h^2, h^3, L, L h, L h^2.
+        x0a, wa, y0a, ba = self.p_x0, self.p_w, self.p_y0, self.p_b
+        area = np.stack([y0a, 0.5 * ba, 0 * ba, wa, -np.ones_like(wa), 0 * wa])
+        mom = np.stack(
+            [
+                x0a * y0a,
+                0.5 * x0a * ba + 0.5 * y0a,
+                ba / 3.0,
+                wa * (x0a + 0.5 * wa),
+                -x0a,
+                -0.5 * np.ones_like(wa),
+            ]
+        )
+        self.p_coef = np.ascontiguousarray(
+            np.stack([area * self.p_sign, mom * self.p_momsign], axis=1)
+        )  # (6 features, 2 [den, num], pieces)
+        # Members of each piece's subset, padded by repeating the first (min is idempotent).
+        k_max = max(len(sub) for sub in self.subsets)
+        self.p_members = tuple(
+            np.array(
+                [self.subsets[s][min(k, len(self.subsets[s]) - 1)] for s in sid_l], dtype=np.intp
             )
-        ]
+            for k in range(k_max)
+        )
+        for arr in (
+            self.p_coef,
+            self.p_subset,
+            self.p_x0,
+            self.p_w,
+            self.p_y0,
+            self.p_b,
+            self.p_invb,
+            self.p_sign,
+            self.p_momsign,
+        ):
+            arr.setflags(write=False)
+        # Scalar path: per subset, its pieces with the constants of the closed forms folded in.
+        groups: dict[tuple[int, ...], list[tuple[float, ...]]] = {}
+        for sid, x0, w, y0, b, ib, sg, ms in zip(
+            sid_l,
+            x0_l,
+            w_l,
+            y0_l,
+            b_l,
+            self.p_invb.tolist(),
+            sign_l,
+            self.p_momsign.tolist(),
+            strict=True,
+        ):
+            piece = (x0, x0 + w, w, y0, 0.5 * y0, 0.5 * b, b / 3.0, ib, float(sg), ms)
+            groups.setdefault(self.subsets[sid], []).append(piece)
+        self.subset_pieces = [(k, tuple(v)) for k, v in groups.items()]
 
     # ------------------------------------------------------------------ scalar path
 
-    def scalar_levels(self, xs: Sequence[float]) -> tuple[list[list[float]], list[float]]:
-        mus = [f.scalar(x) for f, x in zip(self.fuzzifiers, xs, strict=True)]
+    def scalar_levels(
+        self, xs: Sequence[float]
+    ) -> tuple[list[list[tuple[int, float]]], list[float]]:
+        """Sparse memberships per input and the clip level of each output term."""
+        sparse = [f.scalar(x) for f, x in zip(self.fuzzifiers, xs, strict=True)]
+        choices = sparse
+        if self.any_dont_care:
+            choices = [
+                [*mu, (-1, 1.0)] if dc else mu
+                for mu, dc in zip(sparse, self.has_dont_care, strict=True)
+            ]
         levels = [0.0] * self.n_out
-        choices = []
-        for mu, dc in zip(mus, self.has_dont_care, strict=True):
-            nz = [(j, v) for j, v in enumerate(mu) if v > 0.0]
-            if dc:
-                nz.append((-1, 1.0))
-            choices.append(nz)
         by_key = self.rule_by_key
+        if len(choices) == 2:  # the thesis' reward rule bases: no tuple building per combination
+            c1 = choices[1]
+            for j0, v0 in choices[0]:
+                for j1, v1 in c1:
+                    hit = by_key.get((j0, j1))
+                    if hit is not None:
+                        w = v0 if v0 < v1 else v1
+                        for o in hit:
+                            if w > levels[o]:
+                                levels[o] = w
+            return sparse, levels
         for combo in itertools.product(*choices):
             hit = by_key.get(tuple(j for j, _ in combo))
-            if hit:
+            if hit is not None:
                 w = min(v for _, v in combo)
-                for _, o in hit:
+                for o in hit:
                     if w > levels[o]:
                         levels[o] = w
-        return mus, levels
+        return sparse, levels
 
     def scalar_centroid(self, levels: Sequence[float]) -> tuple[float, bool]:
-        if max(levels) <= 0.0:
-            return self.default, True
-        sub_level: dict[tuple[int, ...], float] = {}
+        """Exact centroid for one set of clip levels; (default, True) when empty."""
         den = num = 0.0
-        for subset, x0, w, y0, b, ib, sg, ms in self.piece_list:
-            lv = sub_level.get(subset)
-            if lv is None:
-                lv = sub_level[subset] = min(levels[j] for j in subset)
+        for subset, pieces in self.subset_pieces:
+            lv = levels[subset[0]]
+            for j in subset[1:]:
+                if levels[j] < lv:
+                    lv = levels[j]
             if lv <= 0.0:
                 continue
-            h = min(max((lv - y0) * ib, 0.0), w)
-            a_line = h * (y0 + 0.5 * b * h)
-            m_line = x0 * a_line + h * h * (0.5 * y0 + b * h / 3.0)
-            r = w - h
-            a_flat = lv * r
-            m_flat = a_flat * (x0 + w - 0.5 * r)
-            den += sg * (a_line + a_flat)
-            num += ms * (m_line + m_flat)
+            for x0, x1, w, y0, hy0, hb, tb, ib, sg, ms in pieces:
+                h = (lv - y0) * ib
+                h = 0.0 if h < 0.0 else (w if h > w else h)
+                a_line = h * (y0 + hb * h)
+                r = w - h
+                a_flat = lv * r
+                den += sg * (a_line + a_flat)
+                num += ms * (x0 * a_line + h * h * (hy0 + tb * h) + a_flat * (x1 - 0.5 * r))
         if not den > 0.0:
             return self.default, True
-        return min(max(self.shift + num / den, self.out_lo), self.out_hi), False
+        c = self.shift + num / den
+        return (self.out_lo if c < self.out_lo else self.out_hi if c > self.out_hi else c), False
 
     # ------------------------------------------------------------------ batched path
 
     def batch_strengths(self, xs: Sequence[FloatArray]) -> FloatArray:
+        """Per-rule strengths, shape (n_rules, N)."""
         w: FloatArray | None = None
-        for i, (f, x) in enumerate(zip(self.fuzzifiers, xs, strict=True)):
-            mu = f.batch(x)
-            if self.has_dont_care[i]:
-                mu = np.vstack([mu, np.ones((1, mu.shape[1]))])
+        for i, mu in enumerate(self._batch_memberships(xs)):
             sel = mu[self.rule_ante[:, i]]
             w = sel if w is None else np.minimum(w, sel, out=w)
         if w is None:  # unreachable: validation requires at least one input
             raise InferenceError("rule base has no inputs")
         return w
+
+    def _batch_memberships(self, xs: Sequence[FloatArray]) -> list[FloatArray]:
+        mus = []
+        for f, x, dc in zip(self.fuzzifiers, xs, self.has_dont_care, strict=True):
+            mu = f.batch(x)
+            if dc:  # a rule that does not use this input reads a row of ones
+                mu = np.vstack([mu, np.ones((1, mu.shape[1]))])
+            mus.append(mu)
+        return mus
+
+    def batch_levels_from_inputs(self, xs: Sequence[FloatArray]) -> FloatArray:
+        """Clip level of each output term, shape (n_out, N).
+
+        When every combination of input terms is cheap to form (dense rule tables such
+        as the thesis' 5 x 5 and 3 x 3 x 3), the strengths of all combinations come
+        from one broadcast min; otherwise per-rule gathers.
+        """
+        if self.combo_index is None:
+            return self.batch_levels(self.batch_strengths(xs))
+        mus = self._batch_memberships(xs)
+        n = mus[0].shape[1]
+        w = mus[0]
+        for mu in mus[1:]:
+            w = np.minimum(w[:, None, :], mu[None, :, :]).reshape(-1, n)
+        levels = np.zeros((self.n_out, n))
+        for j, idx in self.combo_index:
+            levels[j] = w[idx[0]] if idx.size == 1 else w[idx].max(axis=0)
+        return levels
 
     def batch_levels(self, w: FloatArray) -> FloatArray:
         levels = np.zeros((self.n_out, w.shape[1]))
@@ -327,27 +485,40 @@ class CompiledRuleBase:
         return levels
 
     def batch_centroid(self, levels: FloatArray) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
-        sub = np.empty((len(self.subsets), levels.shape[1]))
-        for s, subset in enumerate(self.subsets):
-            sub[s] = levels[subset[0]] if len(subset) == 1 else levels[list(subset)].min(axis=0)
-        lv = sub[self.p_subset]
-        x0, w = self.p_x0[:, None], self.p_w[:, None]
-        y0, b = self.p_y0[:, None], self.p_b[:, None]
-        h = np.clip((lv - y0) * self.p_invb[:, None], 0.0, w)
-        a_line = h * (y0 + 0.5 * b * h)
-        m_line = x0 * a_line + h * h * (0.5 * y0 + b * h / 3.0)
-        r = w - h
-        a_flat = lv * r
-        m_flat = a_flat * (x0 + w - 0.5 * r)
-        den = self.p_sign @ (a_line + a_flat)
-        num = self.p_momsign @ (m_line + m_flat)
+        """Exact centroids for (n_out, N) clip levels: (centroids, empty mask).
+
+        Per piece, area and moment are polynomials in the clip extent h and the level
+        L (see ``_compile_output``); each feature is folded into (den, num) by one
+        small matrix product as soon as it exists, so three (pieces, N) buffers suffice.
+        """
+        lv = levels[self.p_members[0]]
+        for idx in self.p_members[1:]:
+            np.minimum(lv, levels[idx], out=lv)
+        h = lv - self.p_y0[:, None]
+        h *= self.p_invb[:, None]
+        np.maximum(h, 0.0, out=h)
+        np.minimum(h, self.p_w[:, None], out=h)
+        c = self.p_coef  # (6, 2, pieces): feature order h, h^2, h^3, L, L h, L h^2
+        acc = c[0] @ h
+        acc += c[3] @ lv
+        sq = h * h
+        acc += c[1] @ sq
+        sq *= h
+        acc += c[2] @ sq
+        lv *= h
+        acc += c[4] @ lv
+        lv *= h
+        acc += c[5] @ lv
+        den, num = acc
         empty = ~(den > 0.0) | (levels.max(axis=0) <= 0.0)
-        safe = np.where(empty, 1.0, den)
-        out = np.clip(self.shift + num / safe, self.out_lo, self.out_hi)
+        out = self.shift + num / np.where(empty, 1.0, den)
+        np.clip(out, self.out_lo, self.out_hi, out=out)
         out[empty] = self.default
         return out, empty
 
-    def sampled_centroid(self, levels: FloatArray, resolution: int) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    def sampled_centroid(
+        self, levels: FloatArray, resolution: int
+    ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
         lo, hi = self.out_lo, self.out_hi
         dx = (hi - lo) / resolution
         u = lo + (np.arange(resolution) + 0.5) * dx
@@ -364,11 +535,26 @@ def _compile_cached(rb: RuleBase) -> CompiledRuleBase:
     return CompiledRuleBase(rb)
 
 
+_BY_ID: dict[int, tuple[RuleBase, CompiledRuleBase]] = {}
+
+
 def compile_rulebase(rb: RuleBase | CompiledRuleBase) -> CompiledRuleBase:
-    """Validate and compile a rule base (memoised on the frozen spec)."""
+    """Validate and compile a rule base (memoised on the frozen spec).
+
+    Memoisation is invisible: a spec is immutable, so its compiled form is a pure
+    function of it. An identity look-up in front of the equality-keyed cache keeps
+    the per-call cost of passing a plain :class:`RuleBase` below a microsecond.
+    """
     if isinstance(rb, CompiledRuleBase):
         return rb
-    return _compile_cached(rb)
+    hit = _BY_ID.get(id(rb))
+    if hit is not None and hit[0] is rb:
+        return hit[1]
+    crb = _compile_cached(rb)
+    if len(_BY_ID) >= 64:
+        _BY_ID.clear()
+    _BY_ID[id(rb)] = (rb, crb)  # holding rb keeps its id from being reused while cached
+    return crb
 
 
 def _prepare(
@@ -380,10 +566,10 @@ def _prepare(
             f"rule base {crb.spec.name!r} takes {len(names)} inputs ({', '.join(names)}), "
             f"got {len(inputs)}"
         )
-    if all(isinstance(x, float | int) and not isinstance(x, bool) for x in inputs):
-        vals = [float(x) for x in inputs]  # type: ignore[arg-type]
+    if all(type(x) is float or type(x) is int for x in inputs):
+        vals = [float(x) for x in inputs if isinstance(x, float | int)]
         for n, v in zip(names, vals, strict=True):
-            if not np.isfinite(v):
+            if not math.isfinite(v):
                 raise InferenceError(f"input {n!r} must be finite, got {v!r}")
         return vals, [], ()
     try:
@@ -411,7 +597,9 @@ def _prepare(
 
 
 @overload
-def evaluate(rb: RuleBase | CompiledRuleBase, *inputs: float, resolution: int | None = None) -> float: ...
+def evaluate(
+    rb: RuleBase | CompiledRuleBase, *inputs: float, resolution: int | None = None
+) -> float: ...
 @overload
 def evaluate(
     rb: RuleBase | CompiledRuleBase, *inputs: npt.ArrayLike, resolution: int | None = None
@@ -436,14 +624,21 @@ def evaluate(
     0.0
     """
     crb = compile_rulebase(rb)
-    if resolution is not None and (isinstance(resolution, bool) or not isinstance(resolution, int)
-                                   or resolution < 1):
+    if resolution is None and len(inputs) == crb.n_in:
+        for x in inputs:  # the hot path: finite Python floats (x - x is NaN for ±inf and NaN)
+            if type(x) is not float or x - x != 0.0:
+                break
+        else:
+            return crb.scalar_centroid(crb.scalar_levels(inputs)[1])[0]  # type: ignore[arg-type]
+    if resolution is not None and (
+        isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 1
+    ):
         raise InferenceError(f"resolution must be a positive integer or None, got {resolution!r}")
     scalars, flat, shape = _prepare(crb, inputs)
     if scalars is not None:
         if resolution is None:
-            _, levels = crb.scalar_levels(scalars)
-            return crb.scalar_centroid(levels)[0]
+            _, scalar_levels = crb.scalar_levels(scalars)
+            return crb.scalar_centroid(scalar_levels)[0]
         flat = [np.array([v]) for v in scalars]
         shape = ()
     n = flat[0].size
@@ -451,7 +646,7 @@ def evaluate(
     step = _CHUNK if resolution is None else max(1, 2**20 // resolution)
     for i in range(0, n, step):
         part = [a[i : i + step] for a in flat]
-        levels = crb.batch_levels(crb.batch_strengths(part))
+        levels = crb.batch_levels_from_inputs(part)
         if resolution is None:
             out[i : i + step] = crb.batch_centroid(levels)[0]
         else:
@@ -501,7 +696,13 @@ def explain(rb: RuleBase | CompiledRuleBase, *inputs: float) -> Explanation:
     if scalars is None:
         raise InferenceError("explain takes one scalar per input; use firing_strengths for arrays")
     spec = crb.spec
-    mus, levels = crb.scalar_levels(scalars)
+    sparse, levels = crb.scalar_levels(scalars)
+    mus = []
+    for v, sp in zip(spec.inputs, sparse, strict=True):
+        dense = [0.0] * len(v.terms)
+        for j, mu in sp:
+            dense[j] = mu
+        mus.append(dense)
     strengths = []
     for r in spec.rules:
         w = 1.0
@@ -513,7 +714,8 @@ def explain(rb: RuleBase | CompiledRuleBase, *inputs: float) -> Explanation:
     return Explanation(
         inputs=tuple(min(max(x, f.lo), f.hi) for x, f in zip(scalars, crb.fuzzifiers, strict=True)),
         memberships=tuple(
-            tuple(zip(v.term_names(), mu, strict=True)) for v, mu in zip(spec.inputs, mus, strict=True)
+            tuple(zip(v.term_names(), mu, strict=True))
+            for v, mu in zip(spec.inputs, mus, strict=True)
         ),
         strengths=tuple(strengths),
         fired=tuple(k for k, w in enumerate(strengths) if w > 0.0),

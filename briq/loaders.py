@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import tomllib
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -48,7 +48,7 @@ def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase
     return rulebase_from_dict(data, source=source)
 
 
-@lru_cache(maxsize=None)  # read-only package data: parsing it once is safe
+@cache  # read-only package data: parsing it once is safe
 def _shipped(name: str) -> RuleBase:
     text = resources.files("briq.data.rulebases").joinpath(f"{name}.toml").read_text("utf-8")
     return parse_rulebase_text(text, "toml", source=f"{name}.toml")

@@ -123,7 +123,9 @@ def _is_finite_number(v: object) -> bool:
 def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> list[str]:
     problems: list[str] = []
     if not _NAME.match(term.name):
-        problems.append(f"{where}: term name {term.name!r} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
+        problems.append(
+            f"{where}: term name {term.name!r} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)"
+        )
     where = f"{where} term {term.name!r}"
     p = term.params
     if not all(_is_finite_number(v) for v in p):
@@ -135,7 +137,10 @@ def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> lis
         xs = list(p)
     elif term.shape == "points":
         if len(p) < 2 or len(p) % 2:
-            return [*problems, f"{where}: points expects pairs x, mu (at least one), got {len(p)} numbers"]
+            return [
+                *problems,
+                f"{where}: points expects pairs x, mu (at least one), got {len(p)} numbers",
+            ]
         xs = list(p[0::2])
         mus = p[1::2]
         bad = [m for m in mus if not 0.0 <= m <= 1.0]
@@ -172,11 +177,7 @@ def _validate_variable(where: str, var: Variable) -> list[str]:
         problems.append(f"{where}: name {var.name!r} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
     where = f"{where} {var.name!r}"
     u = var.universe
-    if (
-        len(u) != 2
-        or not all(_is_finite_number(v) for v in u)
-        or not u[0] < u[1]
-    ):
+    if len(u) != 2 or not all(_is_finite_number(v) for v in u) or not u[0] < u[1]:
         return [*problems, f"{where}: universe must be two finite numbers lo < hi, got {u!r}"]
     if not var.terms:
         problems.append(f"{where}: has no terms")
@@ -280,7 +281,10 @@ def _variable_from_dict(where: str, d: Any, problems: list[str]) -> Variable | N
         if len(uni) != 2:
             problems.append(f"{where}.universe: expected [lo, hi], got {uni!r}")
         else:
-            universe = (_num(f"{where}.universe", uni[0], problems), _num(f"{where}.universe", uni[1], problems))
+            universe = (
+                _num(f"{where}.universe", uni[0], problems),
+                _num(f"{where}.universe", uni[1], problems),
+            )
     terms: list[Term] = []
     for j, t in enumerate(terms_raw or []):
         tw = f"{where}.terms[{j}]"
@@ -352,5 +356,7 @@ def rulebase_to_dict(rb: RuleBase) -> dict[str, Any]:
         "default": rb.default,
         "inputs": [_variable_to_dict(v) for v in rb.inputs],
         "output": _variable_to_dict(rb.output),
-        "rules": [[DONT_CARE if t is None else t for t in r.antecedent] + [r.consequent] for r in rb.rules],
+        "rules": [
+            [DONT_CARE if t is None else t for t in r.antecedent] + [r.consequent] for r in rb.rules
+        ],
     }

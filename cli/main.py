@@ -65,9 +65,7 @@ def explanation_to_dict(e: briq.Explanation, rb: briq.RuleBase) -> dict[str, Any
         "output": e.output,
         "empty": e.empty,
         "inputs": dict(zip((v.name for v in rb.inputs), e.inputs, strict=True)),
-        "memberships": {
-            v.name: dict(m) for v, m in zip(rb.inputs, e.memberships, strict=True)
-        },
+        "memberships": {v.name: dict(m) for v, m in zip(rb.inputs, e.memberships, strict=True)},
         "fired": [
             {
                 "rule": k + 1,
@@ -91,7 +89,11 @@ def format_explanation(e: briq.Explanation, rb: briq.RuleBase) -> Iterator[str]:
         terms = "  ".join(f"{t}={mu:.4g}" for t, mu in m if mu > 0)
         yield f"{v.name} = {x:g}: {terms}"
     width = max((len(v.name) for v in rb.inputs), default=1)
-    yield "rule  " + "  ".join(f"{v.name:>{width}}" for v in rb.inputs) + f"  -> {rb.output.name:<6} strength"
+    yield (
+        "rule  "
+        + "  ".join(f"{v.name:>{width}}" for v in rb.inputs)
+        + f"  -> {rb.output.name:<6} strength"
+    )
     for k in e.fired:
         r = rb.rules[k]
         ante = "  ".join(f"{t or '-':>{width}}" for t in r.antecedent)
@@ -139,11 +141,17 @@ def cli(ctx: click.Context, debug: bool) -> None:
 @click.option("--fcl", "as_fcl", is_flag=True, help="Print the rule base as FCL and exit.")
 @click.option("--fll", "as_fll", is_flag=True, help="Print the rule base as FLL and exit.")
 @click.option(
-    "--resolution", type=click.IntRange(min=1), default=None,
+    "--resolution",
+    type=click.IntRange(min=1),
+    default=None,
     help="Sampled (midpoint) centroid over N points instead of the exact one.",
 )
 def fuzzy(
-    rulebase: str, inputs: tuple[float, ...], show_explain: bool, as_fcl: bool, as_fll: bool,
+    rulebase: str,
+    inputs: tuple[float, ...],
+    show_explain: bool,
+    as_fcl: bool,
+    as_fll: bool,
     resolution: int | None,
 ) -> None:
     """Evaluate RULEBASE (a shipped name or a .toml/.json/.fcl/.fll file).
@@ -222,7 +230,10 @@ def main() -> None:
     except Exception as exc:
         if debug:
             raise
-        click.echo(f"briq: internal error: {type(exc).__name__}: {exc} (run with --debug for details)", err=True)
+        click.echo(
+            f"briq: internal error: {type(exc).__name__}: {exc} (run with --debug for details)",
+            err=True,
+        )
         sys.exit(1)
 
 

@@ -13,21 +13,34 @@ from briq.rulebase import Rule, RuleBase, Term, Variable, validate
 grid = st.integers(-40, 40).map(lambda k: k / 4.0)
 
 
+gap = st.integers(2, 12).map(lambda k: k / 4.0)
+
+
+@st.composite
+def _xs(draw, k: int, smooth: bool, lo: float, hi: float):
+    """k sorted breakpoints near [lo, hi]; smooth: at least 0.5 apart (no vertical edge)."""
+    near = st.integers(int(4 * lo) - 2, int(4 * hi) + 2).map(lambda k: k / 4.0)
+    if not smooth:
+        return sorted(draw(st.lists(near, min_size=k, max_size=k)))
+    x = draw(near)
+    out = [x]
+    for _ in range(k - 1):
+        x += draw(gap)
+        out.append(x)
+    return out
+
+
 @st.composite
 def terms(draw, name: str, lo: float, hi: float, smooth: bool = False):
     shape = draw(st.sampled_from(["lshoulder", "rshoulder", "triangle", "trapezoid", "points"]))
     n = {"lshoulder": 2, "rshoulder": 2, "triangle": 3, "trapezoid": 4}.get(shape)
     if n is None:
         k = draw(st.integers(1, 5))
-        xs = sorted(draw(st.lists(grid, min_size=k, max_size=k)))
+        xs = draw(_xs(k, smooth, lo, hi))
         mus = draw(st.lists(st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0]), min_size=k, max_size=k))
-        if smooth:
-            assume(len(set(xs)) == len(xs))
         params = tuple(v for pair in zip(xs, mus, strict=True) for v in pair)
     else:
-        params = tuple(sorted(draw(st.lists(grid, min_size=n, max_size=n))))
-        if smooth:
-            assume(all(b - a >= 0.5 for a, b in itertools.pairwise(params)))
+        params = tuple(draw(_xs(n, smooth, lo, hi)))
     return Term(name, shape, params)
 
 

@@ -77,7 +77,10 @@ def test_inputs_are_clamped_to_the_universe():
         ((math.nan, 0.0), "input 'dd' must be finite, got nan"),
         ((0.0, math.inf), "input 'de' must be finite, got inf"),
         ((0.0,), "rule base 'reward_ch4' takes 2 inputs (dd, de), got 1"),
-        ((np.array([0.0, 1.0, -np.inf]), np.zeros(3)), "input 'dd' must be finite, got -inf at index (2,)"),
+        (
+            (np.array([0.0, 1.0, -np.inf]), np.zeros(3)),
+            "input 'dd' must be finite, got -inf at index (2,)",
+        ),
     ],
 )
 def test_bad_inputs_name_the_variable_and_value(inputs, message):
@@ -86,13 +89,23 @@ def test_bad_inputs_name_the_variable_and_value(inputs, message):
 
 
 def test_unequal_shapes_are_an_error():
-    with pytest.raises(InferenceError, match=re.escape("input shapes do not match (dd: (3,), de: (2,))")):
+    with pytest.raises(
+        InferenceError, match=re.escape("input shapes do not match (dd: (3,), de: (2,))")
+    ):
         evaluate(CH4, np.zeros(3), np.zeros(2))
 
 
 def _gap_rulebase(default: float) -> RuleBase:
-    x = Variable("x", (0.0, 10.0), (Term("low", "lshoulder", (2.0, 3.0)), Term("high", "rshoulder", (7.0, 8.0))))
-    y = Variable("y", (0.0, 1.0), (Term("small", "triangle", (0.0, 0.0, 0.5)), Term("big", "triangle", (0.5, 1.0, 1.0))))
+    x = Variable(
+        "x",
+        (0.0, 10.0),
+        (Term("low", "lshoulder", (2.0, 3.0)), Term("high", "rshoulder", (7.0, 8.0))),
+    )
+    y = Variable(
+        "y",
+        (0.0, 1.0),
+        (Term("small", "triangle", (0.0, 0.0, 0.5)), Term("big", "triangle", (0.5, 1.0, 1.0))),
+    )
     return RuleBase("gap", (x,), y, (Rule(("low",), "small"), Rule(("high",), "big")), default)
 
 
@@ -132,7 +145,10 @@ def test_resolution_reproduces_a_midpoint_sampled_centroid():
     # Midpoint rule over n samples of [-1, 1], computed here directly from the levels.
     n = 400
     u = -1 + (np.arange(n) + 0.5) * (2 / n)
-    agg = np.maximum(np.minimum(0.6, briq.triangle(u, -1.5, -1, -0.5)), np.minimum(0.4, briq.triangle(u, -1, -0.5, 0)))
+    agg = np.maximum(
+        np.minimum(0.6, briq.triangle(u, -1.5, -1, -0.5)),
+        np.minimum(0.4, briq.triangle(u, -1, -0.5, 0)),
+    )
     expected = float((agg * u).sum() / agg.sum())
     assert evaluate(CH4, 30.0, -40.0, resolution=n) == pytest.approx(expected, abs=1e-13)
 

@@ -100,10 +100,22 @@ def test_input_array_is_not_mutated():
 @pytest.mark.parametrize(
     ("call", "message"),
     [
-        (lambda: triangle(0.0, 2, 1, 3), "triangle: parameters must satisfy a <= b <= c, got a=2 > b=1"),
-        (lambda: triangle(0.0, 0, 3, 1), "triangle: parameters must satisfy a <= b <= c, got b=3 > c=1"),
-        (lambda: l_shoulder(0.0, 1, 0), "l_shoulder: parameters must satisfy a <= b, got a=1 > b=0"),
-        (lambda: r_shoulder(0.0, 1, 0), "r_shoulder: parameters must satisfy a <= b, got a=1 > b=0"),
+        (
+            lambda: triangle(0.0, 2, 1, 3),
+            "triangle: parameters must satisfy a <= b <= c, got a=2 > b=1",
+        ),
+        (
+            lambda: triangle(0.0, 0, 3, 1),
+            "triangle: parameters must satisfy a <= b <= c, got b=3 > c=1",
+        ),
+        (
+            lambda: l_shoulder(0.0, 1, 0),
+            "l_shoulder: parameters must satisfy a <= b, got a=1 > b=0",
+        ),
+        (
+            lambda: r_shoulder(0.0, 1, 0),
+            "r_shoulder: parameters must satisfy a <= b, got a=1 > b=0",
+        ),
         (
             lambda: trapezoid(0.0, 0, 1, 3, 2),
             "trapezoid: parameters must satisfy a <= b <= c <= d, got c=3 > d=2",
