@@ -1,0 +1,194 @@
+"""The insect's reaction to an action and the reward it earns (eq. 4.1–4.2, 5.2–5.3, Alg. 3)."""
+
+from __future__ import annotations
+
+import math
+from typing import overload
+
+import numpy as np
+import numpy.typing as npt
+
+from briq.inference import CompiledRuleBase, evaluate
+from briq.loaders import load_rulebase
+from briq.rulebase import RuleBase
+
+FloatArray = npt.NDArray[np.float64]
+Point = tuple[float, float]
+
+
+class ReactionError(ValueError):
+    """Positions or thresholds that a reaction cannot be computed from."""
+
+
+def _dist(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.asarray(np.hypot(a[..., 0] - b[..., 0], a[..., 1] - b[..., 1]), dtype=np.float64)
+
+
+def _pts(name: str, p: npt.ArrayLike) -> FloatArray:
+    arr = np.asarray(p, dtype=np.float64)
+    if arr.shape[-1:] != (2,):
+        raise ReactionError(
+            f"{name} must be an (x, y) pair or an array of them, got shape {arr.shape}"
+        )
+    if not np.isfinite(arr).all():
+        raise ReactionError(f"{name} must be finite, got {p!r}")
+    return arr
+
+
+@overload
+def distance_changes(
+    insect_start: Point,
+    insect_end: Point,
+    goal_start: Point,
+    goal_end: Point,
+    robot_start: Point,
+    robot_end: Point | None = None,
+) -> tuple[float, float]: ...
+@overload
+def distance_changes(
+    insect_start: npt.ArrayLike,
+    insect_end: npt.ArrayLike,
+    goal_start: npt.ArrayLike,
+    goal_end: npt.ArrayLike,
+    robot_start: npt.ArrayLike,
+    robot_end: npt.ArrayLike | None = None,
+) -> tuple[float | FloatArray, float | FloatArray]: ...
+def distance_changes(
+    insect_start: npt.ArrayLike,
+    insect_end: npt.ArrayLike,
+    goal_start: npt.ArrayLike,
+    goal_end: npt.ArrayLike,
+    robot_start: npt.ArrayLike,
+    robot_end: npt.ArrayLike | None = None,
+) -> tuple[float | FloatArray, float | FloatArray]:
+    """(Δd, Δe) of one action, from the poses at its start t_s and end t_e.
+
+    Δd = |p_b(t_s) − p_goal(t_s)| − |p_b(t_e) − p_goal(t_e)|: positive when the insect
+    came nearer its goal (eq. 4.1 and 5.2).
+
+    Δe, with ``robot_end=None`` (eq. 4.2, chapter 4, which uses the robot's start
+    position twice): |p_k(t_s) − p_b(t_s)| − |p_k(t_s) − p_b(t_e)|, positive when the
+    insect came nearer the robot's spraying position. With ``robot_end`` (eq. 5.3):
+    |q_b(t_s) − q_k(t_s)| − |q_b(t_e) − q_k(t_e)|.
+
+    Positions are (x, y) pairs (floats out) or arrays of shape (..., 2) (arrays out).
+
+    >>> distance_changes((0, 0), (30, 0), (100, 0), (100, 0), (50, 0))
+    (30.0, 30.0)
+    """
+    scalar = _scalar_changes(insect_start, insect_end, goal_start, goal_end, robot_start, robot_end)
+    if scalar is not None:
+        return scalar
+    bs, be = _pts("insect_start", insect_start), _pts("insect_end", insect_end)
+    gs, ge = _pts("goal_start", goal_start), _pts("goal_end", goal_end)
+    ks = _pts("robot_start", robot_start)
+    ke = ks if robot_end is None else _pts("robot_end", robot_end)
+    dd = _dist(bs, gs) - _dist(be, ge)
+    de = _dist(ks, bs) - _dist(ke, be)
+    if dd.ndim == 0:
+        return float(dd), float(de)
+    return dd, de
+
+
+def _ok(p: object) -> bool:
+    if type(p) is tuple and len(p) == 2:
+        x, y = p
+        return type(x) is float and type(y) is float and x - x == 0.0 and y - y == 0.0
+    return False
+
+
+def _scalar_changes(
+    bs: object, be: object, gs: object, ge: object, ks: object, ke: object
+) -> tuple[float, float] | None:
+    """The hot path of a controller: (x, y) tuples of finite floats, no numpy."""
+    if ke is None:
+        ke = ks
+    if not (_ok(bs) and _ok(be) and _ok(gs) and _ok(ge) and _ok(ks) and _ok(ke)):
+        return None
+    p: list[tuple[float, float]] = [bs, be, gs, ge, ks, ke]  # type: ignore[list-item]
+    dd = math.hypot(p[0][0] - p[2][0], p[0][1] - p[2][1]) - math.hypot(
+        p[1][0] - p[3][0], p[1][1] - p[3][1]
+    )
+    de = math.hypot(p[4][0] - p[0][0], p[4][1] - p[0][1]) - math.hypot(
+        p[5][0] - p[1][0], p[5][1] - p[1][1]
+    )
+    return dd, de
+
+
+def simple_reward(dd: float, de: float, threshold: float = 25.0) -> float:
+    """Algorithm 3 (Exp. 2): +1 / −1 / 0 from Δd when the insect followed the odor.
+
+    If Δe > threshold: +1 if Δd > threshold, −1 if Δd < −threshold, else 0 (the
+    branch the printed algorithm leaves out, SPEC.md §3); otherwise 0.
+
+    >>> simple_reward(30.0, 30.0), simple_reward(-30.0, 30.0), simple_reward(30.0, 10.0)
+    (1.0, -1.0, 0.0)
+    """
+    for n, v in (("dd", dd), ("de", de), ("threshold", threshold)):
+        if not math.isfinite(v):
+            raise ReactionError(f"{n} must be finite, got {v!r}")
+    if de > threshold:
+        if dd > threshold:
+            return 1.0
+        if dd < -threshold:
+            return -1.0
+    return 0.0
+
+
+def fuzzy_reward(
+    dd: float, de: float, rulebase: RuleBase | CompiledRuleBase | None = None
+) -> float:
+    """The fuzzy reward τ of Table 4.1 (eq. 4.3–4.8): the exact centroid for (Δd, Δe).
+
+    ``rulebase`` defaults to the shipped ``reward_ch4``.
+
+    >>> round(fuzzy_reward(30.0, -40.0), 12)
+    -0.587804878049
+    """
+    rb = load_rulebase("reward_ch4") if rulebase is None else rulebase
+    return evaluate(rb, float(dd), float(de))
+
+
+_UNIT8 = tuple(
+    (math.cos(math.radians(45.0 * k)), math.sin(math.radians(45.0 * k))) for k in range(8)
+)
+
+
+def action_point(
+    insect_xy: tuple[float, float], action: int, standoff_mm: float = 50.0
+) -> tuple[float, float]:
+    """The target of action 0…7 (sector ``action + 1``): ``action_points(insect_xy)[action]``."""
+    if not (isinstance(action, int) and 0 <= action < 8):
+        raise ReactionError(f"action must be an integer in 0..7, got {action!r}")
+    c, s = _UNIT8[action]
+    return insect_xy[0] + standoff_mm * c, insect_xy[1] + standoff_mm * s
+
+
+def action_points(
+    insect_xy: tuple[float, float], n: int = 8, standoff_mm: float = 50.0
+) -> tuple[tuple[float, float], ...]:
+    """The n action points around the insect: action k−1 at the centre of sector k.
+
+    For n = 8 these are the thesis' eight points at 0°, 45°, …, 315° (the centres of
+    the sectors of SPEC.md §3) at ``standoff_mm`` from the insect. Other n spread the
+    points evenly from 0°.
+
+    >>> [tuple(round(v, 6) for v in p) for p in action_points((0.0, 0.0))[:3]]
+    [(50.0, 0.0), (35.355339, 35.355339), (0.0, 50.0)]
+    """
+    if not (isinstance(n, int) and n >= 1):
+        raise ReactionError(f"n must be a positive integer, got {n!r}")
+    if not (math.isfinite(standoff_mm) and standoff_mm > 0):
+        raise ReactionError(f"standoff_mm must be positive, got {standoff_mm!r}")
+    x, y = float(insect_xy[0]), float(insect_xy[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ReactionError(f"insect_xy must be finite, got {insect_xy!r}")
+    if n == 8:
+        return tuple((x + standoff_mm * c, y + standoff_mm * s) for c, s in _UNIT8)
+    return tuple(
+        (
+            x + standoff_mm * math.cos(2 * math.pi * k / n),
+            y + standoff_mm * math.sin(2 * math.pi * k / n),
+        )
+        for k in range(n)
+    )

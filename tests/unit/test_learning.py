@@ -1,0 +1,68 @@
+"""Learning, honestly: the chapter-4 learner in a tiny deterministic world on maze_ch4.
+
+The world (tests/worlds.py): the robot sprays at its action point, 50 mm from the
+insect, and the insect always steps 30 mm toward that point. The best action is
+then the sector of the direction to the sub-goal; nothing tells the learner so.
+Measured on seeds 1-5, 40 episodes, max_iterations = 120 (the straight way from
+start to goal takes 75 steps): successes in the first 10 episodes 1, 0, 1, 1, 0;
+in the last 10: 8, 10, 6, 10, 10; successful episodes shorten from ~110 to ~90 steps.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import briq
+from tests.worlds import train
+
+SEEDS = (1, 2, 3, 4, 5)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    cfg = briq.LearnerConfig(max_iterations=120)
+    return {seed: train(cfg, 40, seed) for seed in SEEDS}
+
+
+def test_first_episodes_mostly_fail_last_episodes_mostly_succeed(runs):
+    first = [sum(o == "success" for o, _ in res[:10]) for _, res in runs.values()]
+    last = [sum(o == "success" for o, _ in res[-10:]) for _, res in runs.values()]
+    assert first == [1, 0, 1, 1, 0]
+    assert last == [8, 10, 6, 10, 10]
+    assert all(f <= 3 for f in first)
+    assert all(n > 5 for n in last)
+
+
+def test_successful_episodes_get_shorter(runs):
+    for _, res in runs.values():
+        early = [i for o, i in res[:20] if o == "success"]
+        late = [i for o, i in res[-10:] if o == "success"]
+        assert early and late
+        assert np.mean(late) < np.mean(early)
+
+
+def test_greedy_action_at_the_start_points_toward_the_sub_goal(runs):
+    arena = briq.load_arena("maze_ch4")
+    x, y, heading = arena.insect_start
+    goal_dir = briq.direction_deg((x, y), briq.subgoal(1, arena))
+    s = briq.state_index(briq.sector8(heading), briq.sector8(goal_dir))
+    for learner, _ in runs.values():
+        a = int(np.argmax(learner.q[s]))
+        diff = abs((45.0 * a - goal_dir + 180.0) % 360.0 - 180.0)
+        assert diff < 45.0, (a, goal_dir)
+
+
+def test_greedy_actions_of_visited_states_point_toward_their_sub_goal(runs):
+    # In a visited state (h, g) the goal lies within sector g, so the best action is
+    # sector g itself (action g - 1) or a neighbour: within 45 degrees of the sector centre.
+    for learner, _ in runs.values():
+        visited = np.flatnonzero(np.abs(learner.q).sum(axis=1) > 0.5)
+        assert visited.size >= 8
+        good = 0
+        for s in visited:
+            g = s % 8 + 1
+            a = int(np.argmax(learner.q[s]))
+            good += abs((45.0 * a - 45.0 * (g - 1) + 180.0) % 360.0 - 180.0) <= 45.0
+        assert good / visited.size >= 0.8, (good, visited.size)
+        assert math.isfinite(float(learner.q.sum()))

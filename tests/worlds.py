@@ -1,0 +1,50 @@
+"""Tiny deterministic test worlds for the learner (not the simulator of issue #5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import briq
+
+
+def follow_world_episode(
+    learner, rng, step_mm: float = 30.0, dt: float = 10.0, record: bool = False
+):
+    """One episode in a world where the insect always steps ``step_mm`` toward the action point.
+
+    The robot is at the action point when it sprays; the insect turns to face the
+    point and walks. Returns (learner after end_episode, outcome, iterations, decisions),
+    or the observations instead of the decisions with ``record=True``.
+    """
+    arena = learner.config.arena
+    x, y, heading = arena.insect_start
+    robot = arena.robot_start[:2]
+    t = 0.0
+    obs = briq.Observation(t, (x, y, heading), robot)
+    decisions = []
+    while True:
+        learner, d = briq.step(learner, obs, rng)
+        decisions.append(obs if record else d)
+        if d.outcome is not None:
+            return briq.end_episode(learner, d.outcome), d.outcome, d.iteration, decisions
+        tx, ty = d.target
+        ts = briq.Snapshot(t, (x, y, heading), (tx, ty))
+        dist = math.hypot(tx - x, ty - y)
+        x, y = x + step_mm * (tx - x) / dist, y + step_mm * (ty - y) / dist
+        heading = math.degrees(math.atan2(ty - ts.insect[1], tx - ts.insect[0])) % 360.0
+        w, h = arena.size_mm
+        x, y = min(max(x, 0.0), w), min(max(y, 0.0), h)
+        t += dt
+        obs = briq.Observation(t, (x, y, heading), (tx, ty), spray_start=ts)
+
+
+def train(config, episodes: int, seed: int):
+    rng = np.random.default_rng(seed)
+    learner = briq.init_learner(config)
+    results = []
+    for _ in range(episodes):
+        learner, outcome, iters, _ = follow_world_episode(learner, rng)
+        results.append((outcome, iters))
+    return learner, results
