@@ -491,3 +491,84 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
         aborted=counts["aborted"],
         total_iterations=counts["total_iterations"],
     )
+
+
+# ----------------------------------------------------------------------------- config files
+
+_CONFIG_KEYS = {
+    "alpha",
+    "gamma",
+    "epsilon",
+    "max_iterations",
+    "max_seconds",
+    "standoff_mm",
+    "simple_threshold",
+}
+
+
+def _schedule_from(where: str, v: Any, problems: list[str]) -> Schedule | None:
+    if _finite(v):
+        return Schedule.constant(float(v))
+    if isinstance(v, dict):
+        unknown = set(v) - {"start", "delta", "floor"}
+        if unknown:
+            problems.append(
+                f"{where}: unknown field(s) {', '.join(sorted(unknown))} (expected start, delta, floor)"
+            )
+            return None
+        if "start" not in v or not all(_finite(x) for x in v.values()):
+            problems.append(f"{where}: expected {{start, delta, floor}} numbers, got {v!r}")
+            return None
+        start = float(v["start"])
+        try:
+            return Schedule(
+                start,
+                float(v.get("delta", 0.0)),
+                float(v.get("floor", start if not v.get("delta") else 0.0)),
+            )
+        except ValueError as exc:
+            problems.append(f"{where}: {exc}")
+            return None
+    problems.append(f"{where}: expected a number or {{start, delta, floor}}, got {v!r}")
+    return None
+
+
+def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
+    """``base`` with the learning parameters of a config file (dict form) applied.
+
+    Keys: ``alpha``, ``gamma``, ``epsilon`` (a number for a constant, or
+    ``{start, delta, floor}``), ``max_iterations``, ``max_seconds``, ``standoff_mm``,
+    ``simple_threshold``. Unknown keys and bad values are all reported at once.
+    """
+    if not isinstance(d, dict):
+        raise LearnerError(f"config must be an object/table, got {type(d).__name__}")
+    problems = [
+        f"unknown config key {k!r} (expected {', '.join(sorted(_CONFIG_KEYS))})"
+        for k in d
+        if k not in _CONFIG_KEYS
+    ]
+    sch = {}
+    for name in ("alpha", "gamma", "epsilon"):
+        sch[name] = getattr(base.schedules, name)
+        if name in d:
+            s = _schedule_from(name, d[name], problems)
+            if s is not None:
+                sch[name] = s
+    changes: dict[str, Any] = {"schedules": Schedules(sch["alpha"], sch["gamma"], sch["epsilon"])}
+    if "max_iterations" in d:
+        v = d["max_iterations"]
+        if isinstance(v, bool) or not isinstance(v, int):
+            problems.append(f"max_iterations: expected a positive integer, got {v!r}")
+        else:
+            changes["max_iterations"] = v
+    for key in ("max_seconds", "standoff_mm", "simple_threshold"):
+        if key in d:
+            if not _finite(d[key]):
+                problems.append(f"{key}: expected a finite number, got {d[key]!r}")
+            else:
+                changes[key] = float(d[key])
+    cfg = replace(base, **changes)
+    problems += cfg.problems()
+    if problems:
+        raise LearnerError("; ".join(problems))
+    return cfg

@@ -210,6 +210,75 @@ def fuzzy(
         sys.exit(EX_DATAERR)
 
 
+@cli.command()
+@click.option(
+    "--mode",
+    type=click.Choice(["ch4", "ch4-simple"]),
+    default="ch4",
+    show_default=True,
+    help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2).",
+)
+@click.option(
+    "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."
+)
+@click.option(
+    "--rulebase",
+    default="reward_ch4",
+    show_default=True,
+    help="Reward rule base: shipped name or .toml/.json/.fcl/.fll file.",
+)
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="TOML/JSON file with alpha, gamma, epsilon, max_iterations, max_seconds, standoff_mm, ...",
+)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=None,
+    help="RNG seed (default: fresh entropy, reported in the hello reply and saved with --state).",
+)
+@click.option(
+    "--state",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Learner state file: loaded at start (created if absent), saved atomically.",
+)
+@click.option(
+    "--save-every",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Save the state after every N updates (episode ends and exit always save).",
+)
+@click.option(
+    "--log",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Append every line and reply as JSON lines.",
+)
+@click.option("--explain", is_flag=True, help="Add the fuzzy firing table to each reply.")
+@click.option(
+    "--on-error",
+    type=click.Choice(["continue", "stop"]),
+    default="continue",
+    show_default=True,
+    help="On a bad line: reply with an error and go on, or stop.",
+)
+def step(**kwargs: Any) -> None:
+    """The controller a hardware shim talks to: JSON lines in, one JSON line out each.
+
+    See docs/protocol.md. Exit codes: 0 all lines fine, 65 some line was bad, 2 usage
+    or unusable files, 75 the state file is locked by another briq step, 1 internal
+    failure, 130/143 after SIGINT/SIGTERM (the state is saved first).
+    """
+    from briq.cli.step import main_step  # imported here: `briq fuzzy` does not pay for it
+
+    main_step(**kwargs)
+
+
 def main() -> None:
     """Entry point: run the CLI, turning internal failures into one line (exit 1)."""
     debug = "--debug" in sys.argv[1:]

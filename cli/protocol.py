@@ -1,0 +1,312 @@
+"""The `briq step` JSON-lines protocol, version 1: pure parsing and formatting.
+
+No I/O here: ``decode_line`` turns one input line into a message or raises
+:class:`ProtocolError` with what was expected and what came; the ``*_reply``
+functions build the reply objects. ``docs/protocol.md`` is the reference and
+``briq/data/protocol.schema.json`` the machine-readable schema.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import briq
+
+PROTOCOL_VERSION = 1
+MAX_LINE_BYTES = 1 << 20
+TYPES = ("observation", "episode_end", "hello")
+
+
+class ProtocolError(ValueError):
+    """A line that is not a valid protocol message; the message says what and where."""
+
+
+@dataclass(frozen=True, slots=True)
+class Hello:
+    id: Any
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeEnd:
+    result: str
+    reason: str | None
+    id: Any
+
+
+@dataclass(frozen=True, slots=True)
+class ObservationMsg:
+    observation: briq.Observation
+    robot_ids: tuple[Any, ...]
+    id: Any
+
+
+def _reject_constant(token: str) -> Any:
+    raise ProtocolError(f"{token} is not allowed (expected a finite number)")
+
+
+def dumps(obj: Any) -> str:
+    """One compact JSON line; NaN and Infinity can never be written."""
+    return json.dumps(obj, allow_nan=False, separators=(",", ":"))
+
+
+def decode_json(raw: bytes) -> Any:
+    """Bytes of one line (without its newline) → a JSON value, or ProtocolError."""
+    if len(raw) > MAX_LINE_BYTES:
+        raise ProtocolError(f"line is longer than {MAX_LINE_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProtocolError(f"not UTF-8: {exc}") from None
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except ProtocolError:
+        raise
+    except ValueError as exc:
+        raise ProtocolError(f"not JSON: {exc}") from None
+
+
+def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
+    if key not in obj:
+        raise ProtocolError(f"{where}.{key}: missing (expected a number)")
+    v = obj[key]
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise ProtocolError(f"{where}.{key}: expected a number, got {json.dumps(v)}")
+    if not math.isfinite(v):
+        raise ProtocolError(f"{where}.{key}: expected a finite number, got {v!r}")
+    return float(v)
+
+
+def _obj(where: str, v: Any) -> Mapping[str, Any]:
+    if not isinstance(v, dict):
+        raise ProtocolError(f"{where}: expected an object, got {json.dumps(v)[:80]}")
+    return v
+
+
+def _id(where: str, v: Any) -> Any:
+    if (
+        isinstance(v, bool)
+        or not isinstance(v, str | int | float)
+        or (isinstance(v, float) and not math.isfinite(v))
+    ):
+        raise ProtocolError(f"{where}: expected a string or a number, got {json.dumps(v)[:80]}")
+    return v
+
+
+def _poses(
+    where: str, obj: Mapping[str, Any], n_robots: int
+) -> tuple[float, tuple[float, float, float], tuple[Any, ...], tuple[float, float]]:
+    t = _num(where, obj, "t")
+    insect = _obj(f"{where}.insect", obj.get("insect"))
+    pose = (
+        _num(f"{where}.insect", insect, "x"),
+        _num(f"{where}.insect", insect, "y"),
+        _num(f"{where}.insect", insect, "heading"),
+    )
+    robots = obj.get("robots")
+    if not isinstance(robots, list):
+        raise ProtocolError(
+            f"{where}.robots: expected a list of {{id, x, y, heading}}, got {json.dumps(robots)[:80]}"
+        )
+    if len(robots) != n_robots:
+        raise ProtocolError(
+            f"{where}.robots: this mode drives {n_robots} robot(s), got {len(robots)}"
+        )
+    ids, xy = [], []
+    for i, r in enumerate(robots):
+        rw = f"{where}.robots[{i}]"
+        r = _obj(rw, r)
+        if "id" not in r:
+            raise ProtocolError(f"{rw}.id: missing (expected a string or a number)")
+        ids.append(_id(f"{rw}.id", r["id"]))
+        xy.append((_num(rw, r, "x"), _num(rw, r, "y")))
+        if "heading" in r:
+            _num(rw, r, "heading")
+    return t, pose, tuple(ids), xy[0]
+
+
+def parse_message(obj: Any, n_robots: int = 1) -> Hello | EpisodeEnd | ObservationMsg:
+    """A decoded JSON value → a protocol message (see docs/protocol.md)."""
+    if not isinstance(obj, dict):
+        raise ProtocolError(
+            f"expected a JSON object, got {type(obj).__name__ if obj is not None else 'null'}"
+        )
+    typ = obj.get("type")
+    msg_id = _id("id", obj["id"]) if "id" in obj else None
+    if typ == "hello":
+        return Hello(msg_id)
+    if typ == "episode_end":
+        result = obj.get("result")
+        if result not in briq.learner.RESULTS:
+            raise ProtocolError(
+                f"episode_end.result: expected success, failure or aborted, got {json.dumps(result)}"
+            )
+        reason = obj.get("reason")
+        if reason is not None and not isinstance(reason, str):
+            raise ProtocolError(
+                f"episode_end.reason: expected a string, got {json.dumps(reason)[:80]}"
+            )
+        return EpisodeEnd(result, reason, msg_id)
+    if typ == "observation":
+        t, insect, ids, robot = _poses("observation", obj, n_robots)
+        spray = None
+        if obj.get("spray_start") is not None:
+            s = _obj("observation.spray_start", obj["spray_start"])
+            st, sinsect, sids, srobot = _poses("observation.spray_start", s, n_robots)
+            if sids != ids:
+                raise ProtocolError(
+                    f"observation.spray_start.robots: ids {list(sids)} differ from {list(ids)}"
+                )
+            spray = briq.Snapshot(st, sinsect, srobot)
+        return ObservationMsg(briq.Observation(t, insect, robot, spray), ids, msg_id)
+    if "type" not in obj:
+        raise ProtocolError('missing "type" (expected observation, episode_end or hello)')
+    raise ProtocolError(
+        f"unknown type {json.dumps(typ)[:80]} (expected observation, episode_end or hello)"
+    )
+
+
+def _with_id(reply: dict[str, Any], msg_id: Any) -> dict[str, Any]:
+    if msg_id is not None:
+        reply["id"] = msg_id
+    return reply
+
+
+def explain_table(rb: briq.RuleBase, dd: float, de: float) -> dict[str, Any]:
+    e = briq.explain(rb, dd, de)
+    return {
+        "inputs": dict(zip((v.name for v in rb.inputs), e.inputs, strict=True)),
+        "fired": [
+            {
+                "rule": k + 1,
+                "if": {
+                    v.name: t
+                    for v, t in zip(rb.inputs, rb.rules[k].antecedent, strict=True)
+                    if t is not None
+                },
+                "then": rb.rules[k].consequent,
+                "strength": e.strengths[k],
+            }
+            for k in e.fired
+        ],
+        "levels": {t: lv for t, lv in e.levels if lv > 0},
+        "output": e.output,
+        "empty": e.empty,
+    }
+
+
+def decision_reply(
+    d: briq.Decision, robot_id: Any, msg_id: Any, explain: briq.RuleBase | None = None
+) -> dict[str, Any]:
+    """The reply to an observation: ``actions``, or ``episode_end`` when briq ended the episode."""
+    common: dict[str, Any] = {"reward": d.reward, "dd": d.dd, "de": d.de}
+    if explain is not None and d.dd is not None and d.de is not None:
+        common["explain"] = explain_table(explain, d.dd, d.de)
+    if d.outcome is not None:
+        return _with_id(
+            {
+                "type": "episode_end",
+                "result": d.outcome,
+                "reason": d.reason,
+                "episode": d.episode,
+                "iterations": d.iteration,
+                "ended_by": "briq",
+                **common,
+            },
+            msg_id,
+        )
+    if (
+        d.target is None or d.action is None
+    ):  # unreachable: a step that did not end the episode acts
+        raise ProtocolError("internal: a decision without an action")
+    entry = {
+        "robot": robot_id,
+        "action": d.action,
+        "target": {"x": d.target[0], "y": d.target[1]},
+        "spray": True,
+        "state": d.state,
+        "explored": d.explored,
+        **common,
+    }
+    return _with_id(
+        {
+            "type": "actions",
+            "episode": d.episode,
+            "iteration": d.iteration,
+            "area": d.area,
+            "actions": [entry],
+        },
+        msg_id,
+    )
+
+
+def episode_end_reply(
+    result: str | None,
+    reason: str | None,
+    episode: int,
+    iterations: int,
+    msg_id: Any,
+    in_progress: bool,
+) -> dict[str, Any]:
+    """The reply to the shim's ``episode_end``."""
+    reply: dict[str, Any] = {
+        "type": "episode_end",
+        "result": result,
+        "reason": reason,
+        "episode": episode,
+        "iterations": iterations,
+        "ended_by": "shim" if in_progress else "none",
+    }
+    if not in_progress:
+        reply["note"] = "no episode in progress: nothing changed"
+    return _with_id(reply, msg_id)
+
+
+def hello_reply(
+    mode: str, arena: briq.Arena, episodes: int, seed: int | None, msg_id: Any
+) -> dict[str, Any]:
+    return _with_id(
+        {
+            "type": "hello",
+            "briq": briq.__version__,
+            "protocol": PROTOCOL_VERSION,
+            "mode": mode,
+            "episodes": episodes,
+            "seed": seed,
+            "arena": {
+                "name": arena.name,
+                "size_mm": list(arena.size_mm),
+                "insect_start": list(arena.insect_start),
+                "robot_start": list(arena.robot_start),
+            },
+        },
+        msg_id,
+    )
+
+
+def error_reply(line: int, message: str) -> dict[str, Any]:
+    return {"type": "error", "line": line, "error": message}
+
+
+def iter_raw_lines(stream: Any, limit: int = MAX_LINE_BYTES) -> Iterator[bytes]:
+    """Lines of a binary stream without their ``\\n``/``\\r\\n``; an over-long line is
+    cut to ``limit + 1`` bytes (so that it is reported) and the rest of it skipped,
+    so memory stays bounded whatever comes in."""
+    while True:
+        raw = stream.readline(limit + 1)
+        if not raw:
+            return
+        if len(raw) > limit and not raw.endswith(b"\n"):
+            rest = raw
+            while rest and not rest.endswith(b"\n"):
+                rest = stream.readline(limit + 1)
+            yield raw
+            continue
+        if raw.endswith(b"\n"):
+            raw = raw[:-1]
+            if raw.endswith(b"\r"):
+                raw = raw[:-1]
+        yield raw

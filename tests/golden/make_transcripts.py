@@ -1,0 +1,115 @@
+"""Regenerate the golden `briq step` transcripts (run only when the protocol changes on purpose).
+
+    python tests/golden/make_transcripts.py
+
+For each mode, a short session in the follow-the-puff world of tests/worlds.py:
+hello, one episode cut by max_iterations = 12 (config.toml), three observations
+of a second episode, an episode_end from the shim. The input lines are written
+from an in-process run of the core with seed 7; the output is what `briq step
+--seed 7` answers, byte for byte.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import briq
+
+HERE = Path(__file__).parent / "transcripts"
+CONFIG = HERE / "config.toml"
+
+
+def _pose(x, y, h):
+    return {"x": x, "y": y, "heading": h}
+
+
+def session_lines(mode: str) -> list[str]:
+    cfg = briq.learner.config_from_dict(
+        {"max_iterations": 12}, briq.LearnerConfig(reward_mode=mode)
+    )
+    learner = briq.init_learner(cfg)
+    rng = np.random.default_rng(7)
+    lines = [json.dumps({"type": "hello", "id": "h1"})]
+    for episode, limit in ((0, None), (1, 3)):
+        x, y, h = cfg.arena.insect_start
+        robot = cfg.arena.robot_start[:2]
+        t = 100.0 * episode
+        spray = None
+        for k in range(limit or 10**6):
+            obs = {
+                "type": "observation",
+                "id": f"e{episode}o{k}",
+                "t": t,
+                "insect": _pose(x, y, h),
+                "robots": [{"id": "r1", "x": robot[0], "y": robot[1], "heading": 0.0}],
+            }
+            if spray is not None:
+                obs["spray_start"] = spray
+            lines.append(json.dumps(obs))
+            sp = (
+                None
+                if spray is None
+                else briq.Snapshot(
+                    spray["t"],
+                    (spray["insect"]["x"], spray["insect"]["y"], spray["insect"]["heading"]),
+                    (spray["robots"][0]["x"], spray["robots"][0]["y"]),
+                )
+            )
+            learner, d = briq.step(learner, briq.Observation(t, (x, y, h), robot, sp), rng)
+            if d.outcome is not None:
+                learner = briq.end_episode(learner, d.outcome)
+                break
+            tx, ty = d.target
+            spray = {
+                "t": t + 4.0,
+                "insect": _pose(x, y, h),
+                "robots": [{"id": "r1", "x": tx, "y": ty}],
+            }
+            dist = math.hypot(tx - x, ty - y)
+            h = math.degrees(math.atan2(ty - y, tx - x)) % 360.0
+            x, y = x + 30.0 * (tx - x) / dist, y + 30.0 * (ty - y) / dist
+            robot = (tx, ty)
+            t += 10.0
+    lines.append(
+        json.dumps(
+            {"type": "episode_end", "result": "aborted", "reason": "operator stop", "id": "end"}
+        )
+    )
+    return lines
+
+
+def main() -> None:
+    HERE.mkdir(exist_ok=True)
+    CONFIG.write_text("max_iterations = 12\n", encoding="utf-8")
+    for mode, reward in (("ch4", "fuzzy"), ("ch4-simple", "simple")):
+        inp = HERE / f"{mode}.in.jsonl"
+        inp.write_text("\n".join(session_lines(reward)) + "\n", encoding="utf-8")
+        out = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "briq.cli",
+                "step",
+                "--mode",
+                mode,
+                "--seed",
+                "7",
+                "--config",
+                str(CONFIG),
+            ],
+            input=inp.read_bytes(),
+            capture_output=True,
+            check=True,
+        ).stdout
+        (HERE / f"{mode}.out.jsonl").write_bytes(out)
+        print(f"{mode}: {len(out.splitlines())} replies")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,60 @@
+"""Random bytes and random JSON into `briq step`: one reply per line, no traceback, state unchanged."""
+
+import json
+
+from briq.cli.main import cli
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+json_values = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers()
+    | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text(max_size=8),
+    lambda inner: (
+        st.lists(inner, max_size=4)
+        | st.dictionaries(
+            st.sampled_from(["type", "t", "insect", "robots", "x", "y", "id", "result"]),
+            inner,
+            max_size=5,
+        )
+    ),
+    max_leaves=12,
+)
+line_strategy = st.one_of(
+    st.binary(max_size=60).map(lambda b: b.replace(b"\n", b"")),
+    json_values.map(lambda v: json.dumps(v).encode()),
+    st.builds(
+        lambda t, d: json.dumps({"type": t, **d}).encode(),
+        st.sampled_from(["observation", "episode_end", "hello", "x"]),
+        st.dictionaries(
+            st.sampled_from(["t", "insect", "robots", "result", "id"]), json_values, max_size=4
+        ),
+    ),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(lines=st.lists(line_strategy, min_size=1, max_size=12))
+def test_every_line_gets_exactly_one_json_reply_and_bad_lines_change_nothing(
+    tmp_path_factory, lines
+):
+    state = tmp_path_factory.mktemp("fuzz") / "s.json"
+    runner = CliRunner()
+    runner.invoke(cli, ["step", "--seed", "1", "--state", str(state)], input=b"")
+    before = state.read_bytes()
+    data = b"".join(x + b"\n" for x in lines)
+    r = runner.invoke(cli, ["step", "--state", str(state)], input=data, catch_exceptions=False)
+    replies = [json.loads(x) for x in r.stdout_bytes.splitlines()]
+    assert len(replies) == len(lines)
+    assert "Traceback" not in r.stderr
+    assert r.exit_code in (0, 65)
+    kinds = {x["type"] for x in replies}
+    assert kinds <= {"error", "hello", "actions", "episode_end"}
+    if kinds <= {"error", "hello"} or all(
+        x["type"] == "error" or x.get("ended_by") == "none" or x["type"] == "hello" for x in replies
+    ):
+        assert state.read_bytes() == before
+    assert (r.exit_code == 65) == ("error" in kinds)
