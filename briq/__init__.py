@@ -6,6 +6,8 @@ FCL and FLL interchange, the chapter-4 arena, rewards, Q-learning and learner
 (Algorithm 2 as a pure step). SPEC.md's decisions are cited in each docstring.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from briq.angles import AngleError, direction_deg, sector8, sector_center_deg, wrap_angle
 from briq.arena import (
     Arena,
@@ -20,8 +22,6 @@ from briq.arena import (
     subgoal,
     validate_arena,
 )
-from briq.fcl import FclError, from_fcl, to_fcl
-from briq.fll import FllError, from_fll, to_fll
 from briq.inference import (
     CompiledRuleBase,
     Explanation,
@@ -70,7 +70,30 @@ from briq.rulebase import (
     validate,
 )
 
+if TYPE_CHECKING:
+    from briq.fcl import FclError, from_fcl, to_fcl
+    from briq.fll import FllError, from_fll, to_fll
+
 __version__ = "0.1.0"
+
+_LAZY = {
+    "FclError": "briq.fcl",
+    "from_fcl": "briq.fcl",
+    "to_fcl": "briq.fcl",
+    "FllError": "briq.fll",
+    "from_fll": "briq.fll",
+    "to_fll": "briq.fll",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """FCL and FLL support is imported on first use (PEP 562): a controller starts faster."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'briq' has no attribute {name!r}")
+
 
 __all__ = [
     "PRESETS",

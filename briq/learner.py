@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -40,7 +40,7 @@ import numpy.typing as npt
 from briq.angles import AngleError, direction_deg, sector8
 from briq.arena import Arena, in_goal, is_restricted, load_arena, location_cell, next_area, subgoal
 from briq.loaders import load_rulebase
-from briq.qlearning import PRESETS, Schedule, Schedules, epsilon_greedy, q_update
+from briq.qlearning import PRESETS, Schedule, Schedules, bellman, choose
 from briq.reaction import action_point, distance_changes, fuzzy_reward, simple_reward
 from briq.rulebase import RuleBase
 
@@ -55,9 +55,12 @@ class LearnerError(ValueError):
     """An observation, config or saved state the learner cannot take; says what and why."""
 
 
-@dataclass(frozen=True, slots=True)
-class Snapshot:
-    """Poses at one instant: the insect (x, y, heading°) and the robot (x, y), mm."""
+class Snapshot(NamedTuple):
+    """Poses at one instant: the insect (x, y, heading°) and the robot (x, y), mm.
+
+    Snapshot, Pending and Decision are named tuples: immutable and comparable like
+    the frozen specs, and built once per step at a fifth of a dataclass's cost.
+    """
 
     t: float
     insect: tuple[float, float, float]
@@ -119,8 +122,7 @@ class LearnerConfig:
         return p
 
 
-@dataclass(frozen=True, slots=True)
-class Pending:
+class Pending(NamedTuple):
     """The action under way: chosen at ``at`` in state ``state`` toward ``goal``."""
 
     at: Snapshot
@@ -129,12 +131,16 @@ class Pending:
     goal: tuple[float, float]
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class Learner:
-    """The learner's whole state. ``q`` is a read-only (64, 8) array; compare with ``to_dict``."""
+class Learner(NamedTuple):
+    """The learner's whole state, immutable, comparable and hashable.
+
+    ``q`` is the 64 × 8 Q-table as a tuple of row tuples: a step replaces one row, a
+    few hundred nanoseconds, where copying an array would cost microseconds
+    (``numpy.asarray(learner.q)`` gives the array).
+    """
 
     config: LearnerConfig
-    q: FloatArray
+    q: tuple[tuple[float, ...], ...]
     episode: int = 0
     iteration: int = 0
     area: int = 1
@@ -147,8 +153,7 @@ class Learner:
     total_iterations: int = 0
 
 
-@dataclass(frozen=True, slots=True)
-class Decision:
+class Decision(NamedTuple):
     """What one observation led to (see the module docstring)."""
 
     state: int
@@ -194,15 +199,18 @@ def init_learner(config: LearnerConfig | None = None) -> Learner:
     problems = cfg.problems()
     if problems:
         raise LearnerError("; ".join(problems))
-    q = np.zeros((N_STATES, N_ACTIONS))
-    q.setflags(write=False)
-    return Learner(config=cfg, q=q, area=cfg.arena.start_area)
+    return Learner(config=cfg, q=((0.0,) * N_ACTIONS,) * N_STATES, area=cfg.arena.start_area)
+
+
+_FLOATS = {float}
 
 
 def _check_observation(obs: Observation, last_t: float | None, arena: Arena) -> None:
     s = obs.spray_start
     values = (obs.t, *obs.insect, *obs.robot) + (() if s is None else (s.t, *s.insect, *s.robot))
-    if not all(type(v) is float and v - v == 0.0 for v in values):  # fast path: finite floats
+    if set(map(type, values)) != _FLOATS or not math.isfinite(
+        math.fsum(values)
+    ):  # fast path: finite floats
         names = ["t", "insect.x", "insect.y", "insect.heading", "robot.x", "robot.y"]
         names += [f"spray_start.{n}" for n in names]
         for name, v in zip(names, values, strict=False):
@@ -276,25 +284,18 @@ def step(
         outcome, reason = "failure", "max_seconds"
 
     q = learner.q
-    if pend is not None and reward is not None:
-        q = q_update(
-            q,
-            pend.state,
-            pend.action,
-            reward,
-            s_now,
-            alpha=alpha(learner),
-            gamma=gamma(learner),
-            terminal=outcome is not None,
-        )
-        q.setflags(write=False)
+    if pend is not None and reward is not None:  # eq. 2.5 on the one row that changes
+        row = list(q[pend.state])
+        future = 0.0 if outcome is not None else max(q[s_now])
+        row[pend.action] = bellman(row[pend.action], reward, future, alpha(learner), gamma(learner))
+        q = (*q[: pend.state], tuple(row), *q[pend.state + 1 :])
 
     action = target = None
     explored = False
     new_pending = None
     iteration = learner.iteration
     if outcome is None:
-        action, explored = epsilon_greedy(q[s_now], epsilon(learner), rng)
+        action, explored = choose(q[s_now], None, epsilon(learner), rng)
         target = action_point((float(bx), float(by)), action, cfg.standoff_mm)
         new_pending = Pending(observation.snapshot(), s_now, action, goal)
         iteration += 1
@@ -336,8 +337,7 @@ def end_episode(learner: Learner, result: str) -> Learner:
     """Close the episode: tally ``result``, advance the schedules, reset per-episode fields."""
     if result not in RESULTS:
         raise LearnerError(f"result must be one of {', '.join(RESULTS)}, got {result!r}")
-    return replace(
-        learner,
+    return learner._replace(
         episode=learner.episode + 1,
         iteration=0,
         area=learner.config.arena.start_area,
@@ -365,7 +365,7 @@ def learner_to_dict(learner: Learner) -> dict[str, Any]:
         "mode": learner.config.reward_mode,
         "arena": learner.config.arena.name,
         "rulebase": learner.config.rulebase.name,
-        "q": learner.q.tolist(),
+        "q": [list(row) for row in learner.q],
         "episode": learner.episode,
         "iteration": learner.iteration,
         "area": learner.area,
@@ -420,7 +420,7 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
             f"state was written for arena {d.get('arena')!r}, not {config.arena.name!r}"
         )
     raw_q = d.get("q")
-    q = np.zeros((N_STATES, N_ACTIONS))
+    q: tuple[tuple[float, ...], ...] = ((0.0,) * N_ACTIONS,) * N_STATES
     try:
         arr = np.array(raw_q, dtype=np.float64)
         if arr.shape != (N_STATES, N_ACTIONS):
@@ -429,10 +429,9 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
             i, j = np.argwhere(~np.isfinite(arr))[0]
             problems.append(f"q[{i}][{j}] must be finite, got {arr[i, j]!r}")
         else:
-            q = arr
+            q = tuple(tuple(row) for row in arr.tolist())
     except (TypeError, ValueError):
         problems.append("q must be a 64 x 8 array of numbers")
-    q.setflags(write=False)
     episode = _count(d, "episode", problems)
     iteration = _count(d, "iteration", problems)
     area = d.get("area")

@@ -15,8 +15,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from briq.fcl import from_fcl
-from briq.fll import from_fll
 from briq.rulebase import RuleBase, RuleBaseError, rulebase_from_dict
 
 SHIPPED = ("reward_ch4", "reward_ch5", "expertise_ch5")
@@ -30,8 +28,14 @@ def _reject_constant(token: str) -> Any:
 def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase:
     """Parse rule-base text in one of the formats ``toml``, ``json``, ``fcl``, ``fll``."""
     if fmt == "fcl":
+        from briq.fcl import (
+            from_fcl,  # imported on use: `briq step` starts faster without the parsers
+        )
+
         return from_fcl(text, source=source)
     if fmt == "fll":
+        from briq.fll import from_fll
+
         return from_fll(text, source=source)
     if fmt == "toml":
         try:

@@ -49,11 +49,38 @@ def q_update(
             raise QLearningError(f"{name} must be an integer in [0, {n}), got {v!r}")
     if not math.isfinite(reward):
         raise QLearningError(f"reward must be finite, got {reward!r}")
-    alpha, gamma = _rate("alpha", alpha), _rate("gamma", gamma)
+    return update_entry(
+        q,
+        int(s),
+        int(a),
+        float(reward),
+        int(s_next),
+        _rate("alpha", alpha),
+        _rate("gamma", gamma),
+        terminal,
+    )
+
+
+def update_entry(
+    q: FloatArray,
+    s: int,
+    a: int,
+    reward: float,
+    s_next: int,
+    alpha: float,
+    gamma: float,
+    terminal: bool,
+) -> FloatArray:
+    """Eq. 2.5 without argument checks (:func:`q_update` checks, then calls this)."""
     future = 0.0 if terminal else max(q[s_next].tolist())
     out = q.copy()
-    out[s, a] = (1.0 - alpha) * float(q[s, a]) + alpha * (reward + gamma * future)
+    out[s, a] = bellman(float(q[s, a]), reward, future, alpha, gamma)
     return out
+
+
+def bellman(old: float, reward: float, future: float, alpha: float, gamma: float) -> float:
+    """The new Q(s, a) of eq. 2.5: (1 − α) old + α (τ + Γ future), future = max_a' Q(s', a')."""
+    return (1.0 - alpha) * old + alpha * (reward + gamma * future)
 
 
 def epsilon_greedy(
@@ -80,12 +107,27 @@ def epsilon_greedy(
         raise QLearningError("allowed is empty: no action can be chosen")
     if min(acts) < 0 or max(acts) >= n:
         raise QLearningError(f"allowed actions must lie in [0, {n}), got {sorted(set(acts))}")
-    # Uniform picks as floor(u * n) of one rng.random() draw: uniform up to 2**-53, and
-    # a quarter of the cost of rng.integers on the hot path.
-    if rng.random() < eps:
-        return acts[min(int(rng.random() * len(acts)), len(acts) - 1)], True
-    top = max(vals[k] for k in acts)
-    best = [k for k in acts if vals[k] == top]
+    return choose(vals, acts, eps, rng)
+
+
+def choose(
+    vals: Sequence[float], acts: list[int] | None, eps: float, rng: np.random.Generator
+) -> tuple[int, bool]:
+    """ε-greedy on a plain list without argument checks (``acts`` None: every index).
+
+    Uniform picks are floor(u · n) of one ``rng.random()`` draw: uniform up to 2**-53,
+    at a quarter of the cost of ``rng.integers`` on the hot path.
+    """
+    if acts is None:
+        if rng.random() < eps:
+            return min(int(rng.random() * len(vals)), len(vals) - 1), True
+        top = max(vals)
+        best = [k for k, v in enumerate(vals) if v == top]
+    else:
+        if rng.random() < eps:
+            return acts[min(int(rng.random() * len(acts)), len(acts) - 1)], True
+        top = max(vals[k] for k in acts)
+        best = [k for k in acts if vals[k] == top]
     if len(best) == 1:
         return best[0], False
     return best[min(int(rng.random() * len(best)), len(best) - 1)], False
@@ -121,7 +163,7 @@ class Schedule:
         return cls(value, 0.0, value)
 
     def value_at(self, episode: int) -> float:
-        if not (isinstance(episode, int) and episode >= 0):
+        if type(episode) is not int or episode < 0:
             raise QLearningError(f"episode must be a non-negative integer, got {episode!r}")
         v = self.start - self.delta * episode
         return self.floor if v <= self.floor + 1e-12 * max(1.0, abs(self.floor)) else v

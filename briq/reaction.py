@@ -90,11 +90,7 @@ def distance_changes(
     return dd, de
 
 
-def _ok(p: object) -> bool:
-    if type(p) is tuple and len(p) == 2:
-        x, y = p
-        return type(x) is float and type(y) is float and x - x == 0.0 and y - y == 0.0
-    return False
+_FLOATS = {float}
 
 
 def _scalar_changes(
@@ -103,15 +99,15 @@ def _scalar_changes(
     """The hot path of a controller: (x, y) tuples of finite floats, no numpy."""
     if ke is None:
         ke = ks
-    if not (_ok(bs) and _ok(be) and _ok(gs) and _ok(ge) and _ok(ks) and _ok(ke)):
+    pts = (bs, be, gs, ge, ks, ke)
+    if set(map(type, pts)) != {tuple} or set(map(len, pts)) != {2}:  # type: ignore[arg-type]
         return None
-    p: list[tuple[float, float]] = [bs, be, gs, ge, ks, ke]  # type: ignore[list-item]
-    dd = math.hypot(p[0][0] - p[2][0], p[0][1] - p[2][1]) - math.hypot(
-        p[1][0] - p[3][0], p[1][1] - p[3][1]
-    )
-    de = math.hypot(p[4][0] - p[0][0], p[4][1] - p[0][1]) - math.hypot(
-        p[5][0] - p[1][0], p[5][1] - p[1][1]
-    )
+    flat = (*bs, *be, *gs, *ge, *ks, *ke)  # type: ignore[misc]
+    if set(map(type, flat)) != _FLOATS or not math.isfinite(math.fsum(flat)):
+        return None  # the checked numpy path raises the right error (or handles 1e308 + 1e308)
+    bsx, bsy, bex, bey, gsx, gsy, gex, gey, ksx, ksy, kex, key = flat
+    dd = math.hypot(bsx - gsx, bsy - gsy) - math.hypot(bex - gex, bey - gey)
+    de = math.hypot(ksx - bsx, ksy - bsy) - math.hypot(kex - bex, key - bey)
     return dd, de
 
 

@@ -48,9 +48,17 @@ def _reject_constant(token: str) -> Any:
     raise ProtocolError(f"{token} is not allowed (expected a finite number)")
 
 
+_ENCODER = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
+
+
+_DECODER = json.JSONDecoder(
+    parse_constant=_reject_constant
+)  # built once: json.loads would build one per line
+
+
 def dumps(obj: Any) -> str:
     """One compact JSON line; NaN and Infinity can never be written."""
-    return json.dumps(obj, allow_nan=False, separators=(",", ":"))
+    return _ENCODER.encode(obj)
 
 
 def decode_json(raw: bytes) -> Any:
@@ -62,7 +70,7 @@ def decode_json(raw: bytes) -> Any:
     except UnicodeDecodeError as exc:
         raise ProtocolError(f"not UTF-8: {exc}") from None
     try:
-        return json.loads(text, parse_constant=_reject_constant)
+        return _DECODER.decode(text)
     except ProtocolError:
         raise
     except ValueError as exc:
@@ -70,6 +78,9 @@ def decode_json(raw: bytes) -> Any:
 
 
 def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
+    v = obj.get(key)
+    if type(v) is float:  # JSON never yields NaN/inf here (refused by the decoder)
+        return v
     if key not in obj:
         raise ProtocolError(f"{where}.{key}: missing (expected a number)")
     v = obj[key]

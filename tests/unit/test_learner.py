@@ -57,8 +57,8 @@ def test_reward_and_update_use_spray_start_and_the_chosen_sub_goal():
     assert d1.de == pytest.approx(de_expected)
     assert d1.reward == briq.fuzzy_reward(d1.dd, d1.de)
     # alpha = 1, gamma = 0: Q(s0, a0) becomes the reward exactly; nothing else changes.
-    assert learner2.q[d0.state, d0.action] == d1.reward
-    assert np.count_nonzero(learner2.q) == (1 if d1.reward != 0 else 0)
+    assert learner2.q[d0.state][d0.action] == d1.reward
+    assert np.count_nonzero(np.asarray(learner2.q)) == (1 if d1.reward != 0 else 0)
 
 
 @pytest.mark.parametrize(
@@ -130,7 +130,7 @@ def test_bad_observations_are_refused_and_change_nothing(obs, message):
     learner = init_learner()
     with pytest.raises(LearnerError, match=re.escape(message)):
         step(learner, obs, np.random.default_rng(0))
-    assert learner.iteration == 0 and not learner.q.any()
+    assert learner.iteration == 0 and not np.any(learner.q)
 
 
 def test_time_must_not_go_backwards():

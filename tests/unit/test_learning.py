@@ -48,7 +48,7 @@ def test_greedy_action_at_the_start_points_toward_the_sub_goal(runs):
     goal_dir = briq.direction_deg((x, y), briq.subgoal(1, arena))
     s = briq.state_index(briq.sector8(heading), briq.sector8(goal_dir))
     for learner, _ in runs.values():
-        a = int(np.argmax(learner.q[s]))
+        a = int(np.argmax(np.asarray(learner.q)[s]))
         diff = abs((45.0 * a - goal_dir + 180.0) % 360.0 - 180.0)
         assert diff < 45.0, (a, goal_dir)
 
@@ -57,12 +57,12 @@ def test_greedy_actions_of_visited_states_point_toward_their_sub_goal(runs):
     # In a visited state (h, g) the goal lies within sector g, so the best action is
     # sector g itself (action g - 1) or a neighbour: within 45 degrees of the sector centre.
     for learner, _ in runs.values():
-        visited = np.flatnonzero(np.abs(learner.q).sum(axis=1) > 0.5)
+        visited = np.flatnonzero(np.abs(np.asarray(learner.q)).sum(axis=1) > 0.5)
         assert visited.size >= 8
         good = 0
         for s in visited:
             g = s % 8 + 1
-            a = int(np.argmax(learner.q[s]))
+            a = int(np.argmax(np.asarray(learner.q)[s]))
             good += abs((45.0 * a - 45.0 * (g - 1) + 180.0) % 360.0 - 180.0) <= 45.0
         assert good / visited.size >= 0.8, (good, visited.size)
-        assert math.isfinite(float(learner.q.sum()))
+        assert math.isfinite(float(np.asarray(learner.q).sum()))
