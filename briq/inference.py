@@ -342,7 +342,7 @@ class CompiledRuleBase:
             np.stack([area * self.p_sign, mom * self.p_momsign], axis=1)
         )  # (6 features, 2 [den, num], pieces)
         # Members of each piece's subset, padded by repeating the first (min is idempotent).
-        k_max = max(len(sub) for sub in self.subsets)
+        k_max = max((len(sub) for sub in self.subsets), default=1)  # no pieces: only the default
         self.p_members = tuple(
             np.array(
                 [self.subsets[s][min(k, len(self.subsets[s]) - 1)] for s in sid_l], dtype=np.intp
