@@ -427,7 +427,7 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
             problems.append(f"q must be {N_STATES} x {N_ACTIONS}, got shape {arr.shape}")
         elif not np.isfinite(arr).all():
             i, j = np.argwhere(~np.isfinite(arr))[0]
-            problems.append(f"q[{i}][{j}] must be finite, got {arr[i, j]!r}")
+            problems.append(f"q[{i}][{j}] must be finite, got {float(arr[i, j])!r}")
         else:
             q = tuple(tuple(row) for row in arr.tolist())
     except (TypeError, ValueError):

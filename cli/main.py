@@ -10,15 +10,15 @@ from __future__ import annotations
 import json
 import math
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from typing import Any
 
 import click
 
 import briq
+from briq.cli.protocol import MAX_LINE_BYTES, iter_raw_lines
 
 EX_DATAERR = 65
-MAX_LINE_BYTES = 1 << 20
 
 
 def _reject_constant(token: str) -> Any:
@@ -104,9 +104,10 @@ def format_explanation(e: briq.Explanation, rb: briq.RuleBase) -> Iterator[str]:
     yield f"{rb.output.name} = {e.output!r}{tag}"
 
 
-def iter_lines(stream: Iterable[bytes]) -> Iterator[tuple[int, str | None, str | None]]:
-    """(line number, text, error) for each input line; an over-long or non-UTF-8 line is an error."""
-    for n, raw in enumerate(stream, start=1):
+def iter_lines(stream: Any) -> Iterator[tuple[int, str | None, str | None]]:
+    """(line number, text, error) for each non-blank input line; an over-long or non-UTF-8
+    line is an error (read with the protocol's bounded reader, so memory stays flat)."""
+    for n, raw in enumerate(iter_raw_lines(stream, MAX_LINE_BYTES), start=1):
         if len(raw) > MAX_LINE_BYTES:
             yield n, None, f"line is longer than {MAX_LINE_BYTES} bytes"
             continue
@@ -190,7 +191,7 @@ def fuzzy(
             raise click.UsageError(str(exc)) from None
         return
     bad = False
-    for n, text, err in iter_lines(click.get_binary_stream("stdin")):
+    for n, text, err in iter_lines(sys.stdin.buffer):
         try:
             if err is not None or text is None:
                 raise ValueError(err or "empty line")
