@@ -19,10 +19,10 @@ from types import FrameType
 from typing import IO, Any
 
 import numpy as np
-from briq.cli import protocol as proto
-from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
 
 import briq
+from briq.cli import protocol as proto
+from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
 
 EX_OK, EX_INTERNAL, EX_USAGE, EX_DATAERR = 0, 1, 2, 65
 EX_TEMPFAIL = 75  # the state file is locked by another briq step

@@ -3,10 +3,10 @@
 import json
 
 import pytest
-from briq.cli.main import cli
 from click.testing import CliRunner
 
 import briq
+from briq.cli.main import cli
 
 
 @pytest.fixture

@@ -6,10 +6,10 @@ import re
 from pathlib import Path
 
 import pytest
-from briq.cli.main import cli
 from click.testing import CliRunner
 
 import briq
+from briq.cli.main import cli
 
 START = {"x": 1695.8333333333333, "y": 1406.25, "heading": 180.0}
 

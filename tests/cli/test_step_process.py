@@ -10,9 +10,9 @@ import sys
 import time
 
 import pytest
-from briq.cli.statefile import load_state
 
 import briq
+from briq.cli.statefile import load_state
 
 START = {"x": 1695.8333333333333, "y": 1406.25, "heading": 180.0}
 

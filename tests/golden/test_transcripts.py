@@ -3,8 +3,9 @@
 from pathlib import Path
 
 import pytest
-from briq.cli.main import cli
 from click.testing import CliRunner
+
+from briq.cli.main import cli
 
 HERE = Path(__file__).parent / "transcripts"
 

@@ -2,10 +2,11 @@
 
 import json
 
-from briq.cli.main import cli
 from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from briq.cli.main import cli
 
 json_values = st.recursive(
     st.none()
