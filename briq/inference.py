@@ -207,6 +207,7 @@ class CompiledRuleBase:
 
     __slots__ = (
         "any_dont_care",
+        "by_firing",
         "combo_index",
         "default",
         "fuzzifiers",
@@ -228,6 +229,7 @@ class CompiledRuleBase:
         "rule_ante",
         "rule_by_key",
         "rule_out",
+        "rules_2d",
         "shift",
         "spec",
         "subset_pieces",
@@ -261,6 +263,17 @@ class CompiledRuleBase:
             key = tuple(-1 if t == len(v.terms) else t for t, v in zip(row, rb.inputs, strict=True))
             by_key.setdefault(key, []).append(int(self.rule_out[k]))
         self.rule_by_key = by_key
+        # Two inputs (index -1 = "not in the rule", the last slot): outputs by [j0][j1].
+        self.rules_2d: tuple[tuple[tuple[int, ...], ...], ...] | None = None
+        if len(rb.inputs) == 2:
+            n0, n1 = (len(v.terms) + 1 for v in rb.inputs)
+            self.rules_2d = tuple(
+                tuple(
+                    tuple(by_key.get((j0 if j0 < n0 - 1 else -1, j1 if j1 < n1 - 1 else -1), ()))
+                    for j1 in range(n1)
+                )
+                for j0 in range(n0)
+            )
         # Dense tables: flat index of each rule's combination in the broadcast min.
         sizes = [len(v.terms) + dc for v, dc in zip(rb.inputs, self.has_dont_care, strict=True)]
         self.combo_index: tuple[tuple[int, npt.NDArray[np.intp]], ...] | None = None
@@ -376,7 +389,17 @@ class CompiledRuleBase:
         ):
             piece = (x0, x0 + w, w, y0, 0.5 * y0, 0.5 * b, b / 3.0, ib, float(sg), ms)
             groups.setdefault(self.subsets[sid], []).append(piece)
-        self.subset_pieces = [(k, tuple(v)) for k, v in groups.items()]
+        self.subset_pieces = tuple((k, tuple(v)) for k, v in groups.items())
+        # For few output terms, the subsets that can be non-zero for each set of firing
+        # terms (bit j = term j fires), so the scalar path never looks at the others.
+        self.by_firing: (
+            tuple[tuple[tuple[tuple[int, ...], tuple[tuple[float, ...], ...]], ...], ...] | None
+        ) = None
+        if self.n_out <= 10:
+            self.by_firing = tuple(
+                tuple((k, v) for k, v in self.subset_pieces if all(mask >> j & 1 for j in k))
+                for mask in range(1 << self.n_out)
+            )
 
     # ------------------------------------------------------------------ scalar path
 
@@ -393,22 +416,24 @@ class CompiledRuleBase:
             ]
         levels = [0.0] * self.n_out
         by_key = self.rule_by_key
-        if len(choices) == 2:  # the thesis' reward rule bases: no tuple building per combination
+        if self.rules_2d is not None:  # the thesis' reward rule bases: a nested table, no hashing
+            table = self.rules_2d
             c1 = choices[1]
             for j0, v0 in choices[0]:
+                row = table[j0]
                 for j1, v1 in c1:
-                    hit = by_key.get((j0, j1))
-                    if hit is not None:
+                    hit = row[j1]
+                    if hit:
                         w = v0 if v0 < v1 else v1
                         for o in hit:
                             if w > levels[o]:
                                 levels[o] = w
             return sparse, levels
         for combo in itertools.product(*choices):
-            hit = by_key.get(tuple(j for j, _ in combo))
-            if hit is not None:
+            outs = by_key.get(tuple(j for j, _ in combo))
+            if outs is not None:
                 w = min(v for _, v in combo)
-                for o in hit:
+                for o in outs:
                     if w > levels[o]:
                         levels[o] = w
         return sparse, levels
@@ -416,7 +441,16 @@ class CompiledRuleBase:
     def scalar_centroid(self, levels: Sequence[float]) -> tuple[float, bool]:
         """Exact centroid for one set of clip levels; (default, True) when empty."""
         den = num = 0.0
-        for subset, pieces in self.subset_pieces:
+        candidates = self.subset_pieces
+        if self.by_firing is not None:
+            mask = 0
+            for j, lv in enumerate(levels):
+                if lv > 0.0:
+                    mask |= 1 << j
+            if not mask:
+                return self.default, True
+            candidates = self.by_firing[mask]
+        for subset, pieces in candidates:
             lv = levels[subset[0]]
             for j in subset[1:]:
                 if levels[j] < lv:
