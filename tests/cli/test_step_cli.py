@@ -250,3 +250,62 @@ def test_log_file_gets_every_line_and_reply(tmp_path):
     assert [e["line"] for e in entries] == [1, 2]
     assert entries[0]["in"]["type"] == "observation" and entries[0]["out"]["type"] == "actions"
     assert entries[1]["in"] == "nope" and entries[1]["out"]["type"] == "error"
+
+
+class _Sink:
+    """A stdout that forgets what it is given (so only briq's own memory is measured)."""
+
+    def write(self, b):
+        return len(b)
+
+    def flush(self):
+        pass
+
+
+def test_memory_stays_flat_over_a_long_stream():
+    import io
+    import sys
+    import tracemalloc
+
+    from briq.cli import step as st
+
+    def lines(n):
+        out = []
+        for k in range(n):
+            out.append(
+                obs(
+                    t=10.0 * k,
+                    insect={"x": START["x"] - (k % 40) * 2.0, "y": START["y"], "heading": 180.0},
+                )
+            )
+            if k % 40 == 39:
+                out.append(json.dumps({"type": "episode_end", "result": "aborted"}))
+        return ("\n".join(out) + "\n").encode()
+
+    def peak(n):
+        data = io.BytesIO(lines(n))
+        tracemalloc.start()
+        st.run(
+            mode="ch4",
+            arena="maze_ch4",
+            rulebase="reward_ch4",
+            config_file=None,
+            seed=1,
+            state=None,
+            save_every=1,
+            log=None,
+            explain=False,
+            on_error="continue",
+            stdin=data,
+            stdout=_Sink(),
+            stderr=sys.stderr,
+        )
+        _, top = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        return top
+
+    small, large = peak(1_000), peak(8_000)
+    assert large < small + 256 * 1024, (
+        small,
+        large,
+    )  # eight times the lines, no growth beyond noise
