@@ -139,8 +139,48 @@ def _poses(
     return t, pose, tuple(ids), xy[0]
 
 
+_NUMS = {float, int}
+_IDS = (str, int, float)
+
+
+def _fast_snapshot(
+    obj: Any,
+) -> tuple[float, tuple[float, float, float], Any, tuple[float, float]] | None:
+    """The common case, one robot and every field a plain number, without per-field calls.
+
+    Anything unusual returns None, and the checked path then names the problem.
+    """
+    try:
+        ins, robots, t = obj["insect"], obj["robots"], obj["t"]
+        x, y, h = ins["x"], ins["y"], ins["heading"]
+        if len(robots) != 1:
+            return None
+        r = robots[0]
+        rid, rx, ry = r["id"], r["x"], r["y"]
+        rh = r.get("heading", 0.0)
+    except (KeyError, TypeError, IndexError, AttributeError):
+        return None
+    if not set(map(type, (t, x, y, h, rx, ry, rh))) <= _NUMS or type(rid) not in _IDS:
+        return None
+    return float(t), (float(x), float(y), float(h)), rid, (float(rx), float(ry))
+
+
 def parse_message(obj: Any, n_robots: int = 1) -> Hello | EpisodeEnd | ObservationMsg:
     """A decoded JSON value → a protocol message (see docs/protocol.md)."""
+    if n_robots == 1 and type(obj) is dict and obj.get("type") == "observation" and "id" not in obj:
+        fast = _fast_snapshot(obj)
+        spray = obj.get("spray_start")
+        fast_spray = None if spray is None else _fast_snapshot(spray)
+        if fast is not None and (
+            spray is None or (fast_spray is not None and fast_spray[2] == fast[2])
+        ):
+            t, insect, rid, robot = fast
+            snap = (
+                None
+                if fast_spray is None
+                else briq.Snapshot(fast_spray[0], fast_spray[1], fast_spray[3])
+            )
+            return ObservationMsg(briq.Observation(t, insect, robot, snap), (rid,), None)
     if not isinstance(obj, dict):
         raise ProtocolError(
             f"expected a JSON object, got {type(obj).__name__ if obj is not None else 'null'}"

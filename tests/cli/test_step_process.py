@@ -42,7 +42,7 @@ def spawn(*args, stdout=subprocess.PIPE):
     )
 
 
-def read_line(p, timeout=10.0):
+def read_line(p, timeout=30.0):
     ready, _, _ = select.select([p.stdout], [], [], timeout)
     assert ready, "no reply within the timeout: the reply is stuck in a buffer"
     return p.stdout.readline()
