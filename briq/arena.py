@@ -102,9 +102,12 @@ def location_cell(x: float, y: float, arena: Arena) -> tuple[int, int]:
 
 def next_area(area: int, cell: tuple[int, int], arena: Arena) -> int:
     """Algorithm 1: the area after the insect is seen in ``cell`` (arena transitions, in order)."""
-    for t in arena.transitions:
-        if t.from_area == area and t.holds(cell):
-            return t.to_area
+    ix, iy = cell
+    for t in arena.transitions:  # Transition.holds, inlined: this runs once per step
+        if t.from_area == area:
+            c = ix if t.axis == "x" else iy
+            if (c < t.value) if t.op == "<" else (c > t.value):
+                return t.to_area
     return area
 
 

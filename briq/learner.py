@@ -39,9 +39,10 @@ import numpy.typing as npt
 
 from briq.angles import AngleError, direction_deg, sector8
 from briq.arena import Arena, in_goal, is_restricted, load_arena, location_cell, next_area, subgoal
+from briq.inference import compile_rulebase
 from briq.loaders import load_rulebase
 from briq.qlearning import PRESETS, Schedule, Schedules, bellman, choose
-from briq.reaction import action_point, distance_changes, fuzzy_reward, simple_reward
+from briq.reaction import action_point, distance_changes, simple_reward
 from briq.rulebase import RuleBase
 
 FloatArray = npt.NDArray[np.float64]
@@ -269,7 +270,10 @@ def step(
             (float(ts.robot[0]), float(ts.robot[1])),
         )
         if cfg.reward_mode == "fuzzy":
-            reward = fuzzy_reward(dd, de, cfg.rulebase)
+            crb = compile_rulebase(
+                cfg.rulebase
+            )  # memoised; the scalar path without evaluate's checks
+            reward = crb.scalar_centroid(crb.scalar_levels((dd, de))[1])[0]
         else:
             reward = simple_reward(dd, de, cfg.simple_threshold)
 
