@@ -184,3 +184,23 @@ def test_bad_config_is_refused():
         LearnerError, match=re.escape("max_iterations must be a positive integer, got 0")
     ):
         init_learner(LearnerConfig(max_iterations=0))
+
+
+def test_state_of_another_arena_is_refused():
+    d = briq.learner_to_dict(init_learner())
+    other = briq.arena_from_dict(
+        {
+            "name": "tiny",
+            "size_mm": [100.0, 100.0],
+            "grid": [2, 2],
+            "start_area": 1,
+            "goal": [{"x": [1, 1], "y": [1, 1]}],
+            "subgoals": [{"area": 1, "x": 75.0, "y": 75.0}],
+            "insect_start": [25.0, 25.0, 0.0],
+            "robot_start": [10.0, 10.0, 0.0],
+        }
+    )
+    with pytest.raises(
+        LearnerError, match=re.escape("state was written for arena 'maze_ch4', not 'tiny'")
+    ):
+        briq.learner_from_dict(d, LearnerConfig(arena=other))
