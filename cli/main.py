@@ -16,7 +16,7 @@ from typing import Any
 import click
 
 import briq
-from briq.cli.protocol import MAX_LINE_BYTES, iter_raw_lines
+from briq.cli.protocol import MAX_LINE_BYTES, explanation_to_dict, iter_raw_lines
 
 EX_DATAERR = 65
 
@@ -58,29 +58,6 @@ def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
             raise ValueError(f"{n}: expected a finite number, got {json.dumps(v)}")
         out.append(float(v))
     return tuple(out)
-
-
-def explanation_to_dict(e: briq.Explanation, rb: briq.RuleBase) -> dict[str, Any]:
-    return {
-        "output": e.output,
-        "empty": e.empty,
-        "inputs": dict(zip((v.name for v in rb.inputs), e.inputs, strict=True)),
-        "memberships": {v.name: dict(m) for v, m in zip(rb.inputs, e.memberships, strict=True)},
-        "fired": [
-            {
-                "rule": k + 1,
-                "if": {
-                    v.name: t
-                    for v, t in zip(rb.inputs, rb.rules[k].antecedent, strict=True)
-                    if t is not None
-                },
-                "then": rb.rules[k].consequent,
-                "strength": e.strengths[k],
-            }
-            for k in e.fired
-        ],
-        "levels": dict(e.levels),
-    }
 
 
 def format_explanation(e: briq.Explanation, rb: briq.RuleBase) -> Iterator[str]:

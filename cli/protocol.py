@@ -226,10 +226,13 @@ def _with_id(reply: dict[str, Any], msg_id: Any) -> dict[str, Any]:
     return reply
 
 
-def explain_table(rb: briq.RuleBase, dd: float, de: float) -> dict[str, Any]:
-    e = briq.explain(rb, dd, de)
+def explanation_to_dict(e: briq.Explanation, rb: briq.RuleBase) -> dict[str, Any]:
+    """An :class:`briq.Explanation` as JSON-ready data (``briq fuzzy --explain`` and ``briq step --explain``)."""
     return {
+        "output": e.output,
+        "empty": e.empty,
         "inputs": dict(zip((v.name for v in rb.inputs), e.inputs, strict=True)),
+        "memberships": {v.name: dict(m) for v, m in zip(rb.inputs, e.memberships, strict=True)},
         "fired": [
             {
                 "rule": k + 1,
@@ -243,10 +246,12 @@ def explain_table(rb: briq.RuleBase, dd: float, de: float) -> dict[str, Any]:
             }
             for k in e.fired
         ],
-        "levels": {t: lv for t, lv in e.levels if lv > 0},
-        "output": e.output,
-        "empty": e.empty,
+        "levels": dict(e.levels),
     }
+
+
+def explain_table(rb: briq.RuleBase, dd: float, de: float) -> dict[str, Any]:
+    return explanation_to_dict(briq.explain(rb, dd, de), rb)
 
 
 def decision_reply(
