@@ -28,10 +28,10 @@ from __future__ import annotations
 import bisect
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import overload
+from typing import Any, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -208,6 +208,7 @@ class CompiledRuleBase:
     __slots__ = (
         "any_dont_care",
         "by_firing",
+        "centroid_fn",
         "combo_index",
         "default",
         "fuzzifiers",
@@ -392,6 +393,7 @@ class CompiledRuleBase:
         self.subset_pieces = tuple((k, tuple(v)) for k, v in groups.items())
         # For few output terms, the subsets that can be non-zero for each set of firing
         # terms (bit j = term j fires), so the scalar path never looks at the others.
+        self.centroid_fn = self._generate_centroid()
         self.by_firing: (
             tuple[tuple[tuple[tuple[int, ...], tuple[tuple[float, ...], ...]], ...], ...] | None
         ) = None
@@ -400,6 +402,56 @@ class CompiledRuleBase:
                 tuple((k, v) for k, v in self.subset_pieces if all(mask >> j & 1 for j in k))
                 for mask in range(1 << self.n_out)
             )
+
+    def _generate_centroid(self) -> Callable[[Sequence[float]], tuple[float, bool]] | None:
+        """The scalar centroid as straight-line Python with the pieces' constants inlined.
+
+        Same arithmetic, in the same order, as the loop in :meth:`scalar_centroid`
+        (so bit-identical results), without unpacking ten constants per piece: about
+        twice as fast for the thesis' rule bases. Only for small rule bases; pure
+        computation, no I/O.
+        """
+        n_pieces = sum(len(p) for _, p in self.subset_pieces)
+        if not self.subset_pieces or self.n_out > 12 or n_pieces > 400:
+            return None
+        names = [f"L{j}" for j in range(self.n_out)]
+        src = [
+            "def centroid(levels):",
+            f"    {', '.join(names)}, = levels",
+            "    den = 0.0",
+            "    num = 0.0",
+        ]
+        for subset, pieces in self.subset_pieces:
+            src.append(f"    lv = L{subset[0]}")
+            for j in subset[1:]:
+                src.append(f"    if L{j} < lv: lv = L{j}")
+            src.append("    if lv > 0.0:")
+            for x0, x1, w, y0, hy0, hb, tb, ib, sg, ms in pieces:
+                src += [
+                    f"        h = (lv - {y0!r}) * {ib!r}",
+                    f"        h = 0.0 if h < 0.0 else ({w!r} if h > {w!r} else h)",
+                    f"        a = h * ({y0!r} + {hb!r} * h)",
+                    f"        r = {w!r} - h",
+                    "        f = lv * r",
+                    f"        den {'+' if sg > 0 else '-'}= a + f",
+                    f"        num {'+' if ms > 0 else '-'}= {x0!r} * a + h * h * ({hy0!r} + {tb!r} * h)"
+                    f" + f * ({x1!r} - 0.5 * r)",
+                ]
+        src += [
+            "    if not den > 0.0:",
+            "        return DEFAULT, True",
+            "    c = SHIFT + num / den",
+            "    return (LO if c < LO else HI if c > HI else c), False",
+        ]
+        ns: dict[str, Any] = {
+            "DEFAULT": self.default,
+            "SHIFT": self.shift,
+            "LO": self.out_lo,
+            "HI": self.out_hi,
+        }
+        exec("\n".join(src), ns)
+        fn: Callable[[Sequence[float]], tuple[float, bool]] = ns["centroid"]
+        return fn
 
     # ------------------------------------------------------------------ scalar path
 
@@ -440,6 +492,12 @@ class CompiledRuleBase:
 
     def scalar_centroid(self, levels: Sequence[float]) -> tuple[float, bool]:
         """Exact centroid for one set of clip levels; (default, True) when empty."""
+        if self.centroid_fn is not None:
+            return self.centroid_fn(levels)
+        return self.scalar_centroid_loop(levels)
+
+    def scalar_centroid_loop(self, levels: Sequence[float]) -> tuple[float, bool]:
+        """The generic form of :meth:`scalar_centroid` (and the reference for the generated one)."""
         den = num = 0.0
         candidates = self.subset_pieces
         if self.by_firing is not None:

@@ -262,12 +262,9 @@ def step(
     reward = dd = de = None
     if pend is not None:
         ts = observation.spray_start or pend.at
+        # Plain tuples: distance_changes takes its no-numpy path for finite floats.
         dd, de = distance_changes(
-            (float(ts.insect[0]), float(ts.insect[1])),
-            (float(bx), float(by)),
-            pend.goal,
-            pend.goal,
-            (float(ts.robot[0]), float(ts.robot[1])),
+            (ts.insect[0], ts.insect[1]), (bx, by), pend.goal, pend.goal, ts.robot
         )
         if cfg.reward_mode == "fuzzy":
             crb = compile_rulebase(
@@ -288,10 +285,13 @@ def step(
         outcome, reason = "failure", "max_seconds"
 
     q = learner.q
+    sch, ep = cfg.schedules, learner.episode
     if pend is not None and reward is not None:  # eq. 2.5 on the one row that changes
         row = list(q[pend.state])
         future = 0.0 if outcome is not None else max(q[s_now])
-        row[pend.action] = bellman(row[pend.action], reward, future, alpha(learner), gamma(learner))
+        row[pend.action] = bellman(
+            row[pend.action], reward, future, sch.alpha.value_at(ep), sch.gamma.value_at(ep)
+        )
         q = (*q[: pend.state], tuple(row), *q[pend.state + 1 :])
 
     action = target = None
@@ -299,40 +299,34 @@ def step(
     new_pending = None
     iteration = learner.iteration
     if outcome is None:
-        action, explored = choose(q[s_now], None, epsilon(learner), rng)
-        target = action_point((float(bx), float(by)), action, cfg.standoff_mm)
-        new_pending = Pending(observation.snapshot(), s_now, action, goal)
+        action, explored = choose(q[s_now], None, sch.epsilon.value_at(ep), rng)
+        target = action_point((bx, by), action, cfg.standoff_mm)
+        new_pending = Pending(
+            Snapshot(observation.t, observation.insect, observation.robot), s_now, action, goal
+        )
         iteration += 1
-    new = Learner(  # all fields spelled out: dataclasses.replace costs more than the rest of a step
-        config=cfg,
-        q=q,
-        episode=learner.episode,
-        iteration=iteration,
-        area=area,
-        episode_start_t=start_t,
-        pending=new_pending,
-        outcome=outcome,
-        successes=learner.successes,
-        failures=learner.failures,
-        aborted=learner.aborted,
-        total_iterations=learner.total_iterations + (1 if action is not None else 0),
-    )
+    # Positional, in field order (Learner and Decision below): the hot path of a controller.
+    new = Learner(
+        cfg, q, ep, iteration, area, start_t, new_pending, outcome,
+        learner.successes, learner.failures, learner.aborted,
+        learner.total_iterations + (1 if action is not None else 0),
+    )  # fmt: skip
     decision = Decision(
-        state=s_now,
-        heading_sector=h_sec,
-        goal_sector=g_sec,
-        area=area,
-        subgoal=goal,
-        action=action,
-        target=target,
-        explored=explored,
-        reward=reward,
-        dd=dd,
-        de=de,
-        outcome=outcome,
-        reason=reason,
-        episode=learner.episode,
-        iteration=iteration,
+        s_now,
+        h_sec,
+        g_sec,
+        area,
+        goal,
+        action,
+        target,
+        explored,
+        reward,
+        dd,
+        de,
+        outcome,
+        reason,
+        ep,
+        iteration,
     )
     return new, decision
 

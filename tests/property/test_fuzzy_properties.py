@@ -140,3 +140,11 @@ def test_fcl_and_fll_round_trips_evaluate_identically(data):
     assert briq.evaluate(briq.from_fcl(briq.to_fcl(rb)), *xs) == out
     assert briq.evaluate(briq.from_fll(briq.to_fll(rb)), *xs) == out
     assert briq.rulebase_from_dict(briq.rulebase_to_dict(rb)) == rb
+
+
+@given(data=st.data())
+def test_generated_scalar_centroid_is_bit_identical_to_the_loop(data):
+    rb = data.draw(rulebases())
+    crb = briq.compile_rulebase(rb)
+    _, lv = crb.scalar_levels([float(x) for x in data.draw(inputs_for(rb))])
+    assert crb.scalar_centroid(lv) == crb.scalar_centroid_loop(lv)
