@@ -152,16 +152,16 @@ class _Fuzzifier:
 
     def scalar(self, u: float) -> list[tuple[int, float]]:
         """(term index, μ) of the terms with μ > 0 at u (clamped to the universe)."""
-        u = min(max(u, self.lo), self.hi)
+        lo, hi = self.lo, self.hi
+        u = lo if u < lo else (hi if u > hi else u)
         m = bisect.bisect_left(self.xs_list, u)
         t = (u - self.xa_list[m]) / self.d_list[m]
         t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        out = []
-        for j, ya, dy, _ in self.active[m]:
-            v = ya + dy * t
-            if v > 0.0:
-                out.append((j, v if v < 1.0 else 1.0))
-        return out
+        return [
+            (j, v if v < 1.0 else 1.0)
+            for j, ya, dy, _ in self.active[m]
+            if (v := ya + dy * t) > 0.0
+        ]
 
     def batch(self, u: FloatArray) -> FloatArray:
         """(n_terms, N) memberships of a 1-D array (clamped to the universe)."""
@@ -459,6 +459,19 @@ class CompiledRuleBase:
         self, xs: Sequence[float]
     ) -> tuple[list[list[tuple[int, float]]], list[float]]:
         """Sparse memberships per input and the clip level of each output term."""
+        if self.rules_2d is not None and not self.any_dont_care:  # the thesis' reward rule bases
+            f0, f1 = self.fuzzifiers
+            m0, m1 = f0.scalar(xs[0]), f1.scalar(xs[1])
+            lv2 = [0.0] * self.n_out
+            table = self.rules_2d
+            for j0, v0 in m0:
+                row = table[j0]
+                for j1, v1 in m1:
+                    for o in row[j1]:
+                        w = v0 if v0 < v1 else v1
+                        if w > lv2[o]:
+                            lv2[o] = w
+            return [m0, m1], lv2
         sparse = [f.scalar(x) for f, x in zip(self.fuzzifiers, xs, strict=True)]
         choices = sparse
         if self.any_dont_care:
