@@ -142,6 +142,7 @@ def build_pyfuzzylite():
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer calls, 21 x 21 error grid")
+    ap.add_argument("--briq-only", action="store_true", help="skip the peers (seconds instead of minutes)")
     args = ap.parse_args()
     n_lat = 200 if args.quick else 2000
     grid_n = 21 if args.quick else 101
@@ -176,7 +177,7 @@ def main() -> None:
         ("scikit-fuzzy", build_skfuzzy),
         ("simpful", build_simpful),
     ]
-    for name, build in peers:
+    for name, build in [] if args.briq_only else peers:
         try:
             fn = build()
         except ImportError as exc:

@@ -48,7 +48,9 @@ def _reject_constant(token: str) -> Any:
     raise ProtocolError(f"{token} is not allowed (expected a finite number)")
 
 
-_ENCODER = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
+_ENCODER = json.JSONEncoder(
+    allow_nan=False, separators=(",", ":"), check_circular=False
+)  # replies are trees
 
 
 _DECODER = json.JSONDecoder(

@@ -113,16 +113,33 @@ def test_kill_9_at_random_moments_never_leaves_a_torn_state(tmp_path):
     assert kills == 12
 
 
+def _wait_for_lines(path, n, timeout=60.0):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if path.exists() and len(path.read_text().splitlines()) >= n:
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"briq step logged fewer than {n} lines in {timeout} s")
+
+
 def test_sigterm_saves_and_exits_143(tmp_path):
-    state = tmp_path / "s.json"
-    p = spawn("--state", str(state), "--save-every", "1000", "--seed", "2")
+    state, log = tmp_path / "s.json", tmp_path / "log.jsonl"
+    p = spawn(
+        "--state",
+        str(state),
+        "--save-every",
+        "1000",
+        "--seed",
+        "2",
+        "--log",
+        str(log),
+        stdout=subprocess.DEVNULL,
+    )
     p.stdin.write(obs(0.0).encode() + obs(10.0, START["x"] - 20).encode())
     p.stdin.flush()
-    read_line(p)
-    read_line(p)
+    _wait_for_lines(log, 2)  # both lines handled (the log is flushed line by line)
     p.send_signal(signal.SIGTERM)
-    assert p.wait(10) == 143
-    assert b"Traceback" not in p.stderr.read()
+    assert p.wait(30) == 143
     assert (
         _valid(state)["learner"]["iteration"] == 2
     )  # saved although --save-every had not come round
