@@ -142,7 +142,9 @@ def build_pyfuzzylite():
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer calls, 21 x 21 error grid")
-    ap.add_argument("--briq-only", action="store_true", help="skip the peers (seconds instead of minutes)")
+    ap.add_argument(
+        "--briq-only", action="store_true", help="skip the peers (seconds instead of minutes)"
+    )
     args = ap.parse_args()
     n_lat = 200 if args.quick else 2000
     grid_n = 21 if args.quick else 101
