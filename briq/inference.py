@@ -207,7 +207,6 @@ class CompiledRuleBase:
 
     __slots__ = (
         "any_dont_care",
-        "by_firing",
         "centroid_fn",
         "combo_index",
         "default",
@@ -391,17 +390,7 @@ class CompiledRuleBase:
             piece = (x0, x0 + w, w, y0, 0.5 * y0, 0.5 * b, b / 3.0, ib, float(sg), ms)
             groups.setdefault(self.subsets[sid], []).append(piece)
         self.subset_pieces = tuple((k, tuple(v)) for k, v in groups.items())
-        # For few output terms, the subsets that can be non-zero for each set of firing
-        # terms (bit j = term j fires), so the scalar path never looks at the others.
         self.centroid_fn = self._generate_centroid()
-        self.by_firing: (
-            tuple[tuple[tuple[tuple[int, ...], tuple[tuple[float, ...], ...]], ...], ...] | None
-        ) = None
-        if self.n_out <= 10:
-            self.by_firing = tuple(
-                tuple((k, v) for k, v in self.subset_pieces if all(mask >> j & 1 for j in k))
-                for mask in range(1 << self.n_out)
-            )
 
     def _generate_centroid(self) -> Callable[[Sequence[float]], tuple[float, bool]] | None:
         """The scalar centroid as straight-line Python with the pieces' constants inlined.
@@ -512,16 +501,7 @@ class CompiledRuleBase:
     def scalar_centroid_loop(self, levels: Sequence[float]) -> tuple[float, bool]:
         """The generic form of :meth:`scalar_centroid` (and the reference for the generated one)."""
         den = num = 0.0
-        candidates = self.subset_pieces
-        if self.by_firing is not None:
-            mask = 0
-            for j, lv in enumerate(levels):
-                if lv > 0.0:
-                    mask |= 1 << j
-            if not mask:
-                return self.default, True
-            candidates = self.by_firing[mask]
-        for subset, pieces in candidates:
+        for subset, pieces in self.subset_pieces:
             lv = levels[subset[0]]
             for j in subset[1:]:
                 if levels[j] < lv:
