@@ -44,11 +44,16 @@ def rate_loop(fn, pairs) -> float:
     return len(pairs) / (time.perf_counter() - t0)
 
 
-def rate_batch(fn, dd, de) -> float:
+def rate_batch(fn, dd, de, repeats: int = 3) -> float:
+    """Best of ``repeats`` whole-batch runs (after a small warm-up): the machine's own noise
+    only ever slows a run down."""
     fn(dd[:10], de[:10])
-    t0 = time.perf_counter()
-    fn(dd, de)
-    return dd.size / (time.perf_counter() - t0)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn(dd, de)
+        best = min(best, time.perf_counter() - t0)
+    return dd.size / best
 
 
 # ----------------------------------------------------------------------------- peers
@@ -193,7 +198,7 @@ def main() -> None:
                 # Vectorised over arrays, but its (n x resolution) samples make 10^6 pairs
                 # infeasible: time a batch of 1000 and report the rate.
                 a, b = big[10_000][0][:1000], big[10_000][1][:1000]
-                r = rate_batch(fn, a, b)
+                r = rate_batch(fn, a, b, repeats=1)
                 r10k, r1m, how = r, r, "batch of 1000"
             else:
                 r = rate_loop(fn, loop_pairs)
