@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import select
 import statistics
 import subprocess
 import sys
@@ -54,15 +53,20 @@ def env() -> dict[str, str]:
     return {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
 
 
-def streamed(n: int, *extra: str) -> tuple[float, int]:
-    """Lines per second with the whole input written as fast as the pipe takes it; peak RSS (kB)."""
-    p = subprocess.Popen(
-        cmd(*extra),
+def spawn(argv: list[str], bufsize: int = -1) -> subprocess.Popen[bytes]:
+    return subprocess.Popen(
+        argv,
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         env=env(),
+        bufsize=bufsize,
     )
+
+
+def streamed(n: int, *extra: str) -> tuple[float, int]:
+    """Lines per second with the whole input written as fast as the pipe takes it; peak RSS (kB)."""
+    p = spawn(cmd(*extra))
     count = [0]
 
     def drain() -> None:
@@ -82,29 +86,6 @@ def streamed(n: int, *extra: str) -> tuple[float, int]:
     return n / dt, usage.ru_maxrss
 
 
-def lockstep(n: int, *extra: str) -> list[float]:
-    """Round-trip times (s): write one line, wait for its reply, then the next."""
-    p = subprocess.Popen(
-        cmd(*extra),
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        env=env(),
-        bufsize=0,
-    )
-    times = []
-    out = p.stdout
-    for line in stream_lines(n):
-        t0 = time.perf_counter()
-        p.stdin.write(line)
-        select.select([out], [], [], 10)
-        _readline(out)
-        times.append(time.perf_counter() - t0)
-    p.stdin.close()
-    p.wait()
-    return times
-
-
 def _readline(fh) -> bytes:
     buf = b""
     while not buf.endswith(b"\n"):
@@ -115,16 +96,9 @@ def _readline(fh) -> bytes:
     return buf
 
 
-def echo_lockstep(n: int) -> list[float]:
-    """The floor: a bare Python echo filter, in lock-step."""
-    code = "import sys\nfor l in sys.stdin.buffer:\n    sys.stdout.buffer.write(l); sys.stdout.buffer.flush()"
-    p = subprocess.Popen(
-        [sys.executable, "-c", code],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        env=env(),
-        bufsize=0,
-    )
+def _roundtrips(argv: list[str], n: int) -> list[float]:
+    """Round-trip times (s) of a filter: write one line, wait for its reply, then the next."""
+    p = spawn(argv, bufsize=0)
     times = []
     for line in stream_lines(n):
         t0 = time.perf_counter()
@@ -134,6 +108,17 @@ def echo_lockstep(n: int) -> list[float]:
     p.stdin.close()
     p.wait()
     return times
+
+
+def lockstep(n: int, *extra: str) -> list[float]:
+    """`briq step` in lock-step."""
+    return _roundtrips(cmd(*extra), n)
+
+
+def echo_lockstep(n: int) -> list[float]:
+    """The floor: a bare Python echo filter, in lock-step."""
+    code = "import sys\nfor l in sys.stdin.buffer:\n    sys.stdout.buffer.write(l); sys.stdout.buffer.flush()"
+    return _roundtrips([sys.executable, "-c", code], n)
 
 
 def startup(reps: int = 7) -> tuple[float, float]:

@@ -49,32 +49,10 @@ def q_update(
             raise QLearningError(f"{name} must be an integer in [0, {n}), got {v!r}")
     if not math.isfinite(reward):
         raise QLearningError(f"reward must be finite, got {reward!r}")
-    return update_entry(
-        q,
-        int(s),
-        int(a),
-        float(reward),
-        int(s_next),
-        _rate("alpha", alpha),
-        _rate("gamma", gamma),
-        terminal,
-    )
-
-
-def update_entry(
-    q: FloatArray,
-    s: int,
-    a: int,
-    reward: float,
-    s_next: int,
-    alpha: float,
-    gamma: float,
-    terminal: bool,
-) -> FloatArray:
-    """Eq. 2.5 without argument checks (:func:`q_update` checks, then calls this)."""
+    alpha, gamma = _rate("alpha", alpha), _rate("gamma", gamma)
     future = 0.0 if terminal else max(q[s_next].tolist())
     out = q.copy()
-    out[s, a] = bellman(float(q[s, a]), reward, future, alpha, gamma)
+    out[s, a] = bellman(float(q[s, a]), float(reward), future, alpha, gamma)
     return out
 
 

@@ -13,7 +13,7 @@ import os
 import signal
 import sys
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
 from typing import IO, Any
@@ -24,7 +24,7 @@ import briq
 from briq.cli import protocol as proto
 from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
 
-EX_OK, EX_INTERNAL, EX_USAGE, EX_DATAERR = 0, 1, 2, 65
+EX_OK, EX_USAGE, EX_DATAERR = 0, 2, 65  # 1 (internal failure) is main()'s
 EX_TEMPFAIL = 75  # the state file is locked by another briq step
 MODES = {"ch4": "fuzzy", "ch4-simple": "simple"}
 BAD_LINE = (
@@ -100,7 +100,6 @@ class Session:
     save_every: int = 1
     unsaved: int = 0
     bad: bool = False
-    stats: dict[str, int] = field(default_factory=lambda: {"lines": 0, "bad": 0})
 
     def snapshot(self) -> dict[str, Any]:
         return {
@@ -282,13 +281,11 @@ def run(
             old_handlers[sig] = signal.signal(sig, _on_signal)
         rb_explain = config.rulebase if explain else None
         for n, raw in enumerate(proto.iter_raw_lines(stdin), start=1):
-            session.stats["lines"] += 1
             logged_in: Any = None
             try:
                 reply, logged_in = handle(session, raw, rb_explain)
             except BAD_LINE as exc:
                 session.bad = True
-                session.stats["bad"] += 1
                 reply = proto.error_reply(n, str(exc))
                 stderr.write(f"briq step: line {n}: {exc}\n")
                 stderr.flush()

@@ -54,8 +54,7 @@ def test_every_line_gets_exactly_one_json_reply_and_bad_lines_change_nothing(
     assert r.exit_code in (0, 65)
     kinds = {x["type"] for x in replies}
     assert kinds <= {"error", "hello", "actions", "episode_end"}
-    if kinds <= {"error", "hello"} or all(
-        x["type"] == "error" or x.get("ended_by") == "none" or x["type"] == "hello" for x in replies
-    ):
+    changes_nothing = ("error", "hello")
+    if all(x["type"] in changes_nothing or x.get("ended_by") == "none" for x in replies):
         assert state.read_bytes() == before
     assert (r.exit_code == 65) == ("error" in kinds)
