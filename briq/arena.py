@@ -35,7 +35,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-SHIPPED_ARENAS = ("maze_ch4",)
+SHIPPED_ARENAS = ("maze_ch4", "open_ch3")
 
 
 class ArenaError(ValueError):

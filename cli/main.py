@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from collections.abc import Iterator
 from typing import Any
@@ -255,6 +256,154 @@ def step(**kwargs: Any) -> None:
     from briq.cli.step import main_step  # imported here: `briq fuzzy` does not pay for it
 
     main_step(**kwargs)
+
+
+_SIM_CONFIG = click.option(
+    "--sim-config",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="TOML/JSON file overriding simulator parameters (docs/simulator.md).",
+)
+
+
+@cli.command()
+@click.option(
+    "--mode",
+    type=click.Choice(["ch4", "ch4-simple"]),
+    default="ch4",
+    show_default=True,
+    help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2).",
+)
+@click.option("--arena", default="maze_ch4", show_default=True, help="Shipped arena name or file.")
+@click.option("--rulebase", default="reward_ch4", show_default=True, help="Reward rule base.")
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Learner parameters file, as for briq step.",
+)
+@_SIM_CONFIG
+@click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Seed of the learner and the simulator (default: fresh entropy, printed).",
+)
+@click.option(
+    "--state",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Learner state file: continue learning from it, saved at every episode's end.",
+)
+@click.option(
+    "--log",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Append every step as JSON lines (for briq plot).",
+)
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def run(**kwargs: Any) -> None:
+    """The closed loop on the embedded simulator: the learner entices a simulated beetle.
+
+    Runs EPISODES episodes through the same step function and protocol messages as
+    briq step, shows progress on stderr and prints a summary laid out like Table 4.2.
+
+    \b
+    Example:
+      briq run --mode ch4 --episodes 32 --seed 1
+    """
+    from briq.cli.run import run_command
+
+    sys.exit(run_command(**kwargs))
+
+
+@cli.command(context_settings={"ignore_unknown_options": True})
+@click.option("--arena", default="maze_ch4", show_default=True, help="Shipped arena name or file.")
+@_SIM_CONFIG
+@click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=1,
+    show_default=True,
+    help="Seed of the simulator (the controller has its own).",
+)
+@click.option(
+    "--log",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Append every step as JSON lines (for briq plot).",
+)
+@click.option(
+    "--compare",
+    "mode_label",
+    type=click.Choice(["ch4", "ch4-simple", "none"]),
+    default="none",
+    show_default=True,
+    help="Thesis column to print beside the summary.",
+)
+@click.argument("controller", nargs=-1, type=click.UNPROCESSED)
+def sim(**kwargs: Any) -> None:
+    """Play the simulated arena and beetle to a controller command over pipes.
+
+    \b
+    Example:
+      briq sim --episodes 5 -- briq step --mode ch4 --seed 1
+    """
+    from briq.cli.run import sim_command
+
+    sys.exit(sim_command(**kwargs))
+
+
+@cli.command()
+@click.argument("which", type=click.Choice(["ch4"]))
+@click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
+@click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Root seed; each seed is a SeedSequence child of it.",
+)
+@click.option(
+    "--jobs",
+    type=click.IntRange(min=1),
+    default=os.cpu_count() or 1,
+    show_default="the number of CPUs",
+    help="Worker processes (results do not depend on it).",
+)
+@_SIM_CONFIG
+@click.option("--arena", default="maze_ch4", show_default=True)
+@click.option("--rulebase", default="reward_ch4", show_default=True)
+def experiment(**kwargs: Any) -> None:
+    """Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) over many seeds, beside Table 4.2."""
+    from briq.cli.run import experiment_command
+
+    sys.exit(experiment_command(**kwargs))
+
+
+@cli.command()
+@click.argument("log", type=click.Path(exists=True, dir_okay=False))
+@click.option(
+    "--out",
+    "-o",
+    default=None,
+    help="Output prefix (default: the log's name): writes PREFIX-curves.png and PREFIX-path.png.",
+)
+@click.option(
+    "--episode",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Episode whose path to draw (default: the last success, else the last).",
+)
+def plot(log: str, out: str | None, episode: int | None) -> None:
+    """Learning curves (like Fig. 4.7) and the insect's path from a briq run/sim --log."""
+    from briq.cli.plot import plot_command
+
+    sys.exit(plot_command(log, out, episode))
 
 
 def main() -> None:

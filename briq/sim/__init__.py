@@ -1,0 +1,80 @@
+"""briq's embedded simulator: a seeded stag beetle, its odor, an e-puck, on a briq arena.
+
+Pure like the rest of briq: state in, state out, randomness from an explicit
+``numpy.random.Generator``. See :mod:`briq.sim.model` for the insect, odor and
+robot, :mod:`briq.sim.world` for one iteration of the closed loop, and
+:mod:`briq.sim.policies` for the scripted operator and random policies used to
+calibrate it (docs/simulator.md).
+"""
+
+from briq.sim.model import (
+    MODES,
+    Insect,
+    InsectParams,
+    OdorParams,
+    Puff,
+    Robot,
+    RobotParams,
+    SimError,
+    SimParams,
+    antennae,
+    concentration,
+    day_factor,
+    draw_reactivity,
+    insect_step,
+    interior_walls,
+    response_hazard,
+    sim_params_from_dict,
+    sim_params_to_dict,
+)
+from briq.sim.policies import (
+    POLICIES,
+    Campaign,
+    EpisodeResult,
+    enter_episode,
+    insect_of,
+    leave_episode,
+    operator_action,
+    policy_episode,
+    random_action,
+    start_campaign,
+)
+from briq.sim.world import Iteration, Pose, World, cell_stop, pose, run_action, start_world
+
+__all__ = [
+    "MODES",
+    "POLICIES",
+    "Campaign",
+    "EpisodeResult",
+    "Insect",
+    "InsectParams",
+    "Iteration",
+    "OdorParams",
+    "Pose",
+    "Puff",
+    "Robot",
+    "RobotParams",
+    "SimError",
+    "SimParams",
+    "World",
+    "antennae",
+    "cell_stop",
+    "concentration",
+    "day_factor",
+    "draw_reactivity",
+    "enter_episode",
+    "insect_of",
+    "insect_step",
+    "interior_walls",
+    "leave_episode",
+    "operator_action",
+    "policy_episode",
+    "pose",
+    "random_action",
+    "response_hazard",
+    "run_action",
+    "sim_params_from_dict",
+    "sim_params_to_dict",
+    "start_campaign",
+    "start_world",
+]

@@ -1,0 +1,526 @@
+"""The insect, the odor and the robot of briq's simulator: pure steps, every parameter data.
+
+What the thesis reports about stag beetles (SPEC.md §6) and how this model reads it:
+
+- **Odor.** A spray releases a Gaussian puff at the robot's nozzle. It spreads and
+  decays: ``σ² = σ0² + 2 D a`` and ``c(p) = A (σ0² / σ²) exp(−|p − p0|² / 2σ²) exp(−k a)``
+  at age ``a`` (peak-normalised: ``c = A`` at the nozzle when released; the σ0²/σ²
+  factor conserves the puff's mass as it spreads in the plane).
+- **Antennae.** Two points ahead of the head, left and right of the heading. The
+  insect senses only there, so a puff at the head works far better than one at the
+  rear (thesis §6.4).
+- **Response.** While not already following, a response starts with the hazard
+  ``λ = rate · reactivity · (1 − habituation) · c / (c + c_half)`` (c the mean of the
+  two antennae); with probability ``p_ignore`` it is ignored instead (the insect is
+  unresponsive for ``ignore_s``). A following insect steers toward the stronger
+  antenna, ``dθ/dt = steer_gain · (c_L − c_R) / (c_L + c_R)``, walks at
+  ``follow_speed``, and stops after a bout of mean ``follow_mean_s`` or on a sudden
+  turn (hazard ``sudden_turn_per_s``: it turns away by 90–180° and walks off).
+  With ``arrive_mm > 0`` it also stops once its head is that near a puff's centre
+  (it found the source); off by default (docs/simulator.md says why).
+- **Habituation** grows while the insect follows an odor that never rewards it and
+  recovers with rest (thesis §6.5's hypotheses): ``h += habituation_gain (1 − h) dt``
+  while following, ``h ← h exp(−dt / recovery_s)`` otherwise.
+- **Unstimulated**: it rests, or random-walks with a diffusing heading; rest and
+  walk alternate with constant hazards.
+- **Walls**: an insect that meets a wall or the platform's edge stops at it, turns
+  along it and follows it (keeps that heading) for a while (mean ``wall_mean_s``).
+- **Reactivity** is drawn per insect and per day (log-normal factors), as the thesis
+  found individuals and days to differ.
+
+The robot drives to its action point at a bounded speed, circling the insect at
+no less than the distance it had so as not to run into it; it sprays on
+arrival; while it waits it backs away from an insect that comes nearer than
+``retreat_mm`` (an e-puck's proximity reflex). Centres nearer than
+``collision_mm`` are a collision.
+
+Every value, its source or "assumption", and which ones were tuned, is listed in
+docs/simulator.md. The one-step functions take and return immutable named tuples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from briq.arena import Arena
+
+MODES = ("rest", "walk", "follow", "wall", "ignore")
+REST, WALK, FOLLOW, WALL, IGNORE = range(5)
+
+
+# Parameters that must be > 0 (the others may be 0: switches a behaviour off).
+_POSITIVE = frozenset(
+    {"dt_s", "c_half", "follow_mean_s", "ignore_s", "recovery_s", "wall_mean_s", "sigma0_mm",
+     "horizon_s", "speed_mm_s", "travel_timeout_s", "react_s", "follow_speed_mm_s", "walk_speed_mm_s"}
+)  # fmt: skip
+
+
+class SimError(ValueError):
+    """Simulator parameters or state that cannot be used; says which and why."""
+
+
+@dataclass(frozen=True, slots=True)
+class InsectParams:
+    """The insect model's parameters (docs/simulator.md gives each one's source)."""
+
+    dt_s: float = 0.2
+    head_mm: float = 20.0  # body centre to head
+    antenna_mm: float = 12.0  # head to each antenna tip
+    antenna_angle_deg: float = 35.0  # each antenna off the heading
+    walk_speed_mm_s: float = 15.0
+    follow_speed_mm_s: float = 30.0
+    walk_turn_deg_sqrt_s: float = 25.0  # heading diffusion while walking
+    rest_to_walk_per_s: float = 0.04
+    walk_to_rest_per_s: float = 0.08
+    response_rate_per_s: float = 0.7
+    c_half: float = 0.15
+    c_min: float = 0.005  # below this, nothing is sensed
+    p_ignore: float = 0.2
+    ignore_s: float = 6.0
+    steer_gain_deg_s: float = 120.0
+    follow_mean_s: float = 7.0
+    arrive_mm: float = 0.0  # head this near a puff's source: it stops there (0: off)
+    follow_turn_deg_sqrt_s: float = 10.0
+    sudden_turn_per_s: float = 0.03
+    habituation_gain_per_s: float = 0.004
+    recovery_s: float = 300.0
+    wall_mean_s: float = 15.0
+    reactivity_sd_insect: float = 0.25  # log-normal σ of the per-insect factor
+    reactivity_sd_day: float = 0.6  # log-normal σ of the per-day factor
+    margin_mm: float = 10.0  # how near the platform's edge the centre can come
+
+
+@dataclass(frozen=True, slots=True)
+class OdorParams:
+    """The puff: amount, initial width, diffusion, decay (docs/simulator.md)."""
+
+    amount: float = 1.0
+    sigma0_mm: float = 15.0
+    diffusion_mm2_s: float = 120.0
+    decay_per_s: float = 0.35
+    horizon_s: float = 20.0  # a puff older than this is dropped (c < 1e-3 by then)
+
+
+@dataclass(frozen=True, slots=True)
+class RobotParams:
+    """The e-puck: speed, size, spraying and waiting times (docs/simulator.md)."""
+
+    speed_mm_s: float = 60.0
+    nozzle_mm: float = 20.0  # robot centre to where the puff is released, toward the insect
+    collision_mm: float = 30.0
+    retreat_mm: float = 45.0
+    spray_s: float = 2.0
+    react_s: float = 7.0  # spray start to the next observation
+    travel_timeout_s: float = 20.0
+
+
+@dataclass(frozen=True, slots=True)
+class SimParams:
+    """Everything the simulator is configured with."""
+
+    insect: InsectParams = InsectParams()
+    odor: OdorParams = OdorParams()
+    robot: RobotParams = RobotParams()
+    max_episode_s: float = 1500.0  # the thesis' 25-minute limit per episode
+    episodes_per_day: int = 4  # Table 4.3 runs each insect in blocks of about four
+    n_insects: int = 3  # BI 1-3 of Tables 4.2-4.4
+    rest_between_s: float = 600.0  # habituation recovers between a day's episodes
+
+    def problems(self) -> list[str]:
+        p = []
+        for group in (self.insect, self.odor, self.robot):
+            gname = type(group).__name__.removesuffix("Params").lower()
+            for f in fields(group):
+                v = getattr(group, f.name)
+                positive = f.name in _POSITIVE
+                if not (
+                    isinstance(v, float) and math.isfinite(v) and (v > 0 if positive else v >= 0)
+                ):
+                    want = "> 0" if positive else ">= 0"
+                    p.append(f"{gname}.{f.name} must be a finite number {want}, got {v!r}")
+        if not 0.0 <= self.insect.p_ignore <= 1.0:
+            p.append(f"insect.p_ignore must be in [0, 1], got {self.insect.p_ignore!r}")
+        if not (math.isfinite(self.max_episode_s) and self.max_episode_s > 0):
+            p.append(f"max_episode_s must be positive, got {self.max_episode_s!r}")
+        if not math.isfinite(self.rest_between_s) or self.rest_between_s < 0:
+            p.append(f"rest_between_s must be >= 0, got {self.rest_between_s!r}")
+        for name in ("episodes_per_day", "n_insects"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                p.append(f"{name} must be a positive integer, got {v!r}")
+        return p
+
+
+def sim_params_from_dict(d: Any, base: SimParams | None = None) -> SimParams:
+    """Override ``base`` with a mapping ``{"insect": {...}, "odor": {...}, "robot": {...}, ...}``.
+
+    Unknown keys and ill-typed values are refused, every problem at once.
+    """
+    base = SimParams() if base is None else base
+    if not isinstance(d, dict):
+        raise SimError(f"simulator parameters: expected a table, got {type(d).__name__}")
+    problems: list[str] = []
+    groups: dict[str, Any] = {}
+    top: dict[str, Any] = {}
+    top_names = {f.name for f in fields(SimParams)} - {"insect", "odor", "robot"}
+    for key, value in d.items():
+        if key in ("insect", "odor", "robot"):
+            group = getattr(base, key)
+            if not isinstance(value, dict):
+                problems.append(f"{key}: expected a table, got {value!r}")
+                continue
+            known = {f.name for f in fields(group)}
+            kw = {}
+            for k, v in value.items():
+                if k not in known:
+                    problems.append(
+                        f"{key}.{k}: unknown parameter (known: {', '.join(sorted(known))})"
+                    )
+                elif isinstance(v, bool) or not isinstance(v, int | float):
+                    problems.append(f"{key}.{k}: expected a number, got {v!r}")
+                else:
+                    kw[k] = float(v)
+            groups[key] = type(group)(
+                **{**{f.name: getattr(group, f.name) for f in fields(group)}, **kw}
+            )
+        elif key in top_names:
+            want_int = key in ("episodes_per_day", "n_insects")
+            if isinstance(value, bool) or not isinstance(value, int if want_int else int | float):
+                problems.append(
+                    f"{key}: expected {'an integer' if want_int else 'a number'}, got {value!r}"
+                )
+            else:
+                top[key] = value if want_int else float(value)
+        else:
+            problems.append(
+                f"{key}: unknown parameter (known: insect, odor, robot, {', '.join(sorted(top_names))})"
+            )
+    if problems:
+        raise SimError("; ".join(problems))
+    out = SimParams(
+        insect=groups.get("insect", base.insect),
+        odor=groups.get("odor", base.odor),
+        robot=groups.get("robot", base.robot),
+        **{f: top.get(f, getattr(base, f)) for f in sorted(top_names)},
+    )
+    problems = out.problems()
+    if problems:
+        raise SimError("; ".join(problems))
+    return out
+
+
+def sim_params_to_dict(p: SimParams) -> dict[str, Any]:
+    """The parameters as a JSON-ready mapping (the inverse of :func:`sim_params_from_dict`)."""
+    out: dict[str, Any] = {}
+    for f in fields(p):
+        v = getattr(p, f.name)
+        out[f.name] = (
+            {g.name: getattr(v, g.name) for g in fields(v)}
+            if f.name in ("insect", "odor", "robot")
+            else v
+        )
+    return out
+
+
+# ----------------------------------------------------------------------------- state
+
+
+class Puff(NamedTuple):
+    """An odor puff released at (x, y) at time t0."""
+
+    x: float
+    y: float
+    t0: float
+    amount: float
+
+
+class Insect(NamedTuple):
+    """The insect's whole state. ``heading`` in degrees, [0, 360)."""
+
+    x: float
+    y: float
+    heading: float
+    mode: int = REST
+    mode_left_s: float = 0.0  # time left in follow, wall or ignore
+    reactivity: float = 1.0
+    habituation: float = 0.0
+    t: float = 0.0
+
+
+def draw_reactivity(rng: np.random.Generator, params: SimParams) -> tuple[float, ...]:
+    """Per-insect reactivity factors (log-normal, median 1), one per insect of the pool."""
+    sd = params.insect.reactivity_sd_insect
+    return tuple(float(math.exp(rng.normal(0.0, sd))) for _ in range(params.n_insects))
+
+
+def day_factor(rng: np.random.Generator, params: SimParams) -> float:
+    """The factor a day multiplies every insect's reactivity by (log-normal, median 1)."""
+    return float(math.exp(rng.normal(0.0, params.insect.reactivity_sd_day)))
+
+
+def concentration(puffs: tuple[Puff, ...], x: float, y: float, t: float, odor: OdorParams) -> float:
+    """The odor at (x, y) at time t: the sum of the puffs (module docstring)."""
+    s0 = odor.sigma0_mm * odor.sigma0_mm
+    c = 0.0
+    for p in puffs:
+        age = t - p.t0
+        if age < 0.0:
+            continue
+        s2 = s0 + 2.0 * odor.diffusion_mm2_s * age
+        dx, dy = x - p.x, y - p.y
+        c += (
+            p.amount
+            * (s0 / s2)
+            * math.exp(-(dx * dx + dy * dy) / (2.0 * s2) - odor.decay_per_s * age)
+        )
+    return c
+
+
+def antennae(
+    insect: Insect, params: InsectParams
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The left and right antenna tips, mm (left is counter-clockwise of the heading)."""
+    h = math.radians(insect.heading)
+    hx, hy = insect.x + params.head_mm * math.cos(h), insect.y + params.head_mm * math.sin(h)
+    a = math.radians(params.antenna_angle_deg)
+    r = params.antenna_mm
+    return (
+        (hx + r * math.cos(h + a), hy + r * math.sin(h + a)),
+        (hx + r * math.cos(h - a), hy + r * math.sin(h - a)),
+    )
+
+
+def response_hazard(insect: Insect, c: float, params: InsectParams) -> float:
+    """λ per second of starting to follow, at mean antenna concentration c."""
+    if c < params.c_min:
+        return 0.0
+    return (
+        params.response_rate_per_s
+        * insect.reactivity
+        * (1.0 - insect.habituation)
+        * c
+        / (c + params.c_half)
+    )
+
+
+def interior_walls(arena: Arena) -> tuple[tuple[float, float, float, float], ...]:
+    """The arena's walls that are not on the platform's edge (the edge is a bound)."""
+    w, h = arena.size_mm
+
+    def on_edge(s: tuple[float, float, float, float]) -> bool:
+        x0, y0, x1, y1 = s
+        return (x0 == x1 and x0 in (0.0, w)) or (y0 == y1 and y0 in (0.0, h))
+
+    return tuple(s for s in arena.walls if not on_edge(s))
+
+
+def _crosses(
+    ax: float, ay: float, bx: float, by: float, wall: tuple[float, float, float, float]
+) -> bool:
+    """Whether the segment a→b touches the wall segment (proper or at an end)."""
+    cx, cy, dx, dy = wall
+    d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    if (d1 > 0 and d2 > 0) or (d1 < 0 and d2 < 0):
+        return False
+    d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    d4 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    if (d3 > 0 and d4 > 0) or (d3 < 0 and d4 < 0):
+        return False
+    if d1 == 0 and d2 == 0:  # collinear: overlapping only if the projections meet
+        return max(min(ax, bx), min(cx, dx)) <= min(max(ax, bx), max(cx, dx)) and max(
+            min(ay, by), min(cy, dy)
+        ) <= min(max(ay, by), max(cy, dy))
+    return True
+
+
+def _along(heading: float, wall_deg: float) -> float:
+    """The direction along a wall (either way) nearer the heading."""
+    d = (heading - wall_deg + 180.0) % 360.0 - 180.0
+    return wall_deg % 360.0 if abs(d) <= 90.0 else (wall_deg + 180.0) % 360.0
+
+
+def insect_step(
+    insect: Insect,
+    odor: tuple[Puff, ...],
+    arena: Arena,
+    params: SimParams,
+    rng: np.random.Generator,
+    walls: tuple[tuple[float, float, float, float], ...] | None = None,
+) -> Insect:
+    """One time step of ``params.insect.dt_s``: sense, decide, turn, walk (module docstring).
+
+    ``walls`` are the arena's interior walls (:func:`interior_walls`, passed in so a
+    loop computes them once). The insect never leaves the platform and never crosses
+    a wall.
+    """
+    ip = params.insect
+    dt = ip.dt_s
+    t = insect.t
+    x, y, heading, mode, left, react, hab = insect[:7]
+    # Sense at the antennae.
+    if odor:
+        h = math.radians(heading)
+        hx, hy = x + ip.head_mm * math.cos(h), y + ip.head_mm * math.sin(h)
+        a = math.radians(ip.antenna_angle_deg)
+        r = ip.antenna_mm
+        cl = concentration(odor, hx + r * math.cos(h + a), hy + r * math.sin(h + a), t, params.odor)
+        cr = concentration(odor, hx + r * math.cos(h - a), hy + r * math.sin(h - a), t, params.odor)
+    else:
+        cl = cr = 0.0
+    c = 0.5 * (cl + cr)
+
+    if mode in (IGNORE, FOLLOW, WALL):
+        left -= dt
+    if mode == IGNORE and left <= 0.0:
+        mode = REST
+    if mode != FOLLOW and mode != IGNORE:
+        lam = response_hazard(insect, c, ip)
+        if lam > 0.0 and rng.random() < -math.expm1(-lam * dt):
+            if rng.random() < ip.p_ignore:
+                mode, left = IGNORE, ip.ignore_s
+            else:
+                mode, left = FOLLOW, float(rng.exponential(ip.follow_mean_s))
+
+    speed = 0.0
+    if mode == FOLLOW:
+        if left <= 0.0:
+            mode = REST
+        elif rng.random() < -math.expm1(-ip.sudden_turn_per_s * dt):
+            heading = (
+                heading + float(rng.choice((-1.0, 1.0))) * float(rng.uniform(90.0, 180.0))
+            ) % 360.0
+            mode = WALK
+        else:
+            if cl + cr >= ip.c_min:
+                heading += ip.steer_gain_deg_s * dt * (cl - cr) / (cl + cr)
+            heading = (
+                heading + ip.follow_turn_deg_sqrt_s * math.sqrt(dt) * float(rng.standard_normal())
+            ) % 360.0
+            speed = ip.follow_speed_mm_s
+            hab += ip.habituation_gain_per_s * (1.0 - hab) * dt
+            h = math.radians(heading)
+            hx, hy = x + ip.head_mm * math.cos(h), y + ip.head_mm * math.sin(h)
+            r2 = ip.arrive_mm * ip.arrive_mm
+            for p in odor:  # the head reached an odor source: the insect stops there
+                if (hx - p.x) ** 2 + (hy - p.y) ** 2 <= r2:
+                    mode, speed = REST, 0.0
+                    break
+    if mode == WALL:
+        if left <= 0.0:
+            mode = WALK
+        else:
+            speed = ip.walk_speed_mm_s
+    if mode != FOLLOW:
+        hab *= math.exp(-dt / ip.recovery_s)
+    if mode == REST:
+        if rng.random() < -math.expm1(-ip.rest_to_walk_per_s * dt):
+            mode = WALK
+    elif mode == WALK:
+        if rng.random() < -math.expm1(-ip.walk_to_rest_per_s * dt):
+            mode = REST
+        else:
+            heading = (
+                heading + ip.walk_turn_deg_sqrt_s * math.sqrt(dt) * float(rng.standard_normal())
+            ) % 360.0
+            speed = ip.walk_speed_mm_s
+
+    if speed > 0.0:
+        h = math.radians(heading)
+        nx, ny = x + speed * dt * math.cos(h), y + speed * dt * math.sin(h)
+        hit = None
+        for wseg in arena.walls if walls is None else walls:
+            if _crosses(x, y, nx, ny, wseg):
+                hit = math.degrees(math.atan2(wseg[3] - wseg[1], wseg[2] - wseg[0]))
+                break
+        w, hgt = arena.size_mm
+        m = ip.margin_mm
+        if hit is None:
+            if nx < m or nx > w - m:
+                hit = 90.0
+            elif ny < m or ny > hgt - m:
+                hit = 0.0
+        if hit is None:
+            x, y = nx, ny
+        else:  # stop at the wall, turn along it, follow it
+            heading = _along(heading, hit)
+            if mode != FOLLOW:
+                mode, left = WALL, float(rng.exponential(ip.wall_mean_s))
+    return Insect(x, y, heading, mode, left, react, hab, t + dt)
+
+
+# ----------------------------------------------------------------------------- the robot
+
+
+class Robot(NamedTuple):
+    x: float
+    y: float
+    heading: float
+
+
+def robot_toward(
+    robot: Robot, target: tuple[float, float], insect: Insect, params: RobotParams, dt: float
+) -> Robot:
+    """One step of the drive to ``target``, circling the insect at no less than its distance.
+
+    Far from the insect the robot goes straight; when the straight way would bring it
+    nearer the insect than the target's own distance, it first moves along the circle
+    around the insect through its position (the thesis: "the artificial robot moves
+    around the bio-insect at a restricted distance range").
+    """
+    budget = params.speed_mm_s * dt
+    tx, ty = target
+    dx, dy = tx - robot.x, ty - robot.y
+    dist = math.hypot(dx, dy)
+    if dist <= budget:
+        return Robot(
+            tx, ty, robot.heading if dist == 0.0 else math.degrees(math.atan2(dy, dx)) % 360.0
+        )
+    rx, ry = robot.x - insect.x, robot.y - insect.y
+    r = math.hypot(rx, ry)
+    rt = math.hypot(tx - insect.x, ty - insect.y)
+    # Closest approach of the straight segment to the insect.
+    u = max(0.0, min(1.0, -(rx * dx + ry * dy) / (dist * dist)))
+    closest = math.hypot(rx + u * dx, ry + u * dy)
+    if closest >= min(r, rt) - 1e-9 or r == 0.0:
+        ux, uy = dx / dist, dy / dist
+    else:  # go round: tangent direction toward the target's side, pulled to the target's radius
+        cross = rx * (ty - insect.y) - ry * (tx - insect.x)
+        sgn = 1.0 if cross >= 0 else -1.0
+        ux, uy = -sgn * ry / r, sgn * rx / r
+        radial = max(-1.0, min(1.0, (rt - r) / budget))
+        ux, uy = ux + radial * rx / r, uy + radial * ry / r
+        n = math.hypot(ux, uy)
+        ux, uy = ux / n, uy / n
+    return Robot(
+        robot.x + budget * ux, robot.y + budget * uy, math.degrees(math.atan2(uy, ux)) % 360.0
+    )
+
+
+def robot_retreat(
+    robot: Robot, insect: Insect, arena: Arena, params: RobotParams, dt: float
+) -> Robot:
+    """Back away from an insect nearer than ``retreat_mm`` (kept on the platform)."""
+    rx, ry = robot.x - insect.x, robot.y - insect.y
+    r = math.hypot(rx, ry)
+    if r >= params.retreat_mm or r == 0.0:
+        return robot
+    step = min(params.speed_mm_s * dt, params.retreat_mm - r)
+    w, h = arena.size_mm
+    nx = min(max(robot.x + step * rx / r, 0.0), w)
+    ny = min(max(robot.y + step * ry / r, 0.0), h)
+    return Robot(nx, ny, robot.heading)
+
+
+def nozzle(robot: Robot, insect: Insect, params: RobotParams) -> tuple[float, float]:
+    """Where a spray releases its puff: ``nozzle_mm`` from the robot's centre toward the insect."""
+    dx, dy = insect.x - robot.x, insect.y - robot.y
+    d = math.hypot(dx, dy)
+    if d == 0.0:
+        return robot.x, robot.y
+    k = min(params.nozzle_mm, d) / d
+    return robot.x + k * dx, robot.y + k * dy
