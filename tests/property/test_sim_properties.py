@@ -1,0 +1,94 @@
+"""Properties of the simulator that a wrong model cannot pass."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import briq
+from briq import sim
+from briq.sim.model import FOLLOW, _crosses, nozzle
+
+P = sim.SimParams()
+OPEN = briq.load_arena("open_ch3")
+MAZE = briq.load_arena("maze_ch4")
+
+
+def _responded(side_deg: float, rng: np.random.Generator) -> bool:
+    """Whether a resting insect facing 0° starts to follow a puff sprayed from side_deg."""
+    ins = sim.Insect(1100.0, 900.0, 0.0)
+    a = math.radians(side_deg)
+    robot = sim.Robot(1100.0 + 50.0 * math.cos(a), 900.0 + 50.0 * math.sin(a), 0.0)
+    nx, ny = nozzle(robot, ins, P.robot)
+    puffs = (sim.Puff(nx, ny, 0.0, 1.0),)
+    for _ in range(round(P.robot.react_s / P.insect.dt_s)):
+        ins = sim.insect_step(ins, puffs, OPEN, P, rng)
+        if ins.mode == FOLLOW:
+            return True
+    return False
+
+
+def test_a_puff_at_the_head_is_followed_more_often_than_one_at_the_rear():
+    rng = np.random.default_rng(20151)
+    n = 400
+    head = sum(_responded(0.0, rng) for _ in range(n)) / n
+    rear = sum(_responded(180.0, rng) for _ in range(n)) / n
+    se = math.sqrt(head * (1 - head) / n + rear * (1 - rear) / n)
+    # One-sided, 3 standard errors from the sample size: a model that ignored where
+    # the antennae are (equal rates) fails this with probability ~0.1 %.
+    assert head - rear > 3 * se, (head, rear, se)
+    assert head > 0.5  # and the head puff works most of the time
+
+
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    x=st.floats(20.0, 2180.0),
+    y=st.floats(20.0, 1780.0),
+    heading=st.floats(0.0, 359.9),
+    arena=st.sampled_from([OPEN, MAZE]),
+)
+def test_the_insect_stays_on_the_platform_and_never_crosses_a_wall(seed, x, y, heading, arena):
+    rng = np.random.default_rng(seed)
+    walls = sim.interior_walls(arena)
+    ins = sim.Insect(x, y, heading, mode=sim.MODES.index("walk"))
+    w, h = arena.size_mm
+    for k in range(300):
+        puffs = (sim.Puff(ins.x + 30.0, ins.y, ins.t, 1.0),) if k % 40 == 0 else ()
+        new = sim.insect_step(ins, puffs, arena, P, rng, walls)
+        assert 0.0 <= new.x <= w and 0.0 <= new.y <= h
+        for seg in walls:
+            if (new.x, new.y) != (ins.x, ins.y):
+                assert not _crosses(ins.x, ins.y, new.x, new.y, seg)
+        assert 0.0 <= new.heading < 360.0 and 0.0 <= new.habituation < 1.0
+        ins = new
+
+
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_same_seed_gives_the_same_trajectory(seed):
+    def run(s: int):
+        rng = np.random.default_rng(s)
+        camp = sim.start_campaign(P, rng)
+        res, _ = sim.policy_episode(sim.random_action, OPEN, P, camp, 0, rng)
+        return res
+
+    a, b = run(seed), run(seed)
+    assert a == b
+    assert len(a.path) >= 2
+
+
+def test_habituation_grows_while_following_and_recovers_with_rest():
+    rng = np.random.default_rng(0)
+    ins = sim.Insect(1100.0, 900.0, 0.0, mode=FOLLOW, mode_left_s=1e9)
+    p = sim.sim_params_from_dict({"insect": {"sudden_turn_per_s": 0.0}})
+    for _ in range(100):
+        ins = sim.insect_step(ins, (), OPEN, p, rng)
+    grown = ins.habituation
+    assert grown == pytest.approx(1 - (1 - 0.004 * 0.2) ** 100, rel=1e-9)
+    ins = ins._replace(mode=sim.MODES.index("rest"), x=1100.0, y=900.0)
+    for _ in range(100):
+        ins = sim.insect_step(ins, (), OPEN, p, rng)
+    assert ins.habituation < grown

@@ -1,0 +1,159 @@
+"""The simulator's pieces against hand computations (docs/simulator.md)."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+import briq
+from briq import sim, stats
+from briq.sim.model import _crosses, robot_retreat, robot_toward
+
+P = sim.SimParams()
+MAZE = briq.load_arena("maze_ch4")
+
+
+def test_concentration_is_the_spread_decayed_gaussian_by_hand():
+    # sigma^2 = 15^2 + 2 * 120 * 2 = 705; c = (225 / 705) exp(-30^2 / (2 * 705) - 0.35 * 2)
+    puff = sim.Puff(0.0, 0.0, 0.0, 1.0)
+    got = sim.concentration((puff,), 30.0, 0.0, 2.0, P.odor)
+    assert got == pytest.approx(225 / 705 * math.exp(-900 / 1410 - 0.7), rel=1e-12)
+    assert sim.concentration((puff,), 0.0, 0.0, 0.0, P.odor) == pytest.approx(1.0)
+    assert sim.concentration((puff,), 0.0, 0.0, -1.0, P.odor) == 0.0  # not yet released
+    two = sim.concentration((puff, puff._replace(x=60.0)), 30.0, 0.0, 2.0, P.odor)
+    assert two == pytest.approx(2 * got)  # puffs add
+
+
+def test_antennae_are_ahead_of_the_head_left_and_right():
+    ins = sim.Insect(100.0, 100.0, 90.0)
+    (lx, ly), (rx, ry) = sim.antennae(ins, P.insect)
+    a = math.radians(35.0)
+    assert (lx, ly) == pytest.approx((100 - 12 * math.sin(a), 120 + 12 * math.cos(a)))
+    assert (rx, ry) == pytest.approx((100 + 12 * math.sin(a), 120 + 12 * math.cos(a)))
+
+
+def test_response_hazard_by_hand():
+    ins = sim.Insect(0.0, 0.0, 0.0, reactivity=2.0, habituation=0.25)
+    assert sim.response_hazard(ins, 0.3, P.insect) == pytest.approx(0.7 * 2.0 * 0.75 * 0.3 / 0.45)
+    assert sim.response_hazard(ins, 0.001, P.insect) == 0.0  # below c_min
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "wall", "expected"),
+    [
+        ((0, 0), (10, 10), (0, 10, 10, 0), True),
+        ((0, 0), (4, 4), (0, 10, 10, 0), False),
+        ((0, 0), (10, 0), (5, 0, 20, 0), True),  # collinear, overlapping
+        ((0, 0), (4, 0), (5, 0, 20, 0), False),  # collinear, apart
+        ((0, 0), (5, 5), (5, 5, 9, 0), True),  # touches an end
+    ],
+)
+def test_segment_crossing(a, b, wall, expected):
+    assert _crosses(*map(float, a), *map(float, b), tuple(map(float, wall))) is expected
+
+
+def test_interior_walls_of_the_maze_are_the_maze_wall():
+    assert sim.interior_walls(MAZE) == ((1100.0, 1012.5, 2200.0, 1012.5),)
+    assert sim.interior_walls(briq.load_arena("open_ch3")) == ()
+
+
+def test_an_insect_walking_into_the_wall_stops_and_turns_along_it():
+    rng = np.random.default_rng(0)
+    ins = sim.Insect(1500.0, 1010.0, 90.0, mode=sim.MODES.index("walk"))
+    p = P.__class__(insect=P.insect.__class__(walk_to_rest_per_s=0.0, walk_turn_deg_sqrt_s=0.0))
+    out = sim.insect_step(ins, (), MAZE, p, rng)
+    assert (out.x, out.y) == (1500.0, 1010.0)
+    assert out.heading in (0.0, 180.0)
+    assert sim.MODES[out.mode] == "wall"
+
+
+def test_robot_drives_straight_when_clear_and_arrives_exactly():
+    ins = sim.Insect(0.0, 0.0, 0.0)
+    r = sim.Robot(200.0, 0.0, 180.0)
+    r = robot_toward(r, (50.0, 0.0), ins, P.robot, 1.0)
+    assert (r.x, r.y) == pytest.approx((140.0, 0.0))  # 60 mm/s for 1 s
+    for _ in range(3):
+        r = robot_toward(r, (50.0, 0.0), ins, P.robot, 1.0)
+    assert (r.x, r.y) == (50.0, 0.0)
+
+
+def test_robot_goes_round_the_insect_not_through_it():
+    ins = sim.Insect(0.0, 0.0, 0.0)
+    r = sim.Robot(50.0, 0.0, 0.0)
+    closest = 50.0
+    for _ in range(200):
+        r = robot_toward(r, (-50.0, 0.0), ins, P.robot, 0.05)
+        closest = min(closest, math.hypot(r.x, r.y))
+    assert (r.x, r.y) == pytest.approx((-50.0, 0.0))
+    assert closest > 45.0
+
+
+def test_robot_backs_away_from_a_near_insect_and_not_from_a_far_one():
+    ins = sim.Insect(0.0, 0.0, 0.0)
+    near = robot_retreat(sim.Robot(40.0, 0.0, 0.0), ins, MAZE, P.robot, 0.2)
+    assert near.x == pytest.approx(45.0) and near.y == 0.0
+    far = sim.Robot(80.0, 0.0, 0.0)
+    assert robot_retreat(far, ins, MAZE, P.robot, 0.2) == far
+
+
+def test_an_iteration_sprays_on_arrival_and_lasts_react_s_after():
+    rng = np.random.default_rng(3)
+    w = sim.start_world(briq.load_arena("open_ch3"), 1.0)
+    i = w.insect
+    it = sim.run_action(w, (i.x + 50.0, i.y), briq.load_arena("open_ch3"), P, rng)
+    assert it.spray_start is not None
+    if it.stop is None:
+        assert it.world.insect.t == pytest.approx(
+            it.spray_start.t + P.robot.react_s, abs=P.insect.dt_s
+        )
+    assert len(it.world.puffs) == 1 and it.world.puffs[0].t0 == it.spray_start.t
+
+
+def test_params_from_dict_overrides_and_refuses_unknown_keys():
+    p = sim.sim_params_from_dict({"insect": {"follow_speed_mm_s": 10}, "n_insects": 2})
+    assert p.insect.follow_speed_mm_s == 10.0 and p.n_insects == 2
+    assert p.robot == P.robot
+    assert sim.sim_params_from_dict(sim.sim_params_to_dict(p)) == p
+    with pytest.raises(sim.SimError, match=re.escape("insect.speed: unknown parameter")):
+        sim.sim_params_from_dict({"insect": {"speed": 1}})
+    with pytest.raises(
+        sim.SimError, match=re.escape("robot.speed_mm_s must be a finite number > 0, got 0.0")
+    ):
+        sim.sim_params_from_dict({"robot": {"speed_mm_s": 0}})
+    with pytest.raises(sim.SimError, match=re.escape("n_insects: expected an integer, got 1.5")):
+        sim.sim_params_from_dict({"n_insects": 1.5})
+
+
+def test_operator_puffs_at_the_head_on_the_subgoal_side():
+    p = sim.Pose(0.0, (500.0, 500.0, 90.0), (0.0, 0.0, 0.0))
+    rng = np.random.default_rng(0)
+    assert sim.operator_action(p, (1500.0, 500.0), rng) == 1  # goal at 0°: the head side's 45°
+    p0 = p._replace(insect=(500.0, 500.0, 0.0))
+    assert sim.operator_action(p0, (1500.0, 500.0), rng) == 0
+    back = p._replace(insect=(500.0, 500.0, 180.0))
+    assert sim.operator_action(back, (1500.0, 500.0), rng) in (3, 5)  # behind: turn it by 45°
+
+
+def test_days_and_insects_follow_the_tables_blocks():
+    assert [sim.insect_of(e, P) for e in range(13)] == [0] * 4 + [1] * 4 + [2] * 4 + [0]
+    rng = np.random.default_rng(0)
+    c = sim.start_campaign(P, rng)
+    c, k, r = sim.enter_episode(c, 0, P, rng)
+    c2, k2, r2 = sim.enter_episode(c._replace(habituation=0.5), 1, P, rng)
+    assert (k, k2) == (0, 0) and r == r2 and c2.habituation == 0.5  # same day
+    c3, _, _ = sim.enter_episode(c2, 4, P, rng)
+    assert c3.day == 1 and c3.habituation == 0.0  # a new day: rested
+    assert sim.leave_episode(c2, 0.5, P).habituation == pytest.approx(0.5 * math.exp(-600 / 300))
+
+
+def test_stats_by_hand():
+    assert stats.wilson_interval(0, 10)[0] == 0.0
+    assert stats.sign_flip_p([1.0, 1.0, 1.0], np.random.default_rng(0)) == pytest.approx(2 / 8)
+    assert stats.sign_flip_p([1.0, -1.0], np.random.default_rng(0)) == 1.0
+    # scipy.stats.fisher_exact([[16, 16], [6, 26]]) = 0.016861996644296696
+    assert stats.fisher_exact_p(16, 32, 6, 32) == pytest.approx(0.016861996644296696, rel=1e-12)
+    lo, hi = stats.bootstrap_mean_interval([0.5] * 5, np.random.default_rng(0))
+    assert lo == hi == 0.5
