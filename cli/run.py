@@ -9,7 +9,7 @@ results beside Table 4.2.
 from __future__ import annotations
 
 import contextlib
-import os
+import io
 import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -153,7 +153,7 @@ def run_command(
                     "sim": sim.sim_params_to_dict(params)})  # fmt: skip
         done: list[Episode] = []
         with click.progressbar(
-            length=episodes, label="starting", file=sys.stderr if not quiet else open(os.devnull, "w"),
+            length=episodes, label="starting", file=sys.stderr if not quiet else io.StringIO(),
             show_eta=False, width=20,
         ) as bar:  # fmt: skip
             run_episodes(
