@@ -23,7 +23,16 @@ import briq
 from briq import sim, stats
 from briq.cli.loop import Episode, InProcess, LoopError, Pipe, run_episodes, sim_rng, write_record
 from briq.cli.statefile import StateFileError, StateLock
-from briq.cli.step import MODES, Session, SetupError, _read_mapping, build_config, open_session
+from briq.cli.step import (
+    MODES,
+    Session,
+    SetupError,
+    _read_mapping,
+    build_config,
+    lock_state,
+    open_log,
+    open_session,
+)
 
 EX_SOFTWARE = 1
 
@@ -128,21 +137,14 @@ def run_command(
         params = load_sim_params(sim_config)
         state_path = Path(state) if state else None
         if state_path is not None:
-            lock = StateLock(state_path)
-            try:
-                lock.acquire()
-            except StateFileError as exc:
-                raise SetupError(str(exc), 75) from None
+            lock = lock_state(state_path)
         try:
             # Saved at every episode's end and at exit, not after every update.
             session = open_session(mode, config, seed, state_path, save_every=10**9)
         except StateFileError as exc:
             raise SetupError(str(exc)) from None
         if log is not None:
-            try:
-                log_fh = open(log, "a", encoding="utf-8")  # noqa: SIM115 - closed below
-            except OSError as exc:
-                raise SetupError(f"log {log}: cannot open: {exc.strerror or exc}") from None
+            log_fh = open_log(log)
         assert session.seed is not None  # open_session always sets it
         first = session.learner.episode
         record = None if log_fh is None else write_record(log_fh)
@@ -201,10 +203,7 @@ def sim_command(
             raise SetupError(str(exc)) from None
         params = load_sim_params(sim_config)
         if log is not None:
-            try:
-                log_fh = open(log, "a", encoding="utf-8")  # noqa: SIM115 - closed below
-            except OSError as exc:
-                raise SetupError(f"log {log}: cannot open: {exc.strerror or exc}") from None
+            log_fh = open_log(log)
         pipe = Pipe(controller)
         hello = pipe({"type": "hello"})
         if hello.get("type") == "hello":

@@ -173,6 +173,24 @@ def open_session(
     )
 
 
+def lock_state(path: Path) -> StateLock:
+    """Take the state file's lock; another process holding it is a SetupError (exit 75)."""
+    lock = StateLock(path)
+    try:
+        lock.acquire()
+    except StateFileError as exc:
+        raise SetupError(str(exc), EX_TEMPFAIL) from None
+    return lock
+
+
+def open_log(path: str) -> IO[str]:
+    """Open a --log file for appending; a failure is a SetupError naming it."""
+    try:
+        return open(path, "a", encoding="utf-8")
+    except OSError as exc:
+        raise SetupError(f"log {path}: cannot open: {exc.strerror or exc}") from None
+
+
 def episode_in_progress(learner: briq.Learner) -> bool:
     return learner.episode_start_t is not None
 
@@ -255,11 +273,7 @@ def run(
         config = build_config(mode, arena, rulebase, config_file)
         state_path = Path(state) if state else None
         if state_path is not None:
-            lock = StateLock(state_path)
-            try:
-                lock.acquire()
-            except StateFileError as exc:
-                raise SetupError(str(exc), EX_TEMPFAIL) from None
+            lock = lock_state(state_path)
         try:
             session = open_session(mode, config, seed, state_path, save_every)
             if state_path is not None and not state_path.exists():
@@ -273,10 +287,7 @@ def run(
                 f"state file {state_path}: cannot write: {exc.strerror or exc}"
             ) from None
         if log is not None:
-            try:
-                log_fh = open(log, "a", encoding="utf-8")  # noqa: SIM115 - closed in finally
-            except OSError as exc:
-                raise SetupError(f"log {log}: cannot open: {exc.strerror or exc}") from None
+            log_fh = open_log(log)
         for sig in (signal.SIGTERM, signal.SIGINT):
             old_handlers[sig] = signal.signal(sig, _on_signal)
         rb_explain = config.rulebase if explain else None

@@ -104,11 +104,9 @@ def test_an_iteration_sprays_on_arrival_and_lasts_react_s_after():
     w = sim.start_world(briq.load_arena("open_ch3"), 1.0)
     i = w.insect
     it = sim.run_action(w, (i.x + 50.0, i.y), briq.load_arena("open_ch3"), P, rng)
-    assert it.spray_start is not None
-    if it.stop is None:
-        assert it.world.insect.t == pytest.approx(
-            it.spray_start.t + P.robot.react_s, abs=P.insect.dt_s
-        )
+    assert it.spray_start is not None and it.stop is None
+    assert it.world.insect.t == pytest.approx(it.spray_start.t + P.robot.react_s, abs=P.insect.dt_s)
+    assert it.path[0] == (i.x, i.y) and it.path[-1] == (it.world.insect.x, it.world.insect.y)
     assert len(it.world.puffs) == 1 and it.world.puffs[0].t0 == it.spray_start.t
 
 
