@@ -14,14 +14,24 @@ import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import IO, Any, NamedTuple
+from typing import IO, NamedTuple
 
 import click
 import numpy as np
 
 import briq
 from briq import sim, stats
-from briq.cli.loop import Episode, InProcess, LoopError, Pipe, run_episodes, sim_rng, write_record
+from briq.cli.loop import (
+    Controller,
+    Episode,
+    InProcess,
+    LoopError,
+    Pipe,
+    Record,
+    run_episodes,
+    sim_rng,
+    write_record,
+)
 from briq.cli.statefile import StateFileError, StateLock
 from briq.cli.step import (
     MODES,
@@ -102,17 +112,34 @@ def summary_table(mode: str, episodes: Sequence[Episode], n_insects: int) -> lis
     return [head.rstrip()] + [f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in rows]
 
 
-def _progress(bar: Any, episodes: list[Episode]) -> Any:
-    def tick(ep: Episode) -> None:
-        episodes.append(ep)
-        k = sum(e.result == "success" for e in episodes)
-        bar.label = (
-            f"episode {ep.episode + 1}: {ep.result} ({ep.reason}, {ep.iterations} it.)"
-            f"  success {k}/{len(episodes)}  iterations {sum(e.iterations for e in episodes)}"
-        )
-        bar.update(1)
+def _run_with_progress(
+    controller: Controller,
+    arena: briq.Arena,
+    params: sim.SimParams,
+    episodes: int,
+    rng: np.random.Generator,
+    first: int,
+    record: Record | None,
+    quiet: bool,
+) -> list[Episode]:
+    """:func:`run_episodes` with a progress bar on stderr (episodes, successes, iterations)."""
+    done: list[Episode] = []
+    out = io.StringIO() if quiet else sys.stderr
+    with click.progressbar(
+        length=episodes, label="starting", file=out, show_eta=False, width=20
+    ) as bar:
 
-    return tick
+        def tick(ep: Episode) -> None:
+            done.append(ep)
+            k = sum(e.result == "success" for e in done)
+            bar.label = (
+                f"episode {ep.episode + 1}: {ep.result} ({ep.reason}, {ep.iterations} it.)"
+                f"  success {k}/{len(done)}  iterations {sum(e.iterations for e in done)}"
+            )
+            bar.update(1)
+
+        run_episodes(controller, arena, params, episodes, rng, first, record, tick)
+    return done
 
 
 def run_command(
@@ -153,15 +180,10 @@ def run_command(
                     "arena_source": arena,
                     "seed": session.seed, "first_episode": first, "episodes": episodes,
                     "sim": sim.sim_params_to_dict(params)})  # fmt: skip
-        done: list[Episode] = []
-        with click.progressbar(
-            length=episodes, label="starting", file=sys.stderr if not quiet else io.StringIO(),
-            show_eta=False, width=20,
-        ) as bar:  # fmt: skip
-            run_episodes(
-                InProcess(session), config.arena, params, episodes, sim_rng(session.seed, first),
-                first, record, _progress(bar, done),
-            )  # fmt: skip
+        done = _run_with_progress(
+            InProcess(session), config.arena, params, episodes, sim_rng(session.seed, first),
+            first, record, quiet,
+        )  # fmt: skip
         if state_path is not None:
             session.save(force=True)
         click.echo(f"briq run: mode {mode}, arena {config.arena.name}, seed {session.seed}, "
@@ -217,11 +239,9 @@ def sim_command(
             record({"type": "run", "briq": briq.__version__, "controller": list(controller),
                     "arena": the_arena.name, "arena_source": arena, "seed": seed, "episodes": episodes,
                     "sim": sim.sim_params_to_dict(params)})  # fmt: skip
-        done: list[Episode] = []
-        with click.progressbar(length=episodes, label="starting", file=sys.stderr, show_eta=False,
-                               width=20) as bar:  # fmt: skip
-            run_episodes(pipe, the_arena, params, episodes, sim_rng(seed, 0), 0, record,
-                         _progress(bar, done))  # fmt: skip
+        done = _run_with_progress(
+            pipe, the_arena, params, episodes, sim_rng(seed, 0), 0, record, quiet=False
+        )
         code = pipe.close()
         pipe = None
         click.echo(f"briq sim: arena {the_arena.name}, seed {seed}, controller {' '.join(controller)} "

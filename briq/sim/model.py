@@ -364,12 +364,9 @@ def insect_step(
     x, y, heading, mode, left, react, hab = insect[:7]
     # Sense at the antennae.
     if odor:
-        h = math.radians(heading)
-        hx, hy = x + ip.head_mm * math.cos(h), y + ip.head_mm * math.sin(h)
-        a = math.radians(ip.antenna_angle_deg)
-        r = ip.antenna_mm
-        cl = concentration(odor, hx + r * math.cos(h + a), hy + r * math.sin(h + a), t, params.odor)
-        cr = concentration(odor, hx + r * math.cos(h - a), hy + r * math.sin(h - a), t, params.odor)
+        (lx, ly), (rx, ry) = antennae(insect, ip)
+        cl = concentration(odor, lx, ly, t, params.odor)
+        cr = concentration(odor, rx, ry, t, params.odor)
     else:
         cl = cr = 0.0
     c = 0.5 * (cl + cr)
