@@ -64,26 +64,46 @@ def spawn(argv: list[str], bufsize: int = -1) -> subprocess.Popen[bytes]:
     )
 
 
+def _peak_rss_kb(pid: int) -> int:
+    """VmHWM of a live process (Linux): its own peak, not the parent's image it was forked from."""
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return -1
+
+
 def streamed(n: int, *extra: str) -> tuple[float, int]:
     """Lines per second with the whole input written as fast as the pipe takes it; peak RSS (kB)."""
     p = spawn(cmd(*extra))
+    data = b"".join(stream_lines(n))  # before the clock starts: briq is measured, not json.dumps
     count = [0]
+    done = threading.Event()
 
     def drain() -> None:
         for _ in p.stdout:
             count[0] += 1
+            if count[0] == n:
+                done.set()
+        done.set()
 
     th = threading.Thread(target=drain)
     th.start()
     t0 = time.perf_counter()
-    for line in stream_lines(n):
-        p.stdin.write(line)
+    for i in range(0, len(data), 1 << 16):
+        p.stdin.write(data[i : i + (1 << 16)])
+    p.stdin.flush()
+    done.wait()
+    dt = time.perf_counter() - t0
+    rss = _peak_rss_kb(p.pid)  # read while briq still runs (it waits for more input)
     p.stdin.close()
     th.join()
-    dt = time.perf_counter() - t0
-    _, _, usage = os.wait4(p.pid, 0)
+    p.wait()
     assert count[0] == n, (count[0], n)
-    return n / dt, usage.ru_maxrss
+    return n / dt, rss
 
 
 def _readline(fh) -> bytes:

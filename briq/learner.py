@@ -32,7 +32,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, NamedTuple
+from types import ModuleType
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -42,8 +43,17 @@ from briq.arena import Arena, in_goal, is_restricted, load_arena, location_cell,
 from briq.inference import compile_rulebase
 from briq.loaders import load_rulebase
 from briq.qlearning import PRESETS, Schedule, Schedules, bellman, choose
-from briq.reaction import action_point, distance_changes, simple_reward
+from briq.reaction import _UNIT8, action_point, distance_changes, simple_reward
 from briq.rulebase import RuleBase
+
+_speedups: ModuleType | None
+try:
+    from briq import _speedups
+except ImportError:  # built without a C compiler: the reference runs everywhere
+    _speedups = None
+
+HAS_KERNEL = _speedups is not None
+"""Whether the compiled step was built (``briq --version`` reports it)."""
 
 FloatArray = npt.NDArray[np.float64]
 N_STATES, N_ACTIONS = 64, 8
@@ -237,7 +247,24 @@ def _check_observation(obs: Observation, last_t: float | None, arena: Arena) -> 
 def step(
     learner: Learner, observation: Observation, rng: np.random.Generator
 ) -> tuple[Learner, Decision]:
-    """One observation → the reward of the previous action, the update, the next action."""
+    """One observation → the reward of the previous action, the update, the next action.
+
+    Runs the compiled kernel (``briq._speedups``) when it was built and takes the
+    arguments, else :func:`step_reference`; the two give the same learner, the same
+    decision and the same random stream, bit for bit.
+    """
+    kernel = _kernel(learner.config)
+    if kernel is not None:
+        out = kernel.step(learner, observation, rng)
+        if out is not None:
+            return cast(tuple[Learner, Decision], out)
+    return step_reference(learner, observation, rng)
+
+
+def step_reference(
+    learner: Learner, observation: Observation, rng: np.random.Generator
+) -> tuple[Learner, Decision]:
+    """:func:`step` in Python: the reference the compiled kernel is tested against."""
     cfg = learner.config
     if learner.outcome is not None:
         raise LearnerError(
@@ -329,6 +356,88 @@ def step(
         iteration,
     )
     return new, decision
+
+
+# ----------------------------------------------------------------------------- the C kernel
+
+_KERNELS: dict[int, tuple[LearnerConfig, Any]] = {}
+
+
+def _kernel(cfg: LearnerConfig) -> Any:
+    """The compiled step for ``cfg`` (memoised on identity, like compile_rulebase), or None."""
+    hit = _KERNELS.get(id(cfg))
+    if hit is not None and hit[0] is cfg:
+        return hit[1]
+    kernel = _build_kernel(cfg)
+    if len(_KERNELS) >= 64:
+        _KERNELS.clear()
+    _KERNELS[id(cfg)] = (cfg, kernel)  # holding cfg keeps its id from being reused
+    return kernel
+
+
+def kernel_data(cfg: LearnerConfig) -> tuple[Any, ...] | None:
+    """The constants the C kernel is built from, or None if it does not take ``cfg``.
+
+    It takes the thesis' reward rule bases (two inputs, a full rule table, no
+    don't-care terms) and the simple reward; anything else runs the reference.
+    """
+    a = cfg.arena
+    if any(type(x) is not float or type(y) is not float for _, x, y in a.subgoals):
+        return None  # the reference hands the sub-goal's own numbers on
+    nx, ny = a.grid
+    w, h = a.size_mm
+    cells = bytearray(nx * ny)
+    for ix, iy in a.restricted:
+        cells[ix * ny + iy] = 1
+    for ix, iy in a.goal:  # a goal cell is tested first, as in step_reference
+        cells[ix * ny + iy] = 2
+    arena = (
+        float(w), float(h), nx, ny, bytes(cells),
+        tuple((t.from_area, t.to_area, t.axis == "x", t.op == "<", float(t.value))
+              for t in a.transitions),
+        a.subgoals,
+    )  # fmt: skip
+    if cfg.reward_mode == "fuzzy":
+        crb = compile_rulebase(cfg.rulebase)
+        if crb.rules_2d is None or crb.any_dont_care or len(crb.fuzzifiers) != 2:
+            return None
+        fz = tuple(
+            (f.lo, f.hi, tuple(f.xs_list), tuple(f.xa_list), tuple(f.d_list),
+             tuple(tuple((j, ya, dy) for j, ya, dy, _ in act) for act in f.active))
+            for f in crb.fuzzifiers
+        )  # fmt: skip
+        subsets = tuple((tuple(sub), tuple(pieces)) for sub, pieces in crb.subset_pieces)
+        fuzzy = (*fz, crb.rules_2d, crb.n_out, subsets, crb.default, crb.shift,
+                 crb.out_lo, crb.out_hi)  # fmt: skip
+        reward: tuple[bool, float, tuple[Any, ...] | None] = (
+            True,
+            float(cfg.simple_threshold),
+            fuzzy,
+        )
+    else:
+        reward = (False, float(cfg.simple_threshold), None)
+    sch = cfg.schedules
+    schedules = tuple(
+        float(v) for s in (sch.alpha, sch.gamma, sch.epsilon) for v in (s.start, s.delta, s.floor)
+    )
+    unit8 = tuple(v for cs in _UNIT8 for v in cs)
+    max_s = None if cfg.max_seconds is None else float(cfg.max_seconds)
+    return (
+        cfg, (Learner, Decision, Pending, Snapshot), math.hypot, arena, reward, schedules,
+        int(cfg.max_iterations), max_s, float(cfg.standoff_mm), unit8,
+    )  # fmt: skip
+
+
+def _build_kernel(cfg: LearnerConfig) -> Any:
+    if _speedups is None:
+        return None
+    data = kernel_data(cfg)
+    if data is None:
+        return None
+    try:
+        return _speedups.Kernel(*data)
+    except (ValueError, TypeError, OverflowError):  # beyond the kernel's fixed sizes (16 terms)
+        return None
 
 
 def end_episode(learner: Learner, result: str) -> Learner:

@@ -37,6 +37,10 @@ def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
         obj = json.loads(line, parse_constant=_reject_constant)
     except ValueError as exc:
         raise ValueError(f"not JSON: {exc}") from None
+    except RecursionError:
+        raise ValueError(
+            "not JSON that briq reads: nested deeper than Python's recursion limit"
+        ) from None
     if isinstance(obj, dict):
         missing = [n for n in names if n not in obj]
         extra = [k for k in obj if k not in names]
@@ -105,7 +109,12 @@ def echo_line(s: str) -> None:
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(briq.__version__, prog_name="briq")
+@click.version_option(
+    briq.__version__,
+    prog_name="briq",
+    message="%(prog)s, version %(version)s, step kernel: "
+    + ("C (briq._speedups)" if briq.learner.HAS_KERNEL else "Python (briq._speedups not built)"),
+)
 @click.option("--debug", is_flag=True, help="Show tracebacks of internal failures.")
 @click.pass_context
 def cli(ctx: click.Context, debug: bool) -> None:

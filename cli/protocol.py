@@ -12,6 +12,7 @@ import json
 import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
+from json.encoder import c_make_encoder, encode_basestring_ascii  # type: ignore[attr-defined]
 from typing import Any
 
 import briq
@@ -58,9 +59,23 @@ _DECODER = json.JSONDecoder(
 )  # built once: json.loads would build one per line
 
 
+_SCAN = _DECODER.scan_once
+
+
+_ONE_SHOT = (
+    None
+    if c_make_encoder is None
+    else c_make_encoder(
+        None, _ENCODER.default, encode_basestring_ascii, None, ":", ",", False, False, False
+    )
+)  # what _ENCODER.encode builds on every call, built once
+
+
 def dumps(obj: Any) -> str:
     """One compact JSON line; NaN and Infinity can never be written."""
-    return _ENCODER.encode(obj)
+    if _ONE_SHOT is None or type(obj) is not dict:
+        return _ENCODER.encode(obj)
+    return "".join(_ONE_SHOT(obj, 0))
 
 
 def decode_json(raw: bytes) -> Any:
@@ -71,12 +86,26 @@ def decode_json(raw: bytes) -> Any:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ProtocolError(f"not UTF-8: {exc}") from None
+    if text[:1] == "{" and text[-1:] == "}":  # the usual line: one object, no padding
+        try:
+            obj, end = _SCAN(text, 0)
+        except ProtocolError:
+            raise
+        except (ValueError, StopIteration, RecursionError):
+            pass  # decode() below gives the canonical message
+        else:
+            if end == len(text):
+                return obj
     try:
         return _DECODER.decode(text)
     except ProtocolError:
         raise
     except ValueError as exc:
         raise ProtocolError(f"not JSON: {exc}") from None
+    except RecursionError:
+        raise ProtocolError(
+            "not JSON that briq reads: nested deeper than Python's recursion limit"
+        ) from None
 
 
 def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
@@ -162,9 +191,17 @@ def _fast_snapshot(
         rh = r.get("heading", 0.0)
     except (KeyError, TypeError, IndexError, AttributeError):
         return None
-    if not set(map(type, (t, x, y, h, rx, ry, rh))) <= _NUMS or type(rid) not in _IDS:
+    if type(rid) not in _IDS:
         return None
-    return float(t), (float(x), float(y), float(h)), rid, (float(rx), float(ry))
+    F = float
+    if (
+        type(t) is F and type(x) is F and type(y) is F and type(h) is F
+        and type(rx) is F and type(ry) is F and type(rh) is F
+    ):  # fmt: skip
+        return t, (x, y, h), rid, (rx, ry)  # every number written with a point: no copies
+    if not set(map(type, (t, x, y, h, rx, ry, rh))) <= _NUMS:
+        return None
+    return F(t), (F(x), F(y), F(h)), rid, (F(rx), F(ry))
 
 
 def parse_message(obj: Any, n_robots: int = 1) -> Hello | EpisodeEnd | ObservationMsg:
@@ -368,3 +405,48 @@ def iter_raw_lines(stream: Any, limit: int = MAX_LINE_BYTES) -> Iterator[bytes]:
             if raw.endswith(b"\r"):
                 raw = raw[:-1]
         yield raw
+
+
+def iter_line_batches(
+    stream: Any, limit: int = MAX_LINE_BYTES, chunk: int = 1 << 16
+) -> Iterator[list[bytes]]:
+    """The lines of :func:`iter_raw_lines`, the same bytes, in batches of what one read brought.
+
+    Each batch holds the complete lines of one ``read1`` (one system call on a pipe):
+    a lock-step shim's single line is a batch of one; a stream's lines come hundreds
+    at a time, so the caller can answer them with one write. Memory stays bounded
+    by ``limit + chunk`` whatever comes in.
+    """
+    read = getattr(stream, "read1", None) or stream.read
+    buf = b""
+    skipping = False  # inside an over-long line already reported
+    while True:
+        data = read(chunk)
+        if not data:
+            if buf and not skipping:
+                yield [buf]  # a last line without its newline keeps a trailing \r, as readline does
+            return
+        parts = data.split(b"\n")
+        batch: list[bytes] = []
+        if len(parts) == 1:
+            if not skipping:
+                buf += data
+        else:
+            if skipping:  # parts[0] is the rest of the over-long line
+                skipping = False
+                batch = parts[1:-1]
+            else:
+                parts[0] = buf + parts[0]
+                batch = parts[:-1]
+            buf = parts[-1]
+            for i, p in enumerate(batch):
+                if len(p) > limit:
+                    batch[i] = p[: limit + 1]
+                elif p.endswith(b"\r"):
+                    batch[i] = p[:-1]
+        if not skipping and len(buf) > limit:
+            batch.append(buf[: limit + 1])
+            buf = b""
+            skipping = True
+        if batch:
+            yield batch

@@ -238,6 +238,29 @@ def handle(
     return reply, obj
 
 
+FLUSH_LINES = 32
+"""Replies are written when the lines read together have all been answered, and at
+least every this many lines: one ``write`` per batch instead of one per line. A
+lock-step shim sends one line at a time, so each reply is written at once."""
+
+
+def _flush(stdout: IO[bytes], unsent: list[bytes]) -> None:
+    """Write and flush the replies not yet written (emptied first: a signal during the
+    write can then never make a reply go out twice)."""
+    if unsent:
+        data = b"".join(unsent)
+        unsent.clear()
+        stdout.write(data)
+    stdout.flush()
+
+
+def _silence(stdout: IO[bytes]) -> None:
+    """The shim went away: point stdout at /dev/null, so that the exit's flush is quiet."""
+    with contextlib.suppress(OSError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, stdout.fileno())
+
+
 class _Stop(Exception):
     def __init__(self, code: int) -> None:
         self.code = code
@@ -267,6 +290,7 @@ def run(
     lock: StateLock | None = None
     log_fh: IO[str] | None = None
     session: Session | None = None
+    unsent: list[bytes] = []  # replies computed but not yet written
     code = EX_OK
     old_handlers = {}
     try:
@@ -291,24 +315,33 @@ def run(
         for sig in (signal.SIGTERM, signal.SIGINT):
             old_handlers[sig] = signal.signal(sig, _on_signal)
         rb_explain = config.rulebase if explain else None
-        for n, raw in enumerate(proto.iter_raw_lines(stdin), start=1):
-            logged_in: Any = None
-            try:
-                reply, logged_in = handle(session, raw, rb_explain)
-            except BAD_LINE as exc:
-                session.bad = True
-                reply = proto.error_reply(n, str(exc))
-                stderr.write(f"briq step: line {n}: {exc}\n")
-                stderr.flush()
-            out = proto.dumps(reply)
-            stdout.write(out.encode("utf-8") + b"\n")
-            stdout.flush()
-            if log_fh is not None:
-                if logged_in is None:
-                    logged_in = raw.decode("utf-8", "replace")[:1000]
-                log_fh.write(proto.dumps({"line": n, "in": logged_in, "out": reply}) + "\n")
-                log_fh.flush()
-            if reply["type"] == "error" and on_error == "stop":
+        n = 0
+        stop_now = False
+        for batch in proto.iter_line_batches(stdin):
+            for raw in batch:
+                n += 1
+                logged_in: Any = None
+                try:
+                    reply, logged_in = handle(session, raw, rb_explain)
+                except BAD_LINE as exc:
+                    session.bad = True
+                    reply = proto.error_reply(n, str(exc))
+                    _flush(stdout, unsent)  # earlier replies go out before the stderr line
+                    stderr.write(f"briq step: line {n}: {exc}\n")
+                    stderr.flush()
+                unsent.append(proto.dumps(reply).encode("utf-8") + b"\n")
+                if log_fh is not None:
+                    if logged_in is None:
+                        logged_in = raw.decode("utf-8", "replace")[:1000]
+                    log_fh.write(proto.dumps({"line": n, "in": logged_in, "out": reply}) + "\n")
+                    log_fh.flush()
+                if reply["type"] == "error" and on_error == "stop":
+                    stop_now = True
+                    break
+                if len(unsent) >= FLUSH_LINES:
+                    _flush(stdout, unsent)
+            _flush(stdout, unsent)  # before the next read, which may block
+            if stop_now:
                 break
         code = EX_DATAERR if session.bad else EX_OK
     except SetupError as exc:
@@ -316,11 +349,12 @@ def run(
         return exc.code
     except _Stop as stop:
         code = stop.code
+        try:
+            _flush(stdout, unsent)  # replies already computed still reach the shim
+        except OSError:
+            _silence(stdout)
     except BrokenPipeError:
-        # The shim went away: save (below) and end quietly.
-        with contextlib.suppress(OSError):
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, stdout.fileno())
+        _silence(stdout)  # the shim went away: save (below) and end quietly
         code = EX_DATAERR if session is not None and session.bad else EX_OK
     finally:
         for sig, h in old_handlers.items():

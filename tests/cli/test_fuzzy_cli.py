@@ -120,3 +120,13 @@ def test_resolution_option(run):
     sampled = run("fuzzy", "reward_ch4", "30", "-40", "--resolution", "10000").stdout
     assert exact != sampled
     assert abs(float(exact) - float(sampled)) < 1e-7
+
+
+def test_a_deeply_nested_line_is_a_bad_line_not_a_crash():
+    r = CliRunner().invoke(cli, ["fuzzy", "reward_ch4"], input="[" * 100_000 + "\n[30, -40]\n")
+    assert r.exit_code == 65
+    err = "not JSON that briq reads: nested deeper than Python's recursion limit"
+    assert r.stdout.splitlines()[0] == json.dumps(
+        {"type": "error", "line": 1, "error": err}, separators=(",", ":")
+    )
+    assert json.loads(r.stdout.splitlines()[1])["output"] == pytest.approx(-241 / 410, abs=1e-12)

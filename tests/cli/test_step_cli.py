@@ -1,5 +1,6 @@
 """`briq step` through CliRunner: exact stdout, stderr and exit codes."""
 
+import io
 import json
 import math
 import re
@@ -9,6 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 import briq
+from briq.cli import step as step_mod
 from briq.cli.main import cli
 
 START = {"x": 1695.8333333333333, "y": 1406.25, "heading": 180.0}
@@ -33,6 +35,11 @@ def run(*args, input=""):
 
 BAD_LINES = [
     ("nope", "not JSON: Expecting value: line 1 column 1 (char 0)"),
+    ("[" * 100_000, "not JSON that briq reads: nested deeper than Python's recursion limit"),
+    (
+        '{"type": ' + "[" * 100_000 + "}",
+        "not JSON that briq reads: nested deeper than Python's recursion limit",
+    ),
     ("[1, 2]", "expected a JSON object, got list"),
     ('{"t": 1}', 'missing "type" (expected observation, episode_end or hello)'),
     ('{"type": "dance"}', 'unknown type "dance" (expected observation, episode_end or hello)'),
@@ -309,3 +316,57 @@ def test_memory_stays_flat_over_a_long_stream():
         small,
         large,
     )  # eight times the lines, no growth beyond noise
+
+
+class _CountingOut(io.BytesIO):
+    writes = 0
+
+    def write(self, b):
+        self.writes += 1
+        return super().write(b)
+
+
+def _step_run(stdin):
+    out, err = _CountingOut(), io.StringIO()
+    code = step_mod.run(
+        mode="ch4", arena="maze_ch4", rulebase="reward_ch4", config_file=None, seed=3,
+        state=None, save_every=1, log=None, explain=False, on_error="continue",
+        stdin=stdin, stdout=out, stderr=err,
+    )  # fmt: skip
+    return code, out.getvalue(), err.getvalue(), out.writes
+
+
+def test_replies_are_the_same_bytes_however_the_input_arrives():
+    """Lines read together are answered with one write (at most FLUSH_LINES replies each);
+    a trickle of small reads gets the same bytes, in more writes."""
+    lines = [
+        obs(t=10.0 * k, insect={"x": 1695.0 - 3.0 * k, "y": 1406.25, "heading": 180.0})
+        for k in range(120)
+    ]
+    lines[40] = "nope"  # an error in mid-batch: earlier replies go out before its stderr line
+    data = ("\n".join(lines) + "\n").encode()
+    code, out, err, writes = _step_run(io.BytesIO(data))
+    t_code, t_out, t_err, t_writes = _step_run(_Trickle(data, [1, 17, 300]))
+    assert (code, out, err) == (t_code, t_out, t_err)
+    assert code == 65 and out.count(b"\n") == 120
+    assert json.loads(out.splitlines()[40]) == {
+        "type": "error",
+        "line": 41,
+        "error": "not JSON: Expecting value: line 1 column 1 (char 0)",
+    }
+    assert writes <= 120 // step_mod.FLUSH_LINES + 2 < t_writes
+
+
+class _Trickle(io.RawIOBase):
+    def __init__(self, data, sizes):
+        self.data, self.sizes, self.pos, self.k = data, sizes, 0, 0
+
+    def readable(self):
+        return True
+
+    def read1(self, n=-1):
+        size = min(n, self.sizes[self.k % len(self.sizes)])
+        self.k += 1
+        out = self.data[self.pos : self.pos + size]
+        self.pos += len(out)
+        return out
