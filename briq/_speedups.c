@@ -8,7 +8,8 @@
  * thesis' two-input tables.  Where it answers, it answers exactly as the reference
  * does: the same arithmetic in the same order (the build turns floating-point
  * contraction off), math.hypot itself for the distances, the generator's own
- * next_double for every draw (so the stream stays in step), and the same Python
+ * next_double for every draw, under the generator's lock (so the stream stays in
+ * step, and threads sharing a generator are as safe as with Generator.random), and the same Python
  * types back.  tests/property/test_speedups.py checks that bit for bit.
  *
  * Pure: no I/O, no global state beyond the module's interned strings.
@@ -89,7 +90,7 @@ typedef struct {
 } Kernel;
 
 static PyObject *S_success, *S_failure, *S_goal, *S_restricted, *S_max_iterations,
-    *S_max_seconds, *S_bit_generator, *S_capsule;
+    *S_max_seconds, *S_bit_generator, *S_capsule, *S_lock, *S_acquire, *S_release;
 
 /* ------------------------------------------------------------------ helpers */
 
@@ -581,7 +582,7 @@ static PyObject *Kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
     PyObject *learner = args[0], *obs = args[1], *rng = args[2];
     PyObject *result = NULL;
     PyObject *o_t = NULL, *o_insect = NULL, *o_robot = NULL, *o_spray = NULL;
-    PyObject *bitgen = NULL, *capsule = NULL;
+    PyObject *bitgen = NULL, *capsule = NULL, *lock = NULL;
     PyObject *q_new = NULL, *row_new = NULL, *reward_o = NULL, *dd_o = NULL, *de_o = NULL;
     PyObject *goal_o = NULL, *target_o = NULL, *pending_new = NULL, *snap_new = NULL;
     PyObject *new_learner = NULL, *decision = NULL, *it_o = NULL, *ep_o = NULL, *area_o = NULL;
@@ -759,6 +760,12 @@ static PyObject *Kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
     int explored = 0;
     long it_new = iteration;
     if (outcome == Py_None) {
+        /* The generator's lock, as Generator.random takes it: another thread may be
+         * drawing from the same generator with the GIL released. */
+        lock = PyObject_GetAttr(bitgen, S_lock);
+        PyObject *got = lock ? PyObject_CallMethodNoArgs(lock, S_acquire) : NULL;
+        if (!got) goto done;
+        Py_DECREF(got);
         double eps = value_at(&k->sch[6], ep);
         if (bg->next_double(bg->state) < eps) {
             action = pick(bg, N_ACTIONS);
@@ -771,6 +778,9 @@ static PyObject *Kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
                 if (qs[a] == top) best[nb++] = a;
             action = nb == 1 ? best[0] : best[pick(bg, nb)];
         }
+        PyObject *rel = PyObject_CallMethodNoArgs(lock, S_release);
+        if (!rel) goto done;
+        Py_DECREF(rel);
         it_new = iteration + 1;
     }
 
@@ -826,7 +836,7 @@ static PyObject *Kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
 
 done:
     Py_XDECREF(o_t); Py_XDECREF(o_insect); Py_XDECREF(o_robot); Py_XDECREF(o_spray);
-    Py_XDECREF(bitgen); Py_XDECREF(capsule);
+    Py_XDECREF(bitgen); Py_XDECREF(capsule); Py_XDECREF(lock);
     Py_XDECREF(q_new); Py_XDECREF(row_new); Py_XDECREF(reward_o); Py_XDECREF(dd_o);
     Py_XDECREF(de_o); Py_XDECREF(goal_o); Py_XDECREF(target_o); Py_XDECREF(pending_new);
     Py_XDECREF(snap_new); Py_XDECREF(new_learner); Py_XDECREF(decision); Py_XDECREF(it_o);
@@ -880,8 +890,11 @@ PyMODINIT_FUNC PyInit__speedups(void) {
     S_max_seconds = PyUnicode_InternFromString("max_seconds");
     S_bit_generator = PyUnicode_InternFromString("bit_generator");
     S_capsule = PyUnicode_InternFromString("capsule");
+    S_lock = PyUnicode_InternFromString("lock");
+    S_acquire = PyUnicode_InternFromString("acquire");
+    S_release = PyUnicode_InternFromString("release");
     if (!S_success || !S_failure || !S_goal || !S_restricted || !S_max_iterations ||
-        !S_max_seconds || !S_bit_generator || !S_capsule)
+        !S_max_seconds || !S_bit_generator || !S_capsule || !S_lock || !S_acquire || !S_release)
         return NULL;
     PyObject *m = PyModule_Create(&speedups_module);
     if (!m) return NULL;

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 import struct
+import threading
 
 import numpy as np
 import pytest
@@ -257,3 +258,25 @@ def test_configs_the_kernel_does_not_take_run_the_reference():
         np.random.default_rng(1),
     )
     assert d.action is not None and lr.iteration == 1
+
+
+@needs_kernel
+def test_the_kernel_draws_under_the_generators_lock():
+    """As Generator.random does: a step waits while another holder has the lock, and
+    leaves it free afterwards."""
+    learner = briq.init_learner(briq.LearnerConfig())
+    obs = briq.Observation(0.0, (1690.0, 1406.25, 180.0), (2000.0, 1600.0))
+    rng = np.random.default_rng(5)
+    lock = rng.bit_generator.lock
+    out = []
+    lock.acquire()
+    th = threading.Thread(target=lambda: out.append(L.step(learner, obs, rng)))
+    th.start()
+    th.join(0.2)
+    assert th.is_alive() and not out  # waiting for the lock
+    lock.release()
+    th.join(10)
+    assert out and out[0][1].action is not None
+    assert lock.acquire(blocking=False)  # released again
+    lock.release()
+    same(out[0], L.step_reference(learner, obs, np.random.default_rng(5)), "step")
