@@ -12,6 +12,7 @@ from click.testing import CliRunner
 import briq
 from briq.cli import step as step_mod
 from briq.cli.main import cli
+from tests.streams import Trickle
 
 START = {"x": 1695.8333333333333, "y": 1406.25, "heading": 180.0}
 
@@ -346,7 +347,7 @@ def test_replies_are_the_same_bytes_however_the_input_arrives():
     lines[40] = "nope"  # an error in mid-batch: earlier replies go out before its stderr line
     data = ("\n".join(lines) + "\n").encode()
     code, out, err, writes = _step_run(io.BytesIO(data))
-    t_code, t_out, t_err, t_writes = _step_run(_Trickle(data, [1, 17, 300]))
+    t_code, t_out, t_err, t_writes = _step_run(Trickle(data, [1, 17, 300]))
     assert (code, out, err) == (t_code, t_out, t_err)
     assert code == 65 and out.count(b"\n") == 120
     assert json.loads(out.splitlines()[40]) == {
@@ -355,18 +356,3 @@ def test_replies_are_the_same_bytes_however_the_input_arrives():
         "error": "not JSON: Expecting value: line 1 column 1 (char 0)",
     }
     assert writes <= 120 // step_mod.FLUSH_LINES + 2 < t_writes
-
-
-class _Trickle(io.RawIOBase):
-    def __init__(self, data, sizes):
-        self.data, self.sizes, self.pos, self.k = data, sizes, 0, 0
-
-    def readable(self):
-        return True
-
-    def read1(self, n=-1):
-        size = min(n, self.sizes[self.k % len(self.sizes)])
-        self.k += 1
-        out = self.data[self.pos : self.pos + size]
-        self.pos += len(out)
-        return out

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from briq.cli import protocol as proto
 from briq.cli.main import cli
+from tests.streams import Trickle
 
 json_values = st.recursive(
     st.none()
@@ -62,23 +63,6 @@ def test_every_line_gets_exactly_one_json_reply_and_bad_lines_change_nothing(
     assert (r.exit_code == 65) == ("error" in kinds)
 
 
-class _Trickle(io.RawIOBase):
-    """A pipe that hands over a few bytes per read, at sizes the test chooses."""
-
-    def __init__(self, data: bytes, sizes: list[int]) -> None:
-        self.data, self.sizes, self.pos, self.k = data, sizes, 0, 0
-
-    def readable(self) -> bool:
-        return True
-
-    def read1(self, n: int = -1) -> bytes:
-        size = min(n, self.sizes[self.k % len(self.sizes)])
-        self.k += 1
-        out = self.data[self.pos : self.pos + size]
-        self.pos += len(out)
-        return out
-
-
 @settings(max_examples=300, deadline=None)
 @given(
     st.lists(st.sampled_from([b"a", b"\n", b"\r", b"\r\n", b"xyz", b"\n\n"]), max_size=60).map(
@@ -91,6 +75,6 @@ def test_batched_reading_yields_the_lines_readline_does(data, limit, sizes):
     """Lines, over-long lines (cut to limit + 1 bytes) and a last unterminated line alike,
     whatever sizes the reads come in."""
     want = list(proto.iter_raw_lines(io.BytesIO(data), limit))
-    batches = list(proto.iter_line_batches(_Trickle(data, sizes), limit, chunk=64))
+    batches = list(proto.iter_line_batches(Trickle(data, sizes), limit, chunk=64))
     assert [line for b in batches for line in b] == want
     assert all(batches)  # no empty batch
