@@ -519,8 +519,8 @@ static int Kernel_init(Kernel *k, PyObject *args, PyObject *kwds) {
             PyErr_SetString(PyExc_TypeError, "types must be tuple subclasses");
             return -1;
         }
-        Py_INCREF(tps[i]);
     }
+    for (int i = 0; i < 4; i++) Py_INCREF(tps[i]);
     Py_INCREF(config);
     k->config = config;
     Py_INCREF(hypot);
@@ -681,6 +681,8 @@ static PyObject *Kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
     if (!capsule || !PyCapsule_IsValid(capsule, "BitGenerator")) { PyErr_Clear(); FALLBACK(); }
     bitgen_t *bg = PyCapsule_GetPointer(capsule, "BitGenerator");
     if (!bg) { PyErr_Clear(); FALLBACK(); }
+    lock = PyObject_GetAttr(bitgen, S_lock);
+    if (!lock) { PyErr_Clear(); FALLBACK(); }
 
     /* --- eq. 4.1-4.2 and the reward */
     int has_reward = pend != Py_None;
@@ -762,8 +764,7 @@ static PyObject *Kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
     if (outcome == Py_None) {
         /* The generator's lock, as Generator.random takes it: another thread may be
          * drawing from the same generator with the GIL released. */
-        lock = PyObject_GetAttr(bitgen, S_lock);
-        PyObject *got = lock ? PyObject_CallMethodNoArgs(lock, S_acquire) : NULL;
+        PyObject *got = PyObject_CallMethodNoArgs(lock, S_acquire);
         if (!got) goto done;
         Py_DECREF(got);
         double eps = value_at(&k->sch[6], ep);

@@ -280,3 +280,31 @@ def test_the_kernel_draws_under_the_generators_lock():
     assert lock.acquire(blocking=False)  # released again
     lock.release()
     same(out[0], L.step_reference(learner, obs, np.random.default_rng(5)), "step")
+
+
+@needs_kernel
+def test_the_kernel_declines_odd_arguments_instead_of_guessing():
+    """Objects that are not what the reference expects get None (the reference then
+    raises its own error); a kernel is built once and checks what it is built from."""
+    from briq import _speedups
+
+    cfg = briq.LearnerConfig()
+    kernel = L._kernel(cfg)
+    learner = briq.init_learner(cfg)
+    obs = briq.Observation(0.0, (1690.0, 1406.25, 180.0), (2000.0, 1600.0))
+    rng = np.random.default_rng(1)
+    assert kernel.step(learner, obs, object()) is None  # no bit_generator
+    assert kernel.step(learner, object(), rng) is None
+    assert kernel.step(object(), obs, rng) is None
+    assert kernel.step(learner._replace(q=learner.q[:10]), obs, rng) is None
+    other = briq.LearnerConfig(standoff_mm=30.0)
+    assert kernel.step(learner._replace(config=other), obs, rng) is None  # not its config
+    assert rng.bit_generator.state == np.random.default_rng(1).bit_generator.state  # no draw
+    with pytest.raises(RuntimeError, match="initialised once"):
+        kernel.__init__(*L.kernel_data(cfg))
+    bad = list(L.kernel_data(cfg))
+    bad[1] = (int, int, int, int)
+    with pytest.raises(TypeError, match="tuple subclasses"):
+        _speedups.Kernel(*bad)
+    blank = _speedups.Kernel.__new__(_speedups.Kernel)
+    assert blank.step(learner, obs, rng) is None
