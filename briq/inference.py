@@ -36,6 +36,7 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
+from briq._memo import IdentityMemo
 from briq.rulebase import RuleBase, Term, check
 
 FloatArray = npt.NDArray[np.float64]
@@ -620,7 +621,7 @@ def _compile_cached(rb: RuleBase) -> CompiledRuleBase:
     return CompiledRuleBase(rb)
 
 
-_BY_ID: dict[int, tuple[RuleBase, CompiledRuleBase]] = {}
+_BY_ID: IdentityMemo[RuleBase, CompiledRuleBase] = IdentityMemo(_compile_cached)
 
 
 def compile_rulebase(rb: RuleBase | CompiledRuleBase) -> CompiledRuleBase:
@@ -632,14 +633,7 @@ def compile_rulebase(rb: RuleBase | CompiledRuleBase) -> CompiledRuleBase:
     """
     if isinstance(rb, CompiledRuleBase):
         return rb
-    hit = _BY_ID.get(id(rb))
-    if hit is not None and hit[0] is rb:
-        return hit[1]
-    crb = _compile_cached(rb)
-    if len(_BY_ID) >= 64:
-        _BY_ID.clear()
-    _BY_ID[id(rb)] = (rb, crb)  # holding rb keeps its id from being reused while cached
-    return crb
+    return _BY_ID(rb)
 
 
 def _prepare(

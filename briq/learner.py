@@ -38,6 +38,7 @@ from typing import Any, NamedTuple, cast
 import numpy as np
 import numpy.typing as npt
 
+from briq._memo import IdentityMemo
 from briq.angles import AngleError, direction_deg, sector8
 from briq.arena import Arena, in_goal, is_restricted, load_arena, location_cell, next_area, subgoal
 from briq.inference import compile_rulebase
@@ -360,20 +361,6 @@ def step_reference(
 
 # ----------------------------------------------------------------------------- the C kernel
 
-_KERNELS: dict[int, tuple[LearnerConfig, Any]] = {}
-
-
-def _kernel(cfg: LearnerConfig) -> Any:
-    """The compiled step for ``cfg`` (memoised on identity, like compile_rulebase), or None."""
-    hit = _KERNELS.get(id(cfg))
-    if hit is not None and hit[0] is cfg:
-        return hit[1]
-    kernel = _build_kernel(cfg)
-    if len(_KERNELS) >= 64:
-        _KERNELS.clear()
-    _KERNELS[id(cfg)] = (cfg, kernel)  # holding cfg keeps its id from being reused
-    return kernel
-
 
 def kernel_data(cfg: LearnerConfig) -> tuple[Any, ...] | None:
     """The constants the C kernel is built from, or None if it does not take ``cfg``.
@@ -429,6 +416,7 @@ def kernel_data(cfg: LearnerConfig) -> tuple[Any, ...] | None:
 
 
 def _build_kernel(cfg: LearnerConfig) -> Any:
+    """The compiled step for ``cfg``, or None (no kernel built, or not for this config)."""
     if _speedups is None:
         return None
     data = kernel_data(cfg)
@@ -438,6 +426,10 @@ def _build_kernel(cfg: LearnerConfig) -> Any:
         return _speedups.Kernel(*data)
     except (ValueError, TypeError, OverflowError):  # beyond the kernel's fixed sizes (16 terms)
         return None
+
+
+_kernel: IdentityMemo[LearnerConfig, Any] = IdentityMemo(_build_kernel)
+"""The compiled step for a config, memoised on identity like compile_rulebase."""
 
 
 def end_episode(learner: Learner, result: str) -> Learner:

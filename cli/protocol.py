@@ -386,31 +386,13 @@ def error_reply(line: int, message: str) -> dict[str, Any]:
     return {"type": "error", "line": line, "error": message}
 
 
-def iter_raw_lines(stream: Any, limit: int = MAX_LINE_BYTES) -> Iterator[bytes]:
-    """Lines of a binary stream without their ``\\n``/``\\r\\n``; an over-long line is
-    cut to ``limit + 1`` bytes (so that it is reported) and the rest of it skipped,
-    so memory stays bounded whatever comes in."""
-    while True:
-        raw = stream.readline(limit + 1)
-        if not raw:
-            return
-        if len(raw) > limit and not raw.endswith(b"\n"):
-            rest = raw
-            while rest and not rest.endswith(b"\n"):
-                rest = stream.readline(limit + 1)
-            yield raw
-            continue
-        if raw.endswith(b"\n"):
-            raw = raw[:-1]
-            if raw.endswith(b"\r"):
-                raw = raw[:-1]
-        yield raw
-
-
 def iter_line_batches(
     stream: Any, limit: int = MAX_LINE_BYTES, chunk: int = 1 << 16
 ) -> Iterator[list[bytes]]:
-    """The lines of :func:`iter_raw_lines`, the same bytes, in batches of what one read brought.
+    """The lines of a binary stream without their ``\n``/``\r\n``, in batches of what one
+    read brought. An over-long line is cut to ``limit + 1`` bytes (so that it is
+    reported) and the rest of it skipped; a last line without its newline comes as it
+    is. These are the bytes ``readline`` gives (a test checks it against that).
 
     Each batch holds the complete lines of one ``read1`` (one system call on a pipe):
     a lock-step shim's single line is a batch of one; a stream's lines come hundreds
@@ -450,3 +432,9 @@ def iter_line_batches(
             skipping = True
         if batch:
             yield batch
+
+
+def iter_raw_lines(stream: Any, limit: int = MAX_LINE_BYTES) -> Iterator[bytes]:
+    """The lines of :func:`iter_line_batches`, one at a time."""
+    for batch in iter_line_batches(stream, limit):
+        yield from batch

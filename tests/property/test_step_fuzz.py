@@ -63,6 +63,25 @@ def test_every_line_gets_exactly_one_json_reply_and_bad_lines_change_nothing(
     assert (r.exit_code == 65) == ("error" in kinds)
 
 
+def _readline_lines(stream, limit):
+    """The oracle: the line reader briq had before batching, on ``readline(limit + 1)``."""
+    while True:
+        raw = stream.readline(limit + 1)
+        if not raw:
+            return
+        if len(raw) > limit and not raw.endswith(b"\n"):
+            rest = raw
+            while rest and not rest.endswith(b"\n"):
+                rest = stream.readline(limit + 1)
+            yield raw
+            continue
+        if raw.endswith(b"\n"):
+            raw = raw[:-1]
+            if raw.endswith(b"\r"):
+                raw = raw[:-1]
+        yield raw
+
+
 @settings(max_examples=300, deadline=None)
 @given(
     st.lists(st.sampled_from([b"a", b"\n", b"\r", b"\r\n", b"xyz", b"\n\n"]), max_size=60).map(
@@ -74,7 +93,8 @@ def test_every_line_gets_exactly_one_json_reply_and_bad_lines_change_nothing(
 def test_batched_reading_yields_the_lines_readline_does(data, limit, sizes):
     """Lines, over-long lines (cut to limit + 1 bytes) and a last unterminated line alike,
     whatever sizes the reads come in."""
-    want = list(proto.iter_raw_lines(io.BytesIO(data), limit))
+    want = list(_readline_lines(io.BytesIO(data), limit))
     batches = list(proto.iter_line_batches(Trickle(data, sizes), limit, chunk=64))
     assert [line for b in batches for line in b] == want
     assert all(batches)  # no empty batch
+    assert list(proto.iter_raw_lines(Trickle(data, sizes), limit)) == want
