@@ -17,7 +17,7 @@ from typing import Any
 import click
 
 import briq
-from briq.cli.protocol import MAX_LINE_BYTES, explanation_to_dict, iter_raw_lines
+from briq.cli.protocol import MAX_LINE_BYTES, TOO_DEEP, explanation_to_dict, iter_raw_lines
 
 EX_DATAERR = 65
 
@@ -38,9 +38,7 @@ def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
     except ValueError as exc:
         raise ValueError(f"not JSON: {exc}") from None
     except RecursionError:
-        raise ValueError(
-            "not JSON that briq reads: nested deeper than Python's recursion limit"
-        ) from None
+        raise ValueError(TOO_DEEP) from None
     if isinstance(obj, dict):
         missing = [n for n in names if n not in obj]
         extra = [k for k in obj if k not in names]

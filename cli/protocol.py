@@ -22,6 +22,10 @@ MAX_LINE_BYTES = 1 << 20
 TYPES = ("observation", "episode_end", "hello")
 
 
+TOO_DEEP = "not JSON that briq reads: nested deeper than Python's recursion limit"
+"""The error of a line whose nesting Python's decoder cannot follow (not a crash)."""
+
+
 class ProtocolError(ValueError):
     """A line that is not a valid protocol message; the message says what and where."""
 
@@ -103,9 +107,7 @@ def decode_json(raw: bytes) -> Any:
     except ValueError as exc:
         raise ProtocolError(f"not JSON: {exc}") from None
     except RecursionError:
-        raise ProtocolError(
-            "not JSON that briq reads: nested deeper than Python's recursion limit"
-        ) from None
+        raise ProtocolError(TOO_DEEP) from None
 
 
 def _num(where: str, obj: Mapping[str, Any], key: str) -> float:

@@ -26,12 +26,19 @@ from tests.strategies import rulebases
 needs_kernel = pytest.mark.skipif(not L.HAS_KERNEL, reason="briq._speedups was not built")
 
 
-def test_the_kernel_is_built_where_ci_runs():
+def test_the_kernel_is_built_where_ci_runs_and_used_by_step():
     """CI installs with a C compiler: a silent fallback there would hide every test below."""
-    if os.environ.get("CI"):
-        assert L.HAS_KERNEL, "briq._speedups did not build; see pip's output for the compiler error"
-    else:
-        assert (L._speedups is not None) == L.HAS_KERNEL
+    if not os.environ.get("CI") and not L.HAS_KERNEL:
+        pytest.skip("briq._speedups was not built here (no C compiler?)")
+    assert L.HAS_KERNEL, "briq._speedups did not build; see pip's output for the compiler error"
+    cfg = briq.LearnerConfig()
+    assert isinstance(L._kernel(cfg), L._speedups.Kernel)  # the shipped config gets one
+    obs = briq.Observation(0.0, (1690.0, 1406.25, 180.0), (2000.0, 1600.0))
+    learner = briq.init_learner(cfg)
+    assert (
+        L.step(learner, obs, np.random.default_rng(1))[0]
+        == L._kernel(cfg).step(learner, obs, np.random.default_rng(1))[0]
+    )
 
 
 def same(a, b, where="") -> None:
