@@ -8,8 +8,8 @@ FCL and FLL interchange, the chapter-4 arena, rewards, Q-learning and learner
 
 from typing import TYPE_CHECKING, Any
 
-from briq.angles import AngleError, direction_deg, sector8, sector_center_deg, wrap_angle
-from briq.arena import (
+from briq.geometry.angles import AngleError, direction_deg, sector8, sector_center_deg, wrap_angle
+from briq.geometry.arena import (
     Arena,
     ArenaError,
     Transition,
@@ -22,7 +22,7 @@ from briq.arena import (
     subgoal,
     validate_arena,
 )
-from briq.inference import (
+from briq.fuzzy.inference import (
     CompiledRuleBase,
     Explanation,
     InferenceError,
@@ -49,17 +49,17 @@ from briq.learner import (
     state_index,
     step,
 )
-from briq.loaders import SHIPPED, load_rulebase, parse_rulebase_text
-from briq.membership import MembershipError, l_shoulder, r_shoulder, trapezoid, triangle
-from briq.qlearning import PRESETS, QLearningError, Schedule, Schedules, epsilon_greedy, q_update
-from briq.reaction import (
+from briq.fuzzy.loading import SHIPPED, load_rulebase, parse_rulebase_text
+from briq.fuzzy.membership import MembershipError, l_shoulder, r_shoulder, trapezoid, triangle
+from briq.rl.qtable import PRESETS, QLearningError, Schedule, Schedules, epsilon_greedy, q_update
+from briq.tasks.reaction import (
     ReactionError,
     action_points,
     distance_changes,
     fuzzy_reward,
     simple_reward,
 )
-from briq.rulebase import (
+from briq.fuzzy.rulebase import (
     Rule,
     RuleBase,
     RuleBaseError,
@@ -71,18 +71,18 @@ from briq.rulebase import (
 )
 
 if TYPE_CHECKING:
-    from briq.fcl import FclError, from_fcl, to_fcl
-    from briq.fll import FllError, from_fll, to_fll
+    from briq.fuzzy.fcl import FclError, from_fcl, to_fcl
+    from briq.fuzzy.fll import FllError, from_fll, to_fll
 
 __version__ = "0.1.0"
 
 _LAZY = {
-    "FclError": "briq.fcl",
-    "from_fcl": "briq.fcl",
-    "to_fcl": "briq.fcl",
-    "FllError": "briq.fll",
-    "from_fll": "briq.fll",
-    "to_fll": "briq.fll",
+    "FclError": "briq.fuzzy.fcl",
+    "from_fcl": "briq.fuzzy.fcl",
+    "to_fcl": "briq.fuzzy.fcl",
+    "FllError": "briq.fuzzy.fll",
+    "from_fll": "briq.fuzzy.fll",
+    "to_fll": "briq.fuzzy.fll",
 }
 
 

@@ -175,7 +175,7 @@ static double hypot_py(PyObject *hypot, double a, double b, int *err) {
     return v;
 }
 
-/* briq.angles.wrap_angle and sector8 (the angle is finite). */
+/* briq.geometry.angles.wrap_angle and sector8 (the angle is finite). */
 static double wrap_angle(double a) {
     a = fmod(a, 360.0);
     if (a < 0.0) a += 360.0;

@@ -39,13 +39,13 @@ import numpy as np
 import numpy.typing as npt
 
 from briq._memo import IdentityMemo
-from briq.angles import AngleError, direction_deg, sector8
-from briq.arena import Arena, in_goal, is_restricted, load_arena, location_cell, next_area, subgoal
-from briq.inference import compile_rulebase
-from briq.loaders import load_rulebase
-from briq.qlearning import PRESETS, Schedule, Schedules, bellman, choose
-from briq.reaction import _UNIT8, action_point, distance_changes, simple_reward
-from briq.rulebase import RuleBase
+from briq.geometry.angles import AngleError, direction_deg, sector8
+from briq.geometry.arena import Arena, in_goal, is_restricted, load_arena, location_cell, next_area, subgoal
+from briq.fuzzy.inference import compile_rulebase
+from briq.fuzzy.loading import load_rulebase
+from briq.rl.qtable import PRESETS, Schedule, Schedules, bellman, choose
+from briq.tasks.reaction import _UNIT8, action_point, distance_changes, simple_reward
+from briq.fuzzy.rulebase import RuleBase
 
 _speedups: ModuleType | None
 try:

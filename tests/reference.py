@@ -12,7 +12,7 @@ from __future__ import annotations
 import itertools
 from fractions import Fraction as F
 
-from briq.rulebase import RuleBase
+from briq.fuzzy.rulebase import RuleBase
 
 
 def mu_left(points, x):

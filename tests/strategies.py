@@ -7,7 +7,7 @@ import itertools
 from hypothesis import assume
 from hypothesis import strategies as st
 
-from briq.rulebase import Rule, RuleBase, Term, Variable, validate
+from briq.fuzzy.rulebase import Rule, RuleBase, Term, Variable, validate
 
 # Dyadic grid values keep generated breakpoints exact and often coincident (edges!).
 grid = st.integers(-40, 40).map(lambda k: k / 4.0)

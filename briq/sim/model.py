@@ -46,7 +46,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from briq.arena import Arena
+from briq.geometry.arena import Arena
 
 MODES = ("rest", "walk", "follow", "wall", "ignore")
 REST, WALK, FOLLOW, WALL, IGNORE = range(5)

@@ -21,9 +21,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from briq.angles import direction_deg, sector8, wrap_angle
-from briq.arena import Arena, location_cell, next_area, subgoal
-from briq.reaction import action_point
+from briq.geometry.angles import direction_deg, sector8, wrap_angle
+from briq.geometry.arena import Arena, location_cell, next_area, subgoal
+from briq.tasks.reaction import action_point
 from briq.sim.model import SimParams, day_factor, draw_reactivity
 from briq.sim.world import Pose, run_action, start_world
 

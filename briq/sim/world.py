@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from briq.arena import Arena, in_goal, is_restricted, location_cell
+from briq.geometry.arena import Arena, in_goal, is_restricted, location_cell
 from briq.sim.model import (
     REST,
     Insect,

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 import briq
 from briq import learner as L
-from briq.inference import compile_rulebase
+from briq.fuzzy.inference import compile_rulebase
 from tests.strategies import rulebases
 
 needs_kernel = pytest.mark.skipif(not L.HAS_KERNEL, reason="briq._speedups was not built")

@@ -64,7 +64,7 @@ def test_action_points_are_the_sector_centres():
     for k, (x, y) in enumerate(pts):
         assert math.hypot(x - 100.0, y - 200.0) == pytest.approx(50.0)
         assert briq.sector8(math.degrees(math.atan2(y - 200.0, x - 100.0))) == k + 1
-        assert briq.reaction.action_point((100.0, 200.0), k, 50.0) == (x, y)
+        assert briq.tasks.reaction.action_point((100.0, 200.0), k, 50.0) == (x, y)
 
 
 def test_q_update_by_hand_with_the_chapter_4_parameters():

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from briq.rulebase import Rule, RuleBase, RuleBaseError, Term, Variable, check
+from briq.fuzzy.rulebase import Rule, RuleBase, RuleBaseError, Term, Variable, check
 
 _RESOLUTION = 10000
 

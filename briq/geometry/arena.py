@@ -85,7 +85,7 @@ class Arena:
 def location_cell(x: float, y: float, arena: Arena) -> tuple[int, int]:
     """The grid cell (ix, iy) of a point; outside the platform is an :class:`ArenaError`.
 
-    >>> from briq.arena import load_arena
+    >>> from briq.geometry.arena import load_arena
     >>> location_cell(0.0, 0.0, load_arena("maze_ch4")), location_cell(2200.0, 1800.0, load_arena("maze_ch4"))
     ((0, 0), (23, 15))
     """

@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from briq._memo import IdentityMemo
-from briq.rulebase import RuleBase, Term, check
+from briq.fuzzy.rulebase import RuleBase, Term, check
 
 FloatArray = npt.NDArray[np.float64]
 _CHUNK = 8192

@@ -2,7 +2,7 @@
 
 ``load_rulebase(name)`` reads a rule base shipped in ``briq/data/rulebases``;
 ``load_rulebase(path)`` reads a user's file, chosen by its suffix: ``.toml`` and
-``.json`` (the dict form of :mod:`briq.rulebase`), ``.fcl`` (IEC 61131-7) and
+``.json`` (the dict form of :mod:`briq.fuzzy.rulebase`), ``.fcl`` (IEC 61131-7) and
 ``.fll`` (fuzzylite). Every error names the file.
 """
 
@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from briq.rulebase import RuleBase, RuleBaseError, rulebase_from_dict
+from briq.fuzzy.rulebase import RuleBase, RuleBaseError, rulebase_from_dict
 
 SHIPPED = ("reward_ch4", "reward_ch5", "expertise_ch5")
 """Names of the rule bases that ship with briq."""
@@ -28,13 +28,13 @@ def _reject_constant(token: str) -> Any:
 def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase:
     """Parse rule-base text in one of the formats ``toml``, ``json``, ``fcl``, ``fll``."""
     if fmt == "fcl":
-        from briq.fcl import (
+        from briq.fuzzy.fcl import (
             from_fcl,  # imported on use: `briq step` starts faster without the parsers
         )
 
         return from_fcl(text, source=source)
     if fmt == "fll":
-        from briq.fll import from_fll
+        from briq.fuzzy.fll import from_fll
 
         return from_fll(text, source=source)
     if fmt == "toml":

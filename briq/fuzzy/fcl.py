@@ -23,7 +23,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from briq.rulebase import Rule, RuleBase, RuleBaseError, Term, Variable, check
+from briq.fuzzy.rulebase import Rule, RuleBase, RuleBaseError, Term, Variable, check
 
 _TOKEN = re.compile(
     r"(?P<num>[+-]?(?:\d+(?:\.\d+)?|\.\d+)(?:[eE][+-]?\d+)?)"

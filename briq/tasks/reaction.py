@@ -8,9 +8,9 @@ from typing import overload
 import numpy as np
 import numpy.typing as npt
 
-from briq.inference import CompiledRuleBase, evaluate
-from briq.loaders import load_rulebase
-from briq.rulebase import RuleBase
+from briq.fuzzy.inference import CompiledRuleBase, evaluate
+from briq.fuzzy.loading import load_rulebase
+from briq.fuzzy.rulebase import RuleBase
 
 FloatArray = npt.NDArray[np.float64]
 Point = tuple[float, float]
