@@ -1,80 +1,118 @@
 """briq: the learning brain of a robot that entices a stag beetle with an odor puff.
 
-A pure, dependency-light implementation of Son (2015): membership functions,
-Mamdani max–min inference with an exact centroid, the thesis' rule bases as data,
-FCL and FLL interchange, the chapter-4 arena, rewards, Q-learning and learner
-(Algorithm 2 as a pure step). SPEC.md's decisions are cited in each docstring.
+A pure, dependency-light implementation of Son (2015). The rooms (docs/architecture.md):
+
+- :mod:`briq.fuzzy`: membership functions, rule bases as data, Mamdani inference
+  with an exact centroid, FCL and FLL;
+- :mod:`briq.geometry`: angles and sectors, arenas and their area rules (Algorithm 1);
+- :mod:`briq.rl`: spaces, Q-tables and ε-greedy, schedules;
+- :mod:`briq.tasks`: what is perceived, rewarded and ended (chapter 4: :mod:`briq.tasks.ch4`);
+- :mod:`briq.agents`: learners over a task (:mod:`briq.agents.tabular`, Algorithm 2);
+- :mod:`briq.protocol`: ``briq step``'s messages and its controller as a pure ``handle``;
+- :mod:`briq.sim`: the embedded simulator and the one episode loop;
+- :mod:`briq.experiments`: runs, the paired-seed design, the thesis' tables.
+
+The names most users need are re-exported here. SPEC.md's decisions are cited in
+each docstring.
 """
 
 from typing import TYPE_CHECKING, Any
 
-from briq.geometry.angles import AngleError, direction_deg, sector8, sector_center_deg, wrap_angle
-from briq.geometry.arena import (
-    Arena,
-    ArenaError,
-    Transition,
-    arena_from_dict,
-    in_goal,
-    is_restricted,
-    load_arena,
-    location_cell,
-    next_area,
-    subgoal,
-    validate_arena,
-)
-from briq.fuzzy.inference import (
-    CompiledRuleBase,
-    Explanation,
-    InferenceError,
-    compile_rulebase,
-    evaluate,
-    evaluate_points,
-    explain,
-    firing_strengths,
-)
-from briq.learner import (
+from briq._version import __version__
+from briq.agents.tabular import (
     Decision,
     Learner,
     LearnerConfig,
     LearnerError,
-    Observation,
-    Snapshot,
+    Pending,
     alpha,
+    config_from_dict,
     end_episode,
     epsilon,
     gamma,
     init_learner,
     learner_from_dict,
     learner_to_dict,
-    state_index,
     step,
 )
-from briq.fuzzy.loading import SHIPPED, load_rulebase, parse_rulebase_text
-from briq.fuzzy.membership import MembershipError, l_shoulder, r_shoulder, trapezoid, triangle
-from briq.rl.qtable import PRESETS, QLearningError, Schedule, Schedules, epsilon_greedy, q_update
-from briq.tasks.reaction import (
-    ReactionError,
-    action_points,
-    distance_changes,
-    fuzzy_reward,
-    simple_reward,
-)
-from briq.fuzzy.rulebase import (
+from briq.codec import JsonError
+from briq.experiments import experiment, learn_on_sim
+from briq.fuzzy import (
+    SHIPPED,
+    CompiledRuleBase,
+    Explanation,
+    InferenceError,
+    MembershipError,
     Rule,
     RuleBase,
     RuleBaseError,
     Term,
     Variable,
+    compile_rulebase,
+    evaluate,
+    evaluate_points,
+    explain,
+    firing_strengths,
+    l_shoulder,
+    load_rulebase,
+    parse_rulebase_text,
+    r_shoulder,
     rulebase_from_dict,
     rulebase_to_dict,
+    trapezoid,
+    triangle,
     validate,
+)
+from briq.geometry import (
+    AngleError,
+    Arena,
+    ArenaError,
+    Transition,
+    arena_from_dict,
+    direction_deg,
+    in_goal,
+    is_restricted,
+    load_arena,
+    location_cell,
+    next_area,
+    sector8,
+    sector_center_deg,
+    subgoal,
+    validate_arena,
+    wrap_angle,
+)
+from briq.rl import (
+    PRESETS,
+    Discrete,
+    Product,
+    QLearningError,
+    Schedule,
+    Schedules,
+    SpaceError,
+    epsilon_greedy,
+    q_update,
+    zero_table,
+)
+from briq.sim.episode import EpisodeRecord, run_episode, run_episodes
+from briq.tasks import (
+    Ch4Task,
+    Observation,
+    ObservationError,
+    Percept,
+    ReactionError,
+    Snapshot,
+    action_point,
+    action_points,
+    check_observation,
+    distance_changes,
+    fuzzy_reward,
+    simple_reward,
+    state_index,
 )
 
 if TYPE_CHECKING:
     from briq.fuzzy.fcl import FclError, from_fcl, to_fcl
     from briq.fuzzy.fll import FllError, from_fll, to_fll
-
-__version__ = "0.1.0"
 
 _LAZY = {
     "FclError": "briq.fuzzy.fcl",
@@ -101,17 +139,25 @@ __all__ = [
     "AngleError",
     "Arena",
     "ArenaError",
+    "Ch4Task",
     "CompiledRuleBase",
     "Decision",
+    "Discrete",
+    "EpisodeRecord",
     "Explanation",
     "FclError",
     "FllError",
     "InferenceError",
+    "JsonError",
     "Learner",
     "LearnerConfig",
     "LearnerError",
     "MembershipError",
     "Observation",
+    "ObservationError",
+    "Pending",
+    "Percept",
+    "Product",
     "QLearningError",
     "ReactionError",
     "Rule",
@@ -120,14 +166,18 @@ __all__ = [
     "Schedule",
     "Schedules",
     "Snapshot",
+    "SpaceError",
     "Term",
     "Transition",
     "Variable",
     "__version__",
+    "action_point",
     "action_points",
     "alpha",
     "arena_from_dict",
+    "check_observation",
     "compile_rulebase",
+    "config_from_dict",
     "direction_deg",
     "distance_changes",
     "end_episode",
@@ -135,6 +185,7 @@ __all__ = [
     "epsilon_greedy",
     "evaluate",
     "evaluate_points",
+    "experiment",
     "explain",
     "firing_strengths",
     "from_fcl",
@@ -145,6 +196,7 @@ __all__ = [
     "init_learner",
     "is_restricted",
     "l_shoulder",
+    "learn_on_sim",
     "learner_from_dict",
     "learner_to_dict",
     "load_arena",
@@ -156,6 +208,8 @@ __all__ = [
     "r_shoulder",
     "rulebase_from_dict",
     "rulebase_to_dict",
+    "run_episode",
+    "run_episodes",
     "sector8",
     "sector_center_deg",
     "simple_reward",
@@ -169,4 +223,5 @@ __all__ = [
     "validate",
     "validate_arena",
     "wrap_angle",
+    "zero_table",
 ]

@@ -7,7 +7,6 @@ traceback).
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -17,28 +16,21 @@ from typing import Any
 import click
 
 import briq
-from briq.cli.protocol import MAX_LINE_BYTES, TOO_DEEP, explanation_to_dict, iter_raw_lines
+from briq import codec
+from briq.cli import options
+from briq.cli.lines import iter_raw_lines
+from briq.protocol import MAX_LINE_BYTES, explanation_to_dict
 
 EX_DATAERR = 65
-
-
-def _reject_constant(token: str) -> Any:
-    raise ValueError(f"{token} is not allowed (expected a finite number)")
-
-
-def dumps(obj: Any) -> str:
-    """One compact JSON line; NaN/Infinity can never be written."""
-    return json.dumps(obj, allow_nan=False, separators=(",", ":"))
 
 
 def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
     """A JSON line ``[x1, x2, ...]`` or ``{"name": x, ...}`` → the inputs in rule-base order."""
     try:
-        obj = json.loads(line, parse_constant=_reject_constant)
-    except ValueError as exc:
-        raise ValueError(f"not JSON: {exc}") from None
-    except RecursionError:
-        raise ValueError(TOO_DEEP) from None
+        obj = codec.loads(line)
+    except codec.JsonError as exc:  # briq fuzzy has always said "not JSON: ..." for all of these
+        msg = str(exc)
+        raise ValueError(msg if msg.startswith("not JSON") else f"not JSON: {msg}") from None
     if isinstance(obj, dict):
         missing = [n for n in names if n not in obj]
         extra = [k for k in obj if k not in names]
@@ -58,7 +50,7 @@ def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
     out = []
     for n, v in zip(names, values, strict=True):
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ValueError(f"{n}: expected a finite number, got {json.dumps(v)}")
+            raise ValueError(f"{n}: expected a finite number, got {codec.dumps(v)}")
         out.append(float(v))
     return tuple(out)
 
@@ -107,12 +99,7 @@ def echo_line(s: str) -> None:
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(
-    briq.__version__,
-    prog_name="briq",
-    message="%(prog)s, version %(version)s, step kernel: "
-    + ("C (briq._speedups)" if briq.learner.HAS_KERNEL else "Python (briq._speedups not built)"),
-)
+@click.version_option(briq.__version__, prog_name="briq")
 @click.option("--debug", is_flag=True, help="Show tracebacks of internal failures.")
 @click.pass_context
 def cli(ctx: click.Context, debug: bool) -> None:
@@ -188,50 +175,23 @@ def fuzzy(
         except ValueError as exc:
             bad = True
             msg = str(exc)
-            echo_line(dumps({"type": "error", "line": n, "error": msg}))
+            echo_line(codec.dumps({"type": "error", "line": n, "error": msg}))
             click.echo(f"briq: line {n}: {msg}", err=True)
             continue
-        echo_line(dumps(reply))
+        echo_line(codec.dumps(reply))
     if bad:
         sys.exit(EX_DATAERR)
 
 
 @cli.command()
-@click.option(
-    "--mode",
-    type=click.Choice(["ch4", "ch4-simple"]),
-    default="ch4",
-    show_default=True,
-    help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2).",
+@options.mode
+@options.arena
+@options.rulebase
+@options.config
+@options.seed(
+    "RNG seed (default: fresh entropy, reported in the hello reply and saved with --state)."
 )
-@click.option(
-    "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."
-)
-@click.option(
-    "--rulebase",
-    default="reward_ch4",
-    show_default=True,
-    help="Reward rule base: shipped name or .toml/.json/.fcl/.fll file.",
-)
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="TOML/JSON file with alpha, gamma, epsilon, max_iterations, max_seconds, standoff_mm, ...",
-)
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=None,
-    help="RNG seed (default: fresh entropy, reported in the hello reply and saved with --state).",
-)
-@click.option(
-    "--state",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Learner state file: loaded at start (created if absent), saved atomically.",
-)
+@options.state("Learner state file: loaded at start (created if absent), saved atomically.")
 @click.option(
     "--save-every",
     type=click.IntRange(min=1),
@@ -239,12 +199,7 @@ def fuzzy(
     show_default=True,
     help="Save the state after every N updates (episode ends and exit always save).",
 )
-@click.option(
-    "--log",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Append every line and reply as JSON lines.",
-)
+@options.log("Append every line and reply as JSON lines.")
 @click.option("--explain", is_flag=True, help="Add the fuzzy firing table to each reply.")
 @click.option(
     "--on-error",
@@ -265,51 +220,16 @@ def step(**kwargs: Any) -> None:
     main_step(**kwargs)
 
 
-_SIM_CONFIG = click.option(
-    "--sim-config",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="TOML/JSON file overriding simulator parameters (docs/simulator.md).",
-)
-
-
 @cli.command()
-@click.option(
-    "--mode",
-    type=click.Choice(["ch4", "ch4-simple"]),
-    default="ch4",
-    show_default=True,
-    help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2).",
-)
-@click.option("--arena", default="maze_ch4", show_default=True, help="Shipped arena name or file.")
-@click.option("--rulebase", default="reward_ch4", show_default=True, help="Reward rule base.")
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Learner parameters file, as for briq step.",
-)
-@_SIM_CONFIG
-@click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=None,
-    help="Seed of the learner and the simulator (default: fresh entropy, printed).",
-)
-@click.option(
-    "--state",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Learner state file: continue learning from it, saved at every episode's end.",
-)
-@click.option(
-    "--log",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Append every step as JSON lines (for briq plot).",
-)
+@options.mode
+@options.arena
+@options.rulebase
+@options.config
+@options.sim_config
+@options.episodes
+@options.seed("Seed of the learner and the simulator (default: fresh entropy, printed).")
+@options.state("Learner state file: continue learning from it, saved at every episode's end.")
+@options.log("Append every step as JSON lines (for briq plot).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run(**kwargs: Any) -> None:
     """The closed loop on the embedded simulator: the learner entices a simulated beetle.
@@ -327,22 +247,11 @@ def run(**kwargs: Any) -> None:
 
 
 @cli.command(context_settings={"ignore_unknown_options": True})
-@click.option("--arena", default="maze_ch4", show_default=True, help="Shipped arena name or file.")
-@_SIM_CONFIG
-@click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=1,
-    show_default=True,
-    help="Seed of the simulator (the controller has its own).",
-)
-@click.option(
-    "--log",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Append every step as JSON lines (for briq plot).",
-)
+@options.arena
+@options.sim_config
+@options.episodes
+@options.seed("Seed of the simulator (the controller has its own).", default=1)
+@options.log("Append every step as JSON lines (for briq plot).")
 @click.option(
     "--compare",
     "mode_label",
@@ -367,14 +276,8 @@ def sim(**kwargs: Any) -> None:
 @cli.command()
 @click.argument("which", type=click.Choice(["ch4"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
-@click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Root seed; each seed is a SeedSequence child of it.",
-)
+@options.episodes
+@options.seed("Root seed; each seed is a SeedSequence child of it.", default=0)
 @click.option(
     "--jobs",
     type=click.IntRange(min=1),
@@ -382,9 +285,9 @@ def sim(**kwargs: Any) -> None:
     show_default="the number of CPUs",
     help="Worker processes (results do not depend on it).",
 )
-@_SIM_CONFIG
-@click.option("--arena", default="maze_ch4", show_default=True)
-@click.option("--rulebase", default="reward_ch4", show_default=True)
+@options.sim_config
+@options.arena
+@options.rulebase
 def experiment(**kwargs: Any) -> None:
     """Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) over many seeds, beside Table 4.2."""
     from briq.cli.run import experiment_command

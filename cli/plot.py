@@ -1,7 +1,7 @@
 """`briq plot LOG.jsonl`: learning curves like Fig. 4.7 and the insect's path, as PNG.
 
 matplotlib is the optional extra ``plot`` (``pip install "briq[plot]"``); without
-it the command says so and exits 2. The log is what ``briq run --log`` or
+it the command says so and exits 2 (after checking that the file is a log). The log is what ``briq run --log`` or
 ``briq sim --log`` appends: a ``run`` line, then ``step``/``sim_end`` lines and
 one ``episode`` line per episode. A log holding several runs is plotted as one
 sequence of episodes, in order.
@@ -9,13 +9,13 @@ sequence of episodes, in order.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import click
 
 import briq
+from briq import codec
 
 EX_USAGE = 2
 
@@ -32,8 +32,8 @@ def read_log(
             if not line.strip():
                 continue
             try:
-                rec = json.loads(line)
-            except ValueError:
+                rec = codec.loads(line)
+            except codec.JsonError:
                 raise click.ClickException(f"{path}: line {n} is not JSON") from None
             kind = rec.get("type") if isinstance(rec, dict) else None
             if kind == "run":
@@ -72,6 +72,7 @@ def _draw_arena(ax: Any, arena: briq.Arena) -> None:
 
 
 def plot_command(log: str, out: str | None, episode: int | None) -> int:
+    episodes, paths, arena_src = read_log(log)  # a file that is not a log is refused first
     try:
         import matplotlib
 
@@ -80,7 +81,6 @@ def plot_command(log: str, out: str | None, episode: int | None) -> int:
     except ImportError:
         click.echo('briq plot: needs matplotlib: pip install "briq[plot]"', err=True)
         return EX_USAGE
-    episodes, paths, arena_src = read_log(log)
     prefix = out if out is not None else str(Path(log).with_suffix(""))
     xs = list(range(1, len(episodes) + 1))
     ok = [e["result"] == "success" for e in episodes]

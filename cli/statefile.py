@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import json
 import os
 import tempfile
 from pathlib import Path
 from typing import IO, Any
+
+from briq import codec
 
 STATE_SCHEMA = "briq.step-state/1"
 
@@ -66,14 +67,11 @@ def load_state(path: Path) -> dict[str, Any] | None:
     except (OSError, UnicodeDecodeError) as exc:
         raise StateFileError(f"state file {path}: cannot read: {exc}") from None
 
-    def reject(token: str) -> Any:
-        raise ValueError(f"{token} is not allowed")
-
     try:
-        obj = json.loads(text, parse_constant=reject)
-    except ValueError as exc:
+        obj = codec.loads(text)
+    except codec.JsonError as exc:
         raise StateFileError(
-            f"state file {path} is corrupt (not JSON: {exc}); it was left untouched"
+            f"state file {path} is corrupt ({exc}); it was left untouched"
         ) from None
     if not isinstance(obj, dict):
         raise StateFileError(f"state file {path}: expected an object, got {type(obj).__name__}")
@@ -87,7 +85,7 @@ def load_state(path: Path) -> dict[str, Any] | None:
 
 def save_state(path: Path, obj: dict[str, Any]) -> None:
     """Write ``obj`` as JSON atomically: temp file, fsync, rename, fsync the folder."""
-    data = json.dumps(obj, allow_nan=False, separators=(",", ":")).encode("utf-8")
+    data = codec.dumps(obj).encode("utf-8")
     folder = path.parent if str(path.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     try:

@@ -1,18 +1,19 @@
 """`briq step`: the JSON-lines controller a hardware shim talks to (docs/protocol.md).
 
-The loop holds the only state of the process (learner, RNG, robot ids) and does
-the I/O: read a line → ``protocol`` parses it (pure) → ``briq.step`` (pure) →
-``protocol`` formats the reply (pure) → write it and flush at once.
+The process holds the only state (a :class:`Session`) and does the I/O: read the
+lines of one batch → decode and parse each (``briq.protocol``, pure) → ``handle``
+(pure) → encode the reply → write the batch's replies at once and flush. The
+session saves the state file after updates (``--save-every``), at every
+episode's end and at exit.
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import signal
 import sys
-import tomllib
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
@@ -21,95 +22,45 @@ from typing import IO, Any
 import numpy as np
 
 import briq
-from briq.cli import protocol as proto
+from briq import codec
+from briq.cli.files import EX_TEMPFAIL, SetupError, build_config, open_log
+from briq.cli.lines import iter_line_batches
 from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
-
-EX_OK, EX_USAGE, EX_DATAERR = 0, 2, 65  # 1 (internal failure) is main()'s
-EX_TEMPFAIL = 75  # the state file is locked by another briq step
-MODES = {"ch4": "fuzzy", "ch4-simple": "simple"}
-BAD_LINE = (
-    proto.ProtocolError,
-    briq.LearnerError,
-    briq.ArenaError,
-    briq.ReactionError,
-    briq.AngleError,
+from briq.protocol import (
+    BAD_MESSAGE,
+    ControllerParams,
+    ControllerState,
+    decode_line,
+    error_reply,
+    handle,
+    parse_message,
 )
 
-
-class SetupError(Exception):
-    """A problem with the command's options or files: exit 2 (or 75 for a held lock)."""
-
-    def __init__(self, message: str, code: int = EX_USAGE) -> None:
-        super().__init__(message)
-        self.code = code
-
-
-def _no_constants(token: str) -> Any:
-    raise ValueError(f"{token} is not allowed")
-
-
-def _read_mapping(path: str, what: str) -> Any:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SetupError(f"{what} {path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        if p.suffix.lower() == ".toml":
-            return tomllib.loads(text)
-        return json.loads(text, parse_constant=_no_constants)
-    except (tomllib.TOMLDecodeError, ValueError) as exc:
-        raise SetupError(
-            f"{what} {path}: not valid {'TOML' if p.suffix.lower() == '.toml' else 'JSON'}: {exc}"
-        ) from None
-
-
-def build_config(
-    mode: str, arena: str, rulebase: str, config_file: str | None
-) -> briq.LearnerConfig:
-    """The learner's config from the command's options (the pure core does the checking)."""
-    try:
-        base = briq.LearnerConfig(
-            arena=briq.load_arena(arena),
-            reward_mode=MODES[mode],
-            rulebase=briq.load_rulebase(rulebase),
-        )
-        if config_file is not None:
-            base = briq.learner.config_from_dict(_read_mapping(config_file, "config"), base)
-        problems = base.problems()
-        if problems:
-            raise briq.LearnerError("; ".join(problems))
-        return base
-    except (briq.ArenaError, briq.RuleBaseError, briq.LearnerError) as exc:
-        where = (
-            f"config {config_file}: " if isinstance(exc, briq.LearnerError) and config_file else ""
-        )
-        raise SetupError(f"{where}{exc}") from None
+EX_OK, EX_SOFTWARE, EX_DATAERR = 0, 1, 65
 
 
 @dataclass
 class Session:
-    """The mutable shell around the pure learner: what one process holds between lines."""
+    """The mutable shell around the pure controller: what one process holds between lines."""
 
-    mode: str
-    learner: briq.Learner
+    params: ControllerParams
+    state: ControllerState
     rng: np.random.Generator
-    seed: int | None
-    robot_ids: tuple[Any, ...] | None = None
     state_path: Path | None = None
     save_every: int = 1
     unsaved: int = 0
     bad: bool = False
 
     def snapshot(self) -> dict[str, Any]:
+        ids = self.state.robot_ids
         return {
             "schema": STATE_SCHEMA,
             "briq": briq.__version__,
-            "mode": self.mode,
-            "seed": self.seed,
-            "robot_ids": None if self.robot_ids is None else list(self.robot_ids),
+            "mode": self.params.mode,
+            "seed": self.params.seed,
+            "robot_ids": None if ids is None else list(ids),
             "rng": self.rng.bit_generator.state,
-            "learner": briq.learner_to_dict(self.learner),
+            "learner": briq.learner_to_dict(self.state.learner, self.params.config),
         }
 
     def save(self, force: bool = False) -> None:
@@ -120,36 +71,41 @@ class Session:
             save_state(self.state_path, self.snapshot())
             self.unsaved = 0
 
-    def changed(self) -> None:
-        self.unsaved += 1
-        self.save()
+    def answer(self, raw: bytes) -> tuple[dict[str, Any], Any]:
+        """One input line → (reply, what to log as input); a bad line raises a BAD_MESSAGE error."""
+        obj = decode_line(raw)
+        msg = parse_message(obj, self.params.n_robots)
+        new, reply = handle(self.params, self.state, msg, self.rng)
+        if new is not self.state:
+            self.state = new
+            self.unsaved += 1
+            self.save(force=reply["type"] == "episode_end")  # an episode's end is always saved
+        return reply, obj
 
 
-def open_session(
-    mode: str, config: briq.LearnerConfig, seed: int | None, state: Path | None, save_every: int
-) -> Session:
-    """A fresh session, or the one saved in ``state`` (which must match mode and arena)."""
+def open_session(params: ControllerParams, state: Path | None, save_every: int) -> Session:
+    """A fresh session, or the one saved in ``state`` (which must match mode and arena).
+
+    A fresh session without a seed draws one from fresh entropy; it is reported in
+    ``hello`` and saved, so that a run can be replayed.
+    """
     saved = load_state(state) if state is not None else None
     if saved is None:
-        if seed is None:
-            seed = int(
-                np.random.SeedSequence().entropy
-            )  # reported in hello and saved, so a run can be replayed
+        seed = params.seed if params.seed is not None else int(np.random.SeedSequence().entropy)
         return Session(
-            mode,
-            briq.init_learner(config),
+            ControllerParams(params.mode, params.config, seed, params.explain, params.n_robots),
+            ControllerState(briq.init_learner(params.config)),
             np.random.default_rng(seed),
-            seed,
             state_path=state,
             save_every=save_every,
         )
-    if saved.get("mode") != mode:
+    if saved.get("mode") != params.mode:
         raise StateFileError(
-            f"state file {state} was written by mode {saved.get('mode')!r}, not {mode!r}; "
+            f"state file {state} was written by mode {saved.get('mode')!r}, not {params.mode!r}; "
             "it was left untouched"
         )
     try:
-        learner = briq.learner_from_dict(saved.get("learner"), config)
+        learner = briq.learner_from_dict(saved.get("learner"), params.config)
     except briq.LearnerError as exc:
         raise StateFileError(f"state file {state}: {exc}; it was left untouched") from None
     rng = np.random.default_rng()
@@ -163,11 +119,11 @@ def open_session(
     if ids is not None and not isinstance(ids, list):
         raise StateFileError(f"state file {state}: robot_ids must be a list or null, got {ids!r}")
     return Session(
-        mode,
-        learner,
+        ControllerParams(
+            params.mode, params.config, saved.get("seed"), params.explain, params.n_robots
+        ),
+        ControllerState(learner, None if ids is None else tuple(ids)),
         rng,
-        saved.get("seed"),
-        None if ids is None else tuple(ids),
         state_path=state,
         save_every=save_every,
     )
@@ -183,59 +139,25 @@ def lock_state(path: Path) -> StateLock:
     return lock
 
 
-def open_log(path: str) -> IO[str]:
-    """Open a --log file for appending; a failure is a SetupError naming it."""
+def start_session(
+    params: ControllerParams, state: str | None, save_every: int
+) -> tuple[Session, StateLock | None]:
+    """Lock and open the state file (created at once, so a crash keeps the seed), or none."""
+    path = Path(state) if state else None
+    lock = lock_state(path) if path is not None else None
     try:
-        return open(path, "a", encoding="utf-8")
+        session = open_session(params, path, save_every)
+        if path is not None and not path.exists():
+            save_state(path, session.snapshot())
+    except StateFileError as exc:
+        if lock is not None:
+            lock.release()
+        raise SetupError(str(exc)) from None
     except OSError as exc:
-        raise SetupError(f"log {path}: cannot open: {exc.strerror or exc}") from None
-
-
-def episode_in_progress(learner: briq.Learner) -> bool:
-    return learner.episode_start_t is not None
-
-
-def handle(
-    session: Session, raw: bytes, explain: briq.RuleBase | None
-) -> tuple[dict[str, Any], Any]:
-    """One input line → (reply, what to log as input). Raises a BAD_LINE error for a bad line."""
-    obj = proto.decode_json(raw)
-    msg = proto.parse_message(obj, n_robots=1)
-    if isinstance(msg, proto.Hello):
-        cfg = session.learner.config
-        return proto.hello_reply(
-            session.mode, cfg.arena, session.learner.episode, session.seed, msg.id
-        ), obj
-    if isinstance(msg, proto.EpisodeEnd):
-        lr = session.learner
-        if not episode_in_progress(lr):
-            return proto.episode_end_reply(
-                None, msg.reason, lr.episode, 0, msg.id, in_progress=False
-            ), obj
-        reply = proto.episode_end_reply(
-            msg.result, msg.reason, lr.episode, lr.iteration, msg.id, in_progress=True
-        )
-        session.learner = briq.end_episode(lr, msg.result)
-        session.changed()
-        session.save(force=True)
-        return reply, obj
-    if session.robot_ids is not None and msg.robot_ids != session.robot_ids:
-        unknown = [i for i in msg.robot_ids if i not in session.robot_ids]
-        raise proto.ProtocolError(
-            f"observation.robots: robot id {json.dumps(unknown[0] if unknown else msg.robot_ids[0])} "
-            f"was not there before (known: {', '.join(json.dumps(i) for i in session.robot_ids)})"
-        )
-    learner, decision = briq.step(session.learner, msg.observation, session.rng)
-    if session.robot_ids is None:
-        session.robot_ids = msg.robot_ids
-    if decision.outcome is not None:
-        learner = briq.end_episode(learner, decision.outcome)
-    session.learner = learner
-    reply = proto.decision_reply(decision, msg.robot_ids[0], msg.id, explain)
-    session.changed()
-    if decision.outcome is not None:
-        session.save(force=True)  # an episode's end is always saved
-    return reply, obj
+        if lock is not None:
+            lock.release()
+        raise SetupError(f"state file {path}: cannot write: {exc.strerror or exc}") from None
+    return session, lock
 
 
 FLUSH_LINES = 32
@@ -270,6 +192,10 @@ def _on_signal(signum: int, frame: FrameType | None) -> None:
     raise _Stop(128 + signum)
 
 
+def _encode(reply: dict[str, Any]) -> bytes:
+    return codec.dumps(reply).encode("utf-8") + b"\n"
+
+
 def run(
     *,
     mode: str,
@@ -285,8 +211,14 @@ def run(
     stdin: IO[bytes],
     stdout: IO[bytes],
     stderr: IO[str],
+    debug: bool = False,
 ) -> int:
-    """The whole `briq step` process; returns the exit code."""
+    """The whole `briq step` process; returns the exit code.
+
+    A bad line gets an error reply and changes nothing. An internal error (a bug of
+    briq's) still writes every reply already computed, then an error reply for the
+    line it happened on and one line on stderr, and exits 1.
+    """
     lock: StateLock | None = None
     log_fh: IO[str] | None = None
     session: Session | None = None
@@ -295,45 +227,44 @@ def run(
     old_handlers = {}
     try:
         config = build_config(mode, arena, rulebase, config_file)
-        state_path = Path(state) if state else None
-        if state_path is not None:
-            lock = lock_state(state_path)
-        try:
-            session = open_session(mode, config, seed, state_path, save_every)
-            if state_path is not None and not state_path.exists():
-                save_state(
-                    state_path, session.snapshot()
-                )  # created at start, so a crash keeps the seed
-        except StateFileError as exc:
-            raise SetupError(str(exc)) from None
-        except OSError as exc:
-            raise SetupError(
-                f"state file {state_path}: cannot write: {exc.strerror or exc}"
-            ) from None
+        session, lock = start_session(
+            ControllerParams(mode, config, seed, explain), state, save_every
+        )
         if log is not None:
             log_fh = open_log(log)
         for sig in (signal.SIGTERM, signal.SIGINT):
             old_handlers[sig] = signal.signal(sig, _on_signal)
-        rb_explain = config.rulebase if explain else None
         n = 0
         stop_now = False
-        for batch in proto.iter_line_batches(stdin):
+        for batch in iter_line_batches(stdin):
             for raw in batch:
                 n += 1
                 logged_in: Any = None
                 try:
-                    reply, logged_in = handle(session, raw, rb_explain)
-                except BAD_LINE as exc:
+                    reply, logged_in = session.answer(raw)
+                except BAD_MESSAGE as exc:
                     session.bad = True
-                    reply = proto.error_reply(n, str(exc))
+                    reply = error_reply(n, str(exc))
                     _flush(stdout, unsent)  # earlier replies go out before the stderr line
                     stderr.write(f"briq step: line {n}: {exc}\n")
                     stderr.flush()
-                unsent.append(proto.dumps(reply).encode("utf-8") + b"\n")
+                except Exception as exc:  # briq's own bug: answer what was answered, then stop
+                    unsent.append(_encode(error_reply(n, f"internal error: {type(exc).__name__}")))
+                    _flush(stdout, unsent)
+                    if debug:
+                        traceback.print_exc(file=stderr)
+                    stderr.write(
+                        f"briq step: line {n}: internal error: {type(exc).__name__}: {exc}"
+                        " (run with --debug for details)\n"
+                    )
+                    code = EX_SOFTWARE
+                    stop_now = True
+                    break
+                unsent.append(_encode(reply))
                 if log_fh is not None:
                     if logged_in is None:
                         logged_in = raw.decode("utf-8", "replace")[:1000]
-                    log_fh.write(proto.dumps({"line": n, "in": logged_in, "out": reply}) + "\n")
+                    log_fh.write(codec.dumps({"line": n, "in": logged_in, "out": reply}) + "\n")
                     log_fh.flush()
                 if reply["type"] == "error" and on_error == "stop":
                     stop_now = True
@@ -343,7 +274,8 @@ def run(
             _flush(stdout, unsent)  # before the next read, which may block
             if stop_now:
                 break
-        code = EX_DATAERR if session.bad else EX_OK
+        if code == EX_OK:
+            code = EX_DATAERR if session.bad else EX_OK
     except SetupError as exc:
         stderr.write(f"briq step: {exc}\n")
         return exc.code
@@ -372,5 +304,8 @@ def run(
 
 def main_step(**kwargs: Any) -> None:
     """Entry from click: real stdio, exit with the code."""
-    code = run(stdin=sys.stdin.buffer, stdout=sys.stdout.buffer, stderr=sys.stderr, **kwargs)
+    debug = "--debug" in sys.argv[1:]
+    code = run(
+        stdin=sys.stdin.buffer, stdout=sys.stdout.buffer, stderr=sys.stderr, debug=debug, **kwargs
+    )
     sys.exit(code)

@@ -1,4 +1,4 @@
-"""Tiny deterministic test worlds for the learner (not the simulator of issue #5)."""
+"""Tiny deterministic test worlds for the learner, and scripted runs on the simulator."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import briq
 
 
 def follow_world_episode(
-    learner, rng, step_mm: float = 30.0, dt: float = 10.0, record: bool = False
+    config, learner, rng, step_mm: float = 30.0, dt: float = 10.0, record: bool = False
 ):
     """One episode in a world where the insect always steps ``step_mm`` toward the action point.
 
@@ -18,17 +18,17 @@ def follow_world_episode(
     point and walks. Returns (learner after end_episode, outcome, iterations, decisions),
     or the observations instead of the decisions with ``record=True``.
     """
-    arena = learner.config.arena
+    arena = config.task.arena
     x, y, heading = arena.insect_start
     robot = arena.robot_start[:2]
     t = 0.0
     obs = briq.Observation(t, (x, y, heading), robot)
     decisions = []
     while True:
-        learner, d = briq.step(learner, obs, rng)
+        learner, d = briq.step(config, learner, obs, rng)
         decisions.append(obs if record else d)
         if d.outcome is not None:
-            return briq.end_episode(learner, d.outcome), d.outcome, d.iteration, decisions
+            return briq.end_episode(config, learner, d.outcome), d.outcome, d.iteration, decisions
         tx, ty = d.target
         ts = briq.Snapshot(t, (x, y, heading), (tx, ty))
         dist = math.hypot(tx - x, ty - y)
@@ -45,6 +45,23 @@ def train(config, episodes: int, seed: int):
     learner = briq.init_learner(config)
     results = []
     for _ in range(episodes):
-        learner, outcome, iters, _ = follow_world_episode(learner, rng)
+        learner, outcome, iters, _ = follow_world_episode(config, learner, rng)
         results.append((outcome, iters))
     return learner, results
+
+
+def policy_run(policy, arena, params, seed: int, episodes: int, standoff_mm: float = 50.0):
+    """A scripted policy on the simulator through the one loop: (records, every logged dict).
+
+    The policy draws from the simulator's own generator, as the chapter-3 operator
+    shares the world's randomness.
+    """
+    from briq import sim
+
+    rng = np.random.default_rng(seed)
+    agent = sim.PolicyAgent(policy, arena, rng, standoff_mm)
+    log = []
+    records, _ = sim.run_episodes(
+        agent, agent.start(), arena, params, episodes, rng, on_record=log.append
+    )
+    return records, log

@@ -3,10 +3,25 @@
 Pure like the rest of briq: state in, state out, randomness from an explicit
 ``numpy.random.Generator``. See :mod:`briq.sim.model` for the insect, odor and
 robot, :mod:`briq.sim.world` for one iteration of the closed loop, and
+:mod:`briq.sim.episode` for the one loop that plays it to any agent, and
 :mod:`briq.sim.policies` for the scripted operator and random policies used to
 calibrate it (docs/simulator.md).
 """
 
+from briq.sim.episode import (
+    Agent,
+    Campaign,
+    EpisodeRecord,
+    LoopError,
+    enter_episode,
+    insect_of,
+    leave_episode,
+    observation_message,
+    run_episode,
+    run_episodes,
+    sim_rng,
+    start_campaign,
+)
 from briq.sim.model import (
     MODES,
     Insect,
@@ -27,29 +42,21 @@ from briq.sim.model import (
     sim_params_from_dict,
     sim_params_to_dict,
 )
-from briq.sim.policies import (
-    POLICIES,
-    Campaign,
-    EpisodeResult,
-    enter_episode,
-    insect_of,
-    leave_episode,
-    operator_action,
-    policy_episode,
-    random_action,
-    start_campaign,
-)
+from briq.sim.policies import POLICIES, PolicyAgent, operator_action, random_action
 from briq.sim.world import Iteration, Pose, World, cell_stop, pose, run_action, start_world
 
 __all__ = [
     "MODES",
     "POLICIES",
+    "Agent",
     "Campaign",
-    "EpisodeResult",
+    "EpisodeRecord",
     "Insect",
     "InsectParams",
     "Iteration",
+    "LoopError",
     "OdorParams",
+    "PolicyAgent",
     "Pose",
     "Puff",
     "Robot",
@@ -67,14 +74,17 @@ __all__ = [
     "insect_step",
     "interior_walls",
     "leave_episode",
+    "observation_message",
     "operator_action",
-    "policy_episode",
     "pose",
     "random_action",
     "response_hazard",
     "run_action",
+    "run_episode",
+    "run_episodes",
     "sim_params_from_dict",
     "sim_params_to_dict",
+    "sim_rng",
     "start_campaign",
     "start_world",
 ]

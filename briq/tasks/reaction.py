@@ -83,31 +83,45 @@ def distance_changes(
     gs, ge = _pts("goal_start", goal_start), _pts("goal_end", goal_end)
     ks = _pts("robot_start", robot_start)
     ke = ks if robot_end is None else _pts("robot_end", robot_end)
-    dd = _dist(bs, gs) - _dist(be, ge)
-    de = _dist(ks, bs) - _dist(ke, be)
+    with np.errstate(over="ignore", invalid="ignore"):
+        dd = _dist(bs, gs) - _dist(be, ge)
+        de = _dist(ks, bs) - _dist(ke, be)
     if dd.ndim == 0:
-        return float(dd), float(de)
+        return _finite_changes(float(dd), float(de))
+    if not (np.isfinite(dd).all() and np.isfinite(de).all()):
+        i = int(np.flatnonzero(~(np.isfinite(dd) & np.isfinite(de)))[0])
+        raise ReactionError(f"distances overflow at flat index {i}: positions too far apart")
     return dd, de
-
-
-_FLOATS = {float}
 
 
 def _scalar_changes(
     bs: object, be: object, gs: object, ge: object, ks: object, ke: object
 ) -> tuple[float, float] | None:
-    """The hot path of a controller: (x, y) tuples of finite floats, no numpy."""
+    """The hot path of a controller: (x, y) tuples of finite floats, no numpy.
+
+    Anything else (arrays, ints, non-finite values) returns None and takes the
+    checked numpy path, which names the problem.
+    """
     if ke is None:
         ke = ks
     pts = (bs, be, gs, ge, ks, ke)
     if set(map(type, pts)) != {tuple} or set(map(len, pts)) != {2}:  # type: ignore[arg-type]
         return None
     flat = (*bs, *be, *gs, *ge, *ks, *ke)  # type: ignore[misc]
-    if set(map(type, flat)) != _FLOATS or not math.isfinite(math.fsum(flat)):
-        return None  # the checked numpy path raises the right error (or handles 1e308 + 1e308)
+    if set(map(type, flat)) != {float} or not all(map(math.isfinite, flat)):
+        return None
     bsx, bsy, bex, bey, gsx, gsy, gex, gey, ksx, ksy, kex, key = flat
     dd = math.hypot(bsx - gsx, bsy - gsy) - math.hypot(bex - gex, bey - gey)
     de = math.hypot(ksx - bsx, ksy - bsy) - math.hypot(kex - bex, key - bey)
+    return _finite_changes(dd, de)
+
+
+def _finite_changes(dd: float, de: float) -> tuple[float, float]:
+    """(Δd, Δe), or a ReactionError when finite positions are too far apart for floats."""
+    if not (math.isfinite(dd) and math.isfinite(de)):
+        raise ReactionError(
+            f"distances overflow: positions so far apart that (dd, de) = ({dd!r}, {de!r})"
+        )
     return dd, de
 
 

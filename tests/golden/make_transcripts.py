@@ -30,15 +30,15 @@ def _pose(x, y, h):
 
 
 def session_lines(mode: str) -> list[str]:
-    cfg = briq.learner.config_from_dict(
-        {"max_iterations": 12}, briq.LearnerConfig(reward_mode=mode)
+    cfg = briq.config_from_dict(
+        {"max_iterations": 12}, briq.LearnerConfig(briq.Ch4Task(reward_mode=mode))
     )
     learner = briq.init_learner(cfg)
     rng = np.random.default_rng(7)
     lines = [json.dumps({"type": "hello", "id": "h1"})]
     for episode, limit in ((0, None), (1, 3)):
-        x, y, h = cfg.arena.insect_start
-        robot = cfg.arena.robot_start[:2]
+        x, y, h = cfg.task.arena.insect_start
+        robot = cfg.task.arena.robot_start[:2]
         t = 100.0 * episode
         spray = None
         for k in range(limit or 10**6):
@@ -61,9 +61,9 @@ def session_lines(mode: str) -> list[str]:
                     (spray["robots"][0]["x"], spray["robots"][0]["y"]),
                 )
             )
-            learner, d = briq.step(learner, briq.Observation(t, (x, y, h), robot, sp), rng)
+            learner, d = briq.step(cfg, learner, briq.Observation(t, (x, y, h), robot, sp), rng)
             if d.outcome is not None:
-                learner = briq.end_episode(learner, d.outcome)
+                learner = briq.end_episode(cfg, learner, d.outcome)
                 break
             tx, ty = d.target
             spray = {

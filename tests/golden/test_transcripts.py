@@ -26,3 +26,21 @@ def test_transcript(mode):
     lines = expected.splitlines()
     assert len(lines) == len(inp.splitlines())
     assert b'"reason":"max_iterations"' in lines[13] and b'"ended_by":"shim"' in lines[-1]
+
+
+STATES = Path(__file__).parent / "states"
+
+
+def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
+    """A state saved mid-episode by the previous version (C kernel, tuple Q-table) loads,
+    and the rest of the transcript gets the bytes that version answered."""
+    state = tmp_path / "brain.json"
+    state.write_bytes((STATES / "ch4-v0.1.0.state.json").read_bytes())
+    r = CliRunner().invoke(
+        cli,
+        ["step", "--mode", "ch4", "--config", str(HERE / "config.toml"), "--state", str(state)],
+        input=(STATES / "ch4-resume.in.jsonl").read_bytes(),
+        catch_exceptions=False,
+    )
+    assert r.exit_code == 0, r.stderr
+    assert r.stdout_bytes == (STATES / "ch4-resume.out.jsonl").read_bytes()

@@ -104,10 +104,12 @@ def test_ties_are_broken_uniformly(seed):
 def test_the_same_seed_gives_the_same_decisions(seed, steps):
     from tests.worlds import follow_world_episode
 
-    cfg = briq.LearnerConfig(max_iterations=steps)
+    cfg = briq.LearnerConfig(briq.Ch4Task(max_iterations=steps))
     runs = []
     for _ in range(2):
         learner = briq.init_learner(cfg)
-        _, outcome, iters, decisions = follow_world_episode(learner, np.random.default_rng(seed))
+        _, outcome, iters, decisions = follow_world_episode(
+            cfg, learner, np.random.default_rng(seed)
+        )
         runs.append((outcome, iters, decisions))
     assert runs[0] == runs[1]

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 import briq
 from briq import sim
 from briq.sim.model import FOLLOW, _crosses, nozzle
+from tests.worlds import policy_run
 
 P = sim.SimParams()
 OPEN = briq.load_arena("open_ch3")
@@ -70,14 +71,11 @@ def test_the_insect_stays_on_the_platform_and_never_crosses_a_wall(seed, x, y, h
 @given(seed=st.integers(0, 2**32 - 1))
 def test_the_same_seed_gives_the_same_trajectory(seed):
     def run(s: int):
-        rng = np.random.default_rng(s)
-        camp = sim.start_campaign(P, rng)
-        res, _ = sim.policy_episode(sim.random_action, OPEN, P, camp, 0, rng)
-        return res
+        return policy_run(sim.random_action, OPEN, P, s, 1)
 
-    a, b = run(seed), run(seed)
-    assert a == b
-    assert len(a.path) >= 2
+    (a, log_a), (b, log_b) = run(seed), run(seed)
+    assert a == b and log_a == log_b
+    assert len(log_a[0]["path"]) >= 1 and log_a[-1]["type"] == "episode"
 
 
 def test_habituation_grows_while_following_and_recovers_with_rest():

@@ -7,7 +7,7 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from briq.cli import protocol as proto
+from briq.cli import lines
 from briq.cli.main import cli
 from tests.streams import Trickle
 
@@ -94,7 +94,7 @@ def test_batched_reading_yields_the_lines_readline_does(data, limit, sizes):
     """Lines, over-long lines (cut to limit + 1 bytes) and a last unterminated line alike,
     whatever sizes the reads come in."""
     want = list(_readline_lines(io.BytesIO(data), limit))
-    batches = list(proto.iter_line_batches(Trickle(data, sizes), limit, chunk=64))
+    batches = list(lines.iter_line_batches(Trickle(data, sizes), limit, chunk=64))
     assert [line for b in batches for line in b] == want
     assert all(batches)  # no empty batch
-    assert list(proto.iter_raw_lines(Trickle(data, sizes), limit)) == want
+    assert list(lines.iter_raw_lines(Trickle(data, sizes), limit)) == want

@@ -8,10 +8,25 @@ import numpy as np
 import pytest
 
 import briq
-from briq import LearnerConfig, LearnerError, Observation, Snapshot, end_episode, init_learner, step
+from briq import (
+    Ch4Task,
+    LearnerConfig,
+    LearnerError,
+    Observation,
+    ObservationError,
+    Snapshot,
+    end_episode,
+    init_learner,
+    step,
+)
 
 MAZE = briq.load_arena("maze_ch4")
 START = MAZE.insect_start
+CFG = LearnerConfig()
+
+
+def _cfg(**task):
+    return LearnerConfig(Ch4Task(**task))
 
 
 def _obs(t, x, y, h=180.0, robot=(2000.0, 1600.0), spray=None):
@@ -20,7 +35,7 @@ def _obs(t, x, y, h=180.0, robot=(2000.0, 1600.0), spray=None):
 
 def test_first_observation_chooses_an_action_without_reward():
     learner = init_learner()
-    new, d = step(learner, _obs(0.0, *START), np.random.default_rng(1))
+    new, d = step(CFG, learner, _obs(0.0, *START), np.random.default_rng(1))
     assert d.reward is None and d.dd is None and d.outcome is None
     # heading 180 -> sector 5; sub-goal 1 at (320.8, 956.25) from (1695.8, 1406.25):
     # direction 180 + atan(450/1375) = 198.1 deg -> sector 5. State 8*(5-1) + (5-1) = 36.
@@ -38,7 +53,7 @@ def test_reward_and_update_use_spray_start_and_the_chosen_sub_goal():
         )
     )
     learner = init_learner(cfg)
-    learner, d0 = step(learner, _obs(0.0, *START), np.random.default_rng(0))
+    learner, d0 = step(cfg, learner, _obs(0.0, *START), np.random.default_rng(0))
     goal = briq.subgoal(1, MAZE)
     x0, y0 = START[:2]
     # The robot drove to its target, sprayed at t = 4; the insect then walked 30 mm toward the goal.
@@ -47,7 +62,7 @@ def test_reward_and_update_use_spray_start_and_the_chosen_sub_goal():
     x1, y1 = x0 + 30 * ux / n, y0 + 30 * uy / n
     spray = Snapshot(4.0, (x0, y0, 180.0), d0.target)
     learner2, d1 = step(
-        learner, _obs(10.0, x1, y1, robot=d0.target, spray=spray), np.random.default_rng(0)
+        cfg, learner, _obs(10.0, x1, y1, robot=d0.target, spray=spray), np.random.default_rng(0)
     )
     dd_expected = n - math.hypot(goal[0] - x1, goal[1] - y1)  # 30 mm nearer
     de_expected = math.hypot(d0.target[0] - x0, d0.target[1] - y0) - math.hypot(
@@ -66,48 +81,47 @@ def test_reward_and_update_use_spray_start_and_the_chosen_sub_goal():
     [((1925.0, 337.5), "success", "goal"), ((10.0, 900.0), "failure", "restricted")],
 )
 def test_goal_and_restricted_cells_end_the_episode(where, outcome, reason):
-    learner, _ = step(init_learner(), _obs(0.0, *START), np.random.default_rng(0))
-    done, d = step(learner, _obs(10.0, *where), np.random.default_rng(0))
+    learner, _ = step(CFG, init_learner(), _obs(0.0, *START), np.random.default_rng(0))
+    done, d = step(CFG, learner, _obs(10.0, *where), np.random.default_rng(0))
     assert (d.outcome, d.reason, d.action, d.target) == (outcome, reason, None, None)
     assert d.reward is not None  # the last action is still rewarded and learned from
     with pytest.raises(
         LearnerError, match=re.escape(f"episode 0 is over ({outcome}): call end_episode")
     ):
-        step(done, _obs(20.0, *START), np.random.default_rng(0))
-    nxt = end_episode(done, outcome)
+        step(CFG, done, _obs(20.0, *START), np.random.default_rng(0))
+    nxt = end_episode(CFG, done, outcome)
     assert (nxt.episode, nxt.iteration, nxt.area, nxt.pending, nxt.outcome) == (1, 0, 1, None, None)
     assert nxt.q is done.q  # the Q-table carries over
-    assert briq.alpha(nxt) == pytest.approx(0.95 - 0.0075)
-    assert briq.epsilon(nxt) == pytest.approx(0.25 - 0.0085)
+    assert briq.alpha(CFG, nxt) == pytest.approx(0.95 - 0.0075)
+    assert briq.epsilon(CFG, nxt) == pytest.approx(0.25 - 0.0085)
 
 
 def test_max_iterations_ends_the_episode_as_failure():
-    learner = init_learner(LearnerConfig(max_iterations=2))
+    cfg = _cfg(max_iterations=2)
+    learner = init_learner(cfg)
     rng = np.random.default_rng(0)
-    learner, d = step(learner, _obs(0.0, *START), rng)
-    learner, d = step(learner, _obs(10.0, START[0] - 1, START[1]), rng)
+    learner, d = step(cfg, learner, _obs(0.0, *START), rng)
+    learner, d = step(cfg, learner, _obs(10.0, START[0] - 1, START[1]), rng)
     assert d.outcome is None and d.iteration == 2
-    learner, d = step(learner, _obs(20.0, START[0] - 2, START[1]), rng)
+    learner, d = step(cfg, learner, _obs(20.0, START[0] - 2, START[1]), rng)
     assert (d.outcome, d.reason) == ("failure", "max_iterations")
 
 
 def test_max_seconds_ends_the_episode_as_failure():
-    learner = init_learner(LearnerConfig(max_seconds=15.0))
+    cfg = _cfg(max_seconds=15.0)
+    learner = init_learner(cfg)
     rng = np.random.default_rng(0)
-    learner, _ = step(learner, _obs(100.0, *START), rng)
-    learner, d = step(learner, _obs(110.0, *START), rng)
+    learner, _ = step(cfg, learner, _obs(100.0, *START), rng)
+    learner, d = step(cfg, learner, _obs(110.0, *START), rng)
     assert d.outcome is None
-    _, d = step(learner, _obs(115.0, *START), rng)
+    _, d = step(cfg, learner, _obs(115.0, *START), rng)
     assert (d.outcome, d.reason) == ("failure", "max_seconds")
 
 
 def test_simple_mode_uses_algorithm_3():
-    learner, _ = step(
-        init_learner(LearnerConfig(reward_mode="simple")),
-        _obs(0.0, *START),
-        np.random.default_rng(0),
-    )
-    _, d1 = step(learner, _obs(10.0, START[0] - 40.0, START[1]), np.random.default_rng(0))
+    cfg = _cfg(reward_mode="simple")
+    learner, _ = step(cfg, init_learner(cfg), _obs(0.0, *START), np.random.default_rng(0))
+    _, d1 = step(cfg, learner, _obs(10.0, START[0] - 40.0, START[1]), np.random.default_rng(0))
     assert d1.reward == briq.simple_reward(d1.dd, d1.de)
 
 
@@ -128,36 +142,37 @@ def test_simple_mode_uses_algorithm_3():
 )
 def test_bad_observations_are_refused_and_change_nothing(obs, message):
     learner = init_learner()
-    with pytest.raises(LearnerError, match=re.escape(message)):
-        step(learner, obs, np.random.default_rng(0))
+    with pytest.raises(ObservationError, match=re.escape(message)):
+        step(CFG, learner, obs, np.random.default_rng(0))
     assert learner.iteration == 0 and not np.any(learner.q)
 
 
 def test_time_must_not_go_backwards():
-    learner, _ = step(init_learner(), _obs(10.0, *START), np.random.default_rng(0))
-    with pytest.raises(LearnerError, match=re.escape("t went backwards: 5.0 after 10.0")):
-        step(learner, _obs(5.0, *START), np.random.default_rng(0))
+    learner, _ = step(CFG, init_learner(), _obs(10.0, *START), np.random.default_rng(0))
+    with pytest.raises(ObservationError, match=re.escape("t went backwards: 5.0 after 10.0")):
+        step(CFG, learner, _obs(5.0, *START), np.random.default_rng(0))
     bad = _obs(20.0, *START, spray=Snapshot(25.0, START, (1.0, 1.0)))
-    with pytest.raises(LearnerError, match=re.escape("spray_start.t must lie between")):
-        step(learner, bad, np.random.default_rng(0))
+    with pytest.raises(ObservationError, match=re.escape("spray_start.t must lie between")):
+        step(CFG, learner, bad, np.random.default_rng(0))
 
 
 def test_state_round_trips_through_json():
     learner = init_learner()
     rng = np.random.default_rng(3)
-    learner, _ = step(learner, _obs(0.0, *START), rng)
-    learner, _ = step(learner, _obs(10.0, START[0] - 30, START[1]), rng)
-    d = json.loads(json.dumps(briq.learner_to_dict(learner), allow_nan=False))
-    back = briq.learner_from_dict(d, learner.config)
-    assert briq.learner_to_dict(back) == briq.learner_to_dict(learner)
-    a, da = step(learner, _obs(20.0, START[0] - 60, START[1]), np.random.default_rng(9))
-    b, db = step(back, _obs(20.0, START[0] - 60, START[1]), np.random.default_rng(9))
+    learner, _ = step(CFG, learner, _obs(0.0, *START), rng)
+    learner, _ = step(CFG, learner, _obs(10.0, START[0] - 30, START[1]), rng)
+    d = json.loads(json.dumps(briq.learner_to_dict(learner, CFG), allow_nan=False))
+    back = briq.learner_from_dict(d, CFG)
+    assert briq.learner_to_dict(back, CFG) == briq.learner_to_dict(learner, CFG)
+    assert np.array_equal(back.q, learner.q) and not back.q.flags.writeable
+    a, da = step(CFG, learner, _obs(20.0, START[0] - 60, START[1]), np.random.default_rng(9))
+    b, db = step(CFG, back, _obs(20.0, START[0] - 60, START[1]), np.random.default_rng(9))
     assert da == db
-    assert briq.learner_to_dict(a) == briq.learner_to_dict(b)
+    assert briq.learner_to_dict(a, CFG) == briq.learner_to_dict(b, CFG)
 
 
 def test_loading_a_bad_state_names_every_problem():
-    d = briq.learner_to_dict(init_learner())
+    d = briq.learner_to_dict(init_learner(), CFG)
     d["q"][5][3] = float("nan")
     d["episode"] = -1
     d["mode"] = "simple"
@@ -169,7 +184,7 @@ def test_loading_a_bad_state_names_every_problem():
     assert "episode must be a non-negative integer, got -1" in msg
     with pytest.raises(LearnerError, match=re.escape("schema must be 'briq.learner/1', got 'v0'")):
         briq.learner_from_dict({**d, "schema": "v0"}, LearnerConfig())
-    d = briq.learner_to_dict(init_learner())
+    d = briq.learner_to_dict(init_learner(), CFG)
     d["q"] = [[0.0] * 8] * 63
     with pytest.raises(LearnerError, match=re.escape("q must be 64 x 8, got shape (63, 8)")):
         briq.learner_from_dict(d, LearnerConfig())
@@ -179,15 +194,15 @@ def test_bad_config_is_refused():
     with pytest.raises(
         LearnerError, match=re.escape("reward_mode must be one of fuzzy, simple, got 'best'")
     ):
-        init_learner(LearnerConfig(reward_mode="best"))
+        init_learner(_cfg(reward_mode="best"))
     with pytest.raises(
         LearnerError, match=re.escape("max_iterations must be a positive integer, got 0")
     ):
-        init_learner(LearnerConfig(max_iterations=0))
+        init_learner(_cfg(max_iterations=0))
 
 
 def test_state_of_another_arena_is_refused():
-    d = briq.learner_to_dict(init_learner())
+    d = briq.learner_to_dict(init_learner(), CFG)
     other = briq.arena_from_dict(
         {
             "name": "tiny",
@@ -203,4 +218,4 @@ def test_state_of_another_arena_is_refused():
     with pytest.raises(
         LearnerError, match=re.escape("state was written for arena 'maze_ch4', not 'tiny'")
     ):
-        briq.learner_from_dict(d, LearnerConfig(arena=other))
+        briq.learner_from_dict(d, _cfg(arena=other))

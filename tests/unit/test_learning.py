@@ -21,7 +21,7 @@ SEEDS = (1, 2, 3, 4, 5)
 
 @pytest.fixture(scope="module")
 def runs():
-    cfg = briq.LearnerConfig(max_iterations=120)
+    cfg = briq.LearnerConfig(briq.Ch4Task(max_iterations=120))
     return {seed: train(cfg, 40, seed) for seed in SEEDS}
 
 

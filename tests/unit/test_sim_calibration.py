@@ -8,25 +8,18 @@ broken insect (never following, or following anything) fails them.
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import briq
 from briq import sim
+from tests.worlds import policy_run
 
 P = sim.SimParams()
 
 
 def _run(policy, arena_name: str, seeds, episodes: int):
     arena = briq.load_arena(arena_name)
-    out = []
-    for seed in seeds:
-        rng = np.random.default_rng(seed)
-        camp = sim.start_campaign(P, rng)
-        for e in range(episodes):
-            r, camp = sim.policy_episode(policy, arena, P, camp, e, rng)
-            out.append(r)
-    return out
+    return [r for seed in seeds for r in policy_run(policy, arena, P, seed, episodes)[0]]
 
 
 @pytest.fixture(scope="module")
@@ -35,17 +28,17 @@ def operator_open():
 
 
 def test_operator_reaches_about_the_thesis_80_percent_on_open_ch3(operator_open):
-    k = sum(r.outcome == "success" for r in operator_open)
+    k = sum(r.result == "success" for r in operator_open)
     assert 26 <= k <= 38, k  # 65-95 % of 40
 
 
 def test_operator_laps_are_minutes_like_table_3_1(operator_open):
-    laps = sorted(r.lap_s for r in operator_open if r.outcome == "success")
+    laps = sorted(r.lap_s for r in operator_open if r.result == "success")
     median = laps[len(laps) // 2]
     assert 100.0 <= median <= 300.0, median  # Table 3.1: 2:08-4:12, median 3:06
 
 
 def test_random_policy_rarely_succeeds_on_open_ch3():
     res = _run(sim.random_action, "open_ch3", (0, 1), 20)
-    assert sum(r.outcome == "success" for r in res) <= 4
+    assert sum(r.result == "success" for r in res) <= 4
     assert all(r.reason in ("goal", "restricted", "collision", "time-out") for r in res)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -140,7 +141,7 @@ def test_days_and_insects_follow_the_tables_blocks():
     rng = np.random.default_rng(0)
     c = sim.start_campaign(P, rng)
     c, k, r = sim.enter_episode(c, 0, P, rng)
-    c2, k2, r2 = sim.enter_episode(c._replace(habituation=0.5), 1, P, rng)
+    c2, k2, r2 = sim.enter_episode(replace(c, habituation=0.5), 1, P, rng)
     assert (k, k2) == (0, 0) and r == r2 and c2.habituation == 0.5  # same day
     c3, _, _ = sim.enter_episode(c2, 4, P, rng)
     assert c3.day == 1 and c3.habituation == 0.0  # a new day: rested

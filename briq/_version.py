@@ -1,0 +1,3 @@
+"""briq's version, in one place."""
+
+__version__ = "0.1.0"

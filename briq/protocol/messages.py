@@ -1,0 +1,199 @@
+"""The messages of ``briq step``'s JSON-lines protocol, version 1, as objects.
+
+:func:`decode_line` turns the bytes of one line into a JSON value (the strict
+codec, :mod:`briq.codec`), :func:`parse_message` a JSON value into a
+:class:`Hello`, :class:`EpisodeEnd` or :class:`ObservationMsg`, or raises
+:class:`ProtocolError` with what was expected and what came. In-process users
+(the simulator's loop) build the objects directly; :func:`message_to_dict` is the
+way back to JSON for a controller over a pipe. ``docs/protocol.md`` is the
+reference and ``briq/data/protocol.schema.json`` the machine-readable schema.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from briq import codec
+from briq.agents.tabular import RESULTS
+from briq.tasks.observation import Observation, Snapshot
+
+PROTOCOL_VERSION = 1
+MAX_LINE_BYTES = 1 << 20
+TYPES = ("observation", "episode_end", "hello")
+
+
+class ProtocolError(ValueError):
+    """A line that is not a valid protocol message; the message says what and where."""
+
+
+@dataclass(frozen=True, slots=True)
+class Hello:
+    id: Any = None
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeEnd:
+    result: str
+    reason: str | None = None
+    id: Any = None
+
+
+@dataclass(frozen=True, slots=True)
+class ObservationMsg:
+    observation: Observation
+    robot_ids: tuple[Any, ...]
+    id: Any = None
+
+
+Message = Hello | EpisodeEnd | ObservationMsg
+
+
+def decode_line(raw: bytes) -> Any:
+    """Bytes of one line (without its newline) → a JSON value, or ProtocolError."""
+    if len(raw) > MAX_LINE_BYTES:
+        raise ProtocolError(f"line is longer than {MAX_LINE_BYTES} bytes")
+    try:
+        return codec.loads(raw)
+    except codec.JsonError as exc:
+        raise ProtocolError(str(exc)) from None
+
+
+def _show(v: Any) -> str:
+    """A value as it would appear in JSON, cut to 80 characters, for a message."""
+    try:
+        return codec.dumps(v)[:80]
+    except codec.JsonError:
+        return repr(v)[:80]
+
+
+def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
+    if key not in obj:
+        raise ProtocolError(f"{where}.{key}: missing (expected a number)")
+    v = obj[key]
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise ProtocolError(f"{where}.{key}: expected a number, got {_show(v)}")
+    try:
+        f = float(v)
+    except OverflowError:
+        f = math.inf
+    if not math.isfinite(f):
+        raise ProtocolError(f"{where}.{key}: expected a finite number, got {_show(v)}")
+    return f
+
+
+def _obj(where: str, v: Any) -> Mapping[str, Any]:
+    if not isinstance(v, dict):
+        raise ProtocolError(f"{where}: expected an object, got {_show(v)}")
+    return v
+
+
+def _id(where: str, v: Any) -> Any:
+    if (
+        isinstance(v, bool)
+        or not isinstance(v, str | int | float)
+        or (isinstance(v, float) and not math.isfinite(v))
+    ):
+        raise ProtocolError(f"{where}: expected a string or a number, got {_show(v)}")
+    return v
+
+
+def _poses(
+    where: str, obj: Mapping[str, Any], n_robots: int
+) -> tuple[Snapshot, tuple[Any, ...], float | None]:
+    t = _num(where, obj, "t")
+    insect = _obj(f"{where}.insect", obj.get("insect"))
+    pose = (
+        _num(f"{where}.insect", insect, "x"),
+        _num(f"{where}.insect", insect, "y"),
+        _num(f"{where}.insect", insect, "heading"),
+    )
+    robots = obj.get("robots")
+    if not isinstance(robots, list):
+        raise ProtocolError(
+            f"{where}.robots: expected a list of {{id, x, y, heading}}, got {_show(robots)}"
+        )
+    if len(robots) != n_robots:
+        raise ProtocolError(
+            f"{where}.robots: this mode drives {n_robots} robot(s), got {len(robots)}"
+        )
+    ids, xy, headings = [], [], []
+    for i, r in enumerate(robots):
+        rw = f"{where}.robots[{i}]"
+        r = _obj(rw, r)
+        if "id" not in r:
+            raise ProtocolError(f"{rw}.id: missing (expected a string or a number)")
+        ids.append(_id(f"{rw}.id", r["id"]))
+        xy.append((_num(rw, r, "x"), _num(rw, r, "y")))
+        headings.append(_num(rw, r, "heading") if "heading" in r else None)
+    return Snapshot(t, pose, xy[0]), tuple(ids), headings[0]
+
+
+def parse_message(obj: Any, n_robots: int = 1) -> Message:
+    """A decoded JSON value → a protocol message (see docs/protocol.md)."""
+    if not isinstance(obj, dict):
+        raise ProtocolError(
+            f"expected a JSON object, got {type(obj).__name__ if obj is not None else 'null'}"
+        )
+    typ = obj.get("type")
+    msg_id = _id("id", obj["id"]) if "id" in obj else None
+    if typ == "hello":
+        return Hello(msg_id)
+    if typ == "episode_end":
+        result = obj.get("result")
+        if result not in RESULTS:
+            raise ProtocolError(
+                f"episode_end.result: expected success, failure or aborted, got {_show(result)}"
+            )
+        reason = obj.get("reason")
+        if reason is not None and not isinstance(reason, str):
+            raise ProtocolError(f"episode_end.reason: expected a string, got {_show(reason)}")
+        return EpisodeEnd(result, reason, msg_id)
+    if typ == "observation":
+        now, ids, heading = _poses("observation", obj, n_robots)
+        spray = None
+        if obj.get("spray_start") is not None:
+            s = _obj("observation.spray_start", obj["spray_start"])
+            spray, sids, _ = _poses("observation.spray_start", s, n_robots)
+            if sids != ids:
+                raise ProtocolError(
+                    f"observation.spray_start.robots: ids {list(sids)} differ from {list(ids)}"
+                )
+        obs = Observation(now.t, now.insect, now.robot, spray, heading)
+        return ObservationMsg(obs, ids, msg_id)
+    if "type" not in obj:
+        raise ProtocolError('missing "type" (expected observation, episode_end or hello)')
+    raise ProtocolError(f"unknown type {_show(typ)} (expected observation, episode_end or hello)")
+
+
+def _robot(rid: Any, xy: tuple[float, float], heading: float | None) -> dict[str, Any]:
+    r = {"id": rid, "x": xy[0], "y": xy[1]}
+    if heading is not None:
+        r["heading"] = heading
+    return r
+
+
+def _poses_dict(s: Snapshot, rid: Any, heading: float | None) -> dict[str, Any]:
+    return {
+        "t": s.t,
+        "insect": {"x": s.insect[0], "y": s.insect[1], "heading": s.insect[2]},
+        "robots": [_robot(rid, s.robot, heading)],
+    }
+
+
+def message_to_dict(msg: Message) -> dict[str, Any]:
+    """A message as the JSON object :func:`parse_message` reads back (one robot)."""
+    if isinstance(msg, Hello):
+        out: dict[str, Any] = {"type": "hello"}
+    elif isinstance(msg, EpisodeEnd):
+        out = {"type": "episode_end", "result": msg.result, "reason": msg.reason}
+    else:
+        o, rid = msg.observation, msg.robot_ids[0]
+        out = {"type": "observation", **_poses_dict(o.snapshot(), rid, o.robot_heading)}
+        if o.spray_start is not None:
+            out["spray_start"] = _poses_dict(o.spray_start, rid, None)
+    if msg.id is not None:
+        out["id"] = msg.id
+    return out

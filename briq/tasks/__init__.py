@@ -1,0 +1,34 @@
+"""Tasks: what a robot perceives, what earns a reward, when an episode ends, where it acts.
+
+A task is a frozen spec with methods ``perceive``, ``reward``, ``terminal``,
+``allowed_actions`` and ``action_target`` and the sizes ``n_states`` and
+``n_actions`` of its spaces; an agent (:mod:`briq.agents`) learns on any of them.
+Chapter 4's is :class:`briq.tasks.ch4.Ch4Task`.
+"""
+
+from briq.tasks.ch4 import Ch4Task, Percept, state_index
+from briq.tasks.observation import Observation, ObservationError, Snapshot, check_observation
+from briq.tasks.reaction import (
+    ReactionError,
+    action_point,
+    action_points,
+    distance_changes,
+    fuzzy_reward,
+    simple_reward,
+)
+
+__all__ = [
+    "Ch4Task",
+    "Observation",
+    "ObservationError",
+    "Percept",
+    "ReactionError",
+    "Snapshot",
+    "action_point",
+    "action_points",
+    "check_observation",
+    "distance_changes",
+    "fuzzy_reward",
+    "simple_reward",
+    "state_index",
+]

@@ -1,0 +1,194 @@
+"""Chapter 4's task: one robot, one insect, the maze of Fig. 4.1, a fuzzy or simple reward.
+
+The stages one observation passes through, each a small pure function:
+
+1. :meth:`Ch4Task.perceive`: the insect's cell gives the area (Algorithm 1) and so the
+   sub-goal; the state is (sector of the insect's heading, sector of the
+   direction insect → sub-goal), 8 × 8 = 64 states (:data:`STATES`);
+2. :meth:`Ch4Task.reward`: the previous action's (Δd, Δe) (eq. 4.1, 4.2) and its reward,
+   fuzzy (Table 4.1) or simple (Algorithm 3);
+3. :meth:`Ch4Task.terminal`: the goal area (success), a restricted cell (failure), or the
+   budget of iterations or seconds (failure);
+4. :meth:`Ch4Task.allowed_actions` and :meth:`Ch4Task.action_target`: the 8 action points
+   (:data:`ACTIONS`) at the centres of the sectors, ``standoff_mm`` from the insect.
+
+Choices where the thesis is silent, all here: Δd uses the sub-goal the action was
+chosen for at both ends (a switch of area during the action would otherwise make
+Δd jump by the distance between two sub-goals and reward the switch, not the
+insect's motion); an insect exactly on its sub-goal has goal sector 1;
+``max_iterations = 100`` by default (the thesis gives none; its episodes averaged
+39 iterations).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from briq.fuzzy.inference import evaluate
+from briq.fuzzy.loading import load_rulebase
+from briq.fuzzy.rulebase import RuleBase
+from briq.geometry.angles import AngleError, direction_deg, sector8
+from briq.geometry.arena import (
+    Arena,
+    in_goal,
+    is_restricted,
+    load_arena,
+    location_cell,
+    next_area,
+    subgoal,
+)
+from briq.rl.spaces import Discrete, Product
+from briq.tasks.observation import Snapshot
+from briq.tasks.reaction import action_point, distance_changes, simple_reward
+
+REWARD_MODES = ("fuzzy", "simple")
+STATES = Product((8, 8))
+"""(heading sector − 1, goal sector − 1): 64 states."""
+ACTIONS = Discrete(8)
+"""Action k is the point at the centre of sector k + 1."""
+
+
+@dataclass(frozen=True, slots=True)
+class Ch4Task:
+    """Everything chapter 4's task is configured with (defaults: the thesis' Exp. 1)."""
+
+    arena: Arena = field(default_factory=lambda: load_arena("maze_ch4"))
+    reward_mode: str = "fuzzy"
+    rulebase: RuleBase = field(default_factory=lambda: load_rulebase("reward_ch4"))
+    standoff_mm: float = 50.0
+    simple_threshold: float = 25.0
+    max_iterations: int = 100
+    max_seconds: float | None = None
+
+    @property
+    def n_states(self) -> int:
+        return STATES.n
+
+    @property
+    def n_actions(self) -> int:
+        return ACTIONS.n
+
+    def problems(self) -> list[str]:
+        """Every reason this task cannot run (empty when it can)."""
+        p = []
+        if self.reward_mode not in REWARD_MODES:
+            p.append(
+                f"reward_mode must be one of {', '.join(REWARD_MODES)}, got {self.reward_mode!r}"
+            )
+        if not (
+            isinstance(self.max_iterations, int)
+            and not isinstance(self.max_iterations, bool)
+            and self.max_iterations >= 1
+        ):
+            p.append(f"max_iterations must be a positive integer, got {self.max_iterations!r}")
+        if self.max_seconds is not None and not (
+            math.isfinite(self.max_seconds) and self.max_seconds > 0
+        ):
+            p.append(f"max_seconds must be positive or None, got {self.max_seconds!r}")
+        if not (math.isfinite(self.standoff_mm) and self.standoff_mm > 0):
+            p.append(f"standoff_mm must be positive, got {self.standoff_mm!r}")
+        if not (math.isfinite(self.simple_threshold) and self.simple_threshold >= 0):
+            p.append(f"simple_threshold must be >= 0, got {self.simple_threshold!r}")
+        if len(self.rulebase.inputs) != 2:
+            p.append(f"rulebase must take two inputs (dd, de), got {len(self.rulebase.inputs)}")
+        return p
+
+    def perceive(self, area: int, insect: tuple[float, float, float]) -> Percept:
+        """The insect's cell, area (Algorithm 1 from ``area``), sub-goal and state."""
+        arena = self.arena
+        x, y, heading = insect
+        cell = location_cell(x, y, arena)
+        new_area = next_area(area, cell, arena)
+        goal = subgoal(new_area, arena)
+        h_sec = sector8(heading)
+        try:
+            g_sec = sector8(direction_deg((x, y), goal))
+        except AngleError:  # the insect stands on its sub-goal: no direction, call it sector 1
+            g_sec = 1
+        return Percept(cell, new_area, goal, h_sec, g_sec, state_index(h_sec, g_sec))
+
+    def reward(
+        self, start: Snapshot, end: Snapshot, goal: tuple[float, float]
+    ) -> tuple[float, float, float]:
+        """(τ, Δd, Δe) of one action from t_s = ``start`` to t_e = ``end`` (eq. 4.1, 4.2).
+
+        ``goal`` is the sub-goal the action was chosen for, used at both ends.
+        """
+        dd, de = distance_changes(
+            (start.insect[0], start.insect[1]),
+            (end.insect[0], end.insect[1]),
+            goal,
+            goal,
+            start.robot,
+        )
+        if self.reward_mode == "fuzzy":
+            return evaluate(self.rulebase, dd, de), dd, de
+        return simple_reward(dd, de, self.simple_threshold), dd, de
+
+    def terminal(
+        self, percept: Percept, iterations: int, elapsed_s: float
+    ) -> tuple[str, str] | None:
+        """(outcome, reason) if the episode ends at this percept, else None.
+
+        Tested in this order: the goal area (success), a restricted cell (failure),
+        ``iterations`` actions already taken ≥ ``max_iterations`` (failure), and
+        ``elapsed_s`` since the episode began ≥ ``max_seconds`` (failure).
+        """
+        if in_goal(percept.cell, self.arena):
+            return "success", "goal"
+        if is_restricted(percept.cell, self.arena):
+            return "failure", "restricted"
+        if iterations >= self.max_iterations:
+            return "failure", "max_iterations"
+        if self.max_seconds is not None and elapsed_s >= self.max_seconds:
+            return "failure", "max_seconds"
+        return None
+
+    def allowed_actions(self, percept: Percept) -> range:
+        """Chapter 4 allows every action point in every state."""
+        return range(ACTIONS.n)
+
+    def action_target(self, insect_xy: tuple[float, float], action: int) -> tuple[float, float]:
+        """Where the robot goes to spray for ``action``: the action point (SPEC.md §3)."""
+        return action_point(insect_xy, action, self.standoff_mm)
+
+
+@dataclass(frozen=True, slots=True)
+class Percept:
+    """One observation of the insect, encoded for the learner."""
+
+    cell: tuple[int, int]
+    area: int
+    goal: tuple[float, float]
+    heading_sector: int
+    goal_sector: int
+    state: int
+
+
+def state_index(heading_sector: int, goal_sector: int) -> int:
+    """(heading sector, goal sector), each 1…8 → state 0…63 = 8 (h − 1) + (g − 1)."""
+    return STATES.encode(heading_sector - 1, goal_sector - 1)
+
+
+TASK_KEYS = ("max_iterations", "max_seconds", "standoff_mm", "simple_threshold")
+
+
+def task_changes(d: dict[str, Any], problems: list[str]) -> dict[str, Any]:
+    """The task fields a config file sets (``TASK_KEYS``), bad values added to ``problems``."""
+    changes: dict[str, Any] = {}
+    if "max_iterations" in d:
+        v = d["max_iterations"]
+        if isinstance(v, bool) or not isinstance(v, int):
+            problems.append(f"max_iterations: expected a positive integer, got {v!r}")
+        else:
+            changes["max_iterations"] = v
+    for key in TASK_KEYS[1:]:
+        if key in d:
+            v = d[key]
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                problems.append(f"{key}: expected a finite number, got {v!r}")
+            else:
+                changes[key] = float(v)
+    return changes

@@ -1,0 +1,85 @@
+"""What the camera sees: poses at one instant, and an observation that ends one action.
+
+Every task reads these. :func:`check_observation` is the one place that decides
+whether an observation can be used: finite numbers, positions on the platform,
+time going forward (SPEC.md: positions in mm, angles in degrees).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+class ObservationError(ValueError):
+    """An observation a learner cannot take; says which field and why."""
+
+
+@dataclass(frozen=True, slots=True)
+class Snapshot:
+    """Poses at one instant: the insect (x, y, heading°) and the robot (x, y), mm."""
+
+    t: float
+    insect: tuple[float, float, float]
+    robot: tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """What the camera saw at time t, and optionally the poses when spraying began (t_s).
+
+    ``robot_heading`` (degrees) is carried for controllers that use it; the
+    chapter-4 learner does not.
+    """
+
+    t: float
+    insect: tuple[float, float, float]
+    robot: tuple[float, float]
+    spray_start: Snapshot | None = None
+    robot_heading: float | None = None
+
+    def snapshot(self) -> Snapshot:
+        return Snapshot(self.t, self.insect, self.robot)
+
+
+_NAMES = ("t", "insect.x", "insect.y", "insect.heading", "robot.x", "robot.y")
+
+
+def _numbers(obs: Observation) -> list[tuple[str, object]]:
+    s = obs.spray_start
+    named: list[tuple[str, object]] = list(
+        zip(_NAMES, (obs.t, *obs.insect, *obs.robot), strict=True)
+    )
+    if s is not None:
+        named += [
+            (f"spray_start.{n}", v) for n, v in zip(_NAMES, (s.t, *s.insect, *s.robot), strict=True)
+        ]
+    return named
+
+
+def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[float, float]) -> None:
+    """Raise :class:`ObservationError` unless ``obs`` is usable after time ``last_t``.
+
+    Every number must be a finite int or float; insect and robot positions (also at
+    ``spray_start``) must lie on the platform [0, w] × [0, h]; t must not go
+    backwards, and ``spray_start.t`` must lie between ``last_t`` and t.
+    """
+    for name, v in _numbers(obs):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ObservationError(f"{name} must be a finite number, got {v!r}")
+    w, h = size_mm
+    s = obs.spray_start
+    points = [("insect", obs.insect), ("robot", obs.robot)]
+    if s is not None:
+        points += [("spray_start.insect", s.insect), ("spray_start.robot", s.robot)]
+    for name, p in points:
+        if not (0.0 <= p[0] <= w and 0.0 <= p[1] <= h):
+            raise ObservationError(
+                f"{name} position ({p[0]!r}, {p[1]!r}) is outside the platform [0, {w!r}] x [0, {h!r}] mm"
+            )
+    if last_t is not None and obs.t < last_t:
+        raise ObservationError(f"t went backwards: {obs.t!r} after {last_t!r}")
+    if s is not None and not ((last_t is None or s.t >= last_t) and s.t <= obs.t):
+        raise ObservationError(
+            f"spray_start.t must lie between the previous observation ({last_t!r}) and t ({obs.t!r}), got {s.t!r}"
+        )

@@ -1,0 +1,98 @@
+"""The files the commands read: config, sim-config, arena and rule base; logs they write.
+
+Everything that can go wrong with an option's file is a :class:`SetupError`
+naming the file and the problem (exit 2 at start-up).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import IO, Any
+
+import briq
+from briq import codec, sim
+from briq.protocol import mode_config
+
+EX_USAGE, EX_TEMPFAIL = 2, 75
+
+
+class SetupError(Exception):
+    """A problem with the command's options or files: exit 2 (or 75 for a held lock)."""
+
+    def __init__(self, message: str, code: int = EX_USAGE) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def read_mapping(path: str, what: str) -> Any:
+    """A TOML (by its suffix) or JSON file's content, strictly parsed."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SetupError(
+            f"{what} {path}: cannot read: {getattr(exc, 'strerror', None) or exc}"
+        ) from None
+    if p.suffix.lower() == ".toml":
+        try:
+            return tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise SetupError(f"{what} {path}: not valid TOML: {exc}") from None
+    try:
+        return codec.loads(text)
+    except codec.JsonError as exc:
+        raise SetupError(f"{what} {path}: {exc}") from None
+
+
+def build_config(
+    mode: str, arena: str, rulebase: str, config_file: str | None
+) -> briq.LearnerConfig:
+    """The learner's config from the command's options (the core does the checking)."""
+    try:
+        base = mode_config(mode, briq.load_arena(arena), briq.load_rulebase(rulebase))
+        if config_file is not None:
+            base = briq.config_from_dict(read_mapping(config_file, "config"), base)
+        problems = base.problems()
+        if problems:
+            raise briq.LearnerError("; ".join(problems))
+        return base
+    except (briq.ArenaError, briq.RuleBaseError, briq.LearnerError) as exc:
+        where = (
+            f"config {config_file}: " if isinstance(exc, briq.LearnerError) and config_file else ""
+        )
+        raise SetupError(f"{where}{exc}") from None
+
+
+def load_sim_params(path: str | None) -> sim.SimParams:
+    """The simulator's parameters: the defaults, overridden by a --sim-config file."""
+    if path is None:
+        return sim.SimParams()
+    try:
+        return sim.sim_params_from_dict(read_mapping(path, "sim-config"))
+    except sim.SimError as exc:
+        raise SetupError(f"sim-config {path}: {exc}") from None
+
+
+def load_arena(name_or_path: str) -> briq.Arena:
+    try:
+        return briq.load_arena(name_or_path)
+    except briq.ArenaError as exc:
+        raise SetupError(str(exc)) from None
+
+
+def open_log(path: str) -> IO[str]:
+    """Open a --log file for appending; a failure is a SetupError naming it."""
+    try:
+        return open(path, "a", encoding="utf-8")
+    except OSError as exc:
+        raise SetupError(f"log {path}: cannot open: {exc.strerror or exc}") from None
+
+
+def jsonl_writer(fh: IO[str]) -> briq.sim.episode.Record:
+    """A record callback writing one JSON line per record to ``fh``."""
+
+    def write(obj: dict[str, Any]) -> None:
+        fh.write(codec.dumps(obj) + "\n")
+
+    return write

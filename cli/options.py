@@ -1,0 +1,56 @@
+"""Options that several commands share, defined once."""
+
+from __future__ import annotations
+
+import click
+
+from briq.protocol import MODES
+
+mode = click.option(
+    "--mode",
+    type=click.Choice(list(MODES)),
+    default="ch4",
+    show_default=True,
+    help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2).",
+)
+arena = click.option(
+    "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."
+)
+rulebase = click.option(
+    "--rulebase",
+    default="reward_ch4",
+    show_default=True,
+    help="Reward rule base: shipped name or .toml/.json/.fcl/.fll file.",
+)
+config = click.option(
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="TOML/JSON file with alpha, gamma, epsilon, max_iterations, max_seconds, standoff_mm, ...",
+)
+sim_config = click.option(
+    "--sim-config",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="TOML/JSON file overriding simulator parameters (docs/simulator.md).",
+)
+episodes = click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
+
+
+def seed(help: str, default: int | None = None) -> click.decorators.FC:  # type: ignore[name-defined]
+    """``--seed``, with the command's own help and default."""
+    return click.option(
+        "--seed", type=click.IntRange(min=0), default=default, show_default=default is not None,
+        help=help,
+    )  # fmt: skip
+
+
+def state(help: str) -> click.decorators.FC:  # type: ignore[name-defined]
+    """``--state``, with the command's own help."""
+    return click.option("--state", type=click.Path(dir_okay=False), default=None, help=help)
+
+
+def log(help: str) -> click.decorators.FC:  # type: ignore[name-defined]
+    """``--log``, with the command's own help."""
+    return click.option("--log", type=click.Path(dir_okay=False), default=None, help=help)
