@@ -36,17 +36,13 @@ def steps_per_s(with_puff: bool, n: int = 200_000) -> float:
 
 
 def loop_rates(episodes: int = 16) -> tuple[float, float]:
-    """(iterations/s, insect steps/s) of `briq run`'s loop, learner and protocol included."""
-    from briq.cli.loop import InProcess, run_episodes, sim_rng
-    from briq.cli.step import Session, build_config
-
-    config = build_config("ch4", "maze_ch4", "reward_ch4", None)
-    session = Session(
-        "ch4", briq.init_learner(config), np.random.default_rng(1), 1, save_every=10**9
-    )
+    """(iterations/s, insect steps/s) of `briq run`'s loop, learner and controller included."""
+    config = briq.LearnerConfig()
     p = sim.SimParams()
     t0 = time.perf_counter()
-    eps = run_episodes(InProcess(session), config.arena, p, episodes, sim_rng(1, 0))
+    eps, _ = briq.learn_on_sim(
+        "ch4", config, p, episodes, np.random.default_rng(1), sim.sim_rng(1, 0)
+    )
     dt = time.perf_counter() - t0
     sim_s = sum(e.lap_s for e in eps)
     return sum(e.iterations for e in eps) / dt, sim_s / p.insect.dt_s / dt

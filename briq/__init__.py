@@ -36,7 +36,6 @@ from briq.agents.tabular import (
     step,
 )
 from briq.codec import JsonError
-from briq.experiments import experiment, learn_on_sim
 from briq.fuzzy import (
     SHIPPED,
     CompiledRuleBase,
@@ -93,7 +92,6 @@ from briq.rl import (
     q_update,
     zero_table,
 )
-from briq.sim.episode import EpisodeRecord, run_episode, run_episodes
 from briq.tasks import (
     Ch4Task,
     Observation,
@@ -111,8 +109,10 @@ from briq.tasks import (
 )
 
 if TYPE_CHECKING:
+    from briq.experiments import experiment, learn_on_sim
     from briq.fuzzy.fcl import FclError, from_fcl, to_fcl
     from briq.fuzzy.fll import FllError, from_fll, to_fll
+    from briq.sim.episode import EpisodeRecord, run_episode, run_episodes
 
 _LAZY = {
     "FclError": "briq.fuzzy.fcl",
@@ -121,11 +121,17 @@ _LAZY = {
     "FllError": "briq.fuzzy.fll",
     "from_fll": "briq.fuzzy.fll",
     "to_fll": "briq.fuzzy.fll",
+    "EpisodeRecord": "briq.sim.episode",
+    "run_episode": "briq.sim.episode",
+    "run_episodes": "briq.sim.episode",
+    "experiment": "briq.experiments",
+    "learn_on_sim": "briq.experiments",
 }
 
 
 def __getattr__(name: str) -> Any:
-    """FCL and FLL support is imported on first use (PEP 562): a controller starts faster."""
+    """FCL/FLL, the simulator and the experiments are imported on first use (PEP 562):
+    ``briq step``, which needs none of them, starts faster."""
     if name in _LAZY:
         import importlib
 

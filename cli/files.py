@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import briq
-from briq import codec, sim
+from briq import codec
 from briq.protocol import mode_config
+
+if TYPE_CHECKING:
+    from briq.sim import SimParams
+    from briq.sim.episode import Record
 
 EX_USAGE, EX_TEMPFAIL = 2, 75
 
@@ -64,8 +68,10 @@ def build_config(
         raise SetupError(f"{where}{exc}") from None
 
 
-def load_sim_params(path: str | None) -> sim.SimParams:
+def load_sim_params(path: str | None) -> SimParams:
     """The simulator's parameters: the defaults, overridden by a --sim-config file."""
+    from briq import sim  # imported here: `briq step` does not pay for the simulator
+
     if path is None:
         return sim.SimParams()
     try:
@@ -89,7 +95,7 @@ def open_log(path: str) -> IO[str]:
         raise SetupError(f"log {path}: cannot open: {exc.strerror or exc}") from None
 
 
-def jsonl_writer(fh: IO[str]) -> briq.sim.episode.Record:
+def jsonl_writer(fh: IO[str]) -> Record:
     """A record callback writing one JSON line per record to ``fh``."""
 
     def write(obj: dict[str, Any]) -> None:

@@ -27,7 +27,7 @@ class PipeAgent:
             raise LoopError(f"cannot start {argv[0]!r}: {exc.strerror or exc}") from None
         self.argv = list(argv)
 
-    def respond(self, state: None, message: Message) -> tuple[None, dict[str, Any]]:
+    def respond(self, state: None, message: Message) -> tuple[None, Any]:
         stdin, stdout = self.proc.stdin, self.proc.stdout
         if stdin is None or stdout is None:  # unreachable: Popen(PIPE) sets both
             raise LoopError("controller has no pipes")
@@ -49,9 +49,7 @@ class PipeAgent:
             raise LoopError(
                 f"controller replied with a line that is not JSON ({exc}): {line[:200]!r}"
             ) from None
-        if not isinstance(reply, dict):
-            raise LoopError(f"controller replied with {type(reply).__name__}, not an object")
-        return None, reply
+        return None, reply  # the loop checks that it is an object
 
     def close(self) -> int:
         if self.proc.stdin is not None:

@@ -12,7 +12,7 @@ import io
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from typing import IO, Any
+from typing import Any
 
 import click
 import numpy as np
@@ -28,10 +28,10 @@ from briq.cli.files import (
     open_log,
 )
 from briq.cli.pipe import PipeAgent
-from briq.cli.statefile import StateLock
-from briq.cli.step import Session, start_session
-from briq.protocol import MODES, ControllerParams
+from briq.cli.step import start_session
+from briq.protocol import MODES, ControllerParams, Hello
 from briq.sim import EpisodeRecord, LoopError
+from briq.sim.episode import Record
 
 EX_SOFTWARE = 1
 
@@ -72,6 +72,27 @@ def _run_header(record: Callable[[dict[str, Any]], None] | None, **fields: Any) 
         record({"type": "run", "briq": briq.__version__, **fields})
 
 
+def reported(name: str, body: Callable[[contextlib.ExitStack[Any]], int]) -> int:
+    """Run a command's body; its setup and loop errors become one line and an exit code.
+
+    The body gets an ExitStack for what it opens (logs, locks, child processes),
+    all closed when it ends, whatever the way.
+    """
+    try:
+        with contextlib.ExitStack() as stack:
+            return body(stack)
+    except SetupError as exc:
+        click.echo(f"briq {name}: {exc}", err=True)
+        return exc.code
+    except LoopError as exc:
+        click.echo(f"briq {name}: {exc}", err=True)
+        return EX_SOFTWARE
+
+
+def _log_writer(stack: contextlib.ExitStack[Any], log: str | None) -> Record | None:
+    return None if log is None else jsonl_writer(stack.enter_context(open_log(log)))
+
+
 def run_command(
     *,
     mode: str,
@@ -86,16 +107,15 @@ def run_command(
     quiet: bool,
 ) -> int:
     """`briq run`: returns the exit code."""
-    lock: StateLock | None = None
-    session: Session | None = None
-    log_fh: IO[str] | None = None
-    try:
+
+    def body(stack: contextlib.ExitStack[Any]) -> int:
         config = build_config(mode, arena, rulebase, config_file)
         params = load_sim_params(sim_config)
-        # Saved at every episode's end and at exit, not after every update.
+        # Saved at the end of the run, not after every update.
         session, lock = start_session(ControllerParams(mode, config, seed), state, 10**9)
-        log_fh = None if log is None else open_log(log)
-        record = None if log_fh is None else jsonl_writer(log_fh)
+        if lock is not None:
+            stack.callback(lock.release)
+        record = _log_writer(stack, log)
         run_seed = session.params.seed
         if run_seed is None:  # a state saved without a seed: draw one, and say it
             run_seed = int(np.random.SeedSequence().entropy)
@@ -104,28 +124,19 @@ def run_command(
                     arena_source=arena, seed=run_seed, first_episode=first, episodes=episodes,
                     sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet) as tick:
-            done, session.state = experiments.learn_on_sim(
+            done, learned = experiments.learn_on_sim(
                 mode, config, params, episodes, session.rng, sim.sim_rng(run_seed, first),
                 state=session.state, seed=run_seed, on_record=record, on_episode=tick,
             )  # fmt: skip
-        session.unsaved += 1
+        session.update(learned)
         session.save(force=True)
         click.echo(f"briq run: mode {mode}, arena {config.task.arena.name}, seed {run_seed}, "
                    f"episodes {first + 1}-{first + episodes}")  # fmt: skip
         for line in summary_lines(mode, done, params.n_insects):
             click.echo(line)
         return 0
-    except SetupError as exc:
-        click.echo(f"briq run: {exc}", err=True)
-        return exc.code
-    except LoopError as exc:
-        click.echo(f"briq run: {exc}", err=True)
-        return EX_SOFTWARE
-    finally:
-        if log_fh is not None:
-            log_fh.close()
-        if lock is not None:
-            lock.release()
+
+    return reported("run", body)
 
 
 def sim_command(
@@ -133,25 +144,23 @@ def sim_command(
     mode_label: str, controller: Sequence[str],
 ) -> int:  # fmt: skip
     """`briq sim -- CONTROLLER...`: play the simulator to a controller command over pipes."""
-    log_fh: IO[str] | None = None
-    pipe: PipeAgent | None = None
-    try:
+
+    def body(stack: contextlib.ExitStack[Any]) -> int:
         if not controller:
             raise SetupError(
                 "give the controller command after --, e.g. briq sim -- briq step --mode ch4"
             )
         the_arena = load_arena(arena)
         params = load_sim_params(sim_config)
-        log_fh = None if log is None else open_log(log)
+        record = _log_writer(stack, log)
         pipe = PipeAgent(controller)
-        _, hello = pipe.respond(None, briq.protocol.Hello())
-        if hello.get("type") == "hello":
-            their = (hello.get("arena") or {}).get("name")
-            if their is not None and their != the_arena.name:
-                raise SetupError(
-                    f"the controller runs arena {their!r}, the simulator {the_arena.name!r}"
-                )
-        record = None if log_fh is None else jsonl_writer(log_fh)
+        stack.callback(pipe.close)
+        _, hello = pipe.respond(None, Hello())
+        their = (hello.get("arena") or {}).get("name") if hello.get("type") == "hello" else None
+        if their is not None and their != the_arena.name:
+            raise SetupError(
+                f"the controller runs arena {their!r}, the simulator {the_arena.name!r}"
+            )
         _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=arena,
                     seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet=False) as tick:
@@ -160,23 +169,13 @@ def sim_command(
                 on_record=record, on_episode=tick,
             )  # fmt: skip
         code = pipe.close()
-        pipe = None
         click.echo(f"briq sim: arena {the_arena.name}, seed {seed}, controller {' '.join(controller)} "
                    f"(exit {code})")  # fmt: skip
         for line in summary_lines(mode_label, done, params.n_insects):
             click.echo(line)
         return 0 if code == 0 else EX_SOFTWARE
-    except SetupError as exc:
-        click.echo(f"briq sim: {exc}", err=True)
-        return exc.code
-    except LoopError as exc:
-        click.echo(f"briq sim: {exc}", err=True)
-        return EX_SOFTWARE
-    finally:
-        if pipe is not None:
-            pipe.close()
-        if log_fh is not None:
-            log_fh.close()
+
+    return reported("sim", body)
 
 
 def experiment_command(
@@ -184,20 +183,18 @@ def experiment_command(
     arena: str, rulebase: str,
 ) -> int:  # fmt: skip
     """`briq experiment ch4`: Exp. 1 against Exp. 2 over ``seeds`` seeds."""
-    try:
+
+    def body(stack: contextlib.ExitStack[Any]) -> int:
         if which != "ch4":
             raise SetupError(f"experiment {which!r} is not available (available: ch4)")
         params = load_sim_params(sim_config)
         configs = {m: build_config(m, arena, rulebase, None) for m in MODES}
-        if jobs <= 1:
-            results = experiments.experiment(
-                configs, params, seeds=seeds, episodes=episodes, seed=seed
-            )
-        else:
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                results = experiments.experiment(
-                    configs, params, seeds=seeds, episodes=episodes, seed=seed, map=pool.map
-                )
+        pool_map = (
+            stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
+        )
+        results = experiments.experiment(
+            configs, params, seeds=seeds, episodes=episodes, seed=seed, map=pool_map
+        )
         click.echo(f"briq experiment ch4: {seeds} seeds x {episodes} episodes per mode, "
                    f"root seed {seed}, arena {arena}")  # fmt: skip
         rows, verdict = experiments.experiment_rows(results, episodes, seed)
@@ -205,6 +202,5 @@ def experiment_command(
             click.echo(f"{r[0]:<28}{r[1]:<30}{r[2]:<30}{r[3]:<15}{r[4]}".rstrip())
         click.echo(verdict)
         return 0
-    except SetupError as exc:
-        click.echo(f"briq experiment: {exc}", err=True)
-        return exc.code
+
+    return reported("experiment", body)

@@ -71,15 +71,19 @@ class Session:
             save_state(self.state_path, self.snapshot())
             self.unsaved = 0
 
+    def update(self, state: ControllerState) -> None:
+        """Take the controller's new state; it is saved when due."""
+        if state is not self.state:
+            self.state = state
+            self.unsaved += 1
+
     def answer(self, raw: bytes) -> tuple[dict[str, Any], Any]:
         """One input line → (reply, what to log as input); a bad line raises a BAD_MESSAGE error."""
         obj = decode_line(raw)
         msg = parse_message(obj, self.params.n_robots)
         new, reply = handle(self.params, self.state, msg, self.rng)
-        if new is not self.state:
-            self.state = new
-            self.unsaved += 1
-            self.save(force=reply["type"] == "episode_end")  # an episode's end is always saved
+        self.update(new)
+        self.save(force=reply["type"] == "episode_end")  # an episode's end is always saved
         return reply, obj
 
 

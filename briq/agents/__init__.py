@@ -1,35 +1,5 @@
-"""Agents that learn on a task: :mod:`briq.agents.tabular`, one robot (chapter 4)."""
+"""Agents that learn on a task.
 
-from briq.agents.tabular import (
-    Decision,
-    Learner,
-    LearnerConfig,
-    LearnerError,
-    Pending,
-    alpha,
-    config_from_dict,
-    end_episode,
-    epsilon,
-    gamma,
-    init_learner,
-    learner_from_dict,
-    learner_to_dict,
-    step,
-)
-
-__all__ = [
-    "Decision",
-    "Learner",
-    "LearnerConfig",
-    "LearnerError",
-    "Pending",
-    "alpha",
-    "config_from_dict",
-    "end_episode",
-    "epsilon",
-    "gamma",
-    "init_learner",
-    "learner_from_dict",
-    "learner_to_dict",
-    "step",
-]
+- :mod:`briq.agents.tabular`: one robot, Algorithm 2 (chapter 4); its names are
+  exported from :mod:`briq`.
+"""

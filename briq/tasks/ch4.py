@@ -26,19 +26,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from briq import geometry
 from briq.fuzzy.inference import evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
-from briq.geometry.angles import AngleError, direction_deg, sector8
-from briq.geometry.arena import (
-    Arena,
-    in_goal,
-    is_restricted,
-    load_arena,
-    location_cell,
-    next_area,
-    subgoal,
-)
 from briq.rl.spaces import Discrete, Product
 from briq.tasks.observation import Snapshot
 from briq.tasks.reaction import action_point, distance_changes, simple_reward
@@ -54,7 +45,7 @@ ACTIONS = Discrete(8)
 class Ch4Task:
     """Everything chapter 4's task is configured with (defaults: the thesis' Exp. 1)."""
 
-    arena: Arena = field(default_factory=lambda: load_arena("maze_ch4"))
+    arena: geometry.Arena = field(default_factory=lambda: geometry.load_arena("maze_ch4"))
     reward_mode: str = "fuzzy"
     rulebase: RuleBase = field(default_factory=lambda: load_rulebase("reward_ch4"))
     standoff_mm: float = 50.0
@@ -97,15 +88,16 @@ class Ch4Task:
 
     def perceive(self, area: int, insect: tuple[float, float, float]) -> Percept:
         """The insect's cell, area (Algorithm 1 from ``area``), sub-goal and state."""
-        arena = self.arena
         x, y, heading = insect
-        cell = location_cell(x, y, arena)
-        new_area = next_area(area, cell, arena)
-        goal = subgoal(new_area, arena)
-        h_sec = sector8(heading)
+        cell = geometry.location_cell(x, y, self.arena)
+        new_area = geometry.next_area(area, cell, self.arena)
+        goal = geometry.subgoal(new_area, self.arena)
+        h_sec = geometry.sector8(heading)
         try:
-            g_sec = sector8(direction_deg((x, y), goal))
-        except AngleError:  # the insect stands on its sub-goal: no direction, call it sector 1
+            g_sec = geometry.sector8(geometry.direction_deg((x, y), goal))
+        except (
+            geometry.AngleError
+        ):  # the insect stands on its sub-goal: no direction, call it sector 1
             g_sec = 1
         return Percept(cell, new_area, goal, h_sec, g_sec, state_index(h_sec, g_sec))
 
@@ -123,6 +115,7 @@ class Ch4Task:
             goal,
             start.robot,
         )
+        dd, de = float(dd), float(de)  # (x, y) pairs in: floats out
         if self.reward_mode == "fuzzy":
             return evaluate(self.rulebase, dd, de), dd, de
         return simple_reward(dd, de, self.simple_threshold), dd, de
@@ -136,9 +129,9 @@ class Ch4Task:
         ``iterations`` actions already taken ≥ ``max_iterations`` (failure), and
         ``elapsed_s`` since the episode began ≥ ``max_seconds`` (failure).
         """
-        if in_goal(percept.cell, self.arena):
+        if geometry.in_goal(percept.cell, self.arena):
             return "success", "goal"
-        if is_restricted(percept.cell, self.arena):
+        if geometry.is_restricted(percept.cell, self.arena):
             return "failure", "restricted"
         if iterations >= self.max_iterations:
             return "failure", "max_iterations"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from typing import overload
 
 import numpy as np
 import numpy.typing as npt
@@ -35,24 +34,6 @@ def _pts(name: str, p: npt.ArrayLike) -> FloatArray:
     return arr
 
 
-@overload
-def distance_changes(
-    insect_start: Point,
-    insect_end: Point,
-    goal_start: Point,
-    goal_end: Point,
-    robot_start: Point,
-    robot_end: Point | None = None,
-) -> tuple[float, float]: ...
-@overload
-def distance_changes(
-    insect_start: npt.ArrayLike,
-    insect_end: npt.ArrayLike,
-    goal_start: npt.ArrayLike,
-    goal_end: npt.ArrayLike,
-    robot_start: npt.ArrayLike,
-    robot_end: npt.ArrayLike | None = None,
-) -> tuple[float | FloatArray, float | FloatArray]: ...
 def distance_changes(
     insect_start: npt.ArrayLike,
     insect_end: npt.ArrayLike,
@@ -62,6 +43,8 @@ def distance_changes(
     robot_end: npt.ArrayLike | None = None,
 ) -> tuple[float | FloatArray, float | FloatArray]:
     """(Δd, Δe) of one action, from the poses at its start t_s and end t_e.
+
+    (x, y) pairs give floats; arrays of shape (..., 2) give arrays.
 
     Δd = |p_b(t_s) − p_goal(t_s)| − |p_b(t_e) − p_goal(t_e)|: positive when the insect
     came nearer its goal (eq. 4.1 and 5.2).

@@ -40,6 +40,38 @@ line_strategy = st.one_of(
 )
 
 
+extreme = st.one_of(
+    st.floats(0.0, 1800.0),  # on the platform: some of these lines are valid
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.sampled_from([1e308, -1e308, 5e-324, -0.0, 2200.0, 1800.0, 0.0]),
+    st.integers(-(10**20), 10**20),
+)
+pose = st.fixed_dictionaries({"x": extreme, "y": extreme, "heading": extreme})
+robots = st.lists(
+    st.fixed_dictionaries({"id": st.sampled_from([0, "r1"]), "x": extreme, "y": extreme}),
+    min_size=1,
+    max_size=1,
+)
+observations = st.builds(
+    lambda t, insect, robots, spray: json.dumps(
+        {"type": "observation", "t": t, "insect": insect, "robots": robots, **spray}
+    ).encode(),
+    extreme,
+    pose,
+    robots,
+    st.one_of(
+        st.just({}),
+        st.builds(
+            lambda t, i, r: {"spray_start": {"t": t, "insect": i, "robots": r}},
+            extreme,
+            pose,
+            robots,
+        ),
+    ),
+)
+line_strategy = st.one_of(line_strategy, observations)
+
+
 @settings(max_examples=60, deadline=None)
 @given(lines=st.lists(line_strategy, min_size=1, max_size=12))
 def test_every_line_gets_exactly_one_json_reply_and_bad_lines_change_nothing(

@@ -1,0 +1,105 @@
+"""`briq step` bugs that were fixed, one test each (issue #10)."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from briq.cli import step as step_mod
+from briq.cli.main import cli
+
+GOOD = {
+    "type": "observation",
+    "t": 0.0,
+    "insect": {"x": 1695.8333333333333, "y": 1406.25, "heading": 180.0},
+    "robots": [{"id": 0, "x": 2000.0, "y": 1600.0, "heading": 0.0}],
+}
+LATER = {
+    **copy.deepcopy(GOOD),
+    "t": 10.0,
+    "spray_start": {
+        "t": 5.0,
+        "insect": {"x": 1695.8333333333333, "y": 1406.25, "heading": 180.0},
+        "robots": [{"id": 0, "x": 1700.0, "y": 1400.0}],
+    },
+}
+FIELDS = [
+    ("t",),
+    ("insect", "x"),
+    ("insect", "y"),
+    ("insect", "heading"),
+    ("robots", 0, "x"),
+    ("robots", 0, "y"),
+    ("robots", 0, "heading"),
+    ("robots", 0, "id"),
+    ("spray_start", "t"),
+    ("spray_start", "insect", "x"),
+    ("spray_start", "insect", "y"),
+    ("spray_start", "insect", "heading"),
+    ("spray_start", "robots", 0, "x"),
+    ("spray_start", "robots", 0, "y"),
+    ("id",),
+]
+
+
+def _with(msg, path, value):
+    out = copy.deepcopy(msg)
+    node = out
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return out
+
+
+def _lines(*msgs):
+    return "".join(json.dumps(m) + "\n" for m in msgs)
+
+
+def _run(data):
+    return CliRunner().invoke(cli, ["step", "--seed", "1"], input=data, catch_exceptions=False)
+
+
+@pytest.mark.parametrize("value", [1e308, -1e308])
+@pytest.mark.parametrize("path", FIELDS, ids=lambda p: ".".join(map(str, p)))
+def test_extreme_finite_numbers_in_an_observation_get_a_reply(path, value):
+    """1e308 in insect.x once ended briq step with an OverflowError from math.fsum (exit 1),
+    and the reply to the good line read in the same batch was never written."""
+    r = _run(_lines(GOOD, _with(LATER, path, value), {"type": "hello"}))
+    replies = [json.loads(x) for x in r.stdout.splitlines()]
+    assert len(replies) == 3, r.stderr
+    assert replies[0]["type"] == "actions" and replies[2]["type"] == "hello"
+    assert r.exit_code in (0, 65) and "internal error" not in r.stderr
+    if replies[1]["type"] == "error":
+        assert r.exit_code == 65 and replies[1]["line"] == 2
+
+
+@pytest.mark.parametrize("value", [1e308, -1e308])
+@pytest.mark.parametrize(
+    "msg", [{"type": "hello", "id": 0}, {"type": "episode_end", "result": "aborted", "id": 0}]
+)
+def test_extreme_finite_ids_of_hello_and_episode_end_are_echoed(msg, value):
+    r = _run(_lines(GOOD, {**msg, "id": value}))
+    replies = [json.loads(x) for x in r.stdout.splitlines()]
+    assert r.exit_code == 0 and replies[1]["id"] == value
+
+
+def test_an_internal_error_on_line_2_still_writes_line_1s_reply(monkeypatch):
+    real = step_mod.handle
+    calls = []
+
+    def flaky(*args):
+        calls.append(1)
+        if len(calls) == 2:
+            raise RuntimeError("boom")
+        return real(*args)
+
+    monkeypatch.setattr(step_mod, "handle", flaky)
+    r = _run(_lines(GOOD, LATER, {"type": "hello"}))
+    replies = [json.loads(x) for x in r.stdout.splitlines()]
+    assert r.exit_code == 1
+    assert [x["type"] for x in replies] == ["actions", "error"]
+    assert replies[1] == {"type": "error", "line": 2, "error": "internal error: RuntimeError"}
+    assert "briq step: line 2: internal error: RuntimeError: boom" in r.stderr
