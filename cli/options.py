@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import click
 
 from briq.protocol import MODES
@@ -38,7 +41,9 @@ sim_config = click.option(
 episodes = click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
 
 
-def seed(help: str, default: int | None = None) -> click.decorators.FC:  # type: ignore[name-defined]
+def seed(
+    help: str, default: int | None = None
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--seed``, with the command's own help and default."""
     return click.option(
         "--seed", type=click.IntRange(min=0), default=default, show_default=default is not None,
@@ -46,11 +51,11 @@ def seed(help: str, default: int | None = None) -> click.decorators.FC:  # type:
     )  # fmt: skip
 
 
-def state(help: str) -> click.decorators.FC:  # type: ignore[name-defined]
+def state(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--state``, with the command's own help."""
     return click.option("--state", type=click.Path(dir_okay=False), default=None, help=help)
 
 
-def log(help: str) -> click.decorators.FC:  # type: ignore[name-defined]
+def log(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--log``, with the command's own help."""
     return click.option("--log", type=click.Path(dir_okay=False), default=None, help=help)
