@@ -28,10 +28,10 @@ from __future__ import annotations
 import bisect
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any, overload
+from typing import overload
 
 import numpy as np
 import numpy.typing as npt
@@ -48,37 +48,28 @@ class InferenceError(ValueError):
     """Inputs that inference cannot take: wrong count, NaN, ±inf, unequal shapes."""
 
 
-def _left_value(pts: Sequence[tuple[float, float]], x: float) -> float:
-    """μ(x) of a point list, left-continuous (the value just left of a vertical edge)."""
+def _value_at(pts: Sequence[tuple[float, float]], x: float, *, from_right: bool = False) -> float:
+    """μ(x) of a point list: left-continuous, or with ``from_right`` the limit from the right.
+
+    Left-continuous: at a vertical edge, the value just left of it.
+    """
     xs = [p[0] for p in pts]
-    i = bisect.bisect_left(xs, x)
+    i = bisect.bisect_right(xs, x) if from_right else bisect.bisect_left(xs, x)
     if i == 0:
         return pts[0][1]
     if i == len(pts):
         return pts[-1][1]
     (x0, y0), (x1, y1) = pts[i - 1], pts[i]
-    if x == x1:
-        return y1
-    return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-
-
-def _right_value(pts: Sequence[tuple[float, float]], x: float) -> float:
-    """The limit of μ from the right at x."""
-    xs = [p[0] for p in pts]
-    i = bisect.bisect_right(xs, x)
-    if i == 0:
-        return pts[0][1]
-    if i == len(pts):
-        return pts[-1][1]
-    (x0, y0), (x1, y1) = pts[i - 1], pts[i]
-    if x == x0:
+    if from_right and x == x0:
         return y0
+    if not from_right and x == x1:
+        return y1
     return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
 
 
 def evaluate_points(pts: Sequence[tuple[float, float]], u: float) -> float:
     """μ(u) of an FCL point list: linear between points, constant beyond, left-continuous."""
-    return _left_value(pts, float(u))
+    return _value_at(pts, float(u))
 
 
 class _Fuzzifier:
@@ -127,7 +118,7 @@ class _Fuzzifier:
             y0[j, -1] = p[-1][1]
             for m in range(1, len(xs)):
                 a, b = xs[m - 1], xs[m]
-                ya, yb = _right_value(p, a), _left_value(p, b)
+                ya, yb = _value_at(p, a, from_right=True), _value_at(p, b)
                 xa[m], d[m] = a, b - a
                 y0[j, m], dy[j, m] = ya, yb - ya
                 s[j, m] = (yb - ya) / (b - a)
@@ -208,7 +199,6 @@ class CompiledRuleBase:
 
     __slots__ = (
         "any_dont_care",
-        "centroid_fn",
         "combo_index",
         "default",
         "fuzzifiers",
@@ -264,7 +254,8 @@ class CompiledRuleBase:
             key = tuple(-1 if t == len(v.terms) else t for t, v in zip(row, rb.inputs, strict=True))
             by_key.setdefault(key, []).append(int(self.rule_out[k]))
         self.rule_by_key = by_key
-        # Two inputs (index -1 = "not in the rule", the last slot): outputs by [j0][j1].
+        # Read only by briq.learner.kernel_data (the C kernel), and goes with it: outputs by
+        # [j0][j1] for two inputs (index -1 = "not in the rule", the last slot).
         self.rules_2d: tuple[tuple[tuple[int, ...], ...], ...] | None = None
         if len(rb.inputs) == 2:
             n0, n1 = (len(v.terms) + 1 for v in rb.inputs)
@@ -289,7 +280,7 @@ class CompiledRuleBase:
             )
         self.n_out = len(rb.output.terms)
         self.n_in = len(rb.inputs)
-        self.any_dont_care = any(self.has_dont_care)
+        self.any_dont_care = any(self.has_dont_care)  # read only by the C kernel, as rules_2d
         self._compile_output(rb)
         for arr in (self.rule_ante, self.rule_out):
             arr.setflags(write=False)
@@ -391,116 +382,41 @@ class CompiledRuleBase:
             piece = (x0, x0 + w, w, y0, 0.5 * y0, 0.5 * b, b / 3.0, ib, float(sg), ms)
             groups.setdefault(self.subsets[sid], []).append(piece)
         self.subset_pieces = tuple((k, tuple(v)) for k, v in groups.items())
-        self.centroid_fn = self._generate_centroid()
-
-    def _generate_centroid(self) -> Callable[[Sequence[float]], tuple[float, bool]] | None:
-        """The scalar centroid as straight-line Python with the pieces' constants inlined.
-
-        Same arithmetic, in the same order, as the loop in :meth:`scalar_centroid`
-        (so bit-identical results), without unpacking ten constants per piece: about
-        twice as fast for the thesis' rule bases. Only for small rule bases; pure
-        computation, no I/O.
-        """
-        n_pieces = sum(len(p) for _, p in self.subset_pieces)
-        if not self.subset_pieces or self.n_out > 12 or n_pieces > 400:
-            return None
-        names = [f"L{j}" for j in range(self.n_out)]
-        src = [
-            "def centroid(levels):",
-            f"    {', '.join(names)}, = levels",
-            "    den = 0.0",
-            "    num = 0.0",
-        ]
-        for subset, pieces in self.subset_pieces:
-            src.append(f"    lv = L{subset[0]}")
-            for j in subset[1:]:
-                src.append(f"    if L{j} < lv: lv = L{j}")
-            src.append("    if lv > 0.0:")
-            for x0, x1, w, y0, hy0, hb, tb, ib, sg, ms in pieces:
-                src += [
-                    f"        h = (lv - {y0!r}) * {ib!r}",
-                    f"        h = 0.0 if h < 0.0 else ({w!r} if h > {w!r} else h)",
-                    f"        a = h * ({y0!r} + {hb!r} * h)",
-                    f"        r = {w!r} - h",
-                    "        f = lv * r",
-                    f"        den {'+' if sg > 0 else '-'}= a + f",
-                    f"        num {'+' if ms > 0 else '-'}= {x0!r} * a + h * h * ({hy0!r} + {tb!r} * h)"
-                    f" + f * ({x1!r} - 0.5 * r)",
-                ]
-        src += [
-            "    if not den > 0.0:",
-            "        return DEFAULT, True",
-            "    c = SHIFT + num / den",
-            "    return (LO if c < LO else HI if c > HI else c), False",
-        ]
-        ns: dict[str, Any] = {
-            "DEFAULT": self.default,
-            "SHIFT": self.shift,
-            "LO": self.out_lo,
-            "HI": self.out_hi,
-        }
-        exec("\n".join(src), ns)
-        fn: Callable[[Sequence[float]], tuple[float, bool]] = ns["centroid"]
-        return fn
 
     # ------------------------------------------------------------------ scalar path
 
     def scalar_levels(
         self, xs: Sequence[float]
     ) -> tuple[list[list[tuple[int, float]]], list[float]]:
-        """Sparse memberships per input and the clip level of each output term."""
-        if self.rules_2d is not None and not self.any_dont_care:  # the thesis' reward rule bases
-            f0, f1 = self.fuzzifiers
-            m0, m1 = f0.scalar(xs[0]), f1.scalar(xs[1])
-            lv2 = [0.0] * self.n_out
-            table = self.rules_2d
-            for j0, v0 in m0:
-                row = table[j0]
-                for j1, v1 in m1:
-                    for o in row[j1]:
-                        w = v0 if v0 < v1 else v1
-                        if w > lv2[o]:
-                            lv2[o] = w
-            return [m0, m1], lv2
+        """Sparse memberships per input and the clip level of each output term.
+
+        Only the combinations of terms with μ > 0 are formed (at most two per input for
+        the usual overlapping partitions); an input that some rule leaves out offers the
+        slot -1 with μ = 1 (a rule's key names -1 there). ``L_j`` is the max over the
+        rules concluding j of their min over the antecedents (eq. 2.10, 2.11).
+        """
         sparse = [f.scalar(x) for f, x in zip(self.fuzzifiers, xs, strict=True)]
-        choices = sparse
-        if self.any_dont_care:
-            choices = [
-                [*mu, (-1, 1.0)] if dc else mu
-                for mu, dc in zip(sparse, self.has_dont_care, strict=True)
-            ]
+        choices = [
+            [*mu, (-1, 1.0)] if dc else mu
+            for mu, dc in zip(sparse, self.has_dont_care, strict=True)
+        ]
         levels = [0.0] * self.n_out
         by_key = self.rule_by_key
-        if self.rules_2d is not None:  # the thesis' reward rule bases: a nested table, no hashing
-            table = self.rules_2d
-            c1 = choices[1]
-            for j0, v0 in choices[0]:
-                row = table[j0]
-                for j1, v1 in c1:
-                    hit = row[j1]
-                    if hit:
-                        w = v0 if v0 < v1 else v1
-                        for o in hit:
-                            if w > levels[o]:
-                                levels[o] = w
-            return sparse, levels
         for combo in itertools.product(*choices):
-            outs = by_key.get(tuple(j for j, _ in combo))
+            key, mus = zip(*combo, strict=True)
+            outs = by_key.get(key)
             if outs is not None:
-                w = min(v for _, v in combo)
+                w = min(mus)
                 for o in outs:
                     if w > levels[o]:
                         levels[o] = w
         return sparse, levels
 
     def scalar_centroid(self, levels: Sequence[float]) -> tuple[float, bool]:
-        """Exact centroid for one set of clip levels; (default, True) when empty."""
-        if self.centroid_fn is not None:
-            return self.centroid_fn(levels)
-        return self.scalar_centroid_loop(levels)
+        """Exact centroid for one set of clip levels; (default, True) when empty.
 
-    def scalar_centroid_loop(self, levels: Sequence[float]) -> tuple[float, bool]:
-        """The generic form of :meth:`scalar_centroid` (and the reference for the generated one)."""
+        The same closed forms as :meth:`batch_centroid`, piece by piece in Python floats.
+        """
         den = num = 0.0
         for subset, pieces in self.subset_pieces:
             lv = levels[subset[0]]

@@ -142,9 +142,20 @@ def test_fcl_and_fll_round_trips_evaluate_identically(data):
     assert briq.rulebase_from_dict(briq.rulebase_to_dict(rb)) == rb
 
 
-@given(data=st.data())
-def test_generated_scalar_centroid_is_bit_identical_to_the_loop(data):
-    rb = data.draw(rulebases())
-    crb = briq.compile_rulebase(rb)
-    _, lv = crb.scalar_levels([float(x) for x in data.draw(inputs_for(rb))])
-    assert crb.scalar_centroid(lv) == crb.scalar_centroid_loop(lv)
+@given(data=st.data(), smooth=st.booleans())
+def test_scalar_path_equals_the_batch_path_and_both_the_reference(data, smooth):
+    rb = data.draw(rulebases(smooth=smooth))
+    xs = tuple(float(x) for x in data.draw(inputs_for(rb)))
+    width = rb.output.universe[1] - rb.output.universe[0]
+    scalar = briq.evaluate(rb, *xs)  # finite Python floats: the scalar path
+    batch = briq.evaluate(rb, *(np.array([x]) for x in xs))[0]  # arrays: the numpy path
+    # Two orders of the same closed forms: 2.3e-15 x width at most over 60 000 examples
+    # (measured); 1e-13 leaves room without letting a wrong piece or level through.
+    assert abs(scalar - batch) <= 1e-13 * width
+    # A true clip level below ~1e-16 (an input within rounding of a term's zero) is
+    # rounded to 0 by design (see _Fuzzifier), where the rational reference still sees a
+    # sliver of aggregate with its own centroid: about 0.1 % of the drawn examples.
+    assume(not any(0 < v < 1e-12 for v in levels(rb, xs).values()))
+    want = reference_evaluate(rb, xs)
+    assert abs(scalar - want) <= 1e-12 * width
+    assert abs(batch - want) <= 1e-12 * width
