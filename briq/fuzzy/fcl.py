@@ -159,11 +159,11 @@ class _Parser:
                 outputs += self.var_block()
             elif word == "FUZZIFY":
                 vname = self.ident("a variable name")
-                rng, terms = self.fuzzify_body("END_FUZZIFY")
+                rng, terms, _ = self.variable_body("END_FUZZIFY")
                 fuzz[vname] = (rng, terms, tok.line)
             elif word == "DEFUZZIFY":
                 vname = self.ident("a variable name")
-                rng, terms, default = self.defuzzify_body()
+                rng, terms, default = self.variable_body("END_DEFUZZIFY")
                 defuzz[vname] = (rng, terms, default, tok.line)
             elif word == "RULEBLOCK":
                 rules += self.ruleblock()
@@ -228,11 +228,18 @@ class _Parser:
         self.expect_op(";")
         return lo, hi
 
-    def fuzzify_body(self, end: str) -> tuple[tuple[float, float] | None, list[Term]]:
+    def variable_body(self, end: str) -> tuple[tuple[float, float] | None, list[Term], float]:
+        """A FUZZIFY or DEFUZZIFY block's statements up to ``end``: (range, terms, default).
+
+        TERM and RANGE may stand in both; METHOD, ACCU and DEFAULT only in DEFUZZIFY.
+        """
+        output = end == "END_DEFUZZIFY"
+        expected = "TERM, RANGE, METHOD, DEFAULT, ACCU" if output else "TERM, RANGE"
         rng: tuple[float, float] | None = None
         terms: list[Term] = []
+        default = 0.0
         while not self.is_kw(end):
-            tok = self.next(f"TERM, RANGE or {end}")
+            tok = self.next(f"{expected} or {end}")
             word = tok.text.upper()
             if word == "TERM":
                 tname = self.ident("a term name")
@@ -241,10 +248,22 @@ class _Parser:
                 self.expect_op(";")
             elif word == "RANGE":
                 rng = self.range_def()
+            elif output and word == "METHOD":
+                self.setting("METHOD", ("COG",))
+            elif output and word == "ACCU":
+                self.setting("ACCU", ("MAX",))
+            elif output and word == "DEFAULT":
+                self.expect_op(":=")
+                if self.is_kw("NC"):
+                    raise self.fail(
+                        "DEFAULT := NC (keep the last value) is not supported: give a number"
+                    )
+                default = self.number("the default value")
+                self.expect_op(";")
             else:
                 raise self.fail(f"unsupported statement {tok.text!r} in {end[4:]}", tok)
         self.i += 1
-        return rng, terms
+        return rng, terms, default
 
     def setting(self, key: str, allowed: tuple[str, ...]) -> None:
         self.expect_op(":")
@@ -255,37 +274,6 @@ class _Parser:
                 tok,
             )
         self.expect_op(";")
-
-    def defuzzify_body(self) -> tuple[tuple[float, float] | None, list[Term], float]:
-        rng: tuple[float, float] | None = None
-        terms: list[Term] = []
-        default = 0.0
-        while not self.is_kw("END_DEFUZZIFY"):
-            tok = self.next("TERM, RANGE, METHOD, DEFAULT, ACCU or END_DEFUZZIFY")
-            word = tok.text.upper()
-            if word == "TERM":
-                tname = self.ident("a term name")
-                self.expect_op(":=")
-                terms.append(self.term_def(tname))
-                self.expect_op(";")
-            elif word == "RANGE":
-                rng = self.range_def()
-            elif word == "METHOD":
-                self.setting("METHOD", ("COG",))
-            elif word == "ACCU":
-                self.setting("ACCU", ("MAX",))
-            elif word == "DEFAULT":
-                self.expect_op(":=")
-                if self.is_kw("NC"):
-                    raise self.fail(
-                        "DEFAULT := NC (keep the last value) is not supported: give a number"
-                    )
-                default = self.number("the default value")
-                self.expect_op(";")
-            else:
-                raise self.fail(f"unsupported statement {tok.text!r} in DEFUZZIFY", tok)
-        self.i += 1
-        return rng, terms, default
 
     def ruleblock(self) -> list[tuple[dict[str, str], str, str, int]]:
         if self.at_ident() and not self.is_kw(*_RB_WORDS):
