@@ -8,21 +8,16 @@
 
 from __future__ import annotations
 
-import json
 import tomllib
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
+from briq.codec import JsonError, loads
 from briq.fuzzy.rulebase import RuleBase, RuleBaseError, rulebase_from_dict
 
 SHIPPED = ("reward_ch4", "reward_ch5", "expertise_ch5")
 """Names of the rule bases that ship with briq."""
-
-
-def _reject_constant(token: str) -> Any:
-    raise ValueError(f"{token} is not a number JSON allows")
 
 
 def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase:
@@ -44,9 +39,9 @@ def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase
             raise RuleBaseError([f"not valid TOML: {exc}"], source) from None
     elif fmt == "json":
         try:
-            data = json.loads(text, parse_constant=_reject_constant)
-        except (json.JSONDecodeError, ValueError) as exc:
-            raise RuleBaseError([f"not valid JSON: {exc}"], source) from None
+            data = loads(text)  # strict: no NaN/Infinity, no duplicate keys (briq.codec)
+        except JsonError as exc:
+            raise RuleBaseError([str(exc)], source) from None
     else:
         raise RuleBaseError([f"unknown format {fmt!r} (expected toml, json, fcl or fll)"], source)
     return rulebase_from_dict(data, source=source)

@@ -25,7 +25,6 @@ Transitions are tried in file order for the current area; the first whose
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 from collections.abc import Mapping, Sequence
@@ -34,6 +33,8 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
+
+from briq.codec import JsonError, loads
 
 SHIPPED_ARENAS = ("maze_ch4", "open_ch3")
 
@@ -330,12 +331,16 @@ def load_arena(name_or_path: str | Path) -> Arena:
     try:
         text = path.read_text(encoding="utf-8")
         data: Sequence[Any] | Mapping[str, Any] = (
-            tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
+            tomllib.loads(text) if path.suffix.lower() == ".toml" else loads(text)
         )
     except OSError as exc:
         raise ArenaError(f"{key}: cannot read: {exc.strerror or exc}") from None
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
-        raise ArenaError(f"{key}: not valid {path.suffix[1:].upper()}: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ArenaError(f"{key}: not UTF-8 text: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ArenaError(f"{key}: not valid TOML: {exc}") from None
+    except JsonError as exc:  # strict: no NaN/Infinity, no duplicate keys (briq.codec)
+        raise ArenaError(f"{key}: {exc}") from None
     if not isinstance(data, Mapping):
         raise ArenaError(f"{key}: expected a table/object at the top")
     return arena_from_dict(data, key)

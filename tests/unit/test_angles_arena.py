@@ -117,3 +117,28 @@ def test_arena_file_errors_name_the_problem(tmp_path):
         briq.load_arena(p)
     with pytest.raises(ArenaError, match="not a shipped arena"):
         briq.load_arena("maze_ch9")
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('{"name": "x", "size_mm": [NaN, 10]}', "NaN is not allowed (expected a finite number)"),
+        ('{"name": "x", "grid": [2, 2], "grid": [3, 3]}', 'duplicate key "grid"'),
+        ('{"name": "x"', "not JSON: Expecting ',' delimiter: line 1 column 13 (char 12)"),
+        ("[1, 2]", "expected a table/object at the top"),
+    ],
+)
+def test_arena_json_is_read_strictly(tmp_path, text, message):
+    p = tmp_path / "a.json"
+    p.write_text(text, encoding="utf-8")
+    with pytest.raises(ArenaError, match=re.escape(f"{p}: {message}")):
+        briq.load_arena(p)
+
+
+def test_arena_file_that_is_not_utf8_is_an_arena_error(tmp_path):
+    p = tmp_path / "a.json"
+    p.write_bytes(b'{"name": "\xff"}')
+    with pytest.raises(
+        ArenaError, match=re.escape(f"{p}: not UTF-8 text: 'utf-8' codec can't decode")
+    ):
+        briq.load_arena(p)

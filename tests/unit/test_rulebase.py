@@ -116,7 +116,16 @@ def test_load_rulebase_errors_name_the_file(tmp_path):
     j = tmp_path / "nan.json"
     j.write_text('{"name": "x", "default": NaN}', encoding="utf-8")
     with pytest.raises(
-        RuleBaseError, match=re.escape(f"{j}: not valid JSON: NaN is not a number JSON allows")
+        RuleBaseError, match=re.escape(f"{j}: NaN is not allowed (expected a finite number)")
+    ):
+        briq.load_rulebase(j)
+    j.write_text('{"name": "x", "name": "y"}', encoding="utf-8")
+    with pytest.raises(RuleBaseError, match=re.escape(f'{j}: duplicate key "name"')):
+        briq.load_rulebase(j)
+    j.write_text('{"name": "x",', encoding="utf-8")
+    with pytest.raises(
+        RuleBaseError,
+        match=re.escape(f"{j}: not JSON: Expecting property name enclosed in double quotes"),
     ):
         briq.load_rulebase(j)
     with pytest.raises(
