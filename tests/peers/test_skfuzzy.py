@@ -47,6 +47,10 @@ def test_generated_aggregates_agree_with_skfuzzy(data):
     xs = data.draw(inputs_for(rb))
     assume(exact_centroid(rb, xs) is not None)  # skfuzzy has no answer for an empty aggregate
     x, y = _sampled_at_breakpoints(rb, xs)
+    # skfuzzy divides the moment by max(area, eps): below eps its centroid is not one
+    # (a sliver clipped at 5.6e-45 gave -1.3e-29 for a true -0.5).
+    area = float(np.sum((x[1::2] - x[::2]) * (y[::2] + y[1::2]) / 2))
+    assume(area >= np.finfo(float).eps)
     width = rb.output.universe[1] - rb.output.universe[0]
     assert abs(briq.evaluate(rb, *xs) - skfuzzy.defuzz(x, y, "centroid")) <= 1e-12 * width
 
