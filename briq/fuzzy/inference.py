@@ -198,7 +198,6 @@ class CompiledRuleBase:
     """
 
     __slots__ = (
-        "any_dont_care",
         "combo_index",
         "default",
         "fuzzifiers",
@@ -220,7 +219,6 @@ class CompiledRuleBase:
         "rule_ante",
         "rule_by_key",
         "rule_out",
-        "rules_2d",
         "shift",
         "spec",
         "subset_pieces",
@@ -254,18 +252,6 @@ class CompiledRuleBase:
             key = tuple(-1 if t == len(v.terms) else t for t, v in zip(row, rb.inputs, strict=True))
             by_key.setdefault(key, []).append(int(self.rule_out[k]))
         self.rule_by_key = by_key
-        # Read only by briq.learner.kernel_data (the C kernel), and goes with it: outputs by
-        # [j0][j1] for two inputs (index -1 = "not in the rule", the last slot).
-        self.rules_2d: tuple[tuple[tuple[int, ...], ...], ...] | None = None
-        if len(rb.inputs) == 2:
-            n0, n1 = (len(v.terms) + 1 for v in rb.inputs)
-            self.rules_2d = tuple(
-                tuple(
-                    tuple(by_key.get((j0 if j0 < n0 - 1 else -1, j1 if j1 < n1 - 1 else -1), ()))
-                    for j1 in range(n1)
-                )
-                for j0 in range(n0)
-            )
         # Dense tables: flat index of each rule's combination in the broadcast min.
         sizes = [len(v.terms) + dc for v, dc in zip(rb.inputs, self.has_dont_care, strict=True)]
         self.combo_index: tuple[tuple[int, npt.NDArray[np.intp]], ...] | None = None
@@ -280,7 +266,6 @@ class CompiledRuleBase:
             )
         self.n_out = len(rb.output.terms)
         self.n_in = len(rb.inputs)
-        self.any_dont_care = any(self.has_dont_care)  # read only by the C kernel, as rules_2d
         self._compile_output(rb)
         for arr in (self.rule_ante, self.rule_out):
             arr.setflags(write=False)
