@@ -125,7 +125,7 @@ def test_resolution_option(run):
 def test_a_deeply_nested_line_is_a_bad_line_not_a_crash():
     r = CliRunner().invoke(cli, ["fuzzy", "reward_ch4"], input="[" * 100_000 + "\n[30, -40]\n")
     assert r.exit_code == 65
-    err = "not JSON that briq reads: nested deeper than Python's recursion limit"
+    err = "not JSON that briq reads: nested deeper than 100 levels"
     assert r.stdout.splitlines()[0] == json.dumps(
         {"type": "error", "line": 1, "error": err}, separators=(",", ":")
     )

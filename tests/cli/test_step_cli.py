@@ -36,10 +36,10 @@ def run(*args, input=""):
 
 BAD_LINES = [
     ("nope", "not JSON: Expecting value: line 1 column 1 (char 0)"),
-    ("[" * 100_000, "not JSON that briq reads: nested deeper than Python's recursion limit"),
+    ("[" * 100_000, "not JSON that briq reads: nested deeper than 100 levels"),
     (
         '{"type": ' + "[" * 100_000 + "}",
-        "not JSON that briq reads: nested deeper than Python's recursion limit",
+        "not JSON that briq reads: nested deeper than 100 levels",
     ),
     ("[1, 2]", "expected a JSON object, got list"),
     ('{"t": 1}', 'missing "type" (expected observation, episode_end or hello)'),
