@@ -171,14 +171,17 @@ def step(
         target = task.action_target((observation.insect[0], observation.insect[1]), action)
         new_pending = Pending(now, seen.state, action, seen.goal)
     acted = int(action is not None)
-    new = replace(
-        learner,
+    new = Learner(
         q=q,
+        episode=learner.episode,
         iteration=learner.iteration + acted,
         area=seen.area,
         episode_start_t=start_t,
         pending=new_pending,
         outcome=None if end is None else end[0],
+        successes=learner.successes,
+        failures=learner.failures,
+        aborted=learner.aborted,
         total_iterations=learner.total_iterations + acted,
     )
     decision = Decision(

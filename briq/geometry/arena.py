@@ -91,9 +91,9 @@ def location_cell(x: float, y: float, arena: Arena) -> tuple[int, int]:
     ((0, 0), (23, 15))
     """
     w, h = arena.size_mm
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ArenaError(f"position must be finite, got ({x!r}, {y!r})")
-    if not (0.0 <= x <= w and 0.0 <= y <= h):
+    if not (0.0 <= x <= w and 0.0 <= y <= h):  # NaN fails these comparisons too
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ArenaError(f"position must be finite, got ({x!r}, {y!r})")
         raise ArenaError(
             f"position ({x!r}, {y!r}) is outside the platform [0, {w!r}] x [0, {h!r}] mm of arena {arena.name!r}"
         )

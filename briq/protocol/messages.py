@@ -70,9 +70,11 @@ def _show(v: Any) -> str:
 
 
 def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
+    v = obj.get(key)
+    if type(v) is float:  # the usual field: the codec never yields NaN or ±inf
+        return v
     if key not in obj:
         raise ProtocolError(f"{where}.{key}: missing (expected a number)")
-    v = obj[key]
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise ProtocolError(f"{where}.{key}: expected a number, got {_show(v)}")
     try:

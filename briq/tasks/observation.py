@@ -45,16 +45,10 @@ class Observation:
 _NAMES = ("t", "insect.x", "insect.y", "insect.heading", "robot.x", "robot.y")
 
 
-def _numbers(obs: Observation) -> list[tuple[str, object]]:
-    s = obs.spray_start
-    named: list[tuple[str, object]] = list(
-        zip(_NAMES, (obs.t, *obs.insect, *obs.robot), strict=True)
-    )
-    if s is not None:
-        named += [
-            (f"spray_start.{n}", v) for n, v in zip(_NAMES, (s.t, *s.insect, *s.robot), strict=True)
-        ]
-    return named
+def _check_numbers(prefix: str, values: tuple[object, ...]) -> None:
+    for name, v in zip(_NAMES, values, strict=True):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ObservationError(f"{prefix}{name} must be a finite number, got {v!r}")
 
 
 def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[float, float]) -> None:
@@ -64,11 +58,11 @@ def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[flo
     ``spray_start``) must lie on the platform [0, w] × [0, h]; t must not go
     backwards, and ``spray_start.t`` must lie between ``last_t`` and t.
     """
-    for name, v in _numbers(obs):
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ObservationError(f"{name} must be a finite number, got {v!r}")
-    w, h = size_mm
     s = obs.spray_start
+    _check_numbers("", (obs.t, *obs.insect, *obs.robot))
+    if s is not None:
+        _check_numbers("spray_start.", (s.t, *s.insect, *s.robot))
+    w, h = size_mm
     points = [("insect", obs.insect), ("robot", obs.robot)]
     if s is not None:
         points += [("spray_start.insect", s.insect), ("spray_start.robot", s.robot)]

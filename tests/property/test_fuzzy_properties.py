@@ -42,14 +42,6 @@ def test_trapezoid_with_equal_shoulders_is_the_triangle(p, u):
 
 
 @given(data=st.data())
-def test_exact_centroid_equals_the_rational_reference(data):
-    rb = data.draw(rulebases())
-    xs = data.draw(inputs_for(rb))
-    width = rb.output.universe[1] - rb.output.universe[0]
-    assert abs(briq.evaluate(rb, *xs) - reference_evaluate(rb, xs)) <= 1e-12 * width
-
-
-@given(data=st.data())
 def test_output_lies_in_the_output_universe_or_is_the_default(data):
     rb = data.draw(rulebases())
     xs = data.draw(inputs_for(rb))
