@@ -4,7 +4,9 @@ Pure: text (or UTF-8 bytes) in, values out, and back; no I/O. Stricter than
 :mod:`json` where a lenient reader would let a bad message through as data:
 
 - ``NaN``, ``Infinity`` and ``-Infinity`` are refused both ways (STYLE.md: JSON out
-  with ``allow_nan=False``, JSON in rejecting the constants): no silent NaN;
+  with ``allow_nan=False``, JSON in rejecting the constants): no silent NaN; so is a
+  number literal that no float can hold (``1e400``, an integer of 400 digits), which
+  Python would otherwise read as ``inf`` or as an int that overflows later;
 - a duplicate key in an object is refused (``json`` keeps the last one silently);
 - nesting deeper than :data:`MAX_DEPTH` levels is refused before parsing, and a
   text that still exhausts Python's recursion limit is a :class:`JsonError`
@@ -55,7 +57,37 @@ def _unique_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return obj
 
 
-_DECODER = json.JSONDecoder(parse_constant=_reject_constant, object_pairs_hook=_unique_object)
+_FLOAT_MAX = 1.7976931348623157e308
+
+
+def _out_of_range(token: str) -> JsonError:
+    shown = token if len(token) <= 40 else token[:40] + "..."
+    return JsonError(f"number {shown} is out of range (expected a finite number)")
+
+
+def _finite_float(token: str) -> float:
+    v = float(token)
+    if v - v != 0.0:  # inf: a literal beyond the largest float (NaN cannot come from a literal)
+        raise _out_of_range(token)
+    return v
+
+
+def _bounded_int(token: str) -> int:
+    # No float holds it (every number briq reads must fit one); past 310 characters
+    # there is no need to convert (and past 4300 digits Python refuses to).
+    if len(token) <= 310:
+        v = int(token)
+        if abs(v) <= _FLOAT_MAX:
+            return v
+    raise _out_of_range(token)
+
+
+_DECODER = json.JSONDecoder(
+    parse_float=_finite_float,
+    parse_int=_bounded_int,
+    parse_constant=_reject_constant,
+    object_pairs_hook=_unique_object,
+)
 _ENCODER = json.JSONEncoder(ensure_ascii=True, allow_nan=False, separators=(",", ":"))
 
 # A string (an unterminated one runs to the end), and what is not a bracket.

@@ -6,9 +6,9 @@
   many seeds. Seed i is the i-th ``SeedSequence`` child of the root seed; it is
   split into a learner stream and a simulator stream, and both modes get the
   *same* simulator stream (paired design: the same insects and days, so the
-  difference between the modes is the learner's). ``map`` runs the seeds (the
-  builtin serially, a process pool's ``map`` in parallel): the results do not
-  depend on it.
+  difference between the modes is the learner's). ``mapper`` runs the seeds (the
+  builtin ``map`` serially, a process pool's ``map`` in parallel): the results do
+  not depend on it.
 - :func:`summary_rows` and :func:`experiment_rows` set the results beside the
   thesis' figures (:data:`THESIS`, from ``briq/data/thesis.toml``), with Wilson and
   bootstrap 95 % intervals and a paired sign-flip test (:mod:`briq.stats`).
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from briq import stats
-from briq.agents.tabular import LearnerConfig, init_learner
+from briq.agents.tabular import LearnerConfig, LearnerError, init_learner
 from briq.protocol.controller import MODES, Controller, ControllerParams, ControllerState
 from briq.sim.episode import EpisodeRecord, Record, run_episodes
 from briq.sim.model import SimParams
@@ -100,15 +100,19 @@ def experiment(
     seeds: int = 20,
     episodes: int = 32,
     seed: int = 0,
-    map: Callable[[Callable[[SeedJob], SeedRun], Iterable[SeedJob]], Iterator[SeedRun]] = map,
+    mapper: Callable[[Callable[[SeedJob], SeedRun], Iterable[SeedJob]], Iterator[SeedRun]] = map,
 ) -> list[SeedRun]:
-    """Each mode of ``configs`` (e.g. ``{"ch4": …, "ch4-simple": …}``) over ``seeds`` seeds."""
+    """Each mode of ``configs`` (e.g. ``{"ch4": …, "ch4-simple": …}``) over ``seeds`` seeds.
+
+    ``mapper`` runs the seeds: the builtin ``map`` serially, a process pool's ``map``
+    in parallel; the results do not depend on it.
+    """
     for mode in configs:
         if mode not in MODES:
-            raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+            raise LearnerError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     children = np.random.SeedSequence(seed).spawn(seeds)
     jobs = [SeedJob(i, c, episodes, params, tuple(configs.items())) for i, c in enumerate(children)]
-    return sorted(map(run_seed, jobs), key=lambda r: r.index)
+    return sorted(mapper(run_seed, jobs), key=lambda r: r.index)
 
 
 def _rate(k: int, n: int) -> str:

@@ -273,7 +273,7 @@ def sim(**kwargs: Any) -> None:
     sys.exit(sim_command(**kwargs))
 
 
-@cli.command()
+@cli.command(short_help="Exp. 1 against Exp. 2 over many seeds, beside Table 4.2.")
 @click.argument("which", type=click.Choice(["ch4"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
 @options.episodes
@@ -295,7 +295,7 @@ def experiment(**kwargs: Any) -> None:
     sys.exit(experiment_command(**kwargs))
 
 
-@cli.command()
+@cli.command(short_help="Learning curves and the insect's path from a run log, as PNG.")
 @click.argument("log", type=click.Path(exists=True, dir_okay=False))
 @click.option(
     "--out",

@@ -193,13 +193,13 @@ def experiment_command(
             stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
         )
         results = experiments.experiment(
-            configs, params, seeds=seeds, episodes=episodes, seed=seed, map=pool_map
+            configs, params, seeds=seeds, episodes=episodes, seed=seed, mapper=pool_map
         )
         click.echo(f"briq experiment ch4: {seeds} seeds x {episodes} episodes per mode, "
                    f"root seed {seed}, arena {arena}")  # fmt: skip
         rows, verdict = experiments.experiment_rows(results, episodes, seed)
         for r in rows:
-            click.echo(f"{r[0]:<28}{r[1]:<30}{r[2]:<30}{r[3]:<15}{r[4]}".rstrip())
+            click.echo(f"{r[0]:<29}{r[1]:<30}{r[2]:<30}{r[3]:<17}{r[4]}".rstrip())
         click.echo(verdict)
         return 0
 

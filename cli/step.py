@@ -200,6 +200,34 @@ def _encode(reply: dict[str, Any]) -> bytes:
     return codec.dumps(reply).encode("utf-8") + b"\n"
 
 
+def _answer_line(
+    session: Session,
+    raw: bytes,
+    n: int,
+    log_fh: IO[str] | None,
+    stdout: IO[bytes],
+    unsent: list[bytes],
+    stderr: IO[str],
+) -> dict[str, Any]:
+    """Answer line ``n``: queue its reply (a bad line's error reply too) and log it."""
+    logged_in: Any = None
+    try:
+        reply, logged_in = session.answer(raw)
+    except BAD_MESSAGE as exc:
+        session.bad = True
+        reply = error_reply(n, str(exc))
+        _flush(stdout, unsent)  # earlier replies go out before the stderr line
+        stderr.write(f"briq step: line {n}: {exc}\n")
+        stderr.flush()
+    unsent.append(_encode(reply))
+    if log_fh is not None:
+        if logged_in is None:
+            logged_in = raw.decode("utf-8", "replace")[:1000]
+        log_fh.write(codec.dumps({"line": n, "in": logged_in, "out": reply}) + "\n")
+        log_fh.flush()
+    return reply
+
+
 def run(
     *,
     mode: str,
@@ -243,15 +271,8 @@ def run(
         for batch in iter_line_batches(stdin):
             for raw in batch:
                 n += 1
-                logged_in: Any = None
                 try:
-                    reply, logged_in = session.answer(raw)
-                except BAD_MESSAGE as exc:
-                    session.bad = True
-                    reply = error_reply(n, str(exc))
-                    _flush(stdout, unsent)  # earlier replies go out before the stderr line
-                    stderr.write(f"briq step: line {n}: {exc}\n")
-                    stderr.flush()
+                    reply = _answer_line(session, raw, n, log_fh, stdout, unsent, stderr)
                 except Exception as exc:  # briq's own bug: answer what was answered, then stop
                     unsent.append(_encode(error_reply(n, f"internal error: {type(exc).__name__}")))
                     _flush(stdout, unsent)
@@ -264,12 +285,6 @@ def run(
                     code = EX_SOFTWARE
                     stop_now = True
                     break
-                unsent.append(_encode(reply))
-                if log_fh is not None:
-                    if logged_in is None:
-                        logged_in = raw.decode("utf-8", "replace")[:1000]
-                    log_fh.write(codec.dumps({"line": n, "in": logged_in, "out": reply}) + "\n")
-                    log_fh.flush()
                 if reply["type"] == "error" and on_error == "stop":
                     stop_now = True
                     break
@@ -307,7 +322,11 @@ def run(
 
 
 def main_step(**kwargs: Any) -> None:
-    """Entry from click: real stdio, exit with the code."""
+    """Entry from click: real stdio, exit with the code (2 if stdin or stdout is closed)."""
+    for name in ("stdin", "stdout"):
+        if getattr(sys, name) is None:
+            sys.stderr.write(f"briq step: {name} is closed: nothing to read or to answer\n")
+            sys.exit(2)
     debug = "--debug" in sys.argv[1:]
     code = run(
         stdin=sys.stdin.buffer, stdout=sys.stdout.buffer, stderr=sys.stderr, debug=debug, **kwargs

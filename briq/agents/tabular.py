@@ -11,7 +11,9 @@ Every call returns a new learner and leaves its arguments unchanged. One
 observation ends the previous action (its t_e) and starts the next, in stages:
 check the observation (:func:`briq.tasks.check_observation`), perceive
 (area, sub-goal, state), reward the previous action, test for the episode's end,
-update Q(s, a) (eq. 2.5; a terminal state adds 0), and unless the episode ended
+update Q(s, a) (eq. 2.5; a terminal state adds 0, and so does the end of the
+iteration or time budget: Algorithm 2 ends the episode there and the thesis does not
+separate the two, where Gymnasium would call the budget a truncation), and unless the episode ended
 choose the next action ε-greedily (:func:`briq.rl.epsilon_greedy`).
 
 The reward of an action is measured from the poses when spraying began
@@ -35,11 +37,16 @@ import numpy.typing as npt
 from briq.rl.qtable import epsilon_greedy, q_update, zero_table
 from briq.rl.schedules import PRESETS, Schedule, Schedules
 from briq.tasks.ch4 import TASK_KEYS, Ch4Task, task_changes
-from briq.tasks.observation import Observation, Snapshot, check_observation
+from briq.tasks.observation import (
+    RESULTS,
+    Observation,
+    Snapshot,
+    check_observation,
+    is_finite_number,
+)
 
 FloatArray = npt.NDArray[np.float64]
 SCHEMA = "briq.learner/1"
-RESULTS = ("success", "failure", "aborted")
 
 
 class LearnerError(ValueError):
@@ -265,10 +272,6 @@ def learner_to_dict(learner: Learner, config: LearnerConfig) -> dict[str, Any]:
     }
 
 
-def _finite(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _count(d: dict[str, Any], key: str, problems: list[str]) -> int:
     v = d.get(key)
     if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
@@ -346,7 +349,7 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
         problems.append(f"area must be one of {task.arena.areas()}, got {area!r}")
         area = task.arena.start_area
     est = d.get("episode_start_t")
-    if est is not None and not _finite(est):
+    if est is not None and not is_finite_number(est):
         problems.append(f"episode_start_t must be a finite number or null, got {est!r}")
     outcome = d.get("outcome")
     if outcome not in (None, "success", "failure"):
@@ -380,7 +383,7 @@ CONFIG_KEYS = ("alpha", "gamma", "epsilon", *TASK_KEYS)
 
 
 def _schedule_from(where: str, v: Any, problems: list[str]) -> Schedule | None:
-    if _finite(v):
+    if is_finite_number(v):
         return Schedule.constant(float(v))
     if isinstance(v, dict):
         unknown = set(v) - {"start", "delta", "floor"}
@@ -389,7 +392,7 @@ def _schedule_from(where: str, v: Any, problems: list[str]) -> Schedule | None:
                 f"{where}: unknown field(s) {', '.join(sorted(unknown))} (expected start, delta, floor)"
             )
             return None
-        if "start" not in v or not all(_finite(x) for x in v.values()):
+        if "start" not in v or not all(is_finite_number(x) for x in v.values()):
             problems.append(f"{where}: expected {{start, delta, floor}} numbers, got {v!r}")
             return None
         start = float(v["start"])
@@ -410,7 +413,8 @@ def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
     """``base`` with the learning parameters of a config file (dict form) applied.
 
     Keys: ``alpha``, ``gamma``, ``epsilon`` (a number for a constant, or
-    ``{start, delta, floor}``), and the task's ``max_iterations``, ``max_seconds``,
+    ``{start, delta, floor}``; without ``floor`` a schedule with a ``delta`` decays to
+    0 and one without stays at ``start``), and the task's ``max_iterations``, ``max_seconds``,
     ``standoff_mm``, ``simple_threshold``. Unknown keys and bad values are all
     reported at once.
     """

@@ -104,7 +104,9 @@ def handle(
     learner, decision = step(cfg, lr, message.observation, rng)
     if decision.outcome is not None:
         learner = end_episode(cfg, learner, decision.outcome)
-    explain_with = cfg.task.rulebase if params.explain else None
+    # The firing table explains a fuzzy reward only: Algorithm 3's has no table.
+    fuzzy = params.explain and cfg.task.reward_mode == "fuzzy"
+    explain_with = cfg.task.rulebase if fuzzy else None
     reply = decision_reply(decision, message.robot_ids[0], message.id, explain_with)
     return ControllerState(learner, message.robot_ids), reply
 

@@ -17,8 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from briq import codec
-from briq.agents.tabular import RESULTS
-from briq.tasks.observation import Observation, Snapshot
+from briq.tasks.observation import RESULTS, Observation, Snapshot
 
 PROTOCOL_VERSION = 1
 MAX_LINE_BYTES = 1 << 20
@@ -71,7 +70,7 @@ def _show(v: Any) -> str:
 
 def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
     v = obj.get(key)
-    if type(v) is float:  # the usual field: the codec never yields NaN or ±inf
+    if type(v) is float:  # the usual field (the codec yields no NaN, ±inf or huge ints)
         return v
     if key not in obj:
         raise ProtocolError(f"{where}.{key}: missing (expected a number)")

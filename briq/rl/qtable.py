@@ -100,27 +100,21 @@ def epsilon_greedy(
         raise QLearningError("allowed is empty: no action can be chosen")
     if min(acts) < 0 or max(acts) >= n:
         raise QLearningError(f"allowed actions must lie in [0, {n}), got {sorted(set(acts))}")
-    return choose(vals, acts, eps, rng)
+    return _choose(vals, acts, eps, rng)
 
 
-def choose(
-    vals: Sequence[float], acts: list[int] | None, eps: float, rng: np.random.Generator
+def _choose(
+    vals: Sequence[float], acts: Sequence[int], eps: float, rng: np.random.Generator
 ) -> tuple[int, bool]:
-    """ε-greedy on a plain list without argument checks (``acts`` None: every index).
+    """ε-greedy among ``acts`` on a plain list of values, arguments already checked.
 
     Uniform picks are floor(u · n) of one ``rng.random()`` draw: uniform up to 2**-53,
-    at a quarter of the cost of ``rng.integers`` on the hot path.
+    at a quarter of the cost of ``rng.integers``.
     """
-    if acts is None:
-        if rng.random() < eps:
-            return min(int(rng.random() * len(vals)), len(vals) - 1), True
-        top = max(vals)
-        best = [k for k, v in enumerate(vals) if v == top]
-    else:
-        if rng.random() < eps:
-            return acts[min(int(rng.random() * len(acts)), len(acts) - 1)], True
-        top = max(vals[k] for k in acts)
-        best = [k for k in acts if vals[k] == top]
+    if rng.random() < eps:
+        return acts[min(int(rng.random() * len(acts)), len(acts) - 1)], True
+    top = max(vals[k] for k in acts)
+    best = [k for k in acts if vals[k] == top]
     if len(best) == 1:
         return best[0], False
     return best[min(int(rng.random() * len(best)), len(best) - 1)], False

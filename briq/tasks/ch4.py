@@ -31,7 +31,7 @@ from briq.fuzzy.inference import evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
 from briq.rl.spaces import Discrete, Product
-from briq.tasks.observation import Snapshot
+from briq.tasks.observation import Snapshot, is_finite_number
 from briq.tasks.reaction import action_point, distance_changes, simple_reward
 
 REWARD_MODES = ("fuzzy", "simple")
@@ -95,10 +95,8 @@ class Ch4Task:
         h_sec = geometry.sector8(heading)
         try:
             g_sec = geometry.sector8(geometry.direction_deg((x, y), goal))
-        except (
-            geometry.AngleError
-        ):  # the insect stands on its sub-goal: no direction, call it sector 1
-            g_sec = 1
+        except geometry.AngleError:
+            g_sec = 1  # the insect stands on its sub-goal: no direction, call it sector 1
         return Percept(cell, new_area, goal, h_sec, g_sec, state_index(h_sec, g_sec))
 
     def reward(
@@ -180,7 +178,7 @@ def task_changes(d: dict[str, Any], problems: list[str]) -> dict[str, Any]:
     for key in TASK_KEYS[1:]:
         if key in d:
             v = d[key]
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            if not is_finite_number(v):
                 problems.append(f"{key}: expected a finite number, got {v!r}")
             else:
                 changes[key] = float(v)

@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+RESULTS = ("success", "failure", "aborted")
+"""How an episode can end."""
+
 
 class ObservationError(ValueError):
     """An observation a learner cannot take; says which field and why."""
@@ -45,23 +48,33 @@ class Observation:
 _NAMES = ("t", "insect.x", "insect.y", "insect.heading", "robot.x", "robot.y")
 
 
+def is_finite_number(v: object) -> bool:
+    """An int or float (not a bool) that is finite: what every numeric field must be."""
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _check_numbers(prefix: str, values: tuple[object, ...]) -> None:
     for name, v in zip(_NAMES, values, strict=True):
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        if not is_finite_number(v):
             raise ObservationError(f"{prefix}{name} must be a finite number, got {v!r}")
 
 
 def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[float, float]) -> None:
     """Raise :class:`ObservationError` unless ``obs`` is usable after time ``last_t``.
 
-    Every number must be a finite int or float; insect and robot positions (also at
-    ``spray_start``) must lie on the platform [0, w] × [0, h]; t must not go
+    Every number (``robot_heading`` too, when given) must be a finite int or float;
+    insect and robot positions (also at ``spray_start``) must lie on the platform
+    [0, w] × [0, h]; t must not go
     backwards, and ``spray_start.t`` must lie between ``last_t`` and t.
     """
     s = obs.spray_start
     _check_numbers("", (obs.t, *obs.insect, *obs.robot))
     if s is not None:
         _check_numbers("spray_start.", (s.t, *s.insect, *s.robot))
+    if obs.robot_heading is not None and not is_finite_number(obs.robot_heading):
+        raise ObservationError(
+            f"robot.heading must be a finite number or absent, got {obs.robot_heading!r}"
+        )
     w, h = size_mm
     points = [("insect", obs.insect), ("robot", obs.robot)]
     if s is not None:

@@ -103,3 +103,53 @@ def test_an_internal_error_on_line_2_still_writes_line_1s_reply(monkeypatch):
     assert [x["type"] for x in replies] == ["actions", "error"]
     assert replies[1] == {"type": "error", "line": 2, "error": "internal error: RuntimeError"}
     assert "briq step: line 2: internal error: RuntimeError: boom" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        '{"type":"hello","extra":1e400}',
+        '{"type":"observation","t":1.0,"insect":{"x":1.0,"y":1.0,"heading":0.0},'
+        '"robots":[{"id":0,"x":1.0,"y":1.0,"heading":-1e400}]}',
+        '{"type":"hello","id":' + "9" * 400 + "}",
+    ],
+)
+def test_a_number_no_float_holds_is_a_bad_line_also_with_log(tmp_path, line):
+    """1e400 was read as inf: with --log, writing the log line died on it (exit 1, the reply
+    of the earlier line lost); without --log an infinite robot heading was accepted."""
+    log = tmp_path / "run.jsonl"
+    data = json.dumps(GOOD) + "\n" + line + "\n" + '{"type":"hello"}\n'
+    r = CliRunner().invoke(
+        cli, ["step", "--seed", "1", "--log", str(log)], input=data, catch_exceptions=False
+    )
+    replies = [json.loads(x) for x in r.stdout.splitlines()]
+    assert [x["type"] for x in replies] == ["actions", "error", "hello"], r.stderr
+    assert "is out of range (expected a finite number)" in replies[1]["error"]
+    assert r.exit_code == 65 and len(log.read_text().splitlines()) == 3
+
+
+def test_closed_stdin_is_a_usage_error_not_an_internal_one():
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", "briq.cli", "step", "--seed", "1"],
+        stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=60,
+        preexec_fn=lambda: __import__("os").close(0),
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip() == "briq step: stdin is closed: nothing to read or to answer"
+
+
+def test_explain_in_simple_mode_carries_no_fuzzy_table():
+    """The fuzzy firing table was attached to Algorithm 3's rewards, which it did not produce."""
+    data = _lines(GOOD, LATER)
+    r = CliRunner().invoke(
+        cli, ["step", "--seed", "1", "--mode", "ch4-simple", "--explain"], input=data
+    )
+    second = json.loads(r.stdout.splitlines()[1])
+    assert second["actions"][0]["reward"] is not None
+    assert "explain" not in second["actions"][0]
+    fuzzy = CliRunner().invoke(cli, ["step", "--seed", "1", "--explain"], input=data)
+    entry = json.loads(fuzzy.stdout.splitlines()[1])["actions"][0]
+    assert entry["explain"]["output"] == entry["reward"]

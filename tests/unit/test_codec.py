@@ -159,3 +159,28 @@ def test_loads_inverts_dumps(value):
     # One line of ASCII: a lock-step protocol can frame it by its newline.
     assert text.isascii()
     assert "\n" not in text
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("1e400", "number 1e400 is out of range (expected a finite number)"),
+        ('{"x": -1e400}', "number -1e400 is out of range (expected a finite number)"),
+        (
+            "1" + "0" * 400,
+            "number " + "1" + "0" * 39 + "... is out of range (expected a finite number)",
+        ),
+        ("9" * 5000, "number " + "9" * 40 + "... is out of range (expected a finite number)"),
+    ],
+)
+def test_numbers_no_float_holds_are_refused(text, message):
+    """Python reads 1e400 as inf and a 400-digit integer as an int no float holds."""
+    with pytest.raises(JsonError, match=re.escape(message)):
+        loads(text)
+
+
+def test_the_extreme_floats_themselves_are_read():
+    assert loads("[1.7976931348623157e308, -1e308, 5e-324, 1e-400]") == [
+        1.7976931348623157e308, -1e308, 5e-324, 0.0,
+    ]  # fmt: skip
+    assert loads("9" * 308) == int("9" * 308)

@@ -219,3 +219,12 @@ def test_state_of_another_arena_is_refused():
         LearnerError, match=re.escape("state was written for arena 'maze_ch4', not 'tiny'")
     ):
         briq.learner_from_dict(d, _cfg(arena=other))
+
+
+def test_a_robot_heading_must_be_finite_when_given():
+    obs = Observation(0.0, START, (2000.0, 1600.0), None, math.inf)
+    with pytest.raises(
+        ObservationError,
+        match=re.escape("robot.heading must be a finite number or absent, got inf"),
+    ):
+        step(CFG, init_learner(), obs, np.random.default_rng(0))
