@@ -14,7 +14,7 @@ import os
 import signal
 import sys
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from types import FrameType
 from typing import IO, Any
@@ -97,7 +97,7 @@ def open_session(params: ControllerParams, state: Path | None, save_every: int) 
     if saved is None:
         seed = params.seed if params.seed is not None else int(np.random.SeedSequence().entropy)
         return Session(
-            ControllerParams(params.mode, params.config, seed, params.explain, params.n_robots),
+            replace(params, seed=seed),
             ControllerState(briq.init_learner(params.config)),
             np.random.default_rng(seed),
             state_path=state,
@@ -123,9 +123,7 @@ def open_session(params: ControllerParams, state: Path | None, save_every: int) 
     if ids is not None and not isinstance(ids, list):
         raise StateFileError(f"state file {state}: robot_ids must be a list or null, got {ids!r}")
     return Session(
-        ControllerParams(
-            params.mode, params.config, saved.get("seed"), params.explain, params.n_robots
-        ),
+        replace(params, seed=saved.get("seed")),
         ControllerState(learner, None if ids is None else tuple(ids)),
         rng,
         state_path=state,

@@ -160,12 +160,11 @@ def step(
     seen = task.perceive(learner.area, observation.insect)
     start_t = observation.t if learner.episode_start_t is None else learner.episode_start_t
     now = observation.snapshot()
+    end = task.terminal(seen, learner.iteration, observation.t - start_t)
     reward = dd = de = None
+    q = learner.q
     if pend is not None:
         reward, dd, de = task.reward(observation.spray_start or pend.at, now, pend.goal)
-    end = task.terminal(seen, learner.iteration, observation.t - start_t)
-    q = learner.q
-    if pend is not None and reward is not None:
         q = q_update(
             q, pend.state, pend.action, reward, seen.state,
             alpha=alpha(config, learner), gamma=gamma(config, learner), terminal=end is not None,

@@ -96,9 +96,9 @@ def handle(
     known = state.robot_ids
     if known is not None and message.robot_ids != known:
         unknown = [i for i in message.robot_ids if i not in known]
-        shown = ", ".join(_quote(i) for i in known)
+        shown = ", ".join(codec.dumps(i) for i in known)
         raise ProtocolError(
-            f"observation.robots: robot id {_quote(unknown[0] if unknown else message.robot_ids[0])} "
+            f"observation.robots: robot id {codec.dumps(unknown[0] if unknown else message.robot_ids[0])} "
             f"was not there before (known: {shown})"
         )
     learner, decision = step(cfg, lr, message.observation, rng)
@@ -109,10 +109,6 @@ def handle(
     explain_with = cfg.task.rulebase if fuzzy else None
     reply = decision_reply(decision, message.robot_ids[0], message.id, explain_with)
     return ControllerState(learner, message.robot_ids), reply
-
-
-def _quote(v: Any) -> str:
-    return codec.dumps(v)
 
 
 @dataclass(frozen=True, slots=True)

@@ -21,7 +21,6 @@ from briq.tasks.observation import RESULTS, Observation, Snapshot
 
 PROTOCOL_VERSION = 1
 MAX_LINE_BYTES = 1 << 20
-TYPES = ("observation", "episode_end", "hello")
 
 
 class ProtocolError(ValueError):
