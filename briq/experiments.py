@@ -9,9 +9,14 @@
   difference between the modes is the learner's). ``mapper`` runs the seeds (the
   builtin ``map`` serially, a process pool's ``map`` in parallel): the results do
   not depend on it.
-- :func:`summary_rows` and :func:`experiment_rows` set the results beside the
-  thesis' figures (:data:`THESIS`, from ``briq/data/thesis.toml``), with Wilson and
-  bootstrap 95 % intervals and a paired sign-flip test (:mod:`briq.stats`).
+- :func:`policy_experiment` runs scripted policies (chapter 3's operator, a random
+  policy) the same way, on chapter 3's protocol (:func:`ch3_params`).
+- :func:`summary_rows`, :func:`experiment_rows` and :func:`ch3_rows` set the results
+  beside the thesis' figures (:data:`THESIS`, from ``briq/data/thesis.toml``), with
+  Wilson and bootstrap 95 % intervals and a paired sign-flip test (:mod:`briq.stats`);
+  :func:`halves` compares the first half of a run with the second (the learning
+  curve), and :func:`records` flattens results into one plain dict per seed and
+  episode (for ``--json``, pandas and ``briq plot``).
 
 Everything returns plain records and rows of strings; the CLI only prints them.
 """
@@ -20,7 +25,7 @@ from __future__ import annotations
 
 import tomllib
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from typing import Any
 
@@ -28,9 +33,11 @@ import numpy as np
 
 from briq import stats
 from briq.agents.tabular import LearnerConfig, LearnerError, init_learner
+from briq.geometry.arena import Arena
 from briq.protocol.controller import MODES, Controller, ControllerParams, ControllerState
 from briq.sim.episode import EpisodeRecord, Record, run_episodes
 from briq.sim.model import SimParams
+from briq.sim.policies import POLICIES, PolicyAgent
 
 THESIS: dict[str, dict[str, Any]] = tomllib.loads(
     resources.files("briq.data").joinpath("thesis.toml").read_text("utf-8")
@@ -157,15 +164,27 @@ def _mode_column(runs: list[list[EpisodeRecord]], rng: np.random.Generator) -> l
     lo, hi = stats.wilson_interval(k, n)
     blo, bhi = stats.bootstrap_mean_interval(per_seed, rng)
     wins = [e for run in runs for e in run if e.result == "success"]
-    return [
+    hs = [halves(run) for run in runs]
+    h = hs[0].n
+    s1, s2 = sum(x.successes[0] for x in hs), sum(x.successes[1] for x in hs)
+    col = [
         f"{100 * k / n:.1f}% ({k}/{n})",
         f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
         f"[{100 * blo:.1f}, {100 * bhi:.1f}]%",
+        f"{100 * s1 / (h * len(runs)):.1f}% / {100 * s2 / (h * len(runs)):.1f}%" if h else "-",
+        f"{np.mean([x.iterations[0] for x in hs]):.1f} / {np.mean([x.iterations[1] for x in hs]):.1f}"
+        if h
+        else "-",
         f"{np.mean([sum(e.iterations for e in run) for run in runs]):.0f}",
         f"{np.mean([sum(e.lap_s for e in run) for run in runs]):.0f}",
         f"{np.median([e.lap_s for e in wins]):.0f}" if wins else "-",
         f"{np.mean([e.iterations for e in wins]):.1f}" if wins else "-",
     ]
+    for i in range(3):
+        mine = [e for run in runs for e in run if e.insect == i]
+        ok = sum(e.result == "success" for e in mine)
+        col.append(f"{100 * ok / len(mine):.1f}% ({ok}/{len(mine)})" if mine else "-")
+    return col
 
 
 def _thesis_column(t: dict[str, Any]) -> list[str]:
@@ -174,10 +193,13 @@ def _thesis_column(t: dict[str, Any]) -> list[str]:
         f"{100 * t['successes'] / t['episodes']:.2f}% ({t['successes']}/{t['episodes']})",
         f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
         "-",
+        "-",
+        "-",
         str(t["iterations"]),
         str(t["time_s"]),
         "-",
         "-",
+        *(f"{100 * r:.2f}%" for r in t["per_insect"]),
     ]
 
 
@@ -186,7 +208,9 @@ def experiment_rows(
 ) -> tuple[list[list[str]], str]:
     """Exp. 1 against Exp. 2 beside Table 4.2: a header and rows of strings, and the verdict.
 
-    Columns: label, briq Exp. 1, briq Exp. 2, thesis Exp. 1, thesis Exp. 2. The
+    Columns: label, briq Exp. 1, briq Exp. 2, thesis Exp. 1, thesis Exp. 2. Rows:
+    success with its intervals, the learning curve (first half of each run against
+    the second), iterations and time, and the per-insect rates of Table 4.3. The
     verdict line gives the mean per-seed difference with its paired sign-flip p
     and the thesis' difference with its Fisher exact p.
     """
@@ -198,10 +222,15 @@ def experiment_rows(
         "success rate",
         "95% CI (Wilson, pooled)",
         "95% CI (bootstrap, seeds)",
+        "success, first / second half",
+        "iterations/episode, 1st / 2nd half",
         f"iterations per {episodes} ep.",
         f"learning time per {episodes} ep. (s)",
         "median lap, successes (s)",
         "iterations per success",
+        "success of bio-insect 1 (Table 4.3)",
+        "success of bio-insect 2",
+        "success of bio-insect 3",
     ]
     header = ["", "briq Exp. 1 (fuzzy)", "briq Exp. 2 (simple)", "thesis Exp. 1", "thesis Exp. 2"]
     rows = [header] + [[lab, *(c[i] for c in cols)] for i, lab in enumerate(labels)]
@@ -223,3 +252,164 @@ def experiment_rows(
         f"thesis: {gap:+.2f} points, Fisher exact p = {p_thesis:.3g}"
     )
     return rows, line
+
+
+# ----------------------------------------------------------------------------- chapter 3
+
+
+def ch3_params(base: SimParams) -> SimParams:
+    """Chapter 3's protocol on ``base``: two insects, at most 3 episodes a day, no swaps.
+
+    Table 3.1 ran BI 1 and BI 2, five episodes each over two days, "the maximum
+    number of repetitions is 3" a day; its two failures were one insect on one day,
+    so an unreactive day is kept, not swapped (chapter 4 swapped such insects).
+    """
+    return replace(base, n_insects=2, episodes_per_day=3, swap_unreactive=False)
+
+
+@dataclass(frozen=True, slots=True)
+class PolicyJob:
+    """One seed of :func:`policy_experiment` (picklable, for a process pool)."""
+
+    index: int
+    seed: np.random.SeedSequence
+    episodes: int
+    params: SimParams
+    arena: Arena
+    policies: tuple[str, ...]
+
+
+def run_policy_seed(job: PolicyJob) -> SeedRun:
+    """Every policy of one seed on the same simulator stream; each policy draws its own."""
+    policy_ss, sim_ss = job.seed.spawn(2)
+    by_mode = {}
+    for name in job.policies:
+        agent = PolicyAgent(POLICIES[name], job.arena, np.random.default_rng(policy_ss))
+        records, _ = run_episodes(
+            agent, agent.start(), job.arena, job.params, job.episodes, np.random.default_rng(sim_ss)
+        )
+        by_mode[name] = records
+    return SeedRun(job.index, by_mode)
+
+
+def policy_experiment(
+    policies: Sequence[str],
+    arena: Arena,
+    params: SimParams,
+    *,
+    seeds: int = 20,
+    episodes: int = 20,
+    seed: int = 0,
+    mapper: Callable[
+        [Callable[[PolicyJob], SeedRun], Iterable[PolicyJob]], Iterator[SeedRun]
+    ] = map,
+) -> list[SeedRun]:
+    """Scripted policies (names of :data:`briq.sim.POLICIES`) over ``seeds`` paired seeds."""
+    for name in policies:
+        if name not in POLICIES:
+            raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {name!r}")
+    children = np.random.SeedSequence(seed).spawn(seeds)
+    jobs = [
+        PolicyJob(i, c, episodes, params, arena, tuple(policies)) for i, c in enumerate(children)
+    ]
+    return sorted(mapper(run_policy_seed, jobs), key=lambda r: r.index)
+
+
+UNREACTIVE = 0.1
+"""Below this reactivity an insect-day counts as unreactive in the tables."""
+
+
+def ch3_rows(results: Sequence[SeedRun]) -> list[list[str]]:
+    """The operator and the random policy beside Table 3.1: a header and rows of strings."""
+    th = THESIS["ch3"]
+    header = ["", *(f"briq {m}" for m in results[0].by_mode), "thesis (Table 3.1)"]
+    cols = []
+    for m in results[0].by_mode:
+        eps = [e for r in results for e in r.by_mode[m]]
+        k = sum(e.result == "success" for e in eps)
+        lo, hi = stats.wilson_interval(k, len(eps))
+        laps = [e.lap_s for e in eps if e.result == "success"]
+        fails = [e for e in eps if e.result != "success"]
+        q = np.percentile(laps, [10, 50, 90]) if laps else None
+        cols.append([
+            f"{100 * k / len(eps):.1f}% ({k}/{len(eps)})",
+            f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
+            " / ".join(f"{v:.0f}" for v in q) if q is not None else "-",
+            f"{100 * np.mean([120.0 <= v <= 252.0 for v in laps]):.0f}%" if laps else "-",
+            f"{sum(e.reactivity < UNREACTIVE for e in fails)} of {len(fails)}",
+            f"{sum(e.lap_s for e in eps) / max(1, sum(e.iterations for e in eps)):.1f}",
+        ])  # fmt: skip
+    lo, hi = stats.wilson_interval(th["successes"], th["episodes"])
+    cols.append([
+        f"{100 * th['successes'] / th['episodes']:.0f}% ({th['successes']}/{th['episodes']})",
+        f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
+        " / ".join(f"{v:.0f}" for v in np.percentile(th["laps_s"], [10, 50, 90])),
+        "100%",
+        "2 of 2 (BI 2, one day)",
+        "-",
+    ])  # fmt: skip
+    labels = [
+        "success rate",
+        "95% CI (Wilson, pooled)",
+        "laps of successes, 10/50/90% (s)",
+        "laps within 2:00-4:12",
+        f"failures on unreactive days (<{UNREACTIVE})",
+        "seconds per iteration",
+    ]
+    return [header] + [[lab, *(c[i] for c in cols)] for i, lab in enumerate(labels)]
+
+
+# ----------------------------------------------------------------------------- records
+
+
+def records(results: Sequence[SeedRun]) -> list[dict[str, Any]]:
+    """One plain record per mode, seed and episode, for ``--json``, pandas and ``briq plot``.
+
+    Keys: mode, seed (the index of the seed), episode, insect (1-based, as BI 1-3),
+    outcome, reason, iterations, lap_s, reactivity.
+    """
+    return [
+        {"mode": mode, "seed": r.index, "episode": e.episode, "insect": e.insect + 1,
+         "outcome": e.result, "reason": e.reason, "iterations": e.iterations,
+         "lap_s": e.lap_s, "reactivity": e.reactivity}
+        for r in results for mode, eps in r.by_mode.items() for e in eps
+    ]  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True)
+class Halves:
+    """A run's first half against its second: successes and mean iterations per episode."""
+
+    n: int  # episodes per half
+    successes: tuple[int, int]
+    iterations: tuple[float, float]
+
+
+def halves(episodes: Sequence[EpisodeRecord]) -> Halves:
+    """The first half of ``episodes`` against the second (an odd middle episode is left out)."""
+    h = len(episodes) // 2
+    parts = (episodes[:h], episodes[len(episodes) - h :])
+    return Halves(
+        h,
+        (
+            sum(e.result == "success" for e in parts[0]),
+            sum(e.result == "success" for e in parts[1]),
+        ),
+        (
+            float(np.mean([e.iterations for e in parts[0]])) if h else 0.0,
+            float(np.mean([e.iterations for e in parts[1]])) if h else 0.0,
+        ),
+    )
+
+
+def halves_line(episodes: Sequence[EpisodeRecord]) -> str:
+    """How the second half of a run compares with the first, in one sentence."""
+    h = halves(episodes)
+    if h.n == 0:
+        return "Learning curve: too few episodes to compare halves"
+    (s1, s2), (i1, i2) = h.successes, h.iterations
+    verdict = "more" if s2 > s1 else "fewer" if s2 < s1 else "as many"
+    return (
+        f"Learning curve: episodes 1-{h.n}: {s1} successes, {i1:.1f} iterations per episode; "
+        f"last {h.n}: {s2} successes ({verdict}), {i2:.1f} iterations per episode"
+    )

@@ -68,14 +68,15 @@ def build_config(
         raise SetupError(f"{where}{exc}") from None
 
 
-def load_sim_params(path: str | None) -> SimParams:
-    """The simulator's parameters: the defaults, overridden by a --sim-config file."""
+def load_sim_params(path: str | None, base: SimParams | None = None) -> SimParams:
+    """The simulator's parameters: ``base`` (the defaults), overridden by a --sim-config file."""
     from briq import sim  # imported here: `briq step` does not pay for the simulator
 
+    base = sim.SimParams() if base is None else base
     if path is None:
-        return sim.SimParams()
+        return base
     try:
-        return sim.sim_params_from_dict(read_mapping(path, "sim-config"))
+        return sim.sim_params_from_dict(read_mapping(path, "sim-config"), base)
     except sim.SimError as exc:
         raise SetupError(f"sim-config {path}: {exc}") from None
 

@@ -273,10 +273,15 @@ def sim(**kwargs: Any) -> None:
     sys.exit(sim_command(**kwargs))
 
 
-@cli.command(short_help="Exp. 1 against Exp. 2 over many seeds, beside Table 4.2.")
-@click.argument("which", type=click.Choice(["ch4"]))
+@cli.command(short_help="The thesis' experiments over many seeds: Table 3.1 or Table 4.2.")
+@click.argument("which", type=click.Choice(["ch3", "ch4"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
-@options.episodes
+@click.option(
+    "--episodes",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4).",
+)
 @options.seed("Root seed; each seed is a SeedSequence child of it.", default=0)
 @click.option(
     "--jobs",
@@ -285,11 +290,27 @@ def sim(**kwargs: Any) -> None:
     show_default="the number of CPUs",
     help="Worker processes (results do not depend on it).",
 )
+@options.config
 @options.sim_config
-@options.arena
+@click.option(
+    "--arena", default=None, help="Shipped arena name or file (default: open_ch3 / maze_ch4)."
+)
 @options.rulebase
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write one JSON record per mode, seed and episode (for pandas, jq, briq plot).",
+)
 def experiment(**kwargs: Any) -> None:
-    """Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) over many seeds, beside Table 4.2."""
+    """The thesis' experiments on the simulator over many paired seeds.
+
+    \b
+    ch3: the scripted operator and a random policy on open_ch3, beside Table 3.1.
+    ch4: Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) on maze_ch4, beside
+         Table 4.2, with the learning curve and the per-insect rates.
+    """
     from briq.cli.run import experiment_command
 
     sys.exit(experiment_command(**kwargs))

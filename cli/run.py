@@ -12,13 +12,14 @@ import io
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any
 
 import click
 import numpy as np
 
 import briq
-from briq import experiments, sim
+from briq import codec, experiments, sim
 from briq.cli.files import (
     SetupError,
     build_config,
@@ -28,6 +29,7 @@ from briq.cli.files import (
     open_log,
 )
 from briq.cli.pipe import PipeAgent
+from briq.cli.statefile import write_atomic
 from briq.cli.step import start_session
 from briq.protocol import MODES, ControllerParams, Hello
 from briq.sim import EpisodeRecord, LoopError
@@ -134,6 +136,7 @@ def run_command(
                    f"episodes {first + 1}-{first + episodes}")  # fmt: skip
         for line in summary_lines(mode, done, params.n_insects):
             click.echo(line)
+        click.echo(experiments.halves_line(done))
         return 0
 
     return reported("run", body)
@@ -173,34 +176,68 @@ def sim_command(
                    f"(exit {code})")  # fmt: skip
         for line in summary_lines(mode_label, done, params.n_insects):
             click.echo(line)
+        click.echo(experiments.halves_line(done))
         return 0 if code == 0 else EX_SOFTWARE
 
     return reported("sim", body)
 
 
+def _write_records(path: str, rows: list[dict[str, Any]]) -> None:
+    """``--json FILE``: one record per line, written atomically (a failure leaves no half file)."""
+    data = "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
+    try:
+        write_atomic(Path(path), data)
+    except OSError as exc:
+        raise SetupError(f"json {path}: cannot write: {exc.strerror or exc}") from None
+
+
+def _table(rows: list[list[str]]) -> list[str]:
+    """Rows of strings as left-aligned columns, two spaces apart."""
+    widths = [max(len(r[i]) for r in rows) + 2 for i in range(len(rows[0]))]
+    return ["".join(f"{c:<{w}}" for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+
+
 def experiment_command(
-    *, which: str, seeds: int, episodes: int, seed: int, jobs: int, sim_config: str | None,
-    arena: str, rulebase: str,
+    *, which: str, seeds: int, episodes: int | None, seed: int, jobs: int, sim_config: str | None,
+    arena: str | None, rulebase: str, config_file: str | None, json_path: str | None,
 ) -> int:  # fmt: skip
-    """`briq experiment ch4`: Exp. 1 against Exp. 2 over ``seeds`` seeds."""
+    """`briq experiment ch3|ch4`: the thesis' experiments over ``seeds`` paired seeds."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
-        if which != "ch4":
-            raise SetupError(f"experiment {which!r} is not available (available: ch4)")
-        params = load_sim_params(sim_config)
-        configs = {m: build_config(m, arena, rulebase, None) for m in MODES}
         pool_map = (
             stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
         )
-        results = experiments.experiment(
-            configs, params, seeds=seeds, episodes=episodes, seed=seed, mapper=pool_map
-        )
-        click.echo(f"briq experiment ch4: {seeds} seeds x {episodes} episodes per mode, "
-                   f"root seed {seed}, arena {arena}")  # fmt: skip
-        rows, verdict = experiments.experiment_rows(results, episodes, seed)
-        for r in rows:
-            click.echo(f"{r[0]:<29}{r[1]:<30}{r[2]:<30}{r[3]:<17}{r[4]}".rstrip())
-        click.echo(verdict)
+        if which == "ch3":
+            if config_file is not None:
+                raise SetupError("--config is a learner's: experiment ch3 runs scripted policies")
+            name = arena or "open_ch3"
+            params = load_sim_params(sim_config, experiments.ch3_params(sim.SimParams()))
+            n = episodes or experiments.THESIS["ch3"]["episodes"]
+            results = experiments.policy_experiment(
+                ("operator", "random"), load_arena(name), params,
+                seeds=seeds, episodes=n, seed=seed, mapper=pool_map,
+            )  # fmt: skip
+            click.echo(f"briq experiment ch3: {seeds} seeds x {n} episodes per policy, "
+                       f"root seed {seed}, arena {name}, chapter 3's protocol")  # fmt: skip
+            for line in _table(experiments.ch3_rows(results)):
+                click.echo(line)
+        else:
+            name = arena or "maze_ch4"
+            n = episodes or experiments.THESIS["ch4"]["episodes"]
+            params = load_sim_params(sim_config)
+            configs = {m: build_config(m, name, rulebase, config_file) for m in MODES}
+            results = experiments.experiment(
+                configs, params, seeds=seeds, episodes=n, seed=seed, mapper=pool_map
+            )
+            click.echo(f"briq experiment ch4: {seeds} seeds x {n} episodes per mode, "
+                       f"root seed {seed}, arena {name}")  # fmt: skip
+            rows, verdict = experiments.experiment_rows(results, n, seed)
+            for line in _table(rows):
+                click.echo(line)
+            click.echo(verdict)
+        if json_path is not None:
+            _write_records(json_path, experiments.records(results))
+            click.echo(f"records: {json_path}")
         return 0
 
     return reported("experiment", body)

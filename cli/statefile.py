@@ -84,8 +84,16 @@ def load_state(path: Path) -> dict[str, Any] | None:
 
 
 def save_state(path: Path, obj: dict[str, Any]) -> None:
-    """Write ``obj`` as JSON atomically: temp file, fsync, rename, fsync the folder."""
-    data = codec.dumps(obj).encode("utf-8")
+    """Write ``obj`` as JSON atomically (:func:`write_atomic`)."""
+    write_atomic(path, codec.dumps(obj).encode("utf-8"))
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically: temp file, fsync, rename, fsync the folder.
+
+    A failure or a kill at any moment leaves either the old file or the new one,
+    never half of one.
+    """
     folder = path.parent if str(path.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     try:

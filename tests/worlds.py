@@ -29,12 +29,12 @@ def follow_world_episode(
         decisions.append(obs if record else d)
         if d.outcome is not None:
             return briq.end_episode(config, learner, d.outcome), d.outcome, d.iteration, decisions
-        tx, ty = d.target
+        w, h = arena.size_mm
+        tx, ty = min(max(d.target[0], 0.0), w), min(max(d.target[1], 0.0), h)  # on the platform
         ts = briq.Snapshot(t, (x, y, heading), (tx, ty))
         dist = math.hypot(tx - x, ty - y)
         x, y = x + step_mm * (tx - x) / dist, y + step_mm * (ty - y) / dist
         heading = math.degrees(math.atan2(ty - ts.insect[1], tx - ts.insect[0])) % 360.0
-        w, h = arena.size_mm
         x, y = min(max(x, 0.0), w), min(max(y, 0.0), h)
         t += dt
         obs = briq.Observation(t, (x, y, heading), (tx, ty), spray_start=ts)
@@ -50,7 +50,7 @@ def train(config, episodes: int, seed: int):
     return learner, results
 
 
-def policy_run(policy, arena, params, seed: int, episodes: int, standoff_mm: float = 50.0):
+def policy_run(policy, arena, params, seed: int, episodes: int, standoff_mm: float = 230.0):
     """A scripted policy on the simulator through the one loop: (records, every logged dict).
 
     The policy draws from the simulator's own generator, as the chapter-3 operator

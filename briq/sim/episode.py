@@ -72,6 +72,7 @@ class EpisodeRecord:
     lap_s: float
     insect: int
     t_end: float
+    reactivity: float  # the insect's reactivity that episode (its own factor x the day's)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -194,7 +195,7 @@ def run_episode(
             break
         stop = it.stop  # goal/restricted: the next observation lets the agent see it
     t_end = world.insect.t
-    rec = EpisodeRecord(episode, result, reason, iterations, t_end - t0, k, t_end)
+    rec = EpisodeRecord(episode, result, reason, iterations, t_end - t0, k, t_end, react)
     if on_record is not None:
         on_record({"type": "episode", **rec.to_dict()})
     return rec, state, leave_episode(campaign, world.insect.habituation, params)

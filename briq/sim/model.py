@@ -41,12 +41,21 @@ docs/simulator.md. The one-step functions take and return immutable named tuples
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from briq.geometry.arena import Arena
+from briq.geometry.segments import (
+    Wall,
+    clear_of,
+    crosses_any,
+    point_segment_distance,
+    segments_cross,
+    shortest_way,
+)
 
 MODES = ("rest", "walk", "follow", "wall", "ignore")
 REST, WALK, FOLLOW, WALL, IGNORE = range(5)
@@ -55,7 +64,8 @@ REST, WALK, FOLLOW, WALL, IGNORE = range(5)
 # Parameters that must be > 0 (the others may be 0: switches a behaviour off).
 _POSITIVE = frozenset(
     {"dt_s", "c_half", "follow_mean_s", "ignore_s", "recovery_s", "wall_mean_s", "sigma0_mm",
-     "horizon_s", "speed_mm_s", "travel_timeout_s", "react_s", "follow_speed_mm_s", "walk_speed_mm_s"}
+     "horizon_s", "speed_mm_s", "travel_timeout_s", "react_s", "follow_speed_mm_s", "walk_speed_mm_s",
+     "radius_mm", "body_radius_mm"}
 )  # fmt: skip
 
 
@@ -71,18 +81,18 @@ class InsectParams:
     head_mm: float = 20.0  # body centre to head
     antenna_mm: float = 12.0  # head to each antenna tip
     antenna_angle_deg: float = 35.0  # each antenna off the heading
-    walk_speed_mm_s: float = 15.0
+    walk_speed_mm_s: float = 8.0
     follow_speed_mm_s: float = 30.0
     walk_turn_deg_sqrt_s: float = 25.0  # heading diffusion while walking
-    rest_to_walk_per_s: float = 0.04
+    rest_to_walk_per_s: float = 0.015
     walk_to_rest_per_s: float = 0.08
     response_rate_per_s: float = 0.7
-    c_half: float = 0.15
+    c_half: float = 0.3
     c_min: float = 0.005  # below this, nothing is sensed
-    p_ignore: float = 0.2
+    p_ignore: float = 0.05
     ignore_s: float = 6.0
     steer_gain_deg_s: float = 120.0
-    follow_mean_s: float = 7.0
+    follow_mean_s: float = 4.0
     arrive_mm: float = 0.0  # head this near a puff's source: it stops there (0: off)
     follow_turn_deg_sqrt_s: float = 10.0
     sudden_turn_per_s: float = 0.03
@@ -91,7 +101,9 @@ class InsectParams:
     wall_mean_s: float = 15.0
     reactivity_sd_insect: float = 0.25  # log-normal σ of the per-insect factor
     reactivity_sd_day: float = 0.6  # log-normal σ of the per-day factor
-    margin_mm: float = 10.0  # how near the platform's edge the centre can come
+    p_unreactive_day: float = 0.2  # chance that an insect-day is an unreactive one
+    unreactive_factor: float = 0.01  # reactivity multiplier on an unreactive day
+    body_radius_mm: float = 30.0  # the beetle as a disc: about the robot's size
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,12 +121,11 @@ class OdorParams:
 class RobotParams:
     """The e-puck: speed, size, spraying and waiting times (docs/simulator.md)."""
 
-    speed_mm_s: float = 60.0
-    nozzle_mm: float = 20.0  # robot centre to where the puff is released, toward the insect
-    collision_mm: float = 30.0
-    retreat_mm: float = 45.0
-    spray_s: float = 2.0
-    react_s: float = 7.0  # spray start to the next observation
+    speed_mm_s: float = 100.0
+    radius_mm: float = 37.0  # an e-puck is 74 mm across
+    jet_reach_mm: float = 350.0  # how far beyond its body the air pump carries the odor
+    retreat_mm: float = 110.0  # centre to centre: nearer than this, the waiting robot backs off
+    react_s: float = 6.0  # spray start to the next observation
     travel_timeout_s: float = 20.0
 
 
@@ -128,6 +139,7 @@ class SimParams:
     max_episode_s: float = 1500.0  # the thesis' 25-minute limit per episode
     episodes_per_day: int = 4  # Table 4.3 runs each insect in blocks of about four
     n_insects: int = 3  # BI 1-3 of Tables 4.2-4.4
+    swap_unreactive: bool = True  # chapter 4: an unreactive insect-day is swapped for another
     rest_between_s: float = 600.0  # habituation recovers between a day's episodes
 
     def problems(self) -> list[str]:
@@ -142,8 +154,15 @@ class SimParams:
                 ):
                     want = "> 0" if positive else ">= 0"
                     p.append(f"{gname}.{f.name} must be a finite number {want}, got {v!r}")
-        if not 0.0 <= self.insect.p_ignore <= 1.0:
-            p.append(f"insect.p_ignore must be in [0, 1], got {self.insect.p_ignore!r}")
+        for name in ("p_ignore", "p_unreactive_day"):
+            v = getattr(self.insect, name)
+            if not 0.0 <= v <= 1.0:
+                p.append(f"insect.{name} must be in [0, 1], got {v!r}")
+        if self.robot.retreat_mm < contact_mm(self):
+            p.append(
+                f"robot.retreat_mm must be at least robot.radius_mm + insect.body_radius_mm "
+                f"= {contact_mm(self)!r}, got {self.robot.retreat_mm!r}"
+            )
         if not (math.isfinite(self.max_episode_s) and self.max_episode_s > 0):
             p.append(f"max_episode_s must be positive, got {self.max_episode_s!r}")
         if not math.isfinite(self.rest_between_s) or self.rest_between_s < 0:
@@ -152,7 +171,14 @@ class SimParams:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 p.append(f"{name} must be a positive integer, got {v!r}")
+        if not isinstance(self.swap_unreactive, bool):
+            p.append(f"swap_unreactive must be true or false, got {self.swap_unreactive!r}")
         return p
+
+
+def contact_mm(params: SimParams) -> float:
+    """Centre-to-centre distance at which the robot's and the insect's bodies touch."""
+    return params.robot.radius_mm + params.insect.body_radius_mm
 
 
 def sim_params_from_dict(d: Any, base: SimParams | None = None) -> SimParams:
@@ -187,6 +213,11 @@ def sim_params_from_dict(d: Any, base: SimParams | None = None) -> SimParams:
             groups[key] = type(group)(
                 **{**{f.name: getattr(group, f.name) for f in fields(group)}, **kw}
             )
+        elif key == "swap_unreactive":
+            if not isinstance(value, bool):
+                problems.append(f"{key}: expected true or false, got {value!r}")
+            else:
+                top[key] = value
         elif key in top_names:
             want_int = key in ("episodes_per_day", "n_insects")
             if isinstance(value, bool) or not isinstance(value, int if want_int else int | float):
@@ -258,17 +289,40 @@ def draw_reactivity(rng: np.random.Generator, params: SimParams) -> tuple[float,
 
 
 def day_factor(rng: np.random.Generator, params: SimParams) -> float:
-    """The factor a day multiplies every insect's reactivity by (log-normal, median 1)."""
-    return float(math.exp(rng.normal(0.0, params.insect.reactivity_sd_day)))
+    """The factor a day multiplies the day's insect's reactivity by.
+
+    Log-normal with median 1 (reactivity "differs day to day"), times
+    ``unreactive_factor`` on an unreactive day (probability ``p_unreactive_day``):
+    chapter 3's two failures were one insect on one day (SPEC.md §6). With
+    ``swap_unreactive`` (chapter 4's protocol: "if bio-insect do not react to the
+    actuation of the artificial robot, we use another bio-insect") such a day is
+    run with another insect instead, so it is never unreactive; the generator draws
+    the same numbers either way.
+    """
+    ip = params.insect
+    f = math.exp(rng.normal(0.0, ip.reactivity_sd_day))
+    unreactive = rng.random() < ip.p_unreactive_day and not params.swap_unreactive
+    return float(f * ip.unreactive_factor if unreactive else f)
 
 
-def concentration(puffs: tuple[Puff, ...], x: float, y: float, t: float, odor: OdorParams) -> float:
-    """The odor at (x, y) at time t: the sum of the puffs (module docstring)."""
+def concentration(
+    puffs: tuple[Puff, ...],
+    x: float,
+    y: float,
+    t: float,
+    odor: OdorParams,
+    walls: Sequence[Wall] = (),
+) -> float:
+    """The odor at (x, y) at time t: the sum of the puffs (module docstring).
+
+    A puff behind one of ``walls`` (the segment from it to (x, y) touches the wall)
+    adds nothing: odor does not pass through walls.
+    """
     s0 = odor.sigma0_mm * odor.sigma0_mm
     c = 0.0
     for p in puffs:
         age = t - p.t0
-        if age < 0.0:
+        if age < 0.0 or (walls and crosses_any(p.x, p.y, x, y, walls)):
             continue
         s2 = s0 + 2.0 * odor.diffusion_mm2_s * age
         dx, dy = x - p.x, y - p.y
@@ -307,7 +361,7 @@ def response_hazard(insect: Insect, c: float, params: InsectParams) -> float:
     )
 
 
-def interior_walls(arena: Arena) -> tuple[tuple[float, float, float, float], ...]:
+def interior_walls(arena: Arena) -> tuple[Wall, ...]:
     """The arena's walls that are not on the platform's edge (the edge is a bound)."""
     w, h = arena.size_mm
 
@@ -316,26 +370,6 @@ def interior_walls(arena: Arena) -> tuple[tuple[float, float, float, float], ...
         return (x0 == x1 and x0 in (0.0, w)) or (y0 == y1 and y0 in (0.0, h))
 
     return tuple(s for s in arena.walls if not on_edge(s))
-
-
-def _crosses(
-    ax: float, ay: float, bx: float, by: float, wall: tuple[float, float, float, float]
-) -> bool:
-    """Whether the segment a→b touches the wall segment (proper or at an end)."""
-    cx, cy, dx, dy = wall
-    d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
-    d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
-    if (d1 > 0 and d2 > 0) or (d1 < 0 and d2 < 0):
-        return False
-    d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    d4 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
-    if (d3 > 0 and d4 > 0) or (d3 < 0 and d4 < 0):
-        return False
-    if d1 == 0 and d2 == 0:  # collinear: overlapping only if the projections meet
-        return max(min(ax, bx), min(cx, dx)) <= min(max(ax, bx), max(cx, dx)) and max(
-            min(ay, by), min(cy, dy)
-        ) <= min(max(ay, by), max(cy, dy))
-    return True
 
 
 def _along(heading: float, wall_deg: float) -> float:
@@ -350,23 +384,29 @@ def insect_step(
     arena: Arena,
     params: SimParams,
     rng: np.random.Generator,
-    walls: tuple[tuple[float, float, float, float], ...] | None = None,
+    walls: tuple[Wall, ...] | None = None,
+    robot: tuple[float, float] | None = None,
 ) -> Insect:
     """One time step of ``params.insect.dt_s``: sense, decide, turn, walk (module docstring).
 
     ``walls`` are the arena's interior walls (:func:`interior_walls`, passed in so a
     loop computes them once). The insect never leaves the platform and never crosses
-    a wall.
+    a wall; odor behind a wall does not reach it. Once it meets a wall or the edge it
+    follows the wall and answers no odor until it leaves (the thesis, ch. 4: "it only
+    tries following the wall without any reactions"). It does not walk into the
+    ``robot`` (the robot's centre, if given): a step that would make the bodies
+    overlap is not taken.
     """
     ip = params.insect
     dt = ip.dt_s
     t = insect.t
+    walls = interior_walls(arena) if walls is None else walls
     x, y, heading, mode, left, react, hab = insect[:7]
-    # Sense at the antennae.
-    if odor:
+    # Sense at the antennae (a wall-following insect does not answer odor at all).
+    if odor and mode != WALL:
         (lx, ly), (rx, ry) = antennae(insect, ip)
-        cl = concentration(odor, lx, ly, t, params.odor)
-        cr = concentration(odor, rx, ry, t, params.odor)
+        cl = concentration(odor, lx, ly, t, params.odor, walls)
+        cr = concentration(odor, rx, ry, t, params.odor, walls)
     else:
         cl = cr = 0.0
     c = 0.5 * (cl + cr)
@@ -375,7 +415,7 @@ def insect_step(
         left -= dt
     if mode == IGNORE and left <= 0.0:
         mode = REST
-    if mode != FOLLOW and mode != IGNORE:
+    if mode in (REST, WALK):
         lam = response_hazard(insect, c, ip)
         if lam > 0.0 and rng.random() < -math.expm1(-lam * dt):
             if rng.random() < ip.p_ignore:
@@ -430,23 +470,23 @@ def insect_step(
         h = math.radians(heading)
         nx, ny = x + speed * dt * math.cos(h), y + speed * dt * math.sin(h)
         hit = None
-        for wseg in arena.walls if walls is None else walls:
-            if _crosses(x, y, nx, ny, wseg):
+        for wseg in walls:
+            if segments_cross(x, y, nx, ny, wseg):
                 hit = math.degrees(math.atan2(wseg[3] - wseg[1], wseg[2] - wseg[0]))
                 break
         w, hgt = arena.size_mm
-        m = ip.margin_mm
+        m = ip.body_radius_mm
         if hit is None:
             if nx < m or nx > w - m:
                 hit = 90.0
             elif ny < m or ny > hgt - m:
                 hit = 0.0
-        if hit is None:
-            x, y = nx, ny
-        else:  # stop at the wall, turn along it, follow it
+        if hit is not None:  # stop at the wall, turn along it, follow it
             heading = _along(heading, hit)
-            if mode != FOLLOW:
+            if mode != WALL:
                 mode, left = WALL, float(rng.exponential(ip.wall_mean_s))
+        elif robot is None or math.hypot(nx - robot[0], ny - robot[1]) >= contact_mm(params):
+            x, y = nx, ny
     return Insect(x, y, heading, mode, left, react, hab, t + dt)
 
 
@@ -459,65 +499,173 @@ class Robot(NamedTuple):
     heading: float
 
 
-def robot_toward(
-    robot: Robot, target: tuple[float, float], insect: Insect, params: RobotParams, dt: float
-) -> Robot:
-    """One step of the drive to ``target``, circling the insect at no less than its distance.
+def robot_bounds(arena: Arena, params: RobotParams) -> tuple[float, float, float, float]:
+    """Where the robot's centre may be: the platform less its radius, (x0, y0, x1, y1)."""
+    r = params.radius_mm
+    w, h = arena.size_mm
+    return r, r, w - r, h - r
+
+
+def _may_move(
+    robot: Robot,
+    x: float,
+    y: float,
+    insect: Insect,
+    bounds: tuple[float, float, float, float],
+    walls: tuple[Wall, ...],
+    params: SimParams,
+) -> bool:
+    """Whether the robot may go straight to (x, y): on the platform, clear of walls and insect."""
+    x0, y0, x1, y1 = bounds
+    if not (x0 <= x <= x1 and y0 <= y <= y1):
+        return False
+    if math.hypot(x - insect.x, y - insect.y) < contact_mm(params):
+        return False
+    return clear_of(robot.x, robot.y, x, y, walls, params.robot.radius_mm * (1.0 - 1e-9))
+
+
+def _circling(
+    robot: Robot, target: tuple[float, float], insect: Insect, budget: float
+) -> tuple[float, float]:
+    """The unit direction of the drive to ``target`` that circles the insect, not through it.
 
     Far from the insect the robot goes straight; when the straight way would bring it
-    nearer the insect than the target's own distance, it first moves along the circle
+    nearer the insect than the target's own distance, it moves along the circle
     around the insect through its position (the thesis: "the artificial robot moves
-    around the bio-insect at a restricted distance range").
+    around the bio-insect at a restricted distance range"), pulled toward the
+    target's radius.
     """
-    budget = params.speed_mm_s * dt
     tx, ty = target
     dx, dy = tx - robot.x, ty - robot.y
     dist = math.hypot(dx, dy)
-    if dist <= budget:
-        return Robot(
-            tx, ty, robot.heading if dist == 0.0 else math.degrees(math.atan2(dy, dx)) % 360.0
-        )
     rx, ry = robot.x - insect.x, robot.y - insect.y
     r = math.hypot(rx, ry)
     rt = math.hypot(tx - insect.x, ty - insect.y)
-    # Closest approach of the straight segment to the insect.
     u = max(0.0, min(1.0, -(rx * dx + ry * dy) / (dist * dist)))
     closest = math.hypot(rx + u * dx, ry + u * dy)
     if closest >= min(r, rt) - 1e-9 or r == 0.0:
-        ux, uy = dx / dist, dy / dist
-    else:  # go round: tangent direction toward the target's side, pulled to the target's radius
-        cross = rx * (ty - insect.y) - ry * (tx - insect.x)
-        sgn = 1.0 if cross >= 0 else -1.0
-        ux, uy = -sgn * ry / r, sgn * rx / r
-        radial = max(-1.0, min(1.0, (rt - r) / budget))
-        ux, uy = ux + radial * rx / r, uy + radial * ry / r
-        n = math.hypot(ux, uy)
-        ux, uy = ux / n, uy / n
-    return Robot(
-        robot.x + budget * ux, robot.y + budget * uy, math.degrees(math.atan2(uy, ux)) % 360.0
-    )
+        return dx / dist, dy / dist
+    cross = rx * (ty - insect.y) - ry * (tx - insect.x)
+    sgn = 1.0 if cross >= 0 else -1.0
+    ux, uy = -sgn * ry / r, sgn * rx / r
+    radial = max(-1.0, min(1.0, (rt - r) / budget))
+    ux, uy = ux + radial * rx / r, uy + radial * ry / r
+    n = math.hypot(ux, uy)
+    return ux / n, uy / n
+
+
+def robot_toward(
+    robot: Robot,
+    target: tuple[float, float],
+    insect: Insect,
+    arena: Arena,
+    params: SimParams,
+    walls: tuple[Wall, ...],
+    dt: float,
+) -> Robot:
+    """One step of the drive to ``target``: round the walls, round the insect, on the platform.
+
+    The way is :func:`briq.geometry.segments.shortest_way` around the walls; the
+    step toward its first point circles the insect (:func:`_circling`) or, if that
+    is blocked, goes straight; a step that would leave the platform, touch a wall or
+    the insect is not taken (the robot waits for the insect to move on).
+    """
+    rp = params.robot
+    bounds = robot_bounds(arena, rp)
+    budget = rp.speed_mm_s * dt
+    way = shortest_way((robot.x, robot.y), target, walls, rp.radius_mm, bounds)
+    if not way:
+        return robot
+    ax, ay = way[0]
+    dx, dy = ax - robot.x, ay - robot.y
+    dist = math.hypot(dx, dy)
+    if dist == 0.0:
+        return robot
+    heading = math.degrees(math.atan2(dy, dx)) % 360.0
+    if dist <= budget:
+        if _may_move(robot, ax, ay, insect, bounds, walls, params):
+            return Robot(ax, ay, heading)
+        return robot
+    for ux, uy in (_circling(robot, (ax, ay), insect, budget), (dx / dist, dy / dist)):
+        nx, ny = robot.x + budget * ux, robot.y + budget * uy
+        if _may_move(robot, nx, ny, insect, bounds, walls, params):
+            return Robot(nx, ny, math.degrees(math.atan2(uy, ux)) % 360.0)
+    return robot
 
 
 def robot_retreat(
-    robot: Robot, insect: Insect, arena: Arena, params: RobotParams, dt: float
+    robot: Robot,
+    insect: Insect,
+    arena: Arena,
+    params: SimParams,
+    walls: tuple[Wall, ...],
+    dt: float,
 ) -> Robot:
-    """Back away from an insect nearer than ``retreat_mm`` (kept on the platform)."""
+    """Back away from an insect nearer than ``retreat_mm`` (on the platform, clear of walls)."""
+    rp = params.robot
     rx, ry = robot.x - insect.x, robot.y - insect.y
     r = math.hypot(rx, ry)
-    if r >= params.retreat_mm or r == 0.0:
+    if r >= rp.retreat_mm or r == 0.0:
         return robot
-    step = min(params.speed_mm_s * dt, params.retreat_mm - r)
-    w, h = arena.size_mm
-    nx = min(max(robot.x + step * rx / r, 0.0), w)
-    ny = min(max(robot.y + step * ry / r, 0.0), h)
-    return Robot(nx, ny, robot.heading)
+    step = min(rp.speed_mm_s * dt, rp.retreat_mm - r)
+    bounds = robot_bounds(arena, rp)
+    ux, uy = rx / r, ry / r
+    for vx, vy in ((ux, uy), (ux - uy, uy + ux), (ux + uy, uy - ux)):  # away, or away and aside
+        n = math.hypot(vx, vy)
+        nx, ny = robot.x + step * vx / n, robot.y + step * vy / n
+        if _may_move(robot, nx, ny, insect, bounds, walls, params):
+            return Robot(nx, ny, robot.heading)
+    return robot
 
 
-def nozzle(robot: Robot, insect: Insect, params: RobotParams) -> tuple[float, float]:
-    """Where a spray releases its puff: ``nozzle_mm`` from the robot's centre toward the insect."""
+def reachable_target(
+    insect: Insect,
+    target: tuple[float, float],
+    arena: Arena,
+    params: SimParams,
+    walls: tuple[Wall, ...],
+) -> tuple[float, float]:
+    """The action point as near ``target`` as the robot can stand, on the insect's side of walls.
+
+    The point is moved onto the platform (less the robot's radius), then, if a wall
+    stands between it and the insect (the odor would not reach the insect) or
+    within the robot's radius of it, back along the line toward the insect until it
+    is clear (SPEC.md §6: the robot respects walls and edges).
+    """
+    x0, y0, x1, y1 = robot_bounds(arena, params.robot)
+    tx, ty = min(max(target[0], x0), x1), min(max(target[1], y0), y1)
+    r = params.robot.radius_mm
+    for k in range(20, -1, -1):
+        s = k / 20.0
+        px, py = insect.x + s * (tx - insect.x), insect.y + s * (ty - insect.y)
+        if all(point_segment_distance(px, py, w) >= r for w in walls) and not crosses_any(
+            insect.x, insect.y, px, py, walls
+        ):
+            return px, py
+    return tx, ty
+
+
+def spray_point(
+    robot: Robot, insect: Insect, params: SimParams, walls: tuple[Wall, ...]
+) -> tuple[float, float]:
+    """Where a spray's puff lands: the near side of the insect's body, if the jet reaches it.
+
+    The robot "sprays toward the insect (an air pump puts the odor over the
+    antennae)" (SPEC.md §3): the jet carries the odor from the robot's edge up to
+    ``jet_reach_mm`` toward the insect's centre and lands at ``body_radius_mm``
+    short of it. A wall in the way stops the jet at the robot (the puff is released
+    at the robot's edge).
+    """
     dx, dy = insect.x - robot.x, insect.y - robot.y
     d = math.hypot(dx, dy)
     if d == 0.0:
         return robot.x, robot.y
-    k = min(params.nozzle_mm, d) / d
-    return robot.x + k * dx, robot.y + k * dy
+    ux, uy = dx / d, dy / d
+    rp = params.robot
+    reach = min(d - params.insect.body_radius_mm, rp.radius_mm + rp.jet_reach_mm)
+    reach = max(reach, min(rp.radius_mm, d))
+    px, py = robot.x + reach * ux, robot.y + reach * uy
+    if crosses_any(robot.x, robot.y, px, py, walls):
+        k = min(rp.radius_mm, d)
+        return robot.x + k * ux, robot.y + k * uy
+    return px, py

@@ -25,7 +25,7 @@ from briq.geometry.angles import direction_deg, sector8, wrap_angle
 from briq.geometry.arena import Arena, location_cell, next_area, subgoal
 from briq.protocol.messages import EpisodeEnd, Hello, Message
 from briq.sim.world import Pose
-from briq.tasks.reaction import action_point
+from briq.tasks.reaction import STANDOFF_MM, action_point
 
 Policy = Callable[[Pose, tuple[float, float], np.random.Generator], int]
 
@@ -56,7 +56,7 @@ class PolicyAgent:
     policy: Policy
     arena: Arena
     rng: np.random.Generator
-    standoff_mm: float = 50.0
+    standoff_mm: float = STANDOFF_MM
 
     def start(self) -> int:
         """The state to begin with: the arena's start area."""

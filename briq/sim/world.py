@@ -15,6 +15,7 @@ the episode's time limit (25 minutes).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -26,11 +27,13 @@ from briq.sim.model import (
     Puff,
     Robot,
     SimParams,
+    contact_mm,
     insect_step,
     interior_walls,
-    nozzle,
+    reachable_target,
     robot_retreat,
     robot_toward,
+    spray_point,
 )
 
 
@@ -106,7 +109,6 @@ def run_action(
     ip, rp = params.insect, params.robot
     dt = ip.dt_s
     walls = interior_walls(arena)
-    w, h = arena.size_mm
     insect, robot, puffs = world.insect, world.robot, world.puffs
     ox, oy = target[0] - insect.x, target[1] - insect.y  # the action point moves with the insect
     t_end_episode = world.t0 + params.max_episode_s
@@ -117,28 +119,27 @@ def run_action(
     spray_start: Pose | None = None
     spray_at = None
     travel_until = insect.t + rp.travel_timeout_s
-    coll2 = rp.collision_mm * rp.collision_mm
+    contact = contact_mm(params)
     while True:
         if spray_at is None:  # driving
-            tx = min(max(insect.x + ox, 0.0), w)
-            ty = min(max(insect.y + oy, 0.0), h)
-            robot = robot_toward(robot, (tx, ty), insect, rp, dt)
+            tx, ty = reachable_target(insect, (insect.x + ox, insect.y + oy), arena, params, walls)
+            robot = robot_toward(robot, (tx, ty), insect, arena, params, walls, dt)
             if (robot.x == tx and robot.y == ty) or insect.t >= travel_until:
                 spray_at = insect.t
                 spray_start = Pose(insect.t, (insect.x, insect.y, insect.heading), robot)
                 if spray:
-                    nx, ny = nozzle(robot, insect, rp)
-                    puffs = (*puffs, Puff(nx, ny, insect.t, params.odor.amount))
+                    px, py = spray_point(robot, insect, params, walls)
+                    puffs = (*puffs, Puff(px, py, insect.t, params.odor.amount))
         else:
-            robot = robot_retreat(robot, insect, arena, rp, dt)
+            robot = robot_retreat(robot, insect, arena, params, walls, dt)
         if puffs and insect.t - puffs[0].t0 > horizon:
             puffs = tuple(p for p in puffs if insect.t - p.t0 <= horizon)
-        insect = insect_step(insect, puffs, arena, params, rng, walls)
+        insect = insect_step(insect, puffs, arena, params, rng, walls, (robot.x, robot.y))
         n += 1
         if n % every == 0:
             path.append((insect.x, insect.y))
         dx, dy = robot.x - insect.x, robot.y - insect.y
-        stop = "collision" if dx * dx + dy * dy < coll2 else cell_stop(insect, arena)
+        stop = "collision" if math.hypot(dx, dy) < contact else cell_stop(insect, arena)
         if stop is None and insect.t >= t_end_episode:
             stop = "time-out"
         if stop is None and spray_at is not None and insect.t >= spray_at + rp.react_s - 1e-9:

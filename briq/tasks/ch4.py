@@ -15,9 +15,11 @@ The stages one observation passes through, each a small pure function:
 Choices where the thesis is silent, all here: Δd uses the sub-goal the action was
 chosen for at both ends (a switch of area during the action would otherwise make
 Δd jump by the distance between two sub-goals and reward the switch, not the
-insect's motion); an insect exactly on its sub-goal has goal sector 1;
-``max_iterations = 100`` by default (the thesis gives none; its episodes averaged
-39 iterations).
+insect's motion); an insect exactly on its sub-goal has goal sector 1; the
+stand-off is chapter 5's d1 = 230 mm (:data:`STANDOFF_MM`, SPEC.md §3: chapter 4
+prints none, and at 50 mm the e-puck and the beetle overlap); an episode ends at
+the thesis' 25 minutes (``max_seconds = 1500``) and has no iteration limit unless
+one is configured (the thesis prints none, and one success took 129 iterations).
 """
 
 from __future__ import annotations
@@ -32,13 +34,15 @@ from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
 from briq.rl.spaces import Discrete, Product
 from briq.tasks.observation import Snapshot, is_finite_number
-from briq.tasks.reaction import action_point, distance_changes, simple_reward
+from briq.tasks.reaction import STANDOFF_MM, action_point, distance_changes, simple_reward
 
 REWARD_MODES = ("fuzzy", "simple")
 STATES = Product((8, 8))
 """(heading sector − 1, goal sector − 1): 64 states."""
 ACTIONS = Discrete(8)
 """Action k is the point at the centre of sector k + 1."""
+MAX_SECONDS = 1500.0
+"""The thesis' 25-minute limit per episode."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,10 +52,10 @@ class Ch4Task:
     arena: geometry.Arena = field(default_factory=lambda: geometry.load_arena("maze_ch4"))
     reward_mode: str = "fuzzy"
     rulebase: RuleBase = field(default_factory=lambda: load_rulebase("reward_ch4"))
-    standoff_mm: float = 50.0
+    standoff_mm: float = STANDOFF_MM
     simple_threshold: float = 25.0
-    max_iterations: int = 100
-    max_seconds: float | None = None
+    max_iterations: int | None = None
+    max_seconds: float | None = MAX_SECONDS
 
     @property
     def n_states(self) -> int:
@@ -68,12 +72,14 @@ class Ch4Task:
             p.append(
                 f"reward_mode must be one of {', '.join(REWARD_MODES)}, got {self.reward_mode!r}"
             )
-        if not (
+        if self.max_iterations is not None and not (
             isinstance(self.max_iterations, int)
             and not isinstance(self.max_iterations, bool)
             and self.max_iterations >= 1
         ):
-            p.append(f"max_iterations must be a positive integer, got {self.max_iterations!r}")
+            p.append(
+                f"max_iterations must be a positive integer or None, got {self.max_iterations!r}"
+            )
         if self.max_seconds is not None and not (
             math.isfinite(self.max_seconds) and self.max_seconds > 0
         ):
@@ -124,14 +130,14 @@ class Ch4Task:
         """(outcome, reason) if the episode ends at this percept, else None.
 
         Tested in this order: the goal area (success), a restricted cell (failure),
-        ``iterations`` actions already taken ≥ ``max_iterations`` (failure), and
+        ``iterations`` actions already taken ≥ ``max_iterations`` if set (failure), and
         ``elapsed_s`` since the episode began ≥ ``max_seconds`` (failure).
         """
         if geometry.in_goal(percept.cell, self.arena):
             return "success", "goal"
         if geometry.is_restricted(percept.cell, self.arena):
             return "failure", "restricted"
-        if iterations >= self.max_iterations:
+        if self.max_iterations is not None and iterations >= self.max_iterations:
             return "failure", "max_iterations"
         if self.max_seconds is not None and elapsed_s >= self.max_seconds:
             return "failure", "max_seconds"
@@ -171,11 +177,17 @@ def task_changes(d: dict[str, Any], problems: list[str]) -> dict[str, Any]:
     changes: dict[str, Any] = {}
     if "max_iterations" in d:
         v = d["max_iterations"]
-        if isinstance(v, bool) or not isinstance(v, int):
-            problems.append(f"max_iterations: expected a positive integer, got {v!r}")
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
+            problems.append(f"max_iterations: expected a positive integer or null, got {v!r}")
         else:
             changes["max_iterations"] = v
-    for key in TASK_KEYS[1:]:
+    if "max_seconds" in d:
+        v = d["max_seconds"]
+        if v is not None and not is_finite_number(v):
+            problems.append(f"max_seconds: expected a finite number or null, got {v!r}")
+        else:
+            changes["max_seconds"] = None if v is None else float(v)
+    for key in TASK_KEYS[2:]:
         if key in d:
             v = d[key]
             if not is_finite_number(v):

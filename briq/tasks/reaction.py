@@ -142,13 +142,16 @@ def fuzzy_reward(
     return evaluate(rb, float(dd), float(de))
 
 
+STANDOFF_MM = 230.0
+"""The action points' distance from the insect: chapter 5's d1, read for chapter 4 too (SPEC.md §3)."""
+
 _UNIT8 = tuple(
     (math.cos(math.radians(45.0 * k)), math.sin(math.radians(45.0 * k))) for k in range(8)
 )
 
 
 def action_point(
-    insect_xy: tuple[float, float], action: int, standoff_mm: float = 50.0
+    insect_xy: tuple[float, float], action: int, standoff_mm: float = STANDOFF_MM
 ) -> tuple[float, float]:
     """The target of action 0…7 (sector ``action + 1``): ``action_points(insect_xy)[action]``."""
     if not (isinstance(action, int) and 0 <= action < 8):
@@ -158,7 +161,7 @@ def action_point(
 
 
 def action_points(
-    insect_xy: tuple[float, float], n: int = 8, standoff_mm: float = 50.0
+    insect_xy: tuple[float, float], n: int = 8, standoff_mm: float = STANDOFF_MM
 ) -> tuple[tuple[float, float], ...]:
     """The n action points around the insect: action k−1 at the centre of sector k.
 
@@ -167,7 +170,7 @@ def action_points(
     points evenly from 0°.
 
     >>> [tuple(round(v, 6) for v in p) for p in action_points((0.0, 0.0))[:3]]
-    [(50.0, 0.0), (35.355339, 35.355339), (0.0, 50.0)]
+    [(230.0, 0.0), (162.63456, 162.63456), (0.0, 230.0)]
     """
     if not (isinstance(n, int) and n >= 1):
         raise ReactionError(f"n must be a positive integer, got {n!r}")

@@ -132,8 +132,8 @@ def test_hello_and_ids_are_echoed():
         "arena": {
             "name": "maze_ch4",
             "size_mm": [2200.0, 1800.0],
-            "insect_start": [1695.8333333333333, 1406.25, 180.0],
-            "robot_start": [2000.0, 1600.0, 180.0],
+            "insect_start": [1787.5, 1406.25, 180.0],
+            "robot_start": [2050.0, 1650.0, 180.0],
         },
         "id": 42,
     }
@@ -246,7 +246,7 @@ def test_bad_config_and_options_exit_2(tmp_path):
     r = run("--config", str(cfg), input="")
     assert r.exit_code == 2
     assert re.search(r"unknown config key 'speed'", r.stderr)
-    assert "max_iterations must be a positive integer, got 0" in r.stderr
+    assert "max_iterations must be a positive integer or None, got 0" in r.stderr
     r = run("--arena", "nowhere", input="")
     assert r.exit_code == 2 and "not a shipped arena" in r.stderr
 

@@ -32,8 +32,12 @@ STATES = Path(__file__).parent / "states"
 
 
 def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
-    """A state saved mid-episode by the previous version (C kernel, tuple Q-table) loads,
-    and the rest of the transcript gets the bytes that version answered."""
+    """A state saved mid-episode by briq 0.1.0 (C kernel, tuple Q-table) loads and resumes.
+
+    Until issue #12 the rest of the transcript got the very bytes 0.1.0 answered; the
+    new maze and the 230 mm stand-off change the targets and states, so the expected
+    replies were regenerated then (the state file itself is the one 0.1.0 saved).
+    """
     state = tmp_path / "brain.json"
     state.write_bytes((STATES / "ch4-v0.1.0.state.json").read_bytes())
     r = CliRunner().invoke(

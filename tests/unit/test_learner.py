@@ -37,11 +37,11 @@ def test_first_observation_chooses_an_action_without_reward():
     learner = init_learner()
     new, d = step(CFG, learner, _obs(0.0, *START), np.random.default_rng(1))
     assert d.reward is None and d.dd is None and d.outcome is None
-    # heading 180 -> sector 5; sub-goal 1 at (320.8, 956.25) from (1695.8, 1406.25):
-    # direction 180 + atan(450/1375) = 198.1 deg -> sector 5. State 8*(5-1) + (5-1) = 36.
-    assert (d.heading_sector, d.goal_sector, d.state) == (5, 5, 36)
+    # heading 180 -> sector 5; sub-goal 1 at (504.17, 731.25) from (1787.5, 1406.25):
+    # direction 180 + atan(675/1283.33) = 207.7 deg -> sector 6. State 8*(5-1) + (6-1) = 37.
+    assert (d.heading_sector, d.goal_sector, d.state) == (5, 6, 37)
     assert 0 <= d.action < 8
-    assert math.hypot(d.target[0] - START[0], d.target[1] - START[1]) == pytest.approx(50.0)
+    assert math.hypot(d.target[0] - START[0], d.target[1] - START[1]) == pytest.approx(230.0)
     assert new.iteration == 1 and learner.iteration == 0  # the input learner is unchanged
     assert new.pending.action == d.action
 
@@ -196,7 +196,7 @@ def test_bad_config_is_refused():
     ):
         init_learner(_cfg(reward_mode="best"))
     with pytest.raises(
-        LearnerError, match=re.escape("max_iterations must be a positive integer, got 0")
+        LearnerError, match=re.escape("max_iterations must be a positive integer or None, got 0")
     ):
         init_learner(_cfg(max_iterations=0))
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from dataclasses import replace
@@ -11,7 +12,7 @@ import pytest
 
 import briq
 from briq import sim, stats
-from briq.sim.model import _crosses, robot_retreat, robot_toward
+from briq.sim.model import robot_retreat, robot_toward, spray_point
 
 P = sim.SimParams()
 MAZE = briq.load_arena("maze_ch4")
@@ -23,6 +24,9 @@ def test_concentration_is_the_spread_decayed_gaussian_by_hand():
     got = sim.concentration((puff,), 30.0, 0.0, 2.0, P.odor)
     assert got == pytest.approx(225 / 705 * math.exp(-900 / 1410 - 0.7), rel=1e-12)
     assert sim.concentration((puff,), 0.0, 0.0, 0.0, P.odor) == pytest.approx(1.0)
+    wall = (15.0, -10.0, 15.0, 10.0)
+    assert sim.concentration((puff,), 30.0, 0.0, 2.0, P.odor, (wall,)) == 0.0  # behind a wall
+    assert sim.concentration((puff,), 0.0, 30.0, 2.0, P.odor, (wall,)) > 0.0  # beside it
     assert sim.concentration((puff,), 0.0, 0.0, -1.0, P.odor) == 0.0  # not yet released
     two = sim.concentration((puff, puff._replace(x=60.0)), 30.0, 0.0, 2.0, P.odor)
     assert two == pytest.approx(2 * got)  # puffs add
@@ -38,66 +42,106 @@ def test_antennae_are_ahead_of_the_head_left_and_right():
 
 def test_response_hazard_by_hand():
     ins = sim.Insect(0.0, 0.0, 0.0, reactivity=2.0, habituation=0.25)
-    assert sim.response_hazard(ins, 0.3, P.insect) == pytest.approx(0.7 * 2.0 * 0.75 * 0.3 / 0.45)
+    assert sim.response_hazard(ins, 0.3, P.insect) == pytest.approx(0.7 * 2.0 * 0.75 * 0.3 / 0.6)
     assert sim.response_hazard(ins, 0.001, P.insect) == 0.0  # below c_min
 
 
-@pytest.mark.parametrize(
-    ("a", "b", "wall", "expected"),
-    [
-        ((0, 0), (10, 10), (0, 10, 10, 0), True),
-        ((0, 0), (4, 4), (0, 10, 10, 0), False),
-        ((0, 0), (10, 0), (5, 0, 20, 0), True),  # collinear, overlapping
-        ((0, 0), (4, 0), (5, 0, 20, 0), False),  # collinear, apart
-        ((0, 0), (5, 5), (5, 5, 9, 0), True),  # touches an end
-    ],
-)
-def test_segment_crossing(a, b, wall, expected):
-    assert _crosses(*map(float, a), *map(float, b), tuple(map(float, wall))) is expected
-
-
-def test_interior_walls_of_the_maze_are_the_maze_wall():
-    assert sim.interior_walls(MAZE) == ((1100.0, 1012.5, 2200.0, 1012.5),)
+def test_interior_walls_of_the_maze_are_the_maze_wall_and_the_block():
+    assert sim.interior_walls(MAZE) == (
+        (1375.0, 900.0, 2200.0, 900.0),
+        (0.0, 1125.0, 2200 / 3, 1125.0),
+        (2200 / 3, 1125.0, 2200 / 3, 1800.0),
+    )
     assert sim.interior_walls(briq.load_arena("open_ch3")) == ()
 
 
 def test_an_insect_walking_into_the_wall_stops_and_turns_along_it():
     rng = np.random.default_rng(0)
-    ins = sim.Insect(1500.0, 1010.0, 90.0, mode=sim.MODES.index("walk"))
+    ins = sim.Insect(1500.0, 899.0, 90.0, mode=sim.MODES.index("walk"))
     p = P.__class__(insect=P.insect.__class__(walk_to_rest_per_s=0.0, walk_turn_deg_sqrt_s=0.0))
     out = sim.insect_step(ins, (), MAZE, p, rng)
-    assert (out.x, out.y) == (1500.0, 1010.0)
+    assert (out.x, out.y) == (1500.0, 899.0)
     assert out.heading in (0.0, 180.0)
     assert sim.MODES[out.mode] == "wall"
 
 
+def test_a_following_insect_that_meets_a_wall_follows_the_wall():
+    rng = np.random.default_rng(0)
+    ins = sim.Insect(1500.0, 895.0, 90.0, mode=sim.MODES.index("follow"), mode_left_s=100.0)
+    out = sim.insect_step(ins, (), MAZE, P, rng)
+    assert sim.MODES[out.mode] == "wall" and out.y == 895.0
+
+
+def test_the_insect_does_not_walk_into_the_robot():
+    rng = np.random.default_rng(0)
+    p = P.__class__(insect=P.insect.__class__(walk_to_rest_per_s=0.0, walk_turn_deg_sqrt_s=0.0))
+    ins = sim.Insect(1000.0, 500.0, 0.0, mode=sim.MODES.index("walk"))
+    robot = (1000.0 + sim.contact_mm(p) + 1.0, 500.0)  # just out of reach: one step would touch
+    assert sim.insect_step(ins, (), MAZE, p, rng, robot=robot)[:2] == (1000.0, 500.0)
+    assert sim.insect_step(ins, (), MAZE, p, rng)[:2] != (1000.0, 500.0)
+
+
+W = sim.interior_walls(MAZE)
+
+
 def test_robot_drives_straight_when_clear_and_arrives_exactly():
-    ins = sim.Insect(0.0, 0.0, 0.0)
-    r = sim.Robot(200.0, 0.0, 180.0)
-    r = robot_toward(r, (50.0, 0.0), ins, P.robot, 1.0)
-    assert (r.x, r.y) == pytest.approx((140.0, 0.0))  # 60 mm/s for 1 s
-    for _ in range(3):
-        r = robot_toward(r, (50.0, 0.0), ins, P.robot, 1.0)
-    assert (r.x, r.y) == (50.0, 0.0)
+    ins = sim.Insect(500.0, 500.0, 0.0)
+    r = sim.Robot(800.0, 500.0, 180.0)
+    r = robot_toward(r, (600.0, 500.0), ins, MAZE, P, W, 1.0)
+    assert (r.x, r.y) == pytest.approx((700.0, 500.0))  # 100 mm/s for 1 s
+    r = robot_toward(r, (600.0, 500.0), ins, MAZE, P, W, 1.0)
+    assert (r.x, r.y) == (600.0, 500.0)
 
 
 def test_robot_goes_round_the_insect_not_through_it():
-    ins = sim.Insect(0.0, 0.0, 0.0)
-    r = sim.Robot(50.0, 0.0, 0.0)
-    closest = 50.0
+    ins = sim.Insect(1000.0, 500.0, 0.0)
+    r = sim.Robot(1230.0, 500.0, 0.0)
+    closest = 230.0
     for _ in range(200):
-        r = robot_toward(r, (-50.0, 0.0), ins, P.robot, 0.05)
-        closest = min(closest, math.hypot(r.x, r.y))
-    assert (r.x, r.y) == pytest.approx((-50.0, 0.0))
-    assert closest > 45.0
+        r = robot_toward(r, (770.0, 500.0), ins, MAZE, P, W, 0.05)
+        closest = min(closest, math.hypot(r.x - 1000.0, r.y - 500.0))
+    assert (r.x, r.y) == pytest.approx((770.0, 500.0))
+    assert closest > 225.0
+
+
+def test_robot_drives_round_the_maze_wall_to_a_point_behind_it():
+    ins = sim.Insect(1700.0, 600.0, 0.0)
+    r = sim.Robot(1800.0, 1200.0, 0.0)  # above the wall; the target is below it
+    way = [(r.x, r.y)]
+    for _ in range(400):
+        r = robot_toward(r, (1900.0, 600.0), ins, MAZE, P, W, 0.2)
+        way.append((r.x, r.y))
+    assert (r.x, r.y) == (1900.0, 600.0)
+    crossings = [a for a, b in itertools.pairwise(way) if (a[1] - 900.0) * (b[1] - 900.0) <= 0]
+    assert crossings and all(x < 1375.0 - 37.0 for x, _ in crossings)  # round the wall's end
+
+
+def test_robot_keeps_its_radius_from_the_platform_edge_and_walls():
+    ins = sim.Insect(1000.0, 300.0, 0.0)
+    assert sim.reachable_target(ins, (1000.0, -200.0), MAZE, P, W) == (1000.0, 37.0)
+    # Behind the maze wall from an insect under it: pulled back toward the insect.
+    below = sim.Insect(1800.0, 780.0, 90.0)
+    tx, ty = sim.reachable_target(below, (1800.0, 1010.0), MAZE, P, W)
+    assert tx == 1800.0 and ty <= 900.0 - 37.0
 
 
 def test_robot_backs_away_from_a_near_insect_and_not_from_a_far_one():
-    ins = sim.Insect(0.0, 0.0, 0.0)
-    near = robot_retreat(sim.Robot(40.0, 0.0, 0.0), ins, MAZE, P.robot, 0.2)
-    assert near.x == pytest.approx(45.0) and near.y == 0.0
-    far = sim.Robot(80.0, 0.0, 0.0)
-    assert robot_retreat(far, ins, MAZE, P.robot, 0.2) == far
+    ins = sim.Insect(1000.0, 500.0, 0.0)
+    near = robot_retreat(sim.Robot(1080.0, 500.0, 0.0), ins, MAZE, P, W, 0.2)
+    assert near.x == pytest.approx(1100.0) and near.y == 500.0  # 20 mm at 100 mm/s for 0.2 s
+    far = sim.Robot(1200.0, 500.0, 0.0)
+    assert robot_retreat(far, ins, MAZE, P, W, 0.2) == far
+
+
+def test_the_jet_lands_on_the_near_side_of_the_insect_unless_too_far_or_walled():
+    ins = sim.Insect(1000.0, 500.0, 0.0)
+    assert spray_point(sim.Robot(1230.0, 500.0, 0.0), ins, P, W) == pytest.approx((1030.0, 500.0))
+    far = sim.Robot(1600.0, 500.0, 0.0)  # 600 mm: the jet carries 37 + 350 mm
+    assert spray_point(far, ins, P, W) == pytest.approx((1600.0 - 387.0, 500.0))
+    behind = sim.Insect(1800.0, 800.0, 0.0)
+    assert spray_point(sim.Robot(1800.0, 1000.0, 0.0), behind, P, W) == pytest.approx(
+        (1800.0, 963.0)
+    )  # the wall at y = 900 stops it at the robot's edge
 
 
 def test_an_iteration_sprays_on_arrival_and_lasts_react_s_after():
@@ -122,6 +166,12 @@ def test_params_from_dict_overrides_and_refuses_unknown_keys():
         sim.SimError, match=re.escape("robot.speed_mm_s must be a finite number > 0, got 0.0")
     ):
         sim.sim_params_from_dict({"robot": {"speed_mm_s": 0}})
+    with pytest.raises(sim.SimError, match=re.escape("robot.retreat_mm must be at least")):
+        sim.sim_params_from_dict({"robot": {"retreat_mm": 50}})
+    with pytest.raises(
+        sim.SimError, match=re.escape("swap_unreactive: expected true or false, got 1")
+    ):
+        sim.sim_params_from_dict({"swap_unreactive": 1})
     with pytest.raises(sim.SimError, match=re.escape("n_insects: expected an integer, got 1.5")):
         sim.sim_params_from_dict({"n_insects": 1.5})
 
@@ -146,6 +196,18 @@ def test_days_and_insects_follow_the_tables_blocks():
     c3, _, _ = sim.enter_episode(c2, 4, P, rng)
     assert c3.day == 1 and c3.habituation == 0.0  # a new day: rested
     assert sim.leave_episode(c2, 0.5, P).habituation == pytest.approx(0.5 * math.exp(-600 / 300))
+
+
+def test_unreactive_days_happen_unless_swapped_and_draw_the_same_numbers():
+    ch3 = replace(P, swap_unreactive=False)
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    plain = [sim.day_factor(a, P) for _ in range(2000)]
+    raw = [sim.day_factor(b, ch3) for _ in range(2000)]
+    low = [r / p for r, p in zip(raw, plain, strict=True)]
+    assert set(np.round(low, 12)) == {1.0, 0.01}  # same draws; unswapped days x 0.01
+    share = low.count(0.01) / len(low) if 0.01 in low else np.mean(np.isclose(low, 0.01))
+    assert 0.17 < share < 0.23  # p_unreactive_day = 0.2
+    assert a.random() == b.random()  # the streams stay in step
 
 
 def test_stats_by_hand():
