@@ -316,7 +316,7 @@ def experiment(**kwargs: Any) -> None:
     sys.exit(experiment_command(**kwargs))
 
 
-@cli.command(short_help="Learning curves and the insect's path from a run log, as PNG.")
+@cli.command(short_help="Learning curves and paths from a run log or experiment records, as PNG.")
 @click.argument("log", type=click.Path(exists=True, dir_okay=False))
 @click.option(
     "--out",
@@ -331,7 +331,11 @@ def experiment(**kwargs: Any) -> None:
     help="Episode whose path to draw (default: the last success, else the last).",
 )
 def plot(log: str, out: str | None, episode: int | None) -> None:
-    """Learning curves (like Fig. 4.7) and the insect's path from a briq run/sim --log."""
+    """Learning curves (like Fig. 4.7) and the insect's path from a briq run/sim --log.
+
+    Given the records of briq experiment --json instead, it draws the learning curves
+    over seeds (mean success and iterations per episode with a 95% band).
+    """
     from briq.cli.plot import plot_command
 
     sys.exit(plot_command(log, out, episode))

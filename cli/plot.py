@@ -4,7 +4,8 @@ matplotlib is the optional extra ``plot`` (``pip install "briq[plot]"``); withou
 it the command says so and exits 2 (after checking that the file is a log). The log is what ``briq run --log`` or
 ``briq sim --log`` appends: a ``run`` line, then ``step``/``sim_end`` lines and
 one ``episode`` line per episode. A log holding several runs is plotted as one
-sequence of episodes, in order.
+sequence of episodes, in order. The records of ``briq experiment --json`` are
+drawn as learning curves over seeds instead (:mod:`briq.cli.plot_experiment`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import click
 
 import briq
 from briq import codec
+from briq.cli.plot_experiment import is_experiment, plot_experiment, read_records
 
 EX_USAGE = 2
 
@@ -71,8 +73,22 @@ def _draw_arena(ax: Any, arena: briq.Arena) -> None:
     ax.set_ylabel("y (mm)")
 
 
+def _first_record(path: str) -> Any:
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if line.strip():
+                try:
+                    return codec.loads(line)
+                except codec.JsonError:
+                    return None
+    return None
+
+
 def plot_command(log: str, out: str | None, episode: int | None) -> int:
-    episodes, paths, arena_src = read_log(log)  # a file that is not a log is refused first
+    experiment = is_experiment(_first_record(log))
+    # A file that is neither a log nor experiment records is refused before matplotlib is needed.
+    records = read_records(log) if experiment else []
+    episodes, paths, arena_src = ([], {}, None) if experiment else read_log(log)
     try:
         import matplotlib
 
@@ -82,6 +98,9 @@ def plot_command(log: str, out: str | None, episode: int | None) -> int:
         click.echo('briq plot: needs matplotlib: pip install "briq[plot]"', err=True)
         return EX_USAGE
     prefix = out if out is not None else str(Path(log).with_suffix(""))
+    if experiment:
+        click.echo(plot_experiment(records, prefix, plt))
+        return 0
     xs = list(range(1, len(episodes) + 1))
     ok = [e["result"] == "success" for e in episodes]
 

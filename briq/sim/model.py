@@ -2,37 +2,44 @@
 
 What the thesis reports about stag beetles (SPEC.md §6) and how this model reads it:
 
-- **Odor.** A spray releases a Gaussian puff at the robot's nozzle. It spreads and
-  decays: ``σ² = σ0² + 2 D a`` and ``c(p) = A (σ0² / σ²) exp(−|p − p0|² / 2σ²) exp(−k a)``
-  at age ``a`` (peak-normalised: ``c = A`` at the nozzle when released; the σ0²/σ²
-  factor conserves the puff's mass as it spreads in the plane).
+- **Odor.** A spray's air jet carries a Gaussian puff to the near side of the
+  insect's body (up to ``jet_reach_mm`` beyond the robot's edge; a wall in the way
+  stops it at the robot). It spreads and decays: ``σ² = σ0² + 2 D a`` and
+  ``c(p) = A (σ0² / σ²) exp(−|p − p0|² / 2σ²) exp(−k a)`` at age ``a``
+  (peak-normalised: ``c = A`` where it lands; the σ0²/σ² factor conserves the puff's
+  mass as it spreads in the plane). Odor does not pass through walls.
 - **Antennae.** Two points ahead of the head, left and right of the heading. The
   insect senses only there, so a puff at the head works far better than one at the
   rear (thesis §6.4).
-- **Response.** While not already following, a response starts with the hazard
+- **Response.** While resting or walking, a response starts with the hazard
   ``λ = rate · reactivity · (1 − habituation) · c / (c + c_half)`` (c the mean of the
   two antennae); with probability ``p_ignore`` it is ignored instead (the insect is
   unresponsive for ``ignore_s``). A following insect steers toward the stronger
   antenna, ``dθ/dt = steer_gain · (c_L − c_R) / (c_L + c_R)``, walks at
   ``follow_speed``, and stops after a bout of mean ``follow_mean_s`` or on a sudden
   turn (hazard ``sudden_turn_per_s``: it turns away by 90–180° and walks off).
-  With ``arrive_mm > 0`` it also stops once its head is that near a puff's centre
-  (it found the source); off by default (docs/simulator.md says why).
+  With ``arrive_mm > 0`` it also stops once its head is that near a puff's centre.
 - **Habituation** grows while the insect follows an odor that never rewards it and
   recovers with rest (thesis §6.5's hypotheses): ``h += habituation_gain (1 − h) dt``
   while following, ``h ← h exp(−dt / recovery_s)`` otherwise.
 - **Unstimulated**: it rests, or random-walks with a diffusing heading; rest and
   walk alternate with constant hazards.
 - **Walls**: an insect that meets a wall or the platform's edge stops at it, turns
-  along it and follows it (keeps that heading) for a while (mean ``wall_mean_s``).
+  along it and follows it for a while (mean ``wall_mean_s``), answering no odor
+  until it leaves (the thesis: "it only tries following the wall without any
+  reactions"). It does not walk into the robot.
 - **Reactivity** is drawn per insect and per day (log-normal factors), as the thesis
-  found individuals and days to differ.
+  found individuals and days to differ; a day is unreactive with probability
+  ``p_unreactive_day`` (chapter 3's two failures were one insect on one day), unless
+  the protocol swaps such an insect for another (``swap_unreactive``, chapter 4).
 
-The robot drives to its action point at a bounded speed, circling the insect at
-no less than the distance it had so as not to run into it; it sprays on
-arrival; while it waits it backs away from an insect that comes nearer than
-``retreat_mm`` (an e-puck's proximity reflex). Centres nearer than
-``collision_mm`` are a collision.
+The robot (an e-puck, ``radius_mm`` 37) drives to its action point at a bounded
+speed along the shortest way round the walls, circling the insect at no less than
+the distance it had so as not to run into it, its whole path on the platform; it
+sprays on arrival; while it waits it backs away from an insect that comes nearer
+than ``retreat_mm`` (an e-puck's proximity reflex). Bodies nearer than
+``radius_mm + body_radius_mm`` would be a collision, which neither the robot's nor
+the insect's steps allow.
 
 Every value, its source or "assumption", and which ones were tuned, is listed in
 docs/simulator.md. The one-step functions take and return immutable named tuples.

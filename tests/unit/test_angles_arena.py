@@ -67,7 +67,7 @@ def test_maze_geometry():
     assert location_cell(91.67, 112.5, MAZE) == (1, 1)
     assert location_cell(91.66, 112.49, MAZE) == (0, 0)
     start = location_cell(*MAZE.insect_start[:2], MAZE)
-    assert start == (19, 12)
+    assert start == (12, 12)
     assert not briq.is_restricted(start, MAZE)
     assert briq.is_restricted((0, 5), MAZE) and briq.is_restricted((15, 8), MAZE)
     assert briq.in_goal((20, 2), MAZE) and not briq.in_goal((18, 2), MAZE)

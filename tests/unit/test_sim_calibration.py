@@ -74,9 +74,19 @@ def test_target_3_about_9_seconds_per_iteration(ch4):
     assert 8.0 <= per_it <= 10.5, per_it
 
 
+def test_the_maze_lets_the_operator_succeed_about_as_fast_as_the_thesis_fastest():
+    # Not a calibration target but the maze reading's check (SPEC.md §3, Table 4.3: the
+    # fastest success took 20 iterations): the operator's fastest successes.
+    res = experiments.policy_experiment(
+        ("operator",), briq.load_arena("maze_ch4"), P, seeds=4, episodes=12, seed=0
+    )
+    wins = sorted(e.iterations for r in res for e in r.by_mode["operator"] if e.result == "success")
+    assert wins and 12 <= wins[0] <= 30, wins
+
+
 def test_the_learner_second_half_beats_the_first_on_the_simulator(ch4):
     # Not a calibration target: measured after calibrating (seeds 0-7 of root 0):
-    # 38.5 -> 44.3 iterations per episode, 0 -> 2 successes.
+    # 36.1 -> 51.3 iterations per episode, 0 -> 7 successes.
     hs = [experiments.halves(run) for run in ch4]
     assert np.mean([h.iterations[1] for h in hs]) > np.mean([h.iterations[0] for h in hs])
     assert sum(h.successes[1] for h in hs) >= sum(h.successes[0] for h in hs)
