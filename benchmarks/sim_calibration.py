@@ -56,9 +56,8 @@ def main() -> None:
         f"| 1. laps of successes, 10/50/90 % | 146 / 187 / 226 s | {q} s ({100 * within:.0f} % within 2:00-4:12) |"
     )
     print(f"| 1. failures on unreactive insect-days | 2 of 2 | {unre} of {len(fails)} |")
-    print(
-        f"| 2. untrained learner, iterations per episode (first 4) | 44.4 (11-109) | {np.mean(its):.1f} ({min(its)}-{max(its)}) |"
-    )
+    spread = f"{np.mean(its):.1f} ({min(its)}-{max(its)})"
+    print(f"| 2. untrained learner, iterations per episode (first 4) | 44.4 (11-109) | {spread} |")
     print(f"| 3. seconds per iteration (those episodes) | 8.97, 9.19 | {per_it:.2f} |")
 
 
