@@ -23,6 +23,13 @@ Wall = tuple[float, float, float, float]
 def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bool:
     """Whether the segment a→b touches ``wall`` (crossing it, or meeting it at a point)."""
     cx, cy, dx, dy = wall
+    if (
+        max(ax, bx) < min(cx, dx)
+        or min(ax, bx) > max(cx, dx)
+        or max(ay, by) < min(cy, dy)
+        or min(ay, by) > max(cy, dy)
+    ):
+        return False  # the bounding boxes do not meet
     d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
     d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
     if (d1 > 0 and d2 > 0) or (d1 < 0 and d2 < 0):
@@ -69,7 +76,18 @@ def clear_of(
     ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall], clearance: float
 ) -> bool:
     """Whether a disc of radius ``clearance`` can move from a to b without touching a wall."""
-    return all(segment_distance(ax, ay, bx, by, w) >= clearance for w in walls)
+    for w in walls:
+        # Bounding boxes farther apart than the clearance: that wall is clear.
+        if (
+            max(ax, bx) + clearance < min(w[0], w[2])
+            or min(ax, bx) - clearance > max(w[0], w[2])
+            or max(ay, by) + clearance < min(w[1], w[3])
+            or min(ay, by) - clearance > max(w[1], w[3])
+        ):
+            continue
+        if segment_distance(ax, ay, bx, by, w) < clearance:
+            return False
+    return True
 
 
 def corner_points(walls: Sequence[Wall], clearance: float) -> list[tuple[float, float]]:

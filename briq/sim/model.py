@@ -54,6 +54,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from briq._memo import IdentityMemo
 from briq.geometry.arena import Arena
 from briq.geometry.segments import (
     Wall,
@@ -369,7 +370,15 @@ def response_hazard(insect: Insect, c: float, params: InsectParams) -> float:
 
 
 def interior_walls(arena: Arena) -> tuple[Wall, ...]:
-    """The arena's walls that are not on the platform's edge (the edge is a bound)."""
+    """The arena's walls that are not on the platform's edge (the edge is a bound).
+
+    Memoised on the arena object (a pure function of a frozen spec): the simulator's
+    steps ask for it at every call that is not given its ``walls``.
+    """
+    return _interior_walls(arena)
+
+
+def _find_interior_walls(arena: Arena) -> tuple[Wall, ...]:
     w, h = arena.size_mm
 
     def on_edge(s: tuple[float, float, float, float]) -> bool:
@@ -377,6 +386,9 @@ def interior_walls(arena: Arena) -> tuple[Wall, ...]:
         return (x0 == x1 and x0 in (0.0, w)) or (y0 == y1 and y0 in (0.0, h))
 
     return tuple(s for s in arena.walls if not on_edge(s))
+
+
+_interior_walls: IdentityMemo[Arena, tuple[Wall, ...]] = IdentityMemo(_find_interior_walls)
 
 
 def _along(heading: float, wall_deg: float) -> float:
