@@ -204,6 +204,9 @@ def experiment_command(
     """`briq experiment ch3|ch4`: the thesis' experiments over ``seeds`` paired seeds."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
+        if json_path is not None and not Path(json_path).resolve().parent.is_dir():
+            # Refused before the run, not after it: the run may take minutes.
+            raise SetupError(f"json {json_path}: cannot write: no such folder")
         pool_map = (
             stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
         )

@@ -42,6 +42,7 @@ def test_run_prints_table_4_2_beside_the_thesis_and_is_reproducible():
     assert b.output == a.output
     c = invoke("run", "--episodes", "3", "--seed", "1", "--quiet", "--mode", "ch4-simple")
     assert "6 (18.75%)" in table(c.output)[1]
+    assert a.output.splitlines()[-1].startswith("Learning curve: episodes 1-1: ")
 
 
 def test_run_log_and_plot_write_pngs(tmp_path):
@@ -130,6 +131,86 @@ def test_experiment_is_the_same_serial_or_parallel():
     lines = serial.output.splitlines()
     assert lines[2].startswith("success rate") and "50.00% (16/32)" in lines[2]
     assert "Fisher exact p = 0.0169" in lines[-1]
+
+
+RECORD_KEYS = {"mode", "seed", "episode", "insect", "outcome", "reason", "iterations", "lap_s",
+               "reactivity"}  # fmt: skip
+
+
+def test_experiment_ch3_prints_table_3_1_and_writes_records(tmp_path):
+    out = tmp_path / "ch3.jsonl"
+    r = invoke("experiment", "ch3", "--seeds", "2", "--episodes", "3", "--jobs", "1",
+               "--json", str(out))  # fmt: skip
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert lines[0] == (
+        "briq experiment ch3: 2 seeds x 3 episodes per policy, root seed 0, arena open_ch3, "
+        "chapter 3's protocol"
+    )
+    assert lines[1].split() == ["briq", "operator", "briq", "random", "thesis", "(Table", "3.1)"]
+    assert lines[2].startswith("success rate") and lines[2].endswith("80% (8/10)")
+    recs = [json.loads(x) for x in out.read_text().splitlines()]
+    assert len(recs) == 2 * 2 * 3 and all(set(x) == RECORD_KEYS for x in recs)
+    assert {x["mode"] for x in recs} == {"operator", "random"}
+    assert sorted({(x["seed"], x["episode"]) for x in recs}) == [
+        (s, e) for s in (0, 1) for e in (0, 1, 2)
+    ]
+    assert lines[-1] == f"records: {out}"
+
+
+def test_experiment_ch4_takes_a_learner_config_and_refuses_a_bad_one(tmp_path):
+    good, bad = tmp_path / "good.toml", tmp_path / "bad.toml"
+    good.write_text("standoff_mm = 260\nmax_iterations = 5\n")
+    bad.write_text("standoff_mm = -1\n")
+    out = tmp_path / "ch4.jsonl"
+    r = invoke("experiment", "ch4", "--seeds", "1", "--episodes", "2", "--jobs", "1",
+               "--config", str(good), "--json", str(out))  # fmt: skip
+    assert r.exit_code == 0, r.output
+    recs = [json.loads(x) for x in out.read_text().splitlines()]
+    assert {x["mode"] for x in recs} == {"ch4", "ch4-simple"}
+    assert all(x["iterations"] <= 5 for x in recs)  # the config's limit was used
+    r = CliRunner().invoke(cli, ["experiment", "ch4", "--config", str(bad), "--seeds", "1"])
+    assert r.exit_code == 2 and "standoff_mm must be positive, got -1.0" in r.output
+    r = CliRunner().invoke(cli, ["experiment", "ch3", "--config", str(good)])
+    assert r.exit_code == 2 and "experiment ch3 runs scripted policies" in r.output
+
+
+def test_experiment_json_into_a_missing_folder_is_refused_and_leaves_nothing(tmp_path):
+    target = tmp_path / "nodir" / "x.jsonl"
+    r = CliRunner().invoke(
+        cli, ["experiment", "ch3", "--seeds", "1", "--episodes", "1", "--jobs", "1",
+              "--json", str(target)],
+    )  # fmt: skip
+    assert r.exit_code == 2 and f"json {target}: cannot write" in r.output
+    assert not (tmp_path / "nodir").exists()
+
+
+def test_plot_draws_learning_curves_from_experiment_records(tmp_path):
+    if not os.environ.get("CI"):
+        pytest.importorskip("matplotlib")
+    out = tmp_path / "e.jsonl"
+    assert invoke("experiment", "ch4", "--seeds", "2", "--episodes", "3", "--jobs", "1",
+                  "--json", str(out)).exit_code == 0  # fmt: skip
+    r = invoke("plot", str(out), "-o", str(tmp_path / "e"))
+    assert r.exit_code == 0, r.output
+    data = (tmp_path / "e-curves.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    assert not (tmp_path / "e-path.png").exists()  # records carry no paths
+
+
+def test_experiment_curves_are_means_over_seeds():
+    from briq.cli.plot_experiment import curves
+
+    recs = [
+        {"mode": "m", "seed": s, "episode": e, "outcome": o, "iterations": i}
+        for s, e, o, i in [(0, 0, "success", 10), (1, 0, "failure", 30),
+                           (0, 1, "failure", 20), (1, 1, "failure", 40)]
+    ]  # fmt: skip
+    c = curves(recs)["m"]
+    assert list(c["episode"]) == [1, 2]
+    assert list(c["success"]) == [0.5, 0.0] and list(c["iterations"]) == [20.0, 30.0]
+    # 1.96 x the standard error over the two seeds: sd(10, 30) = 14.14, / sqrt(2) = 10.
+    assert c["iterations_band"][0] == pytest.approx(19.6)
 
 
 def test_example_shim_runs_against_briq_step():
