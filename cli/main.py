@@ -273,6 +273,38 @@ def sim(**kwargs: Any) -> None:
     sys.exit(sim_command(**kwargs))
 
 
+@cli.command(
+    context_settings={"ignore_unknown_options": True},
+    short_help="Check that a controller (or, with --shim, a shim) keeps the protocol's promises.",
+)
+@click.option("--task", default="ch4", show_default=True, help="The task whose lines to send.")
+@click.option("--examples", type=click.IntRange(min=1), default=200, show_default=True)
+@options.arena
+@click.option(
+    "--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+    help="Seconds: the longest wait for one reply, write or exit (default 10); with --shim,"
+    " the longest run of one scenario (default 30).",
+)  # fmt: skip
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the lines sent.")
+@click.option("--shim", is_flag=True, help="COMMAND is a shim: run it against a stand-in.")
+@click.argument("command", nargs=-1, type=click.UNPROCESSED)
+def check(**kwargs: Any) -> None:
+    """Run COMMAND over pipes and check the promises of docs/protocol.md (briq.testing).
+
+    Exit codes: 0 every promise held, 65 one was broken (the message names it and
+    the line), 2 usage (no command, it cannot be started, the testing extra is
+    missing).
+
+    \b
+    Examples:
+      briq check -- briq step --mode ch4
+      briq check --shim -- python examples/shim.py --
+    """
+    from briq.cli.check import check_command
+
+    sys.exit(check_command(**kwargs))
+
+
 @cli.command(short_help="Exp. 1 against Exp. 2 over many seeds, beside Table 4.2.")
 @click.argument("which", type=click.Choice(["ch4"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)

@@ -5,6 +5,12 @@ starts `briq step` as a child process and speaks the protocol of docs/protocol.m
 in lock-step: one JSON line out (an observation), one JSON line back (what to do).
 
     python examples/shim.py --episodes 2          # runs on briq's simulator as fake hardware
+    python examples/shim.py -- briq step --mode ch4 --state brain.json   # another controller
+
+An error reply (briq refused a line) is reported on stderr and the shim goes on
+with fresh poses; a controller that exits ends the shim with a message and exit
+code 1 (or the controller's own code), never a traceback. `briq.testing.check_shim`
+checks exactly this (tests/cli/test_check_cli.py runs it on this file).
 
 What to replace for a real robot:
 
@@ -21,6 +27,7 @@ Everything else (the protocol, the episode loop) stays as it is.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import subprocess
 import sys
@@ -70,35 +77,87 @@ def observation(now: sim.Pose, spray: sim.Pose | None) -> dict[str, Any]:
     return msg
 
 
+class ControllerGone(Exception):
+    """The controller exited or crashed, or refused too many lines in a row."""
+
+
+class Controller:
+    """`briq step` (or any controller command) as a child process, asked in lock-step."""
+
+    MAX_REFUSED_IN_A_ROW = 3
+
+    def __init__(self, cmd: list[str]) -> None:
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        self.refused = 0
+
+    def ask(self, msg: dict[str, Any]) -> dict[str, Any]:
+        """Send one line and wait for its one reply (an error reply is returned too)."""
+        stdin, stdout = self.proc.stdin, self.proc.stdout
+        if stdin is None or stdout is None:
+            raise ControllerGone("no pipes to the controller")
+        try:
+            stdin.write(json.dumps(msg) + "\n")
+            stdin.flush()  # lock-step: the reply comes before we write again
+        except BrokenPipeError:
+            raise ControllerGone("the controller stopped reading") from None
+        line = stdout.readline()
+        if not line:
+            raise ControllerGone("the controller closed its output")
+        reply: dict[str, Any] = json.loads(line)
+        if reply.get("type") != "error":
+            self.refused = 0
+            return reply
+        # A bad line changes nothing: report it and go on, unless it keeps happening.
+        print(f"shim: the controller refused a line: {reply.get('error')}", file=sys.stderr)
+        self.refused += 1
+        if self.refused >= self.MAX_REFUSED_IN_A_ROW:
+            raise ControllerGone(f"the controller refused {self.refused} lines in a row")
+        return reply
+
+    def close(self) -> int:
+        if self.proc.stdin is not None:
+            with contextlib.suppress(BrokenPipeError):
+                self.proc.stdin.close()
+        return self.proc.wait()
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--arena", default="maze_ch4")
+    ap.add_argument("controller", nargs="*", help="after --: the controller command")
     args = ap.parse_args()
 
     # The controller: `briq step` as a child process (add --state FILE to keep what it learns).
-    cmd = [sys.executable, "-m", "briq.cli", "step", "--mode", "ch4", "--arena", args.arena,
-           "--seed", str(args.seed)]  # fmt: skip
-    brain = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    assert brain.stdin is not None and brain.stdout is not None
+    cmd = args.controller or [sys.executable, "-m", "briq.cli", "step", "--mode", "ch4",
+                              "--arena", args.arena, "--seed", str(args.seed)]  # fmt: skip
+    brain = Controller(cmd)
+    try:
+        run(brain, args)
+    except ControllerGone as exc:
+        code = brain.close()
+        print(f"shim: {exc} (exit code {code}); stopping", file=sys.stderr)
+        return code or 1
+    return brain.close()
 
-    def ask(msg: dict[str, Any]) -> dict[str, Any]:
-        brain.stdin.write(json.dumps(msg) + "\n")
-        brain.stdin.flush()  # lock-step: the reply comes before we write again
-        reply = json.loads(brain.stdout.readline())
-        if reply["type"] == "error":
-            raise RuntimeError(f"briq step refused a line: {reply['error']}")
-        return reply
 
-    hello = ask({"type": "hello"})
-    print(f"controller: briq {hello['briq']}, mode {hello['mode']}, arena {hello['arena']['name']}")
+def run(brain: Controller, args: argparse.Namespace) -> None:
+    """The episodes: observe, ask, drive and spray, until briq or the hardware ends each."""
+    hello = brain.ask({"type": "hello"})
+    if hello["type"] == "hello":
+        print(
+            f"controller: briq {hello['briq']}, mode {hello['mode']}, arena {hello['arena']['name']}"
+        )
     hw = Hardware(briq.load_arena(args.arena), args.seed)
     for _ in range(args.episodes):
         hw.new_episode()
         spray = None
         while True:
-            reply = ask(observation(hw.poses(), spray))
+            reply = brain.ask(observation(hw.poses(), spray))
+            if reply["type"] == "error":  # nothing happened: observe afresh
+                spray = None
+                continue
             if reply["type"] == "episode_end":  # briq saw the goal, a restricted cell, the limit
                 print(f"episode {reply['episode'] + 1}: {reply['result']} ({reply['reason']}), "
                       f"{reply['iterations']} iterations")  # fmt: skip
@@ -107,13 +166,11 @@ def main() -> int:
             spray = hw.drive_and_spray((act["target"]["x"], act["target"]["y"]))
             reason = hw.stopped()
             if reason is not None:  # what only the shim can see
-                end = ask({"type": "episode_end", "result": "failure", "reason": reason})
-                print(
-                    f"episode {end['episode'] + 1}: failure ({reason}), {end['iterations']} iterations"
-                )
+                end = brain.ask({"type": "episode_end", "result": "failure", "reason": reason})
+                if end["type"] == "episode_end":
+                    print(f"episode {end['episode'] + 1}: failure ({reason}), "
+                          f"{end['iterations']} iterations")  # fmt: skip
                 break
-    brain.stdin.close()
-    return brain.wait()
 
 
 if __name__ == "__main__":

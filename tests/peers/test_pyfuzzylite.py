@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import briq
+from briq.testing.strategies import rulebases
 from tests.peers.conftest import require
-from tests.strategies import rulebases
 
 fl = require("fuzzylite")
 

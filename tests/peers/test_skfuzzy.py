@@ -10,9 +10,9 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import briq
+from briq.testing.strategies import inputs_for, rulebases
 from tests.peers.conftest import require
 from tests.reference import aggregate_breakpoints, exact_centroid
-from tests.strategies import inputs_for, rulebases
 
 skfuzzy = require("skfuzzy")
 

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 
 import briq
 from briq import Rule, RuleBase, Term, Variable
+from briq.testing.strategies import grid, inputs_for, rulebases
 from tests.reference import exact_centroid, levels, reference_evaluate
-from tests.strategies import grid, inputs_for, rulebases
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 params3 = st.lists(grid, min_size=3, max_size=3).map(sorted)

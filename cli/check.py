@@ -1,0 +1,55 @@
+"""`briq check -- COMMAND`: run briq.testing's protocol checkers on a controller or a shim."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from collections.abc import Sequence
+
+import click
+
+EX_DATAERR = 65
+"""A promise of the protocol was broken (the command's output, not briq, was at fault)."""
+
+
+def check_command(
+    *, task: str, examples: int, arena: str, timeout: float | None, seed: int, shim: bool,
+    command: Sequence[str],
+) -> int:  # fmt: skip
+    """Check ``command``; print one line saying what held, or which promise broke and where."""
+    if not command:
+        raise click.UsageError("give the command to check after --, e.g. briq check -- briq step")
+    try:
+        from briq.testing import CheckError, check_controller, check_shim
+    except ImportError as exc:
+        raise click.UsageError(str(exc)) from None
+    shown = shlex.join(command)
+    try:
+        if shim:
+            s = check_shim(list(command), task=task, arena=arena, timeout_s=timeout or 30.0)
+            click.echo(
+                f"ok: the shim {shown} kept every promise (lines {s.lines[0]} and {s.lines[1]}, "
+                f"exit codes {s.exit_codes[0]} and {s.exit_codes[1]})"
+            )
+        else:
+            r = check_controller(
+                list(command),
+                task=task,
+                examples=examples,
+                arena=arena,
+                timeout_s=timeout or 10.0,
+                seed=seed,
+            )
+            click.echo(
+                f"ok: {shown} kept every promise over {r.lines} lines "
+                f"({r.bad_lines} bad), exit code {r.exit_code}"
+            )
+    except CheckError as exc:
+        if exc.promise == "start":
+            raise click.UsageError(str(exc)) from None
+        click.echo(f"briq check: {shown} broke a promise: {exc}", err=True)
+        return EX_DATAERR
+    except ValueError as exc:  # an unknown task, an unusable arena
+        raise click.UsageError(str(exc)) from None
+    sys.stdout.flush()
+    return 0
