@@ -328,7 +328,7 @@ def check_controller(
     try:
         one_line()
         if session.failure is not None:
-            raise session.failure
+            raise session.failure.with_traceback(None)
         code = session.finish()
     finally:
         session.child.kill()

@@ -194,17 +194,25 @@ def _hung(run: _Run, timeout_s: float, promise: str, what: str) -> CheckError:
     )
 
 
+def _too_short(run: _Run, timeout_s: float, line: int, what: str, knob: str) -> CheckError:
+    """The shim never reached the scripted line: that part of the check could not run."""
+    n = len(run.lines())
+    if run.code is None:
+        return _hung(run, timeout_s, RUNS_LONG_ENOUGH, f"it sent {n} line(s)")
+    return CheckError(
+        RUNS_LONG_ENOUGH,
+        f"the shim ended after {n} line(s) (exit code {run.code}), before line {line}, "
+        f"{what}: let it run longer or lower {knob}",
+        stderr=_tail(run.stderr),
+    )
+
+
 def _judge_error_scenario(run: _Run, error_at: int, exit_after: int, timeout_s: float) -> int:
     _judge_lines(run, error_at)
     n = len(run.lines())
     if n < error_at:
-        if run.code is None:
-            raise _hung(run, timeout_s, RUNS_LONG_ENOUGH, f"it sent {n} line(s)")
-        raise CheckError(
-            RUNS_LONG_ENOUGH,
-            f"the shim ended after {n} line(s) (exit code {run.code}), before line {error_at}, "
-            "which gets the scripted error reply: let it run longer or lower error_at",
-            stderr=_tail(run.stderr),
+        raise _too_short(
+            run, timeout_s, error_at, "which gets the scripted error reply", "error_at"
         )
     if _TRACEBACK in run.stderr:
         after = "the scripted error reply to" if n == error_at else "the controller exited after"
@@ -228,16 +236,8 @@ def _judge_error_scenario(run: _Run, error_at: int, exit_after: int, timeout_s: 
 
 def _judge_exit_scenario(run: _Run, exit_after: int, timeout_s: float) -> int:
     _judge_lines(run, 0)
-    n = len(run.lines())
     if not run.exited():
-        if run.code is None:
-            raise _hung(run, timeout_s, RUNS_LONG_ENOUGH, f"it sent {n} line(s)")
-        raise CheckError(
-            RUNS_LONG_ENOUGH,
-            f"the shim ended after {n} line(s) (exit code {run.code}), before line {exit_after}, "
-            "where the controller exits: let it run longer or lower exit_after",
-            stderr=_tail(run.stderr),
-        )
+        raise _too_short(run, timeout_s, exit_after, "where the controller exits", "exit_after")
     if run.code is None:
         raise _hung(run, timeout_s, HANDLES_EXIT, f"the controller died at line {exit_after}")
     if _TRACEBACK in run.stderr:
