@@ -136,6 +136,12 @@ class _Session:
         code = self.child.wait(1.0)
         return "closed its output" + ("" if code is None else f" and exited with code {code}")
 
+    def gone(self) -> tuple[str, str]:
+        """The promise broken by a command that went away before line n, and since when."""
+        if self.last_bad:
+            return GOES_ON, f", after the error reply to line {self.n - 1}"
+        return ONE_REPLY, ""
+
     def exchange(self, raw: bytes, bad: bool) -> Any:
         """Write one line, read its one reply, judge it; raise CheckError on a broken promise."""
         c = self.child
@@ -158,18 +164,15 @@ class _Session:
         self.n += 1
         if not c.write(raw + b"\n", self.timeout_s):
             if c.proc.poll() is not None:
-                promise = GOES_ON if self.last_bad else ONE_REPLY
+                promise, after = self.gone()
                 raise self.fail(
-                    promise,
-                    f"could not be written: the command exited with code {c.proc.returncode}",
-                    raw,
+                    promise, f"could not be written: the command {self.ended()}{after}", raw
                 )
             raise self.fail(ONE_REPLY, f"was not read within {self.timeout_s} s", raw)
         reply = c.read_line(self.timeout_s)
         if reply is None:
             if c.eof:
-                promise = GOES_ON if self.last_bad else ONE_REPLY
-                after = f" after the error reply to line {self.n - 1}" if promise == GOES_ON else ""
+                promise, after = self.gone()
                 raise self.fail(promise, f"got no reply: the command {self.ended()}{after}", raw)
             c.close_stdin()
             late = c.read_line(self.timeout_s)
@@ -262,7 +265,7 @@ def check_controller(
     Args:
         command: the controller's command line (a list, or a string split like a shell).
         task: the task whose observations to send (``"ch4"``: one robot).
-        examples: how many lines to send (about 3 in 10 of them bad).
+        examples: how many lines to send (some bad: 14 to 58 of 200 over seeds 0 to 3).
         arena: the arena the controller runs on (a name, a file or an
             :class:`~briq.Arena`; default ``maze_ch4``): observations stay on its platform.
         timeout_s: the longest wait for any one reply, write or exit.
@@ -301,6 +304,8 @@ def check_controller(
         suppress_health_check=list(HealthCheck),
         verbosity=Verbosity.quiet,
         print_blob=False,
+        derandomize=False,  # the seed decides, whatever profile the caller loaded
+        report_multiple_bugs=False,
     )
     @hypothesis_seed(seed)
     @given(st.data())

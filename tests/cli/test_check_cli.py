@@ -49,12 +49,12 @@ def test_briq_step_keeps_every_promise(mode):
 
 
 def test_a_small_controller_of_ones_own_keeps_every_promise():
-    report = check_controller([*FAKE_CONTROLLER, "good"], examples=120, timeout_s=5.0)
+    report = check_controller([*FAKE_CONTROLLER, "good"], examples=120)
     assert (report.lines, report.exit_code) == (120, 65)
 
 
 BROKEN = [
-    ("silent", promises.ONE_REPLY, "got no reply within 1.0 s, nor when stdin was closed", True),
+    ("silent", promises.ONE_REPLY, "got no reply within 3.0 s, nor when stdin was closed", True),
     (
         "two-replies",
         promises.ONE_REPLY,
@@ -71,7 +71,7 @@ BROKEN = [
     (
         "buffered",
         promises.LOCK_STEP,
-        "got no reply within 1.0 s; it came only when stdin was closed",
+        "got no reply within 3.0 s; it came only when stdin was closed",
         False,
     ),
     (
@@ -83,7 +83,7 @@ BROKEN = [
     (
         "stops-after-error",
         promises.GOES_ON,
-        "got no reply: the command closed its output and exited with code 65 after the error reply to line",
+        "the command closed its output and exited with code 65, after the error reply to line",
         None,
     ),
     ("no-errors", promises.ERROR_FOR_BAD, 'is bad but got \'{"type": "actions"', True),
@@ -98,7 +98,8 @@ def test_a_broken_controller_fails_naming_the_promise_and_the_line(
     mode, promise, detail, line_is_bad
 ):
     with pytest.raises(CheckError) as info:
-        check_controller([*FAKE_CONTROLLER, mode], examples=100, timeout_s=1.0)
+        # 3 s: long enough for a loaded machine to start Python, short for the silent ones
+        check_controller([*FAKE_CONTROLLER, mode], examples=100, timeout_s=3.0)
     exc = info.value
     assert exc.promise == promise
     assert str(exc).startswith(f"{promise}: line {exc.line_number}")
@@ -111,13 +112,13 @@ def test_an_exit_code_that_hides_bad_lines_fails():
     with pytest.raises(
         CheckError, match=r"^exit code: exited with 0, expected 65 \(\d+ of 100 lines were bad\)"
     ):
-        check_controller([*FAKE_CONTROLLER, "wrong-exit"], examples=100, timeout_s=1.0)
+        check_controller([*FAKE_CONTROLLER, "wrong-exit"], examples=100)
 
 
 def test_the_same_seed_sends_the_same_lines_and_another_seed_others():
     def first_line_of_failure(seed):
         with pytest.raises(CheckError) as info:
-            check_controller([*FAKE_CONTROLLER, "silent"], examples=100, timeout_s=0.5, seed=seed)
+            check_controller([*FAKE_CONTROLLER, "no-errors"], examples=100, seed=seed)
         return info.value.line_number, info.value.line
 
     a = first_line_of_failure(1)
@@ -177,7 +178,7 @@ BROKEN_SHIMS = [
         "hangs",
         shim_promises.HANDLES_EXIT,
         "",
-        "the shim was still running 4.0 s after it started; the controller exited after line 8",
+        "the shim was still running 8.0 s after it started; the controller exited after line 8",
     ),
     (
         "exit-0",
@@ -205,7 +206,7 @@ BROKEN_SHIMS = [
 )
 def test_a_broken_shim_fails_naming_the_promise(mode, promise, where, detail):
     with pytest.raises(CheckError) as info:
-        check_shim([*FAKE_SHIM, mode, "--"], timeout_s=4.0)
+        check_shim([*FAKE_SHIM, mode, "--"], timeout_s=8.0)
     assert info.value.promise == promise
     assert str(info.value).startswith(f"{promise}: {where}")
     assert detail in str(info.value)
@@ -248,7 +249,7 @@ def test_briq_check_passes_briq_step():
 
 
 def test_briq_check_reports_a_broken_promise_with_exit_65():
-    r = invoke("--examples", "40", "--timeout", "1", "--", *FAKE_CONTROLLER, "buffered")
+    r = invoke("--examples", "40", "--timeout", "3", "--", *FAKE_CONTROLLER, "buffered")
     assert r.exit_code == 65
     assert r.stdout == ""
     assert "broke a promise: lock-step: line 1 " in r.stderr

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from briq.cli import lines
 from briq.cli.main import cli
+from briq.testing import strategies as bst
 from tests.streams import Trickle
 
 json_values = st.recursive(
@@ -69,7 +70,10 @@ observations = st.builds(
         ),
     ),
 )
-line_strategy = st.one_of(line_strategy, observations)
+# ... and briq.testing's lines: every kind of bad one, and valid ones.
+line_strategy = st.one_of(
+    line_strategy, observations, bst.protocol_lines(valid=False), bst.protocol_lines()
+)
 
 
 @settings(max_examples=60, deadline=None)
