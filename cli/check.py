@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import shlex
 import sys
+import tempfile
 from collections.abc import Sequence
 
 import click
@@ -19,6 +21,22 @@ def check_command(
     """Check ``command``; print one line saying what held, or which promise broke and where."""
     if not command:
         raise click.UsageError("give the command to check after --, e.g. briq check -- briq step")
+    # hypothesis keeps a cache in ./.hypothesis: a command line tool leaves no litter behind.
+    key = "HYPOTHESIS_STORAGE_DIRECTORY"
+    if key in os.environ:
+        return _check(task, examples, arena, timeout, seed, shim, command)
+    with tempfile.TemporaryDirectory(prefix="briq-check-") as tmp:
+        os.environ[key] = tmp
+        try:
+            return _check(task, examples, arena, timeout, seed, shim, command)
+        finally:
+            del os.environ[key]
+
+
+def _check(
+    task: str, examples: int, arena: str, timeout: float | None, seed: int, shim: bool,
+    command: Sequence[str],
+) -> int:  # fmt: skip
     try:
         from briq.testing import CheckError, check_controller, check_shim
     except ImportError as exc:

@@ -1,7 +1,9 @@
 """briq.testing's checkers over real pipes, and `briq check`: briq's own processes pass,
 and each deliberately broken controller or shim fails with the promise it broke."""
 
+import os
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -58,13 +60,13 @@ BROKEN = [
     (
         "two-replies",
         promises.ONE_REPLY,
-        'got a second reply before the next line was written: \'{"type": "actions"',
+        'got a second reply before the next line was written: \'{"type": ',
         False,
     ),
     (
         "invalid-reply",
         promises.VALID_REPLY,
-        "not a valid actions_reply at (top): 'actions' is a required property",
+        "_reply at (top): 'episode' is a required property",
         False,
     ),
     ("nan-reply", promises.VALID_REPLY, "NaN is not allowed (expected a finite number)", False),
@@ -86,7 +88,7 @@ BROKEN = [
         "the command closed its output and exited with code 65, after the error reply to line",
         None,
     ),
-    ("no-errors", promises.ERROR_FOR_BAD, 'is bad but got \'{"type": "actions"', True),
+    ("no-errors", promises.ERROR_FOR_BAD, 'is bad but got \'{"type": "', True),
     ("refuses", promises.NO_ERROR_FOR_VALID, 'is valid but got \'{"type": "error", "line":', False),
 ]
 
@@ -277,3 +279,17 @@ def test_briq_check_usage_errors_exit_2_without_a_traceback(args, message):
     assert r.exit_code == 2
     assert f"Error: {message}" in r.stderr
     assert "Traceback" not in r.output
+
+
+def test_briq_check_leaves_no_hypothesis_folder_behind(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "HYPOTHESIS_STORAGE_DIRECTORY"}
+    r = subprocess.run(
+        [sys.executable, "-m", "briq.cli", "check", "--examples", "5", "--", *STEP],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    assert list(tmp_path.iterdir()) == []

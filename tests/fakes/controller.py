@@ -1,91 +1,61 @@
-"""A small controller of the protocol, and broken variants of it: `python controller.py MODE`.
+"""briq's own controller in a few lines, and broken variants of it: `python controller.py MODE`.
 
-MODE good keeps every promise (briq's parser decides what is bad; its policy sprays
-at the insect). The other modes each break one promise:
+MODE good keeps every promise: each line goes through `briq.protocol.handle`, as in
+`briq step` (its replies are whatever the shipped schema says they are). The other
+modes each break one promise:
 
 - silent: says nothing to a bad line;
 - two-replies: answers every observation twice;
-- invalid-reply: an actions reply without its "actions";
+- invalid-reply: drops a field the schema requires from an observation's reply;
+- nan-reply: writes NaN in an observation's reply;
 - buffered: never flushes (its replies wait in a buffer for more input);
 - exit-on-bad: stops at the first bad line, without a reply;
 - stops-after-error: stops after its error reply to the first bad line;
 - wrong-exit: exits 0 although lines were bad;
 - refuses: answers every observation with an error;
-- no-errors: answers a bad line with an (empty) actions reply;
-- nan-reply: writes NaN as an observation's reward.
+- no-errors: answers a bad line with the last good reply.
 """
 
 import json
 import math
 import sys
 
-from briq import check_observation, load_arena, protocol
+import numpy as np
 
-ARENA = load_arena("maze_ch4")
+import briq
+from briq import protocol
 
-
-def reply_to(n, raw):
-    msg = protocol.parse_message(protocol.decode_line(raw))
-    if isinstance(msg, protocol.Hello):
-        return {
-            "type": "hello",
-            "briq": "fake",
-            "protocol": 1,
-            "mode": "ch4",
-            "episodes": 0,
-            "arena": {},
-        }
-    if isinstance(msg, protocol.EpisodeEnd):
-        return {
-            "type": "episode_end",
-            "result": msg.result,
-            "episode": 0,
-            "iterations": 0,
-            "ended_by": "shim",
-        }
-    check_observation(msg.observation, None, ARENA.size_mm)
-    x, y, _ = msg.observation.insect
-    action = {
-        "robot": msg.robot_ids[0],
-        "action": 0,
-        "target": {"x": x, "y": y},
-        "spray": True,
-        "state": 0,
-        "explored": False,
-        "reward": None,
-        "dd": None,
-        "de": None,
-    }
-    return {"type": "actions", "episode": 0, "iteration": n, "area": 1, "actions": [action]}
+CONFIG = protocol.mode_config("ch4", briq.load_arena("maze_ch4"), briq.load_rulebase("reward_ch4"))
+PARAMS = protocol.ControllerParams("ch4", CONFIG, seed=1)
 
 
 def main(mode):
-    bad = False
+    state, rng = protocol.ControllerState(briq.init_learner(CONFIG)), np.random.default_rng(1)
+    bad, last = False, None
     out = sys.stdout
     for n, raw in enumerate(sys.stdin.buffer, start=1):
         replies = []
         try:
-            reply = reply_to(n, raw.rstrip(b"\r\n"))
-            if mode == "refuses" and reply["type"] == "actions":
-                reply = {"type": "error", "line": n, "error": "no"}
-            replies.append(reply)
-            if mode == "two-replies" and reply["type"] == "actions":
-                replies.append(reply)
-            if mode == "invalid-reply" and reply["type"] == "actions":
-                del reply["actions"]
-        except ValueError as exc:
+            msg = protocol.parse_message(protocol.decode_line(raw.rstrip(b"\r\n")))
+            state, reply = protocol.handle(PARAMS, state, msg, rng)
+            last = reply
+            observed = isinstance(msg, protocol.ObservationMsg)
+            if mode == "refuses" and observed:
+                reply = protocol.error_reply(n, "no")
+            elif mode == "invalid-reply" and observed:
+                reply = {k: v for k, v in reply.items() if k != "episode"}
+            elif mode == "nan-reply" and observed:
+                reply = {**reply, "episode": math.nan}
+            replies = [reply, reply] if mode == "two-replies" and observed else [reply]
+        except protocol.BAD_MESSAGE as exc:
             bad = True
             if mode == "exit-on-bad":
                 return 65
-            if mode == "no-errors":
-                replies.append(
-                    {"type": "actions", "episode": 0, "iteration": n, "area": 1, "actions": []}
-                )
+            if mode == "no-errors" and last is not None:
+                replies = [last]
             elif mode != "silent":
-                replies.append({"type": "error", "line": n, "error": str(exc)})
+                replies = [protocol.error_reply(n, str(exc))]
         for r in replies:
-            if mode == "nan-reply" and r["type"] == "actions":
-                r["actions"][0]["reward"] = math.nan
             out.write(json.dumps(r) + "\n")
         if mode != "buffered":
             out.flush()
