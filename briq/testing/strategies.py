@@ -8,10 +8,12 @@ grid (often coincident), poses on the platform's edge, headings on the 22.5°
 sector boundaries, rule bases with inputs where no rule fires.
 
 >>> from hypothesis import given
+>>> import briq
 >>> from briq.testing import strategies as bst
 >>> @given(bst.arenas())
 ... def test_arena(arena):
 ...     assert not briq.validate_arena(arena)
+>>> test_arena()
 
 Needs the ``testing`` extra (``pip install "briq[testing]"``).
 """
@@ -22,13 +24,14 @@ import itertools
 import math
 from typing import Any
 
+import numpy as np
 from hypothesis import assume
 from hypothesis import strategies as st
 
 from briq import codec
 from briq.agents.tabular import Learner, LearnerConfig, Pending
 from briq.fuzzy.rulebase import Rule, RuleBase, Term, Variable, validate
-from briq.geometry.arena import Arena, Transition, location_cell, validate_arena
+from briq.geometry.arena import Arena, Transition, load_arena, location_cell, validate_arena
 from briq.protocol.messages import MAX_LINE_BYTES
 from briq.tasks.observation import RESULTS, Snapshot
 
@@ -460,8 +463,6 @@ def protocol_lines(
     """
     check_task(task)
     if arena is None:
-        from briq.geometry.arena import load_arena
-
         arena = load_arena("maze_ch4")
     return _valid_lines(arena, task) if valid else _bad_lines(arena, task)
 
@@ -485,8 +486,6 @@ def learner_states(
     ended the episode, an outcome and nothing pending. Each survives
     ``briq.learner_from_dict(briq.learner_to_dict(state, config), config)``.
     """
-    import numpy as np
-
     check_task(task)
     cfg = config if config is not None else LearnerConfig()
     t = cfg.task
