@@ -180,7 +180,7 @@ BROKEN_SHIMS = [
         "hangs",
         shim_promises.HANDLES_EXIT,
         "",
-        "the shim was still running 8.0 s after it started; the controller exited after line 8",
+        "the shim was still running 6.0 s after it started; the controller exited after line 8",
     ),
     (
         "exit-0",
@@ -208,7 +208,7 @@ BROKEN_SHIMS = [
 )
 def test_a_broken_shim_fails_naming_the_promise(mode, promise, where, detail):
     with pytest.raises(CheckError) as info:
-        check_shim([*FAKE_SHIM, mode, "--"], timeout_s=8.0)
+        check_shim([*FAKE_SHIM, mode, "--"], timeout_s=6.0)
     assert info.value.promise == promise
     assert str(info.value).startswith(f"{promise}: {where}")
     assert detail in str(info.value)
