@@ -103,7 +103,10 @@ class Controller:
         line = stdout.readline()
         if not line:
             raise ControllerGone("the controller closed its output")
-        reply: dict[str, Any] = json.loads(line)
+        try:
+            reply: dict[str, Any] = json.loads(line)
+        except ValueError:
+            raise ControllerGone(f"the controller's reply is not JSON: {line[:80]!r}") from None
         if reply.get("type") != "error":
             self.refused = 0
             return reply

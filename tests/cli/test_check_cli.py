@@ -293,3 +293,15 @@ def test_briq_check_leaves_no_hypothesis_folder_behind(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_example_shim_stops_cleanly_on_a_reply_that_is_not_json():
+    fake = [sys.executable, "-c", "import sys; sys.stdin.readline(); print('not json', flush=True)"]
+    r = subprocess.run(
+        [*EXAMPLE_SHIM, "--episodes", "1", "--", *fake], capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 1
+    assert (
+        r.stderr
+        == "shim: the controller's reply is not JSON: 'not json\\n' (exit code 0); stopping\n"
+    )
