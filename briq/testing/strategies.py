@@ -194,7 +194,7 @@ headings = st.one_of(
 def arenas(draw: st.DrawFn, max_areas: int = 4) -> Arena:
     """Valid arenas, built by the rules of ``briq.validate_arena`` (not copies of shipped ones).
 
-    A platform of 100–4000 mm a side (sometimes a dyadic size), a 1–32 × 1–32 grid,
+    A platform of 100–4000 mm a side (often 256, 1024 or 2200), a 1–32 × 1–32 grid,
     restricted and goal cells as rectangles (apart; the goal non-empty), 1–
     ``max_areas`` areas with sub-goals on the platform, transitions between them,
     walls, and start poses on the platform (the insect's outside restricted and goal
