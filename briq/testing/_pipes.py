@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import select
+import signal
 import subprocess
 import tempfile
 import time
@@ -23,8 +24,13 @@ class Child:
         base.pop("PYTHONUNBUFFERED", None)
         self.argv = list(argv)
         self._err = tempfile.TemporaryFile()  # noqa: SIM115 - closed by kill()
-        self.proc = subprocess.Popen(
-            self.argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._err, env=base
+        self.proc = subprocess.Popen(  # a session of its own: kill() stops what it started too
+            self.argv,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=self._err,
+            env=base,
+            start_new_session=True,
         )
         if self.proc.stdin is None or self.proc.stdout is None:  # never: both are PIPE
             raise RuntimeError("Popen gave no pipes")
@@ -122,7 +128,8 @@ class Child:
     def kill(self) -> None:
         """Stop the child if it still runs, and free the pipes."""
         if self.proc.poll() is None:
-            self.proc.kill()
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.proc.pid, signal.SIGKILL)
             self.proc.wait()
         self.close_stdin()
         if self.proc.stdout is not None:

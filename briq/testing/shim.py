@@ -27,6 +27,9 @@ stand-in's command is appended (``python examples/shim.py --`` then gets
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -38,7 +41,7 @@ from typing import Any
 from briq import codec
 from briq.geometry.arena import Arena
 from briq.testing import _schema
-from briq.testing.controller import CheckError, as_argv
+from briq.testing.controller import START, CheckError, as_argv
 from briq.testing.strategies import check_task
 
 VALID_LINES = "valid lines"
@@ -83,15 +86,21 @@ def _run(shim: list[str], standin: list[str], record: Path, timeout_s: float) ->
     argv = _with_controller(shim, [*standin, "--record", str(record)])
     with tempfile.TemporaryFile() as err:
         try:
+            # A session of its own: a shim that hangs is stopped with its controller.
             proc = subprocess.Popen(
-                argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err
+                argv,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=err,
+                start_new_session=True,
             )
         except OSError as exc:
-            raise CheckError("start", f"cannot run {argv[0]!r}: {exc.strerror or exc}") from None
+            raise CheckError(START, f"cannot run {argv[0]!r}: {exc.strerror or exc}") from None
         try:
             code: int | None = proc.wait(timeout_s)
         except subprocess.TimeoutExpired:
-            proc.kill()
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
             code = None
         err.seek(0)
