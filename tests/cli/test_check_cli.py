@@ -153,7 +153,7 @@ def test_check_controller_refuses_bad_arguments_by_name(kwargs, message):
 
 
 def test_the_example_shim_keeps_every_promise():
-    report = check_shim([*EXAMPLE_SHIM, "--episodes", "3", "--"])
+    report = check_shim([*EXAMPLE_SHIM, "--episodes", "10", "--"])
     assert report.lines == (8, 8)  # scenario 1 ends where the controller exits, 2 where it dies
     assert report.exit_codes == (1, 1)
 
@@ -258,7 +258,7 @@ def test_briq_check_reports_a_broken_promise_with_exit_65():
 
 
 def test_briq_check_shim_passes_the_example_shim():
-    r = invoke("--shim", "--", *EXAMPLE_SHIM, "--episodes", "3", "--")
+    r = invoke("--shim", "--", *EXAMPLE_SHIM, "--episodes", "10", "--")
     assert r.exit_code == 0, r.output
     assert "kept every promise (lines 8 and 8, exit codes 1 and 1)" in r.stdout
 

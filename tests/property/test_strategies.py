@@ -197,12 +197,12 @@ def test_learner_states_follow_the_config_they_are_given():
 
 
 def test_observations_reach_the_platform_edge():
-    stream = find(
-        bst.observations(MAZE),
-        lambda obs: any(o["insect"]["x"] == 2200.0 or o["robots"][0]["y"] == 0.0 for o in obs),
-        settings=FIND,
-    )
-    assert any(o["insect"]["x"] == 2200.0 or o["robots"][0]["y"] == 0.0 for o in stream)
+    w, _ = MAZE.size_mm
+
+    def on_edge(obs):
+        return any(o["insect"]["x"] == w or o["robots"][0]["y"] == 0.0 for o in obs)
+
+    assert on_edge(find(bst.observations(MAZE), on_edge, settings=FIND))
 
 
 def test_observations_reach_a_heading_on_a_sector_boundary():
