@@ -109,10 +109,40 @@ from briq.tasks import (
 )
 
 if TYPE_CHECKING:
+    from briq.agents.hierarchical import (
+        Act,
+        Ch6Observation,
+        HierConfig,
+        HierState,
+        Search,
+        Sighting,
+        hier_step,
+        init_hier,
+    )
     from briq.experiments import experiment, learn_on_sim
     from briq.fuzzy.fcl import FclError, from_fcl, to_fcl
     from briq.fuzzy.fll import FllError, from_fll, to_fll
+    from briq.geometry.camera import CameraError, aim, insect_position
+    from briq.geometry.contour import ContourError, heading_from_contour
+    from briq.geometry.trajectory import Goal, Nearest, TrajectoryError
+    from briq.geometry.trajectory import goal as trajectory_goal
+    from briq.geometry.trajectory import nearest as nearest_point
     from briq.sim.episode import EpisodeRecord, run_episode, run_episodes
+    from briq.tasks.ch6 import (
+        MOTIONS,
+        Ch6Error,
+        Ch6Params,
+        SearchCommand,
+        action_cell,
+        behavior_state,
+        cell_centre,
+        ch6_params_from_dict,
+        classify_motion,
+        inner_search,
+        is_behavior_goal,
+        load_ch6_params,
+        search_command,
+    )
 
 _LAZY = {
     "FclError": "briq.fuzzy.fcl",
@@ -126,7 +156,41 @@ _LAZY = {
     "run_episodes": "briq.sim.episode",
     "experiment": "briq.experiments",
     "learn_on_sim": "briq.experiments",
+    # chapter 6 (#14): light, but kept out of `briq step`'s start-up for chapter 4
+    "CameraError": "briq.geometry.camera",
+    "aim": "briq.geometry.camera",
+    "insect_position": "briq.geometry.camera",
+    "ContourError": "briq.geometry.contour",
+    "heading_from_contour": "briq.geometry.contour",
+    "Goal": "briq.geometry.trajectory",
+    "Nearest": "briq.geometry.trajectory",
+    "TrajectoryError": "briq.geometry.trajectory",
+    "nearest_point": "briq.geometry.trajectory",
+    "trajectory_goal": "briq.geometry.trajectory",
+    "MOTIONS": "briq.tasks.ch6",
+    "Ch6Error": "briq.tasks.ch6",
+    "Ch6Params": "briq.tasks.ch6",
+    "SearchCommand": "briq.tasks.ch6",
+    "action_cell": "briq.tasks.ch6",
+    "behavior_state": "briq.tasks.ch6",
+    "cell_centre": "briq.tasks.ch6",
+    "ch6_params_from_dict": "briq.tasks.ch6",
+    "classify_motion": "briq.tasks.ch6",
+    "inner_search": "briq.tasks.ch6",
+    "is_behavior_goal": "briq.tasks.ch6",
+    "load_ch6_params": "briq.tasks.ch6",
+    "search_command": "briq.tasks.ch6",
+    "Act": "briq.agents.hierarchical",
+    "Ch6Observation": "briq.agents.hierarchical",
+    "HierConfig": "briq.agents.hierarchical",
+    "HierState": "briq.agents.hierarchical",
+    "Search": "briq.agents.hierarchical",
+    "Sighting": "briq.agents.hierarchical",
+    "hier_step": "briq.agents.hierarchical",
+    "init_hier": "briq.agents.hierarchical",
 }
+# Exported under a name less generic than the module's own.
+_RENAMED = {"trajectory_goal": "goal", "nearest_point": "nearest"}
 
 
 def __getattr__(name: str) -> Any:
@@ -135,7 +199,7 @@ def __getattr__(name: str) -> Any:
     if name in _LAZY:
         import importlib
 
-        return getattr(importlib.import_module(_LAZY[name]), name)
+        return getattr(importlib.import_module(_LAZY[name]), _RENAMED.get(name, name))
     raise AttributeError(f"module 'briq' has no attribute {name!r}")
 
 
@@ -230,4 +294,38 @@ __all__ = [
     "validate_arena",
     "wrap_angle",
     "zero_table",
+]
+# chapter 6 (#14)
+__all__ += [
+    "MOTIONS",
+    "Act",
+    "CameraError",
+    "Ch6Error",
+    "Ch6Observation",
+    "Ch6Params",
+    "ContourError",
+    "Goal",
+    "HierConfig",
+    "HierState",
+    "Nearest",
+    "Search",
+    "SearchCommand",
+    "Sighting",
+    "TrajectoryError",
+    "action_cell",
+    "aim",
+    "behavior_state",
+    "cell_centre",
+    "ch6_params_from_dict",
+    "classify_motion",
+    "heading_from_contour",
+    "hier_step",
+    "init_hier",
+    "inner_search",
+    "insect_position",
+    "is_behavior_goal",
+    "load_ch6_params",
+    "nearest_point",
+    "search_command",
+    "trajectory_goal",
 ]

@@ -1,0 +1,270 @@
+"""Chapter 6's hierarchical learner: the behaviour level over the action level (thesis §6.3–6.4).
+
+One call of :func:`hier_step` per observation, pure: ``(config, state,
+observation, rng) -> (state, decision)``. An observation carries the robot's pose
+and, when the camera sees the insect, the camera's azimuth and elevation (and
+optionally the silhouette's contour); otherwise nothing.
+
+Seen: the insect's position comes from eq. 6.1–6.2 (:func:`briq.geometry.camera.insect_position`),
+its heading from the contour (:func:`briq.geometry.contour.heading_from_contour`).
+Without a contour briq reads the heading as the direction the insect moved since
+it was last seen (if it moved at least ``go_mm``), else the last heading known,
+else, at a first sighting, the camera's line of sight (our reading). Then:
+
+1. the pending action, if any, is learned from: :func:`briq.tasks.ch6.classify_motion`
+   says whether the insect did the chosen motion; that cell's tries (and successes)
+   are counted and its "choose" value updated with reward 1 (or 0), terminal; the
+   behaviour level is updated with reward 1 when the new behaviour state is the
+   goal state 1 (terminal), else 0 (eq. 2.5, α = 0.9, Γ = 0.85);
+2. the goal point is kept, or found anew (:func:`briq.geometry.trajectory.goal`)
+   when there is none, it was reached, or the insect is farther than ``regoal_mm``;
+3. the behaviour state picks a motion ε-greedily, the inner search of that motion's
+   action level picks a cell (starting from the robot's own cell), and the decision
+   is to go to the cell's centre and spray.
+
+Not seen: the pending action is dropped (its outcome is unknown) and the decision
+is the next command of the lost-insect search (:func:`briq.tasks.ch6.search_command`),
+counted from the robot's heading when the insect was lost.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import NamedTuple
+
+import numpy as np
+
+from briq.geometry.camera import insect_position
+from briq.geometry.contour import heading_from_contour
+from briq.geometry.trajectory import as_polyline, goal
+from briq.rl.qtable import FloatArray, epsilon_greedy, q_update, zero_table
+from briq.tasks.ch6 import (
+    CHOOSE,
+    MOTIONS,
+    N_BEHAVIOR_STATES,
+    N_CELLS,
+    SUB_ACTIONS,
+    Ch6Error,
+    Ch6Params,
+    SearchCommand,
+    action_cell,
+    action_position,
+    behavior_state,
+    classify_motion,
+    goal_rates,
+    inner_search,
+    is_behavior_goal,
+    search_command,
+)
+
+Pose3 = tuple[float, float, float]
+FRONT_MIDDLE = 1  # section 0 (ahead), range 1: where a walk starts when the robot is nowhere near
+
+
+class Sighting(NamedTuple):
+    """What the camera reports when it sees the insect."""
+
+    azimuth_deg: float
+    elevation_deg: float
+    contour: tuple[tuple[float, float], ...] | None = None
+
+
+class Ch6Observation(NamedTuple):
+    """One observation of chapter 6: time, the robot's pose, the sighting or None."""
+
+    t: float
+    robot: Pose3
+    sighting: Sighting | None
+
+
+@dataclass(frozen=True, slots=True)
+class HierConfig:
+    """What the learner is configured with: the numbers and the trajectory to follow."""
+
+    params: Ch6Params
+    trajectory: tuple[tuple[float, float], ...]
+    closed: bool = True
+
+    def __post_init__(self) -> None:
+        as_polyline(self.trajectory, self.closed)
+        problems = self.params.problems()
+        if not problems and not self.params.near_mm < self.params.m_mm:
+            problems.append(
+                f"near_mm must be < m_mm ({self.params.m_mm!r}), got {self.params.near_mm!r}"
+            )
+        if problems:
+            raise Ch6Error("; ".join(problems))
+
+
+class Pending(NamedTuple):
+    """The action under way: where it started and what it aimed at."""
+
+    state: int  # behaviour state 1…8
+    motion: int
+    cell: int
+    before: Pose3
+    goal: tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class HierState:
+    """What the learner carries between observations (tables read-only)."""
+
+    q_behavior: FloatArray  # 8 × 5
+    q_action: tuple[FloatArray, ...]  # 5 tables of 21 × 9
+    tries: tuple[tuple[int, ...], ...]  # 5 × 21
+    successes: tuple[tuple[int, ...], ...]
+    pending: Pending | None = None
+    goal: tuple[float, float] | None = None
+    insect: Pose3 | None = None  # last seen
+    lost: int = 0  # search commands since the insect was lost
+    search_heading: float = 0.0
+    iterations: int = 0  # actions taken
+    searches: int = 0  # search commands given
+
+
+class Act(NamedTuple):
+    """Go to ``target`` and spray: the chosen motion and cell, and what they were chosen from."""
+
+    target: tuple[float, float]
+    motion: int
+    cell: int
+    state: int
+    goal: tuple[float, float]
+    insect: Pose3
+    walk: tuple[int, ...]
+
+
+class Search(NamedTuple):
+    """The insect is not seen: turn and tilt the camera (the ``k``-th search command)."""
+
+    command: SearchCommand
+    k: int
+
+
+def init_hier() -> HierState:
+    """A learner that knows nothing: all tables zero, no counts."""
+    zeros = tuple(tuple(0 for _ in range(N_CELLS)) for _ in MOTIONS)
+    return HierState(
+        zero_table(N_BEHAVIOR_STATES, len(MOTIONS)),
+        tuple(zero_table(N_CELLS, len(SUB_ACTIONS)) for _ in MOTIONS),
+        zeros,
+        zeros,
+    )
+
+
+def _bump(table: tuple[tuple[int, ...], ...], m: int, c: int) -> tuple[tuple[int, ...], ...]:
+    row = list(table[m])
+    row[c] += 1
+    return (*table[:m], tuple(row), *table[m + 1 :])
+
+
+def _heading(
+    params: Ch6Params, state: HierState, robot: Pose3, s: Sighting, xy: tuple[float, float]
+) -> float:
+    if s.contour is not None:
+        return heading_from_contour(s.contour)
+    last = state.insect
+    if last is not None:
+        dx, dy = xy[0] - last[0], xy[1] - last[1]
+        if math.hypot(dx, dy) >= params.go_mm:
+            return math.degrees(math.atan2(dy, dx)) % 360.0
+        return last[2]
+    return (robot[2] + s.azimuth_deg) % 360.0
+
+
+def _goal_geometry(pose: Pose3, g: tuple[float, float]) -> tuple[float, float]:
+    """(direction in degrees, distance) from the insect to the goal; at the goal itself, its heading."""
+    dx, dy = g[0] - pose[0], g[1] - pose[1]
+    d = math.hypot(dx, dy)
+    return (pose[2] if d == 0.0 else math.degrees(math.atan2(dy, dx)) % 360.0), d
+
+
+def start_cell(pose: Pose3, robot_xy: tuple[float, float], params: Ch6Params) -> int:
+    """The inner walk's first cell: the robot's own cell, its distance clamped into the ranges."""
+    dx, dy = robot_xy[0] - pose[0], robot_xy[1] - pose[1]
+    d = math.hypot(dx, dy)
+    if d == 0.0:
+        return FRONT_MIDDLE
+    lo, hi = params.ranges_mm[0], params.ranges_mm[-1]
+    k = min(max(d, lo), hi) / d
+    cell = action_cell(pose, (pose[0] + k * dx, pose[1] + k * dy), params)
+    return FRONT_MIDDLE if cell is None else cell
+
+
+def _learn(params: Ch6Params, state: HierState, p: Pending, pose: Pose3) -> tuple[HierState, int]:
+    """Learn from the pending action ``p`` now that its outcome is seen; the new behaviour state."""
+    done = classify_motion(p.before, pose, params)
+    ok = done == p.motion
+    qa = list(state.q_action)
+    qa[p.motion] = q_update(
+        qa[p.motion], p.cell, CHOOSE, 1.0 if ok else 0.0, p.cell,
+        alpha=params.alpha, gamma=params.gamma, terminal=True,
+    )  # fmt: skip
+    direction, dist = _goal_geometry(pose, p.goal)
+    s_next = behavior_state(pose[2], direction, dist, params)
+    reached = is_behavior_goal(s_next)
+    qb = q_update(
+        state.q_behavior, p.state - 1, p.motion, 1.0 if reached else 0.0, s_next - 1,
+        alpha=params.alpha, gamma=params.gamma, terminal=reached,
+    )  # fmt: skip
+    succ = _bump(state.successes, p.motion, p.cell) if ok else state.successes
+    out = replace(
+        state, q_behavior=qb, q_action=tuple(qa), tries=_bump(state.tries, p.motion, p.cell),
+        successes=succ, pending=None,
+    )  # fmt: skip
+    return out, s_next
+
+
+def hier_step(
+    config: HierConfig, state: HierState, obs: Ch6Observation, rng: np.random.Generator
+) -> tuple[HierState, Act | Search]:
+    """One observation in, the next decision out (module docstring)."""
+    params = config.params
+    rx, ry, rh = obs.robot
+    if not all(math.isfinite(v) for v in (obs.t, rx, ry, rh)):
+        raise Ch6Error(f"t and robot pose must be finite, got t={obs.t!r}, robot={obs.robot!r}")
+    s = obs.sighting
+    if s is None:
+        k = state.lost
+        heading0 = rh if k == 0 else state.search_heading
+        cmd = search_command(k, heading0, params)
+        state = replace(
+            state, pending=None, lost=k + 1, search_heading=heading0, searches=state.searches + 1
+        )
+        return state, Search(cmd, k)
+    b = insect_position(
+        (rx, ry), rh, s.azimuth_deg, s.elevation_deg,
+        r1=params.r1_mm, l=params.l_mm, h1=params.h1_mm,
+    )  # fmt: skip
+    xy = (float(b[0]), float(b[1]))
+    pose = (xy[0], xy[1], _heading(params, state, obs.robot, s, xy))
+    reached = False
+    if state.pending is not None:
+        state, s_next = _learn(params, state, state.pending, pose)
+        reached = is_behavior_goal(s_next)
+    g = state.goal
+    if g is None or reached or math.dist(g, xy) > params.regoal_mm:
+        found = goal(xy, config.trajectory, params.m_mm, config.closed)
+        g = (found.x, found.y)
+    direction, dist = _goal_geometry(pose, g)
+    bs = behavior_state(pose[2], direction, dist, params)
+    motion, _ = epsilon_greedy(state.q_behavior[bs - 1], params.epsilon_behavior, rng)
+    m = motion
+    search = inner_search(
+        state.q_action[m], goal_rates(state.tries[m], state.successes[m]),
+        start_cell(pose, (rx, ry), params), rng, params,
+    )  # fmt: skip
+    qa = (*state.q_action[:m], search.q, *state.q_action[m + 1 :])
+    target = action_position(pose, search.cell, params)
+    state = replace(
+        state, q_action=qa, pending=Pending(bs, m, search.cell, pose, g), goal=g, insect=pose,
+        lost=0, iterations=state.iterations + 1,
+    )  # fmt: skip
+    return state, Act(target, m, search.cell, bs, g, pose, search.walk)
+
+
+def behavior_value_sums(state: HierState) -> tuple[float, ...]:
+    """Per behaviour state, the sum of its Q-values: Fig. 6.5-(a)'s "sum of total rewards of each state"."""
+    return tuple(float(v) for v in np.asarray(state.q_behavior).sum(axis=1))
