@@ -221,12 +221,13 @@ def step(**kwargs: Any) -> None:
 
 
 @cli.command()
-@options.mode
+@options.mode_run
 @options.arena
 @options.rulebase
 @options.config
 @options.sim_config
 @options.episodes
+@options.iterations
 @options.seed("Seed of the learner and the simulator (default: fresh entropy, printed).")
 @options.state("Learner state file: continue learning from it, saved at every episode's end.")
 @options.log("Append every step as JSON lines (for briq plot).")
@@ -237,10 +238,23 @@ def run(**kwargs: Any) -> None:
     Runs EPISODES episodes through the same step function and protocol messages as
     briq step, shows progress on stderr and prints a summary laid out like Table 4.2.
 
+    With --mode ch6 (chapter 6's camera and trajectory, on track_ch6) it runs
+    ITERATIONS actions instead and prints the insect's mean distance to the
+    trajectory per block of 50 iterations.
+
     \b
     Example:
       briq run --mode ch4 --episodes 32 --seed 1
+      briq run --mode ch6 --seed 1
     """
+    iterations = kwargs.pop("iterations")
+    if kwargs["mode"] == "ch6":
+        from briq.cli.run_ch6 import run_ch6_command
+
+        sys.exit(run_ch6_command(arena=kwargs["arena"], config_file=kwargs["config_file"],
+                                 sim_config=kwargs["sim_config"], iterations=iterations,
+                                 seed=kwargs["seed"], state=kwargs["state"], log=kwargs["log"],
+                                 quiet=kwargs["quiet"]))  # fmt: skip
     from briq.cli.run import run_command
 
     sys.exit(run_command(**kwargs))
@@ -273,8 +287,10 @@ def sim(**kwargs: Any) -> None:
     sys.exit(sim_command(**kwargs))
 
 
-@cli.command(short_help="Exp. 1 against Exp. 2 over many seeds, beside Table 4.2.")
-@click.argument("which", type=click.Choice(["ch4"]))
+@cli.command(
+    short_help="Exp. 1 against Exp. 2 (ch4) or learner against none (ch6) over many seeds."
+)
+@click.argument("which", type=click.Choice(["ch4", "ch6"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
 @options.episodes
 @options.seed("Root seed; each seed is a SeedSequence child of it.", default=0)
@@ -288,8 +304,34 @@ def sim(**kwargs: Any) -> None:
 @options.sim_config
 @options.arena
 @options.rulebase
+@options.iterations
+@click.option("--block", type=click.IntRange(min=1), default=50, show_default=True,
+              help="ch6: iterations per block of the distance table.")  # fmt: skip
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None,
+              help="ch6: TOML/JSON file overriding briq/data/ch6.toml.")  # fmt: skip
+@click.option("--json", "json_file", type=click.Path(dir_okay=False), default=None,
+              help="ch6: write every seed's blocks and the summary as JSON.")  # fmt: skip
 def experiment(**kwargs: Any) -> None:
-    """Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) over many seeds, beside Table 4.2."""
+    """Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) over many seeds, beside Table 4.2.
+
+    ch6: the hierarchical learner against the same agent with learning off, the
+    insect's mean distance to the trajectory per block of iterations, beside Fig. 6.4.
+    """
+    ch6 = {k: kwargs.pop(k) for k in ("iterations", "block", "config_file", "json_file")}
+    if kwargs["which"] == "ch6":
+        from briq.cli.run_ch6 import experiment_ch6_command
+
+        sys.exit(experiment_ch6_command(seeds=kwargs["seeds"], seed=kwargs["seed"],
+                                        jobs=kwargs["jobs"], arena=kwargs["arena"],
+                                        sim_config=kwargs["sim_config"], **ch6))  # fmt: skip
+    given = [
+        f"--{k.removesuffix('_file').replace('_', '-')}"
+        for k in ("config_file", "json_file")
+        if ch6[k]
+    ]
+    if given:
+        click.echo(f"briq experiment: {', '.join(given)}: only for ch6", err=True)
+        sys.exit(2)
     from briq.cli.run import experiment_command
 
     sys.exit(experiment_command(**kwargs))

@@ -16,6 +16,21 @@ mode = click.option(
     show_default=True,
     help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2).",
 )
+mode_run = click.option(
+    "--mode",
+    type=click.Choice([*MODES, "ch6"]),
+    default="ch4",
+    show_default=True,
+    help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2); "
+    "ch6: camera, hierarchical learning, trajectory (track_ch6).",
+)
+iterations = click.option(
+    "--iterations",
+    type=click.IntRange(min=1),
+    default=747,
+    show_default=True,
+    help="ch6: actions to take (the thesis' experiment: 747).",
+)
 arena = click.option(
     "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."
 )

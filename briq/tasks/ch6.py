@@ -57,8 +57,8 @@ class Ch6Error(ValueError):
 class Ch6Params:
     """Chapter 6's numbers (``briq/data/ch6.toml`` gives each one's source)."""
 
-    r1_mm: float = 30.0
-    l_mm: float = 40.0
+    r1_mm: float = 20.0
+    l_mm: float = 30.0
     h1_mm: float = 60.0
     m_mm: float = 120.0
     near_mm: float = 50.0
@@ -68,16 +68,16 @@ class Ch6Params:
     ahead_deg: float = 20.0
     side_deg: float = 100.0
     turn_deg: float = 20.0
-    ranges_mm: tuple[float, float, float, float] = (40.0, 70.0, 100.0, 130.0)
+    ranges_mm: tuple[float, float, float, float] = (70.0, 110.0, 150.0, 190.0)
     sub_steps: int = 12
     alpha: float = 0.9
     gamma: float = 0.85
     epsilon_behavior: float = 0.1
     epsilon_action: float = 0.2
     turn_step_deg: float = 45.0
-    elevation_start_deg: float = 40.0
+    elevation_start_deg: float = 20.0
     elevation_step_deg: float = 15.0
-    elevation_max_deg: float = 70.0
+    elevation_max_deg: float = 65.0
 
     def problems(self) -> list[str]:
         """Every problem of these parameters (empty when they can be used)."""
@@ -398,7 +398,7 @@ def search_command(k: int, start_heading_deg: float, params: Ch6Params) -> Searc
     raised by ``elevation_step_deg`` (up to ``elevation_max_deg``), then all over again.
 
     >>> [tuple(search_command(k, 90.0, Ch6Params())) for k in (0, 1, 8)]
-    [(90.0, 40.0), (135.0, 40.0), (90.0, 55.0)]
+    [(90.0, 20.0), (135.0, 20.0), (90.0, 35.0)]
     """
     if isinstance(k, bool) or not isinstance(k, int) or k < 0:
         raise Ch6Error(f"k must be an integer >= 0, got {k!r}")

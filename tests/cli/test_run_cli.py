@@ -141,3 +141,70 @@ def test_example_shim_runs_against_briq_step():
     lines = r.stdout.splitlines()
     assert lines[0].startswith("controller: briq ") and "arena maze_ch4" in lines[0]
     assert [line.split(":")[0] for line in lines[1:]] == ["episode 1", "episode 2"]
+
+
+# ----------------------------------------------------------------------------- chapter 6 (#14)
+
+
+def test_run_ch6_prints_the_distance_per_block(tmp_path):
+    log = tmp_path / "ch6.jsonl"
+    r = invoke(
+        "run", "--mode", "ch6", "--iterations", "60", "--seed", "2", "--quiet", "--log", str(log)
+    )
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert lines[0].startswith("briq run: mode ch6, track track_ch6, seed 2, 60 iterations, ")
+    assert lines[1] == "iterations  mean distance of the insect's path to the trajectory (mm)"
+    assert [ln.split()[0] for ln in lines[2:4]] == ["1-50", "51-60"]
+    assert lines[4].startswith("behaviour-state value sums (Fig. 6.5-(a)): ")
+    recs = [json.loads(x) for x in log.read_text().splitlines()]
+    assert recs[0]["type"] == "run" and recs[0]["mode"] == "ch6"
+    its = [x for x in recs if x["type"] == "iteration"]
+    assert [x["iteration"] for x in its] == list(range(60))
+    assert (
+        invoke("run", "--mode", "ch6", "--iterations", "60", "--seed", "2", "--quiet").output
+        == r.output
+    )
+
+
+def test_run_ch6_refuses_what_it_cannot_use(tmp_path):
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--state", str(tmp_path / "s.json")])
+    assert (r.exit_code, r.output) == (
+        2,
+        "briq run: --state is not supported with --mode ch6 (the run starts untrained)\n",
+    )
+    bad = tmp_path / "c.toml"
+    bad.write_text("[goal]\nm_mm = -1\n")
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--config", str(bad)])
+    assert r.exit_code == 2 and r.output == f"briq run: config {bad}: m_mm must be > 0, got -1.0\n"
+
+
+def test_experiment_ch6_writes_json(tmp_path):
+    out = tmp_path / "ch6.json"
+    r = invoke(
+        "experiment",
+        "ch6",
+        "--seeds",
+        "2",
+        "--iterations",
+        "40",
+        "--block",
+        "20",
+        "--jobs",
+        "1",
+        "--json",
+        str(out),
+    )
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert (
+        lines[0]
+        == "briq experiment ch6: 2 seeds x 40 iterations, blocks of 20, root seed 0, track track_ch6"
+    )
+    assert [ln.split()[0] for ln in lines[2:4]] == ["1-20", "21-40"]
+    doc = json.loads(out.read_text())
+    assert (
+        doc["which"] == "ch6" and len(doc["per_seed"]) == 2 and len(doc["summary"]["blocks"]) == 2
+    )
+    r = CliRunner().invoke(cli, ["experiment", "ch4", "--json", str(out)])
+    assert (r.exit_code, r.output) == (2, "briq experiment: --json: only for ch6\n")

@@ -94,18 +94,21 @@ def test_classify_motion_table(before, after, motion):
 
 
 def test_action_cells_and_centres():
-    # section width 360 / 7 = 51.43; section 0 is [-25.71, 25.71) around the heading
-    assert action_cell((0.0, 0.0, 0.0), (50.0, 0.0), P) == 0
-    assert action_cell((0.0, 0.0, 0.0), (80.0, 0.0), P) == 1
-    assert action_cell((0.0, 0.0, 0.0), (130.0, 0.0), P) == 2  # the last range is closed
-    assert action_cell((0.0, 0.0, 0.0), (131.0, 0.0), P) is None
-    assert action_cell((0.0, 0.0, 0.0), (39.0, 0.0), P) is None
-    assert action_cell((0.0, 0.0, 90.0), (0.0, -50.0), P) in (9, 12)  # 180 from the heading
-    assert action_cell((0.0, 0.0, 90.0), (-50.0, 0.0), P) == 6  # 90 left of the heading: section 2
-    assert cell_centre(0, P) == (0.0, 55.0)
-    assert cell_centre(20, P) == pytest.approx((6 * 360 / 7, 115.0))
+    # section width 360 / 7 = 51.43; section 0 is [-25.71, 25.71) around the heading;
+    # ranges [70, 110), [110, 150), [150, 190]
+    assert action_cell((0.0, 0.0, 0.0), (80.0, 0.0), P) == 0
+    assert action_cell((0.0, 0.0, 0.0), (120.0, 0.0), P) == 1
+    assert action_cell((0.0, 0.0, 0.0), (190.0, 0.0), P) == 2  # the last range is closed
+    assert action_cell((0.0, 0.0, 0.0), (191.0, 0.0), P) is None
+    assert action_cell((0.0, 0.0, 0.0), (69.0, 0.0), P) is None
+    assert action_cell((0.0, 0.0, 0.0), (80.0, 37.0), P) == 0  # 24.8 degrees: still section 0
+    assert action_cell((0.0, 0.0, 0.0), (80.0, 40.0), P) == 3  # 26.6 degrees: section 1
+    assert action_cell((0.0, 0.0, 90.0), (-80.0, 0.0), P) == 6  # 90 left of the heading: section 2
+    assert action_cell((0.0, 0.0, 0.0), (80.0, -40.0), P) == 18  # -26.6 degrees: section 6
+    assert cell_centre(0, P) == (0.0, 90.0)
+    assert cell_centre(20, P) == pytest.approx((6 * 360 / 7, 170.0))
     x, y = action_position((100.0, 100.0, 90.0), 1, P)
-    assert (x, y) == pytest.approx((100.0, 185.0))
+    assert (x, y) == pytest.approx((100.0, 230.0))
     for c in range(21):
         assert action_cell((7.0, -3.0, 33.0), action_position((7.0, -3.0, 33.0), c, P), P) == c
     with pytest.raises(Ch6Error, match=re.escape("cell must be an integer in [0, 21), got 21")):
@@ -152,19 +155,10 @@ def test_goal_rates():
 
 def test_search_schedule():
     cmds = [search_command(k, 10.0, P) for k in range(search_cycle(P) + 1)]
-    assert search_cycle(P) == 8 * 3
-    assert [c.heading_deg for c in cmds[:9]] == [
-        10.0,
-        55.0,
-        100.0,
-        145.0,
-        190.0,
-        235.0,
-        280.0,
-        325.0,
-        10.0,
-    ]
-    assert [c.elevation_deg for c in cmds[::8]] == [40.0, 55.0, 70.0, 40.0]
+    assert search_cycle(P) == 8 * 4
+    headings = [c.heading_deg for c in cmds[:9]]
+    assert headings == [10.0, 55.0, 100.0, 145.0, 190.0, 235.0, 280.0, 325.0, 10.0]
+    assert [c.elevation_deg for c in cmds[::8]] == [20.0, 35.0, 50.0, 65.0, 20.0]
     with pytest.raises(Ch6Error, match=re.escape("k must be an integer >= 0, got -1")):
         search_command(-1, 0.0, P)
 

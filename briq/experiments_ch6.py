@@ -1,0 +1,209 @@
+"""Chapter 6 on the simulator over many seeds: does the insect's path converge to the trajectory?
+
+The thesis (§6.4, Fig. 6.4) ran 747 iterations in 11 708 s and shows the insect's
+path, in blocks of iterations, becoming "similar to the shape of the given
+trajectory"; it prints no distance. briq measures the mean distance of the
+insect's path (one point a second) to the trajectory per block of ``block``
+iterations, per seed, for
+
+- ``learner``: the hierarchical learner (:mod:`briq.agents.hierarchical`, α 0.9, Γ 0.85);
+- ``baseline``: the same agent with learning switched off (α = 0, ε = 1 at both levels,
+  success counts forgotten at every step): random motions and random walks over
+  the cells, on the same simulator streams (a paired design),
+
+and reports per block the mean over seeds with a percentile-bootstrap 95 % interval,
+and a paired sign-flip test of learner against baseline over the last blocks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from briq.agents.hierarchical import (
+    Act,
+    Ch6Observation,
+    HierConfig,
+    HierState,
+    Search,
+    hier_step,
+    init_hier,
+)
+from briq.geometry.trajectory import distances
+from briq.sim.ch6 import Ch6Run, Ch6SimParams, Track, run_ch6
+from briq.stats import bootstrap_mean_interval, sign_flip_p
+
+THESIS_CH6 = {"iterations": 747, "seconds": 11708.0, "episodes": 11}
+MODES_CH6 = ("learner", "baseline")
+
+
+def baseline_config(cfg: HierConfig) -> HierConfig:
+    """The learner with learning off: α = 0, ε = 1 at both levels (the success counts are reset by the caller)."""
+    p = replace(cfg.params, alpha=0.0, epsilon_behavior=1.0, epsilon_action=1.0)
+    return HierConfig(p, cfg.trajectory, cfg.closed)
+
+
+def baseline_decide(
+    cfg: HierConfig,
+) -> Callable[[HierState, Ch6Observation, np.random.Generator], tuple[HierState, Act | Search]]:
+    """A ``decide`` for :func:`briq.sim.ch6.run_ch6` that learns nothing (module docstring)."""
+    off = baseline_config(cfg)
+    zeros = init_hier()
+
+    def decide(
+        state: HierState, obs: Ch6Observation, rng: np.random.Generator
+    ) -> tuple[HierState, Act | Search]:
+        state, d = hier_step(off, state, obs, rng)
+        return replace(state, tries=zeros.tries, successes=zeros.successes), d
+
+    return decide
+
+
+def block_distances(run: Ch6Run, track: Track, block: int) -> list[float]:
+    """Mean distance (mm) of the insect's path to the trajectory, per block of ``block`` iterations."""
+    out = []
+    its = run.iterations
+    for b in range(0, len(its), block):
+        pts = [p for r in its[b : b + block] for p in r.path]
+        out.append(float(distances(pts, track.points, track.closed).mean()))
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6SeedJob:
+    """One seed of :func:`experiment_ch6` (picklable, for a process pool)."""
+
+    index: int
+    seed: np.random.SeedSequence
+    iterations: int
+    block: int
+    cfg: HierConfig
+    track: Track
+    sim: Ch6SimParams
+
+
+def run_ch6_seed(job: Ch6SeedJob) -> dict[str, Any]:
+    """Both modes of one seed on the same simulator stream: a JSON-ready record."""
+    agent_ss, sim_ss = job.seed.spawn(2)
+    out: dict[str, Any] = {"seed_index": job.index}
+    for mode in MODES_CH6:
+        decide = None if mode == "learner" else baseline_decide(job.cfg)
+        run = run_ch6(
+            job.cfg, job.track, job.sim, job.iterations, np.random.default_rng(sim_ss),
+            agent_rng=np.random.default_rng(agent_ss), decide=decide,
+        )  # fmt: skip
+        out[mode] = {
+            "block_mm": block_distances(run, job.track, job.block),
+            "episodes": len(run.episodes),
+            "searches": sum(e.searches for e in run.episodes),
+            "seconds": sum(e.lap_s for e in run.episodes),
+            "value_sums": [float(v) for v in run.state.q_behavior.sum(axis=1)],
+            "motion_successes": int(np.sum(run.state.successes)),
+            "motion_tries": int(np.sum(run.state.tries)),
+        }
+    return out
+
+
+def experiment_ch6(
+    cfg: HierConfig,
+    track: Track,
+    sim: Ch6SimParams,
+    *,
+    seeds: int = 10,
+    iterations: int = 747,
+    block: int = 50,
+    seed: int = 0,
+    mapper: Callable[
+        [Callable[[Ch6SeedJob], dict[str, Any]], Iterable[Ch6SeedJob]], Iterator[dict[str, Any]]
+    ] = map,
+) -> list[dict[str, Any]]:
+    """Both modes over ``seeds`` seeds (``SeedSequence`` children of ``seed``); one record per seed.
+
+    ``mapper`` runs the seeds (the builtin ``map``, or a process pool's); the results
+    do not depend on it.
+    """
+    for name, v in (("seeds", seeds), ("iterations", iterations), ("block", block)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise ValueError(f"{name} must be a positive integer, got {v!r}")
+    children = np.random.SeedSequence(seed).spawn(seeds)
+    jobs = [Ch6SeedJob(i, c, iterations, block, cfg, track, sim) for i, c in enumerate(children)]
+    return sorted(mapper(run_ch6_seed, jobs), key=lambda r: int(r["seed_index"]))
+
+
+def summary_ch6(
+    results: list[dict[str, Any]], iterations: int, block: int, seed: int, last_blocks: int = 3
+) -> dict[str, Any]:
+    """Per block and mode the mean over seeds and its bootstrap 95 % interval; the paired test."""
+    rng = np.random.default_rng(seed)
+    blocks = []
+    n_blocks = len(results[0]["learner"]["block_mm"])
+    for b in range(n_blocks):
+        row: dict[str, Any] = {"first": b * block + 1, "last": min((b + 1) * block, iterations)}
+        for mode in MODES_CH6:
+            v = [r[mode]["block_mm"][b] for r in results]
+            lo, hi = bootstrap_mean_interval(v, rng)
+            row[mode] = {"mean_mm": float(np.mean(v)), "ci95_mm": [lo, hi]}
+        blocks.append(row)
+    k = min(last_blocks, n_blocks)
+
+    def tail(mode: str) -> list[float]:
+        return [float(np.mean(r[mode]["block_mm"][-k:])) for r in results]
+
+    def first(mode: str) -> list[float]:
+        return [float(r[mode]["block_mm"][0]) for r in results]
+
+    diffs = [a - b for a, b in zip(tail("learner"), tail("baseline"), strict=True)]
+    drift = [a - b for a, b in zip(tail("learner"), first("learner"), strict=True)]
+    return {
+        "blocks": blocks,
+        "last_blocks": k,
+        "learner_minus_baseline_mm": float(np.mean(diffs)),
+        "learner_minus_baseline_p": sign_flip_p(diffs, rng) if len(diffs) > 1 else 1.0,
+        "learner_last_minus_first_mm": float(np.mean(drift)),
+        "learner_last_minus_first_p": sign_flip_p(drift, rng) if len(drift) > 1 else 1.0,
+        "per_mode": {
+            mode: {
+                "episodes": float(np.mean([r[mode]["episodes"] for r in results])),
+                "searches": float(np.mean([r[mode]["searches"] for r in results])),
+                "seconds": float(np.mean([r[mode]["seconds"] for r in results])),
+                "motion_success_rate": float(
+                    np.sum([r[mode]["motion_successes"] for r in results])
+                    / max(1, np.sum([r[mode]["motion_tries"] for r in results]))
+                ),
+            }
+            for mode in MODES_CH6
+        },
+    }
+
+
+def summary_lines_ch6(summary: dict[str, Any], seeds: int) -> list[str]:
+    """The summary as a table beside the thesis' Fig. 6.4 (which prints no distance)."""
+    lines = [f"{'iterations':<12}{'learner: mean [95% CI] mm':<32}{'baseline (no learning)':<32}"]
+    for row in summary["blocks"]:
+        cells = []
+        for mode in MODES_CH6:
+            m = row[mode]
+            lo, hi = m["ci95_mm"]
+            cells.append(f"{m['mean_mm']:.0f} [{lo:.0f}, {hi:.0f}]")
+        lines.append(f"{row['first']:>4}-{row['last']:<7}{cells[0]:<32}{cells[1]:<32}")
+    pm = summary["per_mode"]
+    k = summary["last_blocks"]
+    th = THESIS_CH6
+    lines += [
+        f"{'episodes':<12}{pm['learner']['episodes']:<32.1f}{pm['baseline']['episodes']:<32.1f}"
+        f"thesis: {th['episodes']} (Table 6.1)",
+        f"{'time (s)':<12}{pm['learner']['seconds']:<32.0f}{pm['baseline']['seconds']:<32.0f}"
+        f"thesis: {th['seconds']:.0f} for {th['iterations']} iterations",
+        f"{'searches':<12}{pm['learner']['searches']:<32.1f}{pm['baseline']['searches']:<32.1f}",
+        f"{'motion done':<12}{100 * pm['learner']['motion_success_rate']:<32.1f}"
+        f"{'-':<32}(% of the learner's actions whose chosen motion happened)",
+        f"learner, last {k} blocks - first block: {summary['learner_last_minus_first_mm']:+.0f} mm "
+        f"(paired sign-flip p = {summary['learner_last_minus_first_p']:.3g}, {seeds} seeds)",
+        f"learner - baseline, last {k} blocks: {summary['learner_minus_baseline_mm']:+.0f} mm "
+        f"(paired sign-flip p = {summary['learner_minus_baseline_p']:.3g})",
+        "thesis (Fig. 6.4): the path converges to the trajectory over 747 iterations; no distance printed",
+    ]
+    return lines

@@ -1,0 +1,423 @@
+"""Chapter 6 on the simulator: the camera, the trajectory task, a run of iterations.
+
+The insect, its odor and the robot's drive are chapter 4's (:mod:`briq.sim.model`,
+one action by :func:`briq.sim.world.run_action`); this module adds what chapter 6
+changes (thesis §6.2–6.4):
+
+- the robot knows only its own pose; the insect comes through the on-board camera
+  (:mod:`briq.sim.camera`: field of view, range, servo limits, noise on azimuth and
+  elevation, a rendered contour), or not at all;
+- the platform is ``track_ch6`` (1.96 m × 1.47 m, no walls inside) with its
+  trajectory (:func:`load_track`);
+- a search command turns the robot in place (``turn_deg_s``) and tilts the camera,
+  while the insect goes on for that time plus ``settle_s``;
+- an episode starts near the platform's centre and ends at 35 minutes (thesis §6.4),
+  at a collision, or when a whole search schedule finds no insect ("lost"); a run
+  goes on, episode after episode, until it has taken ``iterations`` actions (the
+  thesis: 747). The insect pool is chapter 4's (:func:`briq.sim.episode.enter_episode`):
+  a day is ``episodes_per_day`` = 2 episodes (the thesis' "maximum number of
+  repetitions is 2" per insect and day), ``n_insects`` = 6 (BI 1–6, Table 6.1).
+
+Everything is pure: state in, state out, the randomness from one generator.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from briq.agents.hierarchical import (
+    Act,
+    Ch6Observation,
+    HierConfig,
+    HierState,
+    Search,
+    Sighting,
+    behavior_value_sums,
+    hier_step,
+    init_hier,
+)
+from briq.geometry.arena import Arena
+from briq.geometry.trajectory import as_polyline
+from briq.sim.camera import CameraParams, look, render_contour
+from briq.sim.episode import enter_episode, leave_episode, start_campaign
+from briq.sim.model import (
+    REST,
+    Insect,
+    OdorParams,
+    Robot,
+    RobotParams,
+    SimParams,
+    insect_step,
+    interior_walls,
+    robot_retreat,
+)
+from briq.sim.world import World, run_action
+from briq.tasks.ch6 import search_cycle
+
+
+class TrackError(ValueError):
+    """A track file or spec that cannot be used; says which field and why."""
+
+
+@dataclass(frozen=True, slots=True)
+class Track:
+    """A platform with a trajectory to follow (``briq/data/arenas/track_ch6.toml`` is the example)."""
+
+    name: str
+    size_mm: tuple[float, float]
+    points: tuple[tuple[float, float], ...]
+    closed: bool
+    insect_start: tuple[float, float, float]
+    robot_start: tuple[float, float, float]
+    start_jitter_mm: float = 0.0
+    description: str = ""
+
+    def arena(self) -> Arena:
+        """The platform as an :class:`Arena` for the insect model: its edges, no cells to stop at."""
+        w, h = self.size_mm
+        edges = ((0.0, 0.0, w, 0.0), (w, 0.0, w, h), (w, h, 0.0, h), (0.0, h, 0.0, 0.0))
+        return Arena(self.name, self.size_mm, (1, 1), edges, frozenset(), frozenset(), (), (), 1,
+                     self.insect_start, self.robot_start, self.description)  # fmt: skip
+
+
+_TRACK_KEYS = {"name", "description", "reconstruction", "size_mm", "closed", "points",
+               "insect_start", "robot_start", "start_jitter_mm"}  # fmt: skip
+SHIPPED_TRACKS = ("track_ch6",)
+
+
+def _numbers(where: str, raw: Any, n: int, problems: list[str]) -> tuple[float, ...]:
+    ok = isinstance(raw, list | tuple) and len(raw) == n
+    ok = ok and all(isinstance(v, int | float) and not isinstance(v, bool) for v in raw)
+    if not ok or not all(math.isfinite(v) for v in raw):
+        problems.append(f"{where}: expected {n} finite numbers, got {raw!r}")
+        return (0.0,) * n
+    return tuple(float(v) for v in raw)
+
+
+def track_from_dict(d: Mapping[str, Any], source: str = "") -> Track:
+    """Build and check a track from its dict form; every problem reported at once."""
+    where = source or "track"
+    if not isinstance(d, Mapping):
+        raise TrackError(f"{where}: expected a table/object at the top")
+    problems = [f"unknown field {k!r}" for k in d if k not in _TRACK_KEYS]
+    problems += [f"missing field {k!r}" for k in ("name", "size_mm", "points", "insect_start",
+                                                  "robot_start") if k not in d]  # fmt: skip
+    if problems:
+        raise TrackError(f"{where}: " + "; ".join(problems))
+    w, h = _numbers("size_mm", d["size_mm"], 2, problems)
+    raw = d["points"]
+    pts = tuple(
+        _numbers(f"points[{i}]", p, 2, problems)
+        for i, p in enumerate(raw if isinstance(raw, list) else [])
+    )
+    closed = d.get("closed", False)
+    if not isinstance(closed, bool):
+        problems.append(f"closed: expected true or false, got {closed!r}")
+        closed = False
+    ins = _numbers("insect_start", d["insect_start"], 3, problems)
+    rob = _numbers("robot_start", d["robot_start"], 3, problems)
+    jitter = d.get("start_jitter_mm", 0.0)
+    if (
+        isinstance(jitter, bool)
+        or not isinstance(jitter, int | float)
+        or not 0 <= jitter < math.inf
+    ):
+        problems.append(f"start_jitter_mm: expected a finite number >= 0, got {jitter!r}")
+        jitter = 0.0
+    if not problems:
+        if not (w > 0 and h > 0):
+            problems.append(f"size_mm must be positive, got {[w, h]}")
+        try:
+            as_polyline(pts, closed)
+        except ValueError as exc:
+            problems.append(f"points: {exc}")
+        for name, q in (
+            ("insect_start", ins),
+            ("robot_start", rob),
+            *((f"points[{i}]", p) for i, p in enumerate(pts)),
+        ):
+            if not (0 <= q[0] <= w and 0 <= q[1] <= h):
+                problems.append(
+                    f"{name}: ({q[0]!r}, {q[1]!r}) is outside the platform [0, {w!r}] x [0, {h!r}]"
+                )
+    if problems:
+        raise TrackError(f"{where}: " + "; ".join(problems))
+    return Track(str(d["name"]), (w, h), tuple((p[0], p[1]) for p in pts), closed,
+                 (ins[0], ins[1], ins[2]), (rob[0], rob[1], rob[2]), float(jitter),
+                 str(d.get("description", "")))  # fmt: skip
+
+
+@cache  # read-only package data
+def _shipped(name: str) -> Track:
+    text = resources.files("briq.data.arenas").joinpath(f"{name}.toml").read_text("utf-8")
+    return track_from_dict(tomllib.loads(text), f"{name}.toml")
+
+
+def load_track(name_or_path: str | Path) -> Track:
+    """A shipped track by name (:data:`SHIPPED_TRACKS`) or a ``.toml`` file."""
+    key = str(name_or_path)
+    if key in SHIPPED_TRACKS:
+        return _shipped(key)
+    path = Path(name_or_path)
+    if path.suffix.lower() != ".toml":
+        raise TrackError(
+            f"{key}: not a shipped track ({', '.join(SHIPPED_TRACKS)}) and not a .toml file"
+        )
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise TrackError(f"{key}: cannot read: {exc.strerror or exc}") from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise TrackError(f"{key}: not valid TOML: {exc}") from None
+    return track_from_dict(data, key)
+
+
+# ----------------------------------------------------------------------------- the run
+
+
+# The chapter-6 robot spreads its odor through a duct from two air pumps (thesis §6.2):
+# our reading is a larger, longer-lived puff than chapter 4's, reaching the insect from
+# the action cells' 70-190 mm (docs/simulator.md).
+CH6_ODOR = OdorParams(amount=2.0, sigma0_mm=30.0, diffusion_mm2_s=400.0, decay_per_s=0.2)
+# Its camera cannot see under itself (eq. 6.1's domain): the robot backs away from an
+# insect nearer than 80 mm (chapter 4's reflex at 45 mm), so that it stays in view. The
+# next observation comes 4 s after the spray (chapter 4: 7 s), so that a following
+# insect (30 mm/s) moves about m = 120 mm, "the maximum moving distance of the
+# bio-insect at every iteration step" (thesis §6.3).
+CH6_ROBOT = RobotParams(retreat_mm=80.0, react_s=4.0)
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6SimParams:
+    """The chapter-6 simulator: the insect and robot, the camera, the search's timing."""
+
+    sim: SimParams = SimParams(  # noqa: RUF009 (frozen: a shared default is safe)
+        odor=CH6_ODOR, robot=CH6_ROBOT, max_episode_s=2100.0, episodes_per_day=2, n_insects=6
+    )
+    camera: CameraParams = CameraParams()  # noqa: RUF009 (frozen)
+    turn_deg_s: float = 90.0  # the e-puck turning in place
+    settle_s: float = 1.0  # after a search command, before the camera is read
+    contour: bool = True  # the camera sends the silhouette's contour
+
+
+class Ch6Sim(NamedTuple):
+    """The simulator's state: the world, where the camera points, whether it tracks the insect."""
+
+    world: World
+    pointing: tuple[float, float]  # (azimuth, elevation) of the camera
+    tracking: bool
+
+
+class IterationRecord(NamedTuple):
+    """One action of a run: its number, the episode, the insect's path, what was chosen."""
+
+    iteration: int
+    episode: int
+    path: tuple[tuple[float, float], ...]
+    state: int
+    motion: int
+    cell: int
+    goal: tuple[float, float]
+    value_sums: tuple[float, ...]  # Σ_a Q(s, a) of the behaviour level after the action was chosen
+
+
+class EpisodeSummary(NamedTuple):
+    episode: int
+    insect: int
+    iterations: int
+    searches: int
+    lap_s: float
+    reason: str  # "time-out", "collision", "lost" or "budget"
+
+
+class Ch6Run(NamedTuple):
+    iterations: tuple[IterationRecord, ...]
+    episodes: tuple[EpisodeSummary, ...]
+    state: HierState
+
+
+Decide = Callable[[HierState, Ch6Observation, np.random.Generator], tuple[HierState, Act | Search]]
+
+
+def observe(
+    sim: Ch6Sim, cfg: HierConfig, sp: Ch6SimParams, rng: np.random.Generator
+) -> tuple[Ch6Sim, Ch6Observation]:
+    """The camera's view of the world now: the observation and where the servos point after it."""
+    w = sim.world
+    robot = (w.robot.x, w.robot.y, w.robot.heading)
+    p = cfg.params
+    reading = look(robot, sim.pointing, sim.tracking, (w.insect.x, w.insect.y), rng, sp.camera,
+                   r1=p.r1_mm, l=p.l_mm, h1=p.h1_mm)  # fmt: skip
+    if reading is None:
+        return sim._replace(tracking=False), Ch6Observation(w.insect.t, robot, None)
+    contour = (
+        render_contour((w.insect.x, w.insect.y, w.insect.heading), rng, sp.camera)
+        if sp.contour
+        else None
+    )
+    sighting = Sighting(reading.azimuth_deg, reading.elevation_deg, contour)
+    return Ch6Sim(w, reading.aim, True), Ch6Observation(w.insect.t, robot, sighting)
+
+
+def turn_in_place(
+    sim: Ch6Sim, heading_deg: float, arena: Arena, sp: Ch6SimParams, rng: np.random.Generator
+) -> tuple[World, str | None]:
+    """The robot turns in place to ``heading_deg`` (``turn_deg_s``), then waits ``settle_s``; the insect goes on.
+
+    It backs away from an insect nearer than ``retreat_mm`` meanwhile (chapter 4's
+    :func:`briq.sim.model.robot_retreat`); stops early at a collision or the episode's time limit.
+    """
+    w = sim.world
+    robot = w.robot
+    turn = abs((heading_deg - w.robot.heading + 180.0) % 360.0 - 180.0)
+    dt = sp.sim.insect.dt_s
+    n = max(1, math.ceil((turn / sp.turn_deg_s + sp.settle_s) / dt - 1e-9))
+    insect, puffs = w.insect, w.puffs
+    walls = interior_walls(arena)
+    horizon = sp.sim.odor.horizon_s
+    coll = sp.sim.robot.collision_mm
+    stop = None
+    for _ in range(n):
+        puffs = tuple(q for q in puffs if insect.t - q.t0 <= horizon)
+        robot = robot_retreat(robot, insect, arena, sp.sim.robot, dt)
+        insect = insect_step(insect, puffs, arena, sp.sim, rng, walls)
+        if math.hypot(insect.x - robot.x, insect.y - robot.y) < coll:
+            stop = "collision"
+            break
+        if insect.t >= w.t0 + sp.sim.max_episode_s:
+            stop = "time-out"
+            break
+    return World(insect, Robot(robot.x, robot.y, heading_deg % 360.0), puffs, w.t0), stop
+
+
+def run_search(
+    sim: Ch6Sim, command: Search, arena: Arena, sp: Ch6SimParams, rng: np.random.Generator
+) -> tuple[Ch6Sim, str | None]:
+    """A search command: turn in place, the camera to azimuth 0 and the commanded elevation."""
+    world, stop = turn_in_place(sim, command.command.heading_deg, arena, sp, rng)
+    return Ch6Sim(world, (0.0, command.command.elevation_deg), False), stop
+
+
+def run_act(
+    sim: Ch6Sim, act: Act, arena: Arena, sp: Ch6SimParams, rng: np.random.Generator
+) -> tuple[Ch6Sim, str | None, tuple[tuple[float, float], ...]]:
+    """Drive to the action position and spray (chapter 4's :func:`briq.sim.world.run_action`),
+    then turn to face the insect, as the odor ducts and the camera point forward (our reading)."""
+    it = run_action(sim.world, act.target, arena, sp.sim, rng)
+    sim = sim._replace(world=it.world)
+    if it.stop is not None:
+        return sim, it.stop, it.path
+    r, i = it.world.robot, it.world.insect
+    face = (
+        math.degrees(math.atan2(i.y - r.y, i.x - r.x)) % 360.0
+        if (i.x, i.y) != (r.x, r.y)
+        else r.heading
+    )
+    # the servos keep the camera on the insect while the robot turns under it
+    world, stop = turn_in_place(sim, face, arena, sp, rng)
+    tail = (world.insect.x, world.insect.y)
+    path = it.path if it.path[-1] == tail else (*it.path, tail)
+    return sim._replace(world=world), stop, path
+
+
+def start_sim(
+    track: Track, reactivity: float, habituation: float, t0: float, rng: np.random.Generator
+) -> Ch6Sim:
+    """An episode's start near the platform's centre: the start poses moved by up to ``start_jitter_mm``."""
+    j = track.start_jitter_mm
+    ix, iy, _ = track.insect_start
+    dx, dy = (float(v) for v in rng.uniform(-j, j, 2))
+    heading = float(rng.uniform(0.0, 360.0))
+    rx, ry, _ = track.robot_start
+    rdx, rdy = (float(v) for v in rng.uniform(-j, j, 2))
+    robot = Robot(
+        rx + rdx, ry + rdy, math.degrees(math.atan2(iy + dy - ry - rdy, ix + dx - rx - rdx)) % 360.0
+    )
+    insect = Insect(ix + dx, iy + dy, heading, REST, 0.0, reactivity, habituation, t0)
+    return Ch6Sim(World(insect, robot, (), t0), (0.0, 40.0), False)
+
+
+def run_ch6(
+    cfg: HierConfig,
+    track: Track,
+    sp: Ch6SimParams,
+    iterations: int,
+    rng: np.random.Generator,
+    *,
+    agent_rng: np.random.Generator | None = None,
+    state: HierState | None = None,
+    decide: Decide | None = None,
+    on_iteration: Callable[[IterationRecord], None] | None = None,
+    on_episode: Callable[[EpisodeSummary], None] | None = None,
+) -> Ch6Run:
+    """Episodes of chapter 6 on the simulator until ``iterations`` actions were taken (module docstring).
+
+    ``decide`` answers each observation (default: :func:`briq.agents.hierarchical.hier_step`
+    with ``cfg``). The simulator draws from ``rng``, the agent from ``agent_rng``
+    (default: the same generator).
+    """
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
+        raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
+    arena = track.arena()
+    state = init_hier() if state is None else state
+
+    def default(
+        s: HierState, o: Ch6Observation, r: np.random.Generator
+    ) -> tuple[HierState, Act | Search]:
+        return hier_step(cfg, s, o, r)
+
+    decide = default if decide is None else decide
+    arng = rng if agent_rng is None else agent_rng
+    max_lost = search_cycle(cfg.params)
+    campaign = start_campaign(sp.sim, rng)
+    records: list[IterationRecord] = []
+    episodes: list[EpisodeSummary] = []
+    t = 0.0
+    episode = 0
+    while len(records) < iterations:
+        campaign, k, react = enter_episode(campaign, episode, sp.sim, rng)
+        sim = start_sim(track, react, campaign.habituation, t, rng)
+        n_it = n_search = lost = 0
+        reason = "budget"
+        while len(records) < iterations:
+            sim, obs = observe(sim, cfg, sp, rng)
+            state, decision = decide(state, obs, arng)
+            if isinstance(decision, Search):
+                lost += 1
+                n_search += 1
+                if lost > max_lost:
+                    reason = "lost"
+                    break
+                sim, stop = run_search(sim, decision, arena, sp, rng)
+            else:
+                lost = 0
+                sim, stop, path = run_act(sim, decision, arena, sp, rng)
+                rec = IterationRecord(len(records), episode, path, decision.state, decision.motion,
+                                      decision.cell, decision.goal, behavior_value_sums(state))  # fmt: skip
+                records.append(rec)
+                n_it += 1
+                if on_iteration is not None:
+                    on_iteration(rec)
+            if stop is not None:
+                reason = stop
+                break
+        t_end = sim.world.insect.t
+        summary = EpisodeSummary(episode, k, n_it, n_search, t_end - t, reason)
+        episodes.append(summary)
+        if on_episode is not None:
+            on_episode(summary)
+        campaign = leave_episode(campaign, sim.world.insect.habituation, sp.sim)
+        t = t_end + sp.sim.rest_between_s
+        episode += 1
+        # A new start: the last action's outcome is not seen, the goal and the insect are new.
+        state = replace(state, pending=None, goal=None, insect=None, lost=0)
+    return Ch6Run(tuple(records), tuple(episodes), state)

@@ -1,0 +1,156 @@
+"""`briq run --mode ch6` and `briq experiment ch6`: chapter 6 on the simulator, printed.
+
+The loop and the statistics live in the core (:func:`briq.sim.ch6.run_ch6`,
+:mod:`briq.experiments_ch6`); this module reads files, shows progress, prints
+tables and writes the JSON and the log.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+
+import briq
+from briq import codec
+from briq.agents.hierarchical import HierConfig
+from briq.cli.files import SetupError, read_mapping
+from briq.cli.run import _log_writer, _run_header, reported
+from briq.experiments_ch6 import block_distances, experiment_ch6, summary_ch6, summary_lines_ch6
+from briq.sim.ch6 import (
+    SHIPPED_TRACKS,
+    Ch6SimParams,
+    EpisodeSummary,
+    IterationRecord,
+    Track,
+    TrackError,
+    load_track,
+    run_ch6,
+)
+from briq.sim.model import SimError, sim_params_from_dict, sim_params_to_dict
+from briq.tasks.ch6 import Ch6Error, ch6_params_from_dict, load_ch6_params
+
+CH4_DEFAULT_ARENA = "maze_ch4"
+
+
+def setup(
+    arena: str, config_file: str | None, sim_config: str | None
+) -> tuple[HierConfig, Track, Ch6SimParams]:
+    """The track (``--arena``; chapter 4's default maze means ``track_ch6``), ch6.toml
+    overridden by ``--config``, the chapter-6 simulator overridden by ``--sim-config``."""
+    name = SHIPPED_TRACKS[0] if arena == CH4_DEFAULT_ARENA else arena
+    try:
+        track = load_track(name)
+    except TrackError as exc:
+        raise SetupError(str(exc)) from None
+    params = load_ch6_params()
+    if config_file is not None:
+        try:
+            params = ch6_params_from_dict(read_mapping(config_file, "config"), params)
+        except Ch6Error as exc:
+            raise SetupError(f"config {config_file}: {exc}") from None
+    try:
+        cfg = HierConfig(params, track.points, track.closed)
+    except (Ch6Error, ValueError) as exc:
+        raise SetupError(f"config {config_file}: {exc}") from None
+    sp = Ch6SimParams()
+    if sim_config is not None:
+        try:
+            sp = replace(
+                sp, sim=sim_params_from_dict(read_mapping(sim_config, "sim-config"), sp.sim)
+            )
+        except SimError as exc:
+            raise SetupError(f"sim-config {sim_config}: {exc}") from None
+    return cfg, track, sp
+
+
+def _iteration_line(r: IterationRecord) -> dict[str, Any]:
+    return {"type": "iteration", "iteration": r.iteration, "episode": r.episode,
+            "path": [list(p) for p in r.path], "state": r.state, "motion": r.motion,
+            "motion_name": briq.MOTIONS[r.motion], "cell": r.cell, "goal": list(r.goal),
+            "value_sums": list(r.value_sums)}  # fmt: skip
+
+
+def run_ch6_command(
+    *, arena: str, config_file: str | None, sim_config: str | None, iterations: int,
+    seed: int | None, state: str | None, log: str | None, quiet: bool, block: int = 50,
+) -> int:  # fmt: skip
+    """`briq run --mode ch6`: one run of ``iterations`` actions; returns the exit code."""
+
+    def body(stack: contextlib.ExitStack[Any]) -> int:
+        if state is not None:
+            raise SetupError("--state is not supported with --mode ch6 (the run starts untrained)")
+        cfg, track, sp = setup(arena, config_file, sim_config)
+        run_seed = int(np.random.SeedSequence().entropy) if seed is None else seed
+        agent_ss, sim_ss = np.random.SeedSequence(run_seed).spawn(2)
+        record = _log_writer(stack, log)
+        _run_header(record, mode="ch6", arena=track.name, seed=run_seed, iterations=iterations,
+                    trajectory=[list(p) for p in track.points], closed=track.closed,
+                    size_mm=list(track.size_mm), sim=sim_params_to_dict(sp.sim))  # fmt: skip
+
+        def on_episode(e: EpisodeSummary) -> None:
+            if record is not None:
+                record({"type": "episode", **e._asdict()})
+
+        with click.progressbar(length=iterations, label="ch6", file=io.StringIO() if quiet else sys.stderr,
+                               show_eta=False, width=20) as bar:  # fmt: skip
+
+            def on_iteration(r: IterationRecord) -> None:
+                if record is not None:
+                    record(_iteration_line(r))
+                bar.update(1)
+
+            run = run_ch6(cfg, track, sp, iterations, np.random.default_rng(sim_ss),
+                          agent_rng=np.random.default_rng(agent_ss), on_iteration=on_iteration,
+                          on_episode=on_episode)  # fmt: skip
+        searches = sum(e.searches for e in run.episodes)
+        click.echo(f"briq run: mode ch6, track {track.name}, seed {run_seed}, {iterations} iterations, "
+                   f"{len(run.episodes)} episodes, {searches} search commands")  # fmt: skip
+        click.echo(f"{'iterations':<12}mean distance of the insect's path to the trajectory (mm)")
+        for b, d in enumerate(block_distances(run, track, block)):
+            click.echo(f"{b * block + 1:>4}-{min((b + 1) * block, iterations):<7}{d:.0f}")
+        sums = run.state.q_behavior.sum(axis=1)
+        click.echo(
+            "behaviour-state value sums (Fig. 6.5-(a)): " + " ".join(f"{v:.2f}" for v in sums)
+        )
+        return 0
+
+    return reported("run", body)
+
+
+def experiment_ch6_command(
+    *, seeds: int, iterations: int, block: int, seed: int, jobs: int, json_file: str | None,
+    arena: str, config_file: str | None, sim_config: str | None,
+) -> int:  # fmt: skip
+    """`briq experiment ch6`: learner against no learning over ``seeds`` seeds."""
+
+    def body(stack: contextlib.ExitStack[Any]) -> int:
+        cfg, track, sp = setup(arena, config_file, sim_config)
+        pool_map = (
+            stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
+        )
+        results = experiment_ch6(cfg, track, sp, seeds=seeds, iterations=iterations, block=block,
+                                 seed=seed, mapper=pool_map)  # fmt: skip
+        summary = summary_ch6(results, iterations, block, seed)
+        click.echo(f"briq experiment ch6: {seeds} seeds x {iterations} iterations, blocks of {block}, "
+                   f"root seed {seed}, track {track.name}")  # fmt: skip
+        for line in summary_lines_ch6(summary, seeds):
+            click.echo(line)
+        if json_file is not None:
+            doc = {"briq": briq.__version__, "which": "ch6", "seeds": seeds, "iterations": iterations,
+                   "block": block, "root_seed": seed, "track": track.name, "summary": summary,
+                   "per_seed": results}  # fmt: skip
+            try:
+                Path(json_file).write_text(codec.dumps(doc) + "\n", encoding="utf-8")
+            except OSError as exc:
+                raise SetupError(f"json {json_file}: cannot write: {exc.strerror or exc}") from None
+        return 0
+
+    return reported("experiment", body)
