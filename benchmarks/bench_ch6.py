@@ -18,11 +18,11 @@ import time
 
 import numpy as np
 
-from briq.agents.hierarchical import Ch6Observation, HierConfig, Sighting, hier_step, init_hier
+from briq.agents.hierarchical import HierConfig, hier_step, init_hier
 from briq.geometry.camera import aim, insect_position
 from briq.sim.camera import CameraParams, render_contour
 from briq.sim.ch6 import load_track
-from briq.tasks.ch6 import goal_rates, inner_search, load_ch6_params
+from briq.tasks.ch6 import Ch6Observation, Sighting, goal_rates, inner_search, load_ch6_params
 
 
 def observations(n: int, rng: np.random.Generator) -> list[Ch6Observation]:
@@ -62,6 +62,13 @@ def bench_step(n: int = 2000) -> None:
         t0 = time.perf_counter()
         inner_search(state.q_action[m], g, int(rng.integers(21)), rng, cfg.params)
         inner.append(time.perf_counter() - t0)
+    worst = []
+    q_walk = state.q_action[0].copy()
+    q_walk[:, 8] = -1.0  # "choose" never best: every walk takes all its sub-steps
+    for _ in range(n):
+        t0 = time.perf_counter()
+        inner_search(q_walk, {}, int(rng.integers(21)), rng, cfg.params)
+        worst.append(time.perf_counter() - t0)
     times.sort()
     print(
         f"hier_step (with contour):  median {1e3 * statistics.median(times):.3f} ms, "
@@ -70,6 +77,10 @@ def bench_step(n: int = 2000) -> None:
     print(
         f"  of which inner_search:   median {1e3 * statistics.median(inner):.3f} ms "
         f"({cfg.params.sub_steps} sub-steps at most)"
+    )
+    print(
+        f"  inner_search, all {cfg.params.sub_steps} sub-steps: "
+        f"median {1e3 * statistics.median(worst):.3f} ms"
     )
 
 

@@ -109,16 +109,7 @@ from briq.tasks import (
 )
 
 if TYPE_CHECKING:
-    from briq.agents.hierarchical import (
-        Act,
-        Ch6Observation,
-        HierConfig,
-        HierState,
-        Search,
-        Sighting,
-        hier_step,
-        init_hier,
-    )
+    from briq.agents.hierarchical import HierAgent, HierConfig, HierState, hier_step, init_hier
     from briq.experiments import experiment, learn_on_sim
     from briq.fuzzy.fcl import FclError, from_fcl, to_fcl
     from briq.fuzzy.fll import FllError, from_fll, to_fll
@@ -130,9 +121,13 @@ if TYPE_CHECKING:
     from briq.sim.episode import EpisodeRecord, run_episode, run_episodes
     from briq.tasks.ch6 import (
         MOTIONS,
+        Act,
         Ch6Error,
+        Ch6Observation,
         Ch6Params,
+        Search,
         SearchCommand,
+        Sighting,
         action_cell,
         behavior_state,
         cell_centre,
@@ -180,12 +175,13 @@ _LAZY = {
     "is_behavior_goal": "briq.tasks.ch6",
     "load_ch6_params": "briq.tasks.ch6",
     "search_command": "briq.tasks.ch6",
-    "Act": "briq.agents.hierarchical",
-    "Ch6Observation": "briq.agents.hierarchical",
+    "Act": "briq.tasks.ch6",
+    "Ch6Observation": "briq.tasks.ch6",
+    "Search": "briq.tasks.ch6",
+    "Sighting": "briq.tasks.ch6",
+    "HierAgent": "briq.agents.hierarchical",
     "HierConfig": "briq.agents.hierarchical",
     "HierState": "briq.agents.hierarchical",
-    "Search": "briq.agents.hierarchical",
-    "Sighting": "briq.agents.hierarchical",
     "hier_step": "briq.agents.hierarchical",
     "init_hier": "briq.agents.hierarchical",
 }
@@ -305,6 +301,7 @@ __all__ += [
     "Ch6Params",
     "ContourError",
     "Goal",
+    "HierAgent",
     "HierConfig",
     "HierState",
     "Nearest",

@@ -24,17 +24,16 @@ from typing import Any
 import numpy as np
 
 from briq.agents.hierarchical import (
-    Act,
-    Ch6Observation,
+    HierAgent,
     HierConfig,
     HierState,
-    Search,
     hier_step,
     init_hier,
 )
 from briq.geometry.trajectory import distances
 from briq.sim.ch6 import Ch6Run, Ch6SimParams, Track, run_ch6
 from briq.stats import bootstrap_mean_interval, sign_flip_p
+from briq.tasks.ch6 import Act, Ch6Observation, Search
 
 THESIS_CH6 = {"iterations": 747, "seconds": 11708.0, "episodes": 11}
 MODES_CH6 = ("learner", "baseline")
@@ -46,23 +45,23 @@ def baseline_config(cfg: HierConfig) -> HierConfig:
     return HierConfig(p, cfg.trajectory, cfg.closed)
 
 
-def baseline_decide(
-    cfg: HierConfig,
-) -> Callable[[HierState, Ch6Observation, np.random.Generator], tuple[HierState, Act | Search]]:
-    """A ``decide`` for :func:`briq.sim.ch6.run_ch6` that learns nothing (module docstring)."""
-    off = baseline_config(cfg)
-    zeros = init_hier()
+@dataclass(frozen=True, slots=True)
+class BaselineAgent:
+    """The hierarchical agent with learning off (module docstring): random motions and walks."""
 
-    def decide(
-        state: HierState, obs: Ch6Observation, rng: np.random.Generator
-    ) -> tuple[HierState, Act | Search]:
-        state, d = hier_step(off, state, obs, rng)
+    config: HierConfig
+    rng: np.random.Generator
+
+    def decide(self, state: HierState, obs: Ch6Observation) -> tuple[HierState, Act | Search]:
+        state, d = hier_step(baseline_config(self.config), state, obs, self.rng)
+        zeros = init_hier()
         return replace(state, tries=zeros.tries, successes=zeros.successes), d
 
-    return decide
+    def new_episode(self, state: HierState) -> HierState:
+        return HierAgent(self.config, self.rng).new_episode(state)
 
 
-def block_distances(run: Ch6Run, track: Track, block: int) -> list[float]:
+def block_distances(run: Ch6Run[Any], track: Track, block: int) -> list[float]:
     """Mean distance (mm) of the insect's path to the trajectory, per block of ``block`` iterations."""
     out = []
     its = run.iterations
@@ -90,10 +89,11 @@ def run_ch6_seed(job: Ch6SeedJob) -> dict[str, Any]:
     agent_ss, sim_ss = job.seed.spawn(2)
     out: dict[str, Any] = {"seed_index": job.index}
     for mode in MODES_CH6:
-        decide = None if mode == "learner" else baseline_decide(job.cfg)
+        arng = np.random.default_rng(agent_ss)
+        agent = HierAgent(job.cfg, arng) if mode == "learner" else BaselineAgent(job.cfg, arng)
         run = run_ch6(
-            job.cfg, job.track, job.sim, job.iterations, np.random.default_rng(sim_ss),
-            agent_rng=np.random.default_rng(agent_ss), decide=decide,
+            agent, init_hier(), job.cfg.params, job.track, job.sim, job.iterations,
+            np.random.default_rng(sim_ss),
         )  # fmt: skip
         out[mode] = {
             "block_mm": block_distances(run, job.track, job.block),
@@ -206,4 +206,4 @@ def summary_lines_ch6(summary: dict[str, Any], seeds: int) -> list[str]:
         f"(paired sign-flip p = {summary['learner_minus_baseline_p']:.3g})",
         "thesis (Fig. 6.4): the path converges to the trajectory over 747 iterations; no distance printed",
     ]
-    return lines
+    return [line.rstrip() for line in lines]

@@ -20,7 +20,13 @@ import numpy as np
 
 import briq
 from briq import codec
-from briq.agents.hierarchical import HierConfig
+from briq.agents.hierarchical import (
+    HierAgent,
+    HierConfig,
+    HierState,
+    behavior_value_sums,
+    init_hier,
+)
 from briq.cli.files import SetupError, read_mapping
 from briq.cli.run import _log_writer, _run_header, reported
 from briq.experiments_ch6 import block_distances, experiment_ch6, summary_ch6, summary_lines_ch6
@@ -71,11 +77,11 @@ def setup(
     return cfg, track, sp
 
 
-def _iteration_line(r: IterationRecord) -> dict[str, Any]:
+def _iteration_line(r: IterationRecord, state: HierState) -> dict[str, Any]:
     return {"type": "iteration", "iteration": r.iteration, "episode": r.episode,
             "path": [list(p) for p in r.path], "state": r.state, "motion": r.motion,
             "motion_name": briq.MOTIONS[r.motion], "cell": r.cell, "goal": list(r.goal),
-            "value_sums": list(r.value_sums)}  # fmt: skip
+            "value_sums": list(behavior_value_sums(state))}  # fmt: skip
 
 
 def run_ch6_command(
@@ -102,13 +108,14 @@ def run_ch6_command(
         with click.progressbar(length=iterations, label="ch6", file=io.StringIO() if quiet else sys.stderr,
                                show_eta=False, width=20) as bar:  # fmt: skip
 
-            def on_iteration(r: IterationRecord) -> None:
+            def on_iteration(r: IterationRecord, st: HierState) -> None:
                 if record is not None:
-                    record(_iteration_line(r))
+                    record(_iteration_line(r, st))
                 bar.update(1)
 
-            run = run_ch6(cfg, track, sp, iterations, np.random.default_rng(sim_ss),
-                          agent_rng=np.random.default_rng(agent_ss), on_iteration=on_iteration,
+            agent = HierAgent(cfg, np.random.default_rng(agent_ss))
+            run = run_ch6(agent, init_hier(), cfg.params, track, sp, iterations,
+                          np.random.default_rng(sim_ss), on_iteration=on_iteration,
                           on_episode=on_episode)  # fmt: skip
         searches = sum(e.searches for e in run.episodes)
         click.echo(f"briq run: mode ch6, track {track.name}, seed {run_seed}, {iterations} iterations, "

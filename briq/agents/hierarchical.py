@@ -45,9 +45,13 @@ from briq.tasks.ch6 import (
     N_BEHAVIOR_STATES,
     N_CELLS,
     SUB_ACTIONS,
+    Act,
     Ch6Error,
+    Ch6Observation,
     Ch6Params,
-    SearchCommand,
+    Pose3,
+    Search,
+    Sighting,
     action_cell,
     action_position,
     behavior_state,
@@ -58,24 +62,7 @@ from briq.tasks.ch6 import (
     search_command,
 )
 
-Pose3 = tuple[float, float, float]
 FRONT_MIDDLE = 1  # section 0 (ahead), range 1: where a walk starts when the robot is nowhere near
-
-
-class Sighting(NamedTuple):
-    """What the camera reports when it sees the insect."""
-
-    azimuth_deg: float
-    elevation_deg: float
-    contour: tuple[tuple[float, float], ...] | None = None
-
-
-class Ch6Observation(NamedTuple):
-    """One observation of chapter 6: time, the robot's pose, the sighting or None."""
-
-    t: float
-    robot: Pose3
-    sighting: Sighting | None
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,25 +109,6 @@ class HierState:
     search_heading: float = 0.0
     iterations: int = 0  # actions taken
     searches: int = 0  # search commands given
-
-
-class Act(NamedTuple):
-    """Go to ``target`` and spray: the chosen motion and cell, and what they were chosen from."""
-
-    target: tuple[float, float]
-    motion: int
-    cell: int
-    state: int
-    goal: tuple[float, float]
-    insect: Pose3
-    walk: tuple[int, ...]
-
-
-class Search(NamedTuple):
-    """The insect is not seen: turn and tilt the camera (the ``k``-th search command)."""
-
-    command: SearchCommand
-    k: int
 
 
 def init_hier() -> HierState:
@@ -268,3 +236,18 @@ def hier_step(
 def behavior_value_sums(state: HierState) -> tuple[float, ...]:
     """Per behaviour state, the sum of its Q-values: Fig. 6.5-(a)'s "sum of total rewards of each state"."""
     return tuple(float(v) for v in np.asarray(state.q_behavior).sum(axis=1))
+
+
+@dataclass(frozen=True, slots=True)
+class HierAgent:
+    """The learner as an agent of :func:`briq.sim.ch6.run_ch6`: ``decide`` and ``new_episode``."""
+
+    config: HierConfig
+    rng: np.random.Generator
+
+    def decide(self, state: HierState, obs: Ch6Observation) -> tuple[HierState, Act | Search]:
+        return hier_step(self.config, state, obs, self.rng)
+
+    def new_episode(self, state: HierState) -> HierState:
+        """A new start: the last action's outcome is never seen; the goal and the insect are new."""
+        return replace(state, pending=None, goal=None, insect=None, lost=0)

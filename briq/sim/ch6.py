@@ -26,25 +26,14 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, Generic, NamedTuple, Protocol, TypeVar
 
 import numpy as np
 
-from briq.agents.hierarchical import (
-    Act,
-    Ch6Observation,
-    HierConfig,
-    HierState,
-    Search,
-    Sighting,
-    behavior_value_sums,
-    hier_step,
-    init_hier,
-)
 from briq.geometry.arena import Arena
 from briq.geometry.trajectory import as_polyline
 from briq.sim.camera import CameraParams, look, render_contour
@@ -61,7 +50,7 @@ from briq.sim.model import (
     robot_retreat,
 )
 from briq.sim.world import World, run_action
-from briq.tasks.ch6 import search_cycle
+from briq.tasks.ch6 import Act, Ch6Observation, Ch6Params, Search, Sighting, search_cycle
 
 
 class TrackError(ValueError):
@@ -227,7 +216,6 @@ class IterationRecord(NamedTuple):
     motion: int
     cell: int
     goal: tuple[float, float]
-    value_sums: tuple[float, ...]  # Σ_a Q(s, a) of the behaviour level after the action was chosen
 
 
 class EpisodeSummary(NamedTuple):
@@ -239,22 +227,30 @@ class EpisodeSummary(NamedTuple):
     reason: str  # "time-out", "collision", "lost" or "budget"
 
 
-class Ch6Run(NamedTuple):
+S = TypeVar("S")
+
+
+class Ch6Run(NamedTuple, Generic[S]):
     iterations: tuple[IterationRecord, ...]
     episodes: tuple[EpisodeSummary, ...]
-    state: HierState
+    state: S
 
 
-Decide = Callable[[HierState, Ch6Observation, np.random.Generator], tuple[HierState, Act | Search]]
+class Ch6Agent(Protocol[S]):
+    """What :func:`run_ch6` plays to: a decision per observation, a reset per episode."""
+
+    def decide(self, state: S, obs: Ch6Observation) -> tuple[S, Act | Search]: ...
+
+    def new_episode(self, state: S) -> S: ...
 
 
 def observe(
-    sim: Ch6Sim, cfg: HierConfig, sp: Ch6SimParams, rng: np.random.Generator
+    sim: Ch6Sim, p: Ch6Params, sp: Ch6SimParams, rng: np.random.Generator
 ) -> tuple[Ch6Sim, Ch6Observation]:
-    """The camera's view of the world now: the observation and where the servos point after it."""
+    """The camera's view of the world now (its dimensions from ``p``): the observation, and
+    where the servos point after it."""
     w = sim.world
     robot = (w.robot.x, w.robot.y, w.robot.heading)
-    p = cfg.params
     reading = look(robot, sim.pointing, sim.tracking, (w.insect.x, w.insect.y), rng, sp.camera,
                    r1=p.r1_mm, l=p.l_mm, h1=p.h1_mm)  # fmt: skip
     if reading is None:
@@ -347,37 +343,28 @@ def start_sim(
 
 
 def run_ch6(
-    cfg: HierConfig,
+    agent: Ch6Agent[S],
+    state: S,
+    params: Ch6Params,
     track: Track,
     sp: Ch6SimParams,
     iterations: int,
     rng: np.random.Generator,
     *,
-    agent_rng: np.random.Generator | None = None,
-    state: HierState | None = None,
-    decide: Decide | None = None,
-    on_iteration: Callable[[IterationRecord], None] | None = None,
+    on_iteration: Callable[[IterationRecord, S], None] | None = None,
     on_episode: Callable[[EpisodeSummary], None] | None = None,
-) -> Ch6Run:
+) -> Ch6Run[S]:
     """Episodes of chapter 6 on the simulator until ``iterations`` actions were taken (module docstring).
 
-    ``decide`` answers each observation (default: :func:`briq.agents.hierarchical.hier_step`
-    with ``cfg``). The simulator draws from ``rng``, the agent from ``agent_rng``
-    (default: the same generator).
+    ``agent`` answers each observation (:class:`briq.agents.hierarchical.HierAgent`
+    for the learner) and is told of each new episode; ``params`` gives the camera's
+    dimensions and the search schedule's length. The simulator draws from ``rng``.
+    ``on_iteration`` gets each action's record and the agent's state after it was chosen.
     """
     if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
         raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
     arena = track.arena()
-    state = init_hier() if state is None else state
-
-    def default(
-        s: HierState, o: Ch6Observation, r: np.random.Generator
-    ) -> tuple[HierState, Act | Search]:
-        return hier_step(cfg, s, o, r)
-
-    decide = default if decide is None else decide
-    arng = rng if agent_rng is None else agent_rng
-    max_lost = search_cycle(cfg.params)
+    max_lost = search_cycle(params)
     campaign = start_campaign(sp.sim, rng)
     records: list[IterationRecord] = []
     episodes: list[EpisodeSummary] = []
@@ -389,8 +376,8 @@ def run_ch6(
         n_it = n_search = lost = 0
         reason = "budget"
         while len(records) < iterations:
-            sim, obs = observe(sim, cfg, sp, rng)
-            state, decision = decide(state, obs, arng)
+            sim, obs = observe(sim, params, sp, rng)
+            state, decision = agent.decide(state, obs)
             if isinstance(decision, Search):
                 lost += 1
                 n_search += 1
@@ -402,11 +389,11 @@ def run_ch6(
                 lost = 0
                 sim, stop, path = run_act(sim, decision, arena, sp, rng)
                 rec = IterationRecord(len(records), episode, path, decision.state, decision.motion,
-                                      decision.cell, decision.goal, behavior_value_sums(state))  # fmt: skip
+                                      decision.cell, decision.goal)  # fmt: skip
                 records.append(rec)
                 n_it += 1
                 if on_iteration is not None:
-                    on_iteration(rec)
+                    on_iteration(rec, state)
             if stop is not None:
                 reason = stop
                 break
@@ -418,6 +405,5 @@ def run_ch6(
         campaign = leave_episode(campaign, sim.world.insect.habituation, sp.sim)
         t = t_end + sp.sim.rest_between_s
         episode += 1
-        # A new start: the last action's outcome is not seen, the goal and the insect are new.
-        state = replace(state, pending=None, goal=None, insect=None, lost=0)
+        state = agent.new_episode(state)
     return Ch6Run(tuple(records), tuple(episodes), state)

@@ -426,3 +426,43 @@ def search_cycle(params: Ch6Params) -> int:
     """How many commands one full search (every heading at every elevation) takes."""
     per_turn, n_elev = _search_grid(params)
     return per_turn * n_elev
+
+
+# ----------------------------------------------------------------------------- observations and decisions
+
+Pose3 = tuple[float, float, float]
+
+
+class Sighting(NamedTuple):
+    """What the camera reports when it sees the insect."""
+
+    azimuth_deg: float
+    elevation_deg: float
+    contour: tuple[tuple[float, float], ...] | None = None
+
+
+class Ch6Observation(NamedTuple):
+    """One observation of chapter 6: time, the robot's pose, the sighting or None."""
+
+    t: float
+    robot: Pose3
+    sighting: Sighting | None
+
+
+class Act(NamedTuple):
+    """Go to ``target`` and spray: the chosen motion and cell, and what they were chosen from."""
+
+    target: tuple[float, float]
+    motion: int
+    cell: int
+    state: int
+    goal: tuple[float, float]
+    insect: Pose3
+    walk: tuple[int, ...]
+
+
+class Search(NamedTuple):
+    """The insect is not seen: turn and tilt the camera (the ``k``-th search command)."""
+
+    command: SearchCommand
+    k: int

@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from briq.agents.hierarchical import HierConfig
+from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
 from briq.experiments_ch6 import block_distances, experiment_ch6, summary_ch6
 from briq.geometry.camera import insect_position
 from briq.sim.camera import CameraParams, look
@@ -121,12 +121,11 @@ def test_track_errors_are_all_reported():
 
 
 def test_run_ch6_takes_the_iterations_it_is_asked_and_is_reproducible():
-    a = run_ch6(
-        CFG, TRACK, Ch6SimParams(), 40, np.random.default_rng(3), agent_rng=np.random.default_rng(4)
-    )
-    b = run_ch6(
-        CFG, TRACK, Ch6SimParams(), 40, np.random.default_rng(3), agent_rng=np.random.default_rng(4)
-    )
+    def go():
+        agent = HierAgent(CFG, np.random.default_rng(4))
+        return run_ch6(agent, init_hier(), P, TRACK, Ch6SimParams(), 40, np.random.default_rng(3))
+
+    a, b = go(), go()
     assert len(a.iterations) == 40 and [r.iteration for r in a.iterations] == list(range(40))
     assert sum(e.iterations for e in a.episodes) == 40 and a.episodes[-1].reason == "budget"
     assert a.iterations == b.iterations and np.array_equal(a.state.q_behavior, b.state.q_behavior)
@@ -139,7 +138,15 @@ def test_run_ch6_takes_the_iterations_it_is_asked_and_is_reproducible():
 
 def test_run_ch6_refuses_a_bad_budget():
     with pytest.raises(ValueError, match=re.escape("iterations must be a positive integer, got 0")):
-        run_ch6(CFG, TRACK, Ch6SimParams(), 0, np.random.default_rng(0))
+        run_ch6(
+            HierAgent(CFG, np.random.default_rng(0)),
+            init_hier(),
+            P,
+            TRACK,
+            Ch6SimParams(),
+            0,
+            np.random.default_rng(0),
+        )
 
 
 def test_experiment_ch6_is_paired_and_summarised():

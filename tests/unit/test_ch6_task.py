@@ -8,11 +8,7 @@ import numpy as np
 import pytest
 
 from briq.agents.hierarchical import (
-    Act,
-    Ch6Observation,
     HierConfig,
-    Search,
-    Sighting,
     behavior_value_sums,
     hier_step,
     init_hier,
@@ -27,8 +23,12 @@ from briq.tasks.ch6 import (
     RIGHT_GO,
     TURN_LEFT,
     TURN_RIGHT,
+    Act,
     Ch6Error,
+    Ch6Observation,
     Ch6Params,
+    Search,
+    Sighting,
     action_cell,
     action_position,
     behavior_state,
