@@ -184,7 +184,7 @@ def fuzzy(
 
 
 @cli.command()
-@options.mode
+@options.mode_run
 @options.arena
 @options.rulebase
 @options.config

@@ -17,7 +17,7 @@ import traceback
 from dataclasses import dataclass, replace
 from pathlib import Path
 from types import FrameType
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +35,9 @@ from briq.protocol import (
     handle,
     parse_message,
 )
+
+if TYPE_CHECKING:
+    from briq.cli.step_ch6 import Ch6Session
 
 EX_OK, EX_SOFTWARE, EX_DATAERR = 0, 1, 65
 
@@ -199,7 +202,7 @@ def _encode(reply: dict[str, Any]) -> bytes:
 
 
 def _answer_line(
-    session: Session,
+    session: Session | Ch6Session,
     raw: bytes,
     n: int,
     log_fh: IO[str] | None,
@@ -251,15 +254,23 @@ def run(
     """
     lock: StateLock | None = None
     log_fh: IO[str] | None = None
-    session: Session | None = None
+    session: Session | Ch6Session | None = None
     unsent: list[bytes] = []  # replies computed but not yet written
     code = EX_OK
     old_handlers = {}
     try:
-        config = build_config(mode, arena, rulebase, config_file)
-        session, lock = start_session(
-            ControllerParams(mode, config, seed, explain), state, save_every
-        )
+        if mode == "ch6":  # chapter 6 (#14): its own session, the same loop
+            from briq.cli.step_ch6 import start_ch6_session
+
+            session, lock = start_ch6_session(
+                arena=arena, config_file=config_file, seed=seed, state=state,
+                save_every=save_every, explain=explain, lock_state=lock_state,
+            )  # fmt: skip
+        else:
+            config = build_config(mode, arena, rulebase, config_file)
+            session, lock = start_session(
+                ControllerParams(mode, config, seed, explain), state, save_every
+            )
         if log is not None:
             log_fh = open_log(log)
         for sig in (signal.SIGTERM, signal.SIGINT):

@@ -30,8 +30,8 @@ counted from the robot's heading when the insect was lost.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import NamedTuple
+from dataclasses import dataclass, fields, replace
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -251,3 +251,147 @@ class HierAgent:
     def new_episode(self, state: HierState) -> HierState:
         """A new start: the last action's outcome is never seen; the goal and the insect are new."""
         return replace(state, pending=None, goal=None, insect=None, lost=0)
+
+
+# ----------------------------------------------------------------------------- persistence
+
+SCHEMA = "briq.hier/1"
+
+
+class HierStateError(ValueError):
+    """A saved hierarchical state that cannot be loaded; says what and where."""
+
+
+def hier_to_dict(state: HierState, config: HierConfig) -> dict[str, Any]:
+    """A JSON-ready dict of everything learned and counted, and the parameters it was learned under.
+
+    :func:`hier_from_dict` checks the parameters and the trajectory against its config.
+    The pending action, the goal and the last seen insect are kept, so that a
+    process restarted mid-run goes on where it stopped.
+    """
+    p = state.pending
+    return {
+        "schema": SCHEMA,
+        "params": {f.name: _plain(getattr(config.params, f.name)) for f in fields(config.params)},
+        "trajectory": [list(q) for q in config.trajectory],
+        "closed": config.closed,
+        "q_behavior": state.q_behavior.tolist(),
+        "q_action": [q.tolist() for q in state.q_action],
+        "tries": [list(r) for r in state.tries],
+        "successes": [list(r) for r in state.successes],
+        "pending": None
+        if p is None
+        else {
+            "state": p.state,
+            "motion": p.motion,
+            "cell": p.cell,
+            "before": list(p.before),
+            "goal": list(p.goal),
+        },
+        "goal": None if state.goal is None else list(state.goal),
+        "insect": None if state.insect is None else list(state.insect),
+        "lost": state.lost,
+        "search_heading": state.search_heading,
+        "iterations": state.iterations,
+        "searches": state.searches,
+    }
+
+
+def _plain(v: Any) -> Any:
+    return list(v) if isinstance(v, tuple) else v
+
+
+def _table(raw: Any, shape: tuple[int, int], where: str, problems: list[str]) -> FloatArray:
+    try:
+        q = np.array(raw, dtype=np.float64)
+    except (TypeError, ValueError):
+        q = np.zeros(0)
+    if q.shape != shape or not np.isfinite(q).all():
+        problems.append(f"{where} must be a {shape[0]} x {shape[1]} table of finite numbers")
+        return zero_table(*shape)
+    q.setflags(write=False)
+    return q
+
+
+def _counts(raw: Any, where: str, problems: list[str]) -> tuple[tuple[int, ...], ...]:
+    ok = isinstance(raw, list) and len(raw) == len(MOTIONS)
+    ok = ok and all(isinstance(r, list) and len(r) == N_CELLS for r in raw)
+    ok = ok and all(
+        isinstance(v, int) and not isinstance(v, bool) and v >= 0 for r in raw for v in r
+    )
+    if not ok:
+        problems.append(f"{where} must be {len(MOTIONS)} lists of {N_CELLS} counts >= 0")
+        return init_hier().tries
+    return tuple(tuple(r) for r in raw)
+
+
+def _point(raw: Any, n: int, where: str, problems: list[str]) -> tuple[float, ...] | None:
+    if raw is None:
+        return None
+    ok = isinstance(raw, list) and len(raw) == n
+    if not ok or not all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in raw
+    ):
+        problems.append(f"{where} must be null or {n} finite numbers, got {raw!r}")
+        return None
+    return tuple(float(v) for v in raw)
+
+
+def hier_from_dict(d: Any, config: HierConfig) -> HierState:
+    """The state :func:`hier_to_dict` wrote, checked against ``config``; every problem at once."""
+    if not isinstance(d, dict):
+        raise HierStateError(f"expected an object, got {type(d).__name__}")
+    if d.get("schema") != SCHEMA:
+        raise HierStateError(f"schema must be {SCHEMA!r}, got {d.get('schema')!r}")
+    problems: list[str] = []
+    want = hier_to_dict(init_hier(), config)
+    for key in ("params", "trajectory", "closed"):
+        if d.get(key) != want[key]:
+            problems.append(f"{key} differ from this configuration's (it was learned under others)")
+    qb = _table(d.get("q_behavior"), (N_BEHAVIOR_STATES, len(MOTIONS)), "q_behavior", problems)
+    raw_qa = d.get("q_action")
+    if not (isinstance(raw_qa, list) and len(raw_qa) == len(MOTIONS)):
+        problems.append(f"q_action must be {len(MOTIONS)} tables")
+        raw_qa = [None] * len(MOTIONS)
+    qa = tuple(
+        _table(q, (N_CELLS, len(SUB_ACTIONS)), f"q_action[{k}]", problems)
+        for k, q in enumerate(raw_qa)
+    )
+    tries = _counts(d.get("tries"), "tries", problems)
+    succ = _counts(d.get("successes"), "successes", problems)
+    if any(s > t for rs, rt in zip(succ, tries, strict=True) for s, t in zip(rs, rt, strict=True)):
+        problems.append("successes must not exceed tries")
+    pending = None
+    rp = d.get("pending")
+    if rp is not None:
+        try:
+            s, m, c = int(rp["state"]), int(rp["motion"]), int(rp["cell"])
+            before = _point(rp["before"], 3, "pending.before", problems)
+            g = _point(rp["goal"], 2, "pending.goal", problems)
+            if not (1 <= s <= N_BEHAVIOR_STATES and 0 <= m < len(MOTIONS) and 0 <= c < N_CELLS):
+                raise ValueError
+            if before is not None and g is not None:
+                pending = Pending(s, m, c, (before[0], before[1], before[2]), (g[0], g[1]))
+        except (KeyError, TypeError, ValueError):
+            problems.append(f"pending must be null or a valid pending action, got {rp!r}")
+    goal_xy = _point(d.get("goal"), 2, "goal", problems)
+    insect = _point(d.get("insect"), 3, "insect", problems)
+    ints = {}
+    for key in ("lost", "iterations", "searches"):
+        v = d.get(key)
+        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
+            problems.append(f"{key} must be a non-negative integer, got {v!r}")
+            v = 0
+        ints[key] = v
+    sh = d.get("search_heading")
+    if isinstance(sh, bool) or not isinstance(sh, int | float) or not math.isfinite(sh):
+        problems.append(f"search_heading must be a finite number, got {sh!r}")
+        sh = 0.0
+    if problems:
+        raise HierStateError("; ".join(problems))
+    return HierState(
+        qb, qa, tries, succ, pending,
+        None if goal_xy is None else (goal_xy[0], goal_xy[1]),
+        None if insect is None else (insect[0], insect[1], insect[2]),
+        ints["lost"], float(sh), ints["iterations"], ints["searches"],
+    )  # fmt: skip

@@ -111,5 +111,72 @@ def main() -> None:
         print(f"{mode}: {len(out.splitlines())} replies")
 
 
+def ch6_session_lines() -> list[str]:
+    """Chapter 6 (#14): hello, 14 observations taken from the simulator with the learner
+    seeded 7 in the loop (contours on the first four), an episode_end from the shim."""
+    from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
+    from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
+    from briq.tasks.ch6 import load_ch6_params
+
+    track = load_track("track_ch6")
+    params = load_ch6_params()
+    agent = HierAgent(HierConfig(params, track.points, track.closed), np.random.default_rng(7))
+    lines = [json.dumps({"type": "hello", "id": "h1"})]
+
+    class Recorder:
+        def decide(self, state, obs):
+            k = len(lines)
+            s = obs.sighting
+            if s is not None and k > 4:
+                obs = obs._replace(sighting=s._replace(contour=None))
+                s = obs.sighting
+            camera = None
+            if s is not None:
+                camera = {"azimuth": s.azimuth_deg, "elevation": s.elevation_deg}
+                if s.contour is not None:
+                    camera["contour"] = [[round(x, 3), round(y, 3)] for x, y in s.contour]
+                    obs = obs._replace(
+                        sighting=s._replace(contour=tuple(map(tuple, camera["contour"])))
+                    )
+            x, y, h = obs.robot
+            lines.append(
+                json.dumps(
+                    {
+                        "type": "observation",
+                        "id": f"o{k}",
+                        "t": obs.t,
+                        "robots": [{"id": "r1", "x": x, "y": y, "heading": h}],
+                        "camera": camera,
+                    }
+                )
+            )
+            return agent.decide(state, obs)
+
+        def new_episode(self, state):
+            return agent.new_episode(state)
+
+    run_ch6(Recorder(), init_hier(), params, track, Ch6SimParams(), 14, np.random.default_rng(8))
+    lines.append(
+        json.dumps(
+            {"type": "episode_end", "result": "aborted", "reason": "operator stop", "id": "end"}
+        )
+    )
+    return lines
+
+
+def main_ch6() -> None:
+    inp = HERE / "ch6.in.jsonl"
+    inp.write_text("\n".join(ch6_session_lines()) + "\n", encoding="utf-8")
+    out = subprocess.run(
+        [sys.executable, "-m", "briq.cli", "step", "--mode", "ch6", "--seed", "7"],
+        input=inp.read_bytes(),
+        capture_output=True,
+        check=True,
+    ).stdout
+    (HERE / "ch6.out.jsonl").write_bytes(out)
+    print(f"ch6: {len(out.splitlines())} replies")
+
+
 if __name__ == "__main__":
     main()
+    main_ch6()

@@ -44,3 +44,19 @@ def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
     )
     assert r.exit_code == 0, r.stderr
     assert r.stdout_bytes == (STATES / "ch4-resume.out.jsonl").read_bytes()
+
+
+def test_ch6_transcript():
+    """`briq step --mode ch6 --seed 7` answers the simulator's observations as the learner in
+    the simulator's loop did (tests/golden/make_transcripts.py, #14)."""
+    inp = (HERE / "ch6.in.jsonl").read_bytes()
+    expected = (HERE / "ch6.out.jsonl").read_bytes()
+    r = CliRunner().invoke(
+        cli, ["step", "--mode", "ch6", "--seed", "7"], input=inp, catch_exceptions=False
+    )
+    assert (r.exit_code, r.stderr) == (0, "")
+    assert r.stdout_bytes == expected
+    lines = expected.splitlines()
+    assert len(lines) == len(inp.splitlines())
+    assert sum(b'"type":"actions"' in ln for ln in lines) == 14
+    assert b'"type":"search"' in expected and b'"ended_by":"shim"' in lines[-1]

@@ -1,0 +1,221 @@
+"""``briq step --mode ch6``: chapter 6's messages, replies and controller, as pure functions.
+
+The framing, ``hello``, ``episode_end`` and the error replies are protocol version 1's
+(:mod:`briq.protocol.messages`, docs/protocol.md). What chapter 6 changes:
+
+- an ``observation`` carries the robot's pose (with its heading, required) and, in
+  place of the insect, what the on-board camera reports: ``"camera": {"azimuth":
+  deg, "elevation": deg, "contour": [[x, y], ...]}`` when it sees the insect (the
+  contour optional, at least 8 points), ``"camera": null`` (or no ``camera``) when
+  it does not;
+- the reply is ``actions`` (go to ``target`` and spray; the chosen motion, cell,
+  behaviour state and goal) or ``search`` (turn to ``heading`` and tilt the camera
+  to ``elevation`` at azimuth 0, do not spray).
+
+:func:`handle_ch6` is pure: ``(params, state, message, rng) -> (state, reply)``; a
+message that cannot be taken raises :class:`~briq.protocol.messages.ProtocolError`
+and changes nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from briq._version import __version__
+from briq.agents.hierarchical import HierAgent, HierConfig, HierState, hier_step, init_hier
+from briq.geometry.camera import CameraError
+from briq.geometry.contour import ContourError
+from briq.geometry.trajectory import TrajectoryError
+from briq.protocol.messages import (
+    PROTOCOL_VERSION,
+    EpisodeEnd,
+    Hello,
+    ProtocolError,
+    _id,
+    _num,
+    _obj,
+    _show,
+)
+from briq.tasks.ch6 import MOTIONS, Act, Ch6Error, Ch6Observation, Sighting
+from briq.tasks.observation import RESULTS
+
+MODE = "ch6"
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6ObservationMsg:
+    observation: Ch6Observation
+    robot_id: Any
+    id: Any = None
+
+
+Ch6Message = Hello | EpisodeEnd | Ch6ObservationMsg
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6ControllerParams:
+    """What a chapter-6 controller runs with: the learner's config, the track's name and size, the seed."""
+
+    config: HierConfig
+    track: str
+    size_mm: tuple[float, float]
+    seed: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6ControllerState:
+    """The learner, the robot's id once seen, the last observation's time."""
+
+    hier: HierState
+    robot_id: Any = None
+    t: float | None = None
+    episodes: int = 0  # episodes the shim ended
+
+
+def init_ch6_state() -> Ch6ControllerState:
+    return Ch6ControllerState(init_hier())
+
+
+def _contour(raw: Any) -> tuple[tuple[float, float], ...]:
+    where = "observation.camera.contour"
+    if not isinstance(raw, list):
+        raise ProtocolError(f"{where}: expected a list of [x, y], got {_show(raw)}")
+    out = []
+    for i, p in enumerate(raw):
+        if not (isinstance(p, list) and len(p) == 2):
+            raise ProtocolError(f"{where}[{i}]: expected [x, y], got {_show(p)}")
+        xy = _num(f"{where}[{i}]", {"x": p[0]}, "x"), _num(f"{where}[{i}]", {"y": p[1]}, "y")
+        out.append(xy)
+    return tuple(out)
+
+
+def parse_ch6_message(obj: Any) -> Ch6Message:
+    """A decoded JSON value → a chapter-6 message (module docstring)."""
+    if not isinstance(obj, dict):
+        raise ProtocolError(
+            f"expected a JSON object, got {type(obj).__name__ if obj is not None else 'null'}"
+        )
+    typ = obj.get("type")
+    msg_id = _id("id", obj["id"]) if "id" in obj else None
+    if typ == "hello":
+        return Hello(msg_id)
+    if typ == "episode_end":
+        result = obj.get("result")
+        if result not in RESULTS:
+            raise ProtocolError(
+                f"episode_end.result: expected success, failure or aborted, got {_show(result)}"
+            )
+        reason = obj.get("reason")
+        if reason is not None and not isinstance(reason, str):
+            raise ProtocolError(f"episode_end.reason: expected a string, got {_show(reason)}")
+        return EpisodeEnd(result, reason, msg_id)
+    if typ == "observation":
+        t = _num("observation", obj, "t")
+        robots = obj.get("robots")
+        if not isinstance(robots, list) or len(robots) != 1:
+            raise ProtocolError(
+                f"observation.robots: mode ch6 drives 1 robot, expected [{{id, x, y, heading}}], got {_show(robots)}"
+            )
+        r = _obj("observation.robots[0]", robots[0])
+        if "id" not in r:
+            raise ProtocolError("observation.robots[0].id: missing (expected a string or a number)")
+        rid = _id("observation.robots[0].id", r["id"])
+        pose = tuple(_num("observation.robots[0]", r, k) for k in ("x", "y", "heading"))
+        cam = obj.get("camera")
+        sighting = None
+        if cam is not None:
+            c = _obj("observation.camera", cam)
+            contour = _contour(c["contour"]) if c.get("contour") is not None else None
+            sighting = Sighting(
+                _num("observation.camera", c, "azimuth"),
+                _num("observation.camera", c, "elevation"),
+                contour,
+            )
+        if "insect" in obj:
+            raise ProtocolError(
+                "observation.insect: mode ch6 sees the insect through the camera only (send camera)"
+            )
+        return Ch6ObservationMsg(
+            Ch6Observation(t, (pose[0], pose[1], pose[2]), sighting), rid, msg_id
+        )
+    if "type" not in obj:
+        raise ProtocolError('missing "type" (expected observation, episode_end or hello)')
+    raise ProtocolError(f"unknown type {_show(typ)} (expected observation, episode_end or hello)")
+
+
+def _with_id(reply: dict[str, Any], msg_id: Any) -> dict[str, Any]:
+    if msg_id is not None:
+        reply["id"] = msg_id
+    return reply
+
+
+def hello_reply_ch6(
+    params: Ch6ControllerParams, state: Ch6ControllerState, msg_id: Any
+) -> dict[str, Any]:
+    """The reply to ``hello``: who answers, in which mode, on which track."""
+    cfg = params.config
+    return _with_id(
+        {
+            "type": "hello", "briq": __version__, "protocol": PROTOCOL_VERSION, "mode": MODE,
+            "episodes": state.episodes, "iterations": state.hier.iterations, "seed": params.seed,
+            "track": {"name": params.track, "size_mm": list(params.size_mm), "closed": cfg.closed,
+                      "points": [list(p) for p in cfg.trajectory]},
+        },
+        msg_id,
+    )  # fmt: skip
+
+
+def handle_ch6(
+    params: Ch6ControllerParams,
+    state: Ch6ControllerState,
+    msg: Ch6Message,
+    rng: np.random.Generator,
+) -> tuple[Ch6ControllerState, dict[str, Any]]:
+    """One message in, the new state and the reply out (module docstring)."""
+    if isinstance(msg, Hello):
+        return state, hello_reply_ch6(params, state, msg.id)
+    if isinstance(msg, EpisodeEnd):
+        hier = HierAgent(params.config, rng).new_episode(state.hier)
+        new = replace(state, hier=hier, episodes=state.episodes + 1)
+        end: dict[str, Any] = {"type": "episode_end", "result": msg.result, "reason": msg.reason,
+                 "episode": state.episodes, "iterations": hier.iterations, "ended_by": "shim"}  # fmt: skip
+        return new, _with_id(end, msg.id)
+    obs = msg.observation
+    if state.robot_id is not None and msg.robot_id != state.robot_id:
+        raise ProtocolError(
+            f"observation.robots[0].id: this controller drives {_show(state.robot_id)}, got {_show(msg.robot_id)}"
+        )
+    if state.t is not None and obs.t < state.t:
+        raise ProtocolError(f"observation.t: time went back from {state.t!r} to {obs.t!r}")
+    w, h = params.size_mm
+    x, y, _ = obs.robot
+    if not (0.0 <= x <= w and 0.0 <= y <= h):
+        raise ProtocolError(
+            f"observation.robots[0]: ({x!r}, {y!r}) is outside the platform [0, {w!r}] x [0, {h!r}] mm"
+        )
+    try:
+        hier, d = hier_step(params.config, state.hier, obs, rng)
+    except (Ch6Error, CameraError, ContourError, TrajectoryError) as exc:
+        raise ProtocolError(f"observation: {exc}") from None
+    new = replace(state, hier=hier, robot_id=msg.robot_id, t=obs.t)
+    if isinstance(d, Act):
+        entry = {
+            "robot": msg.robot_id, "target": {"x": d.target[0], "y": d.target[1]}, "spray": True,
+            "motion": d.motion, "motion_name": MOTIONS[d.motion], "cell": d.cell,
+            "behavior_state": d.state, "goal": {"x": d.goal[0], "y": d.goal[1]},
+            "insect": {"x": d.insect[0], "y": d.insect[1], "heading": d.insect[2]},
+        }  # fmt: skip
+        reply: dict[str, Any] = {
+            "type": "actions",
+            "iteration": hier.iterations,
+            "actions": [entry],
+        }
+    else:
+        c = d.command
+        entry = {"robot": msg.robot_id, "heading": c.heading_deg,
+                 "camera": {"azimuth": 0.0, "elevation": c.elevation_deg}, "spray": False}  # fmt: skip
+        reply = {"type": "search", "k": d.k, "actions": [entry]}
+    return new, _with_id(reply, msg.id)
