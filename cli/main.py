@@ -184,7 +184,7 @@ def fuzzy(
 
 
 @cli.command()
-@options.mode_run
+@options.mode
 @options.arena
 @options.rulebase
 @options.config
@@ -221,7 +221,7 @@ def step(**kwargs: Any) -> None:
 
 
 @cli.command()
-@options.mode_run
+@options.mode
 @options.arena
 @options.rulebase
 @options.config

@@ -11,13 +11,6 @@ from briq.protocol import MODES
 
 mode = click.option(
     "--mode",
-    type=click.Choice(list(MODES)),
-    default="ch4",
-    show_default=True,
-    help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2).",
-)
-mode_run = click.option(
-    "--mode",
     type=click.Choice([*MODES, "ch6"]),
     default="ch4",
     show_default=True,

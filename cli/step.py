@@ -17,7 +17,7 @@ import traceback
 from dataclasses import dataclass, replace
 from pathlib import Path
 from types import FrameType
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -35,9 +35,6 @@ from briq.protocol import (
     handle,
     parse_message,
 )
-
-if TYPE_CHECKING:
-    from briq.cli.step_ch6 import Ch6Session
 
 EX_OK, EX_SOFTWARE, EX_DATAERR = 0, 1, 65
 
@@ -202,7 +199,7 @@ def _encode(reply: dict[str, Any]) -> bytes:
 
 
 def _answer_line(
-    session: Session | Ch6Session,
+    session: Session,
     raw: bytes,
     n: int,
     log_fh: IO[str] | None,
@@ -254,7 +251,7 @@ def run(
     """
     lock: StateLock | None = None
     log_fh: IO[str] | None = None
-    session: Session | Ch6Session | None = None
+    session: Session | None = None
     unsent: list[bytes] = []  # replies computed but not yet written
     code = EX_OK
     old_handlers = {}

@@ -1,7 +1,7 @@
 """`briq step --mode ch6`: the session of a chapter-6 controller (the framing is cli/step.py's).
 
-:class:`Ch6Session` answers lines the way cli/step.py's ``Session`` does (``answer``,
-``save``, ``bad``), so the one read-answer-flush loop of ``briq step`` serves both;
+:class:`Ch6Session` is cli/step.py's ``Session`` with its own ``snapshot`` and
+``answer``, so the one read-answer-flush loop of ``briq step`` serves both;
 the learning is :func:`briq.protocol.ch6.handle_ch6`, pure. The state file is the
 same ``briq.step-state/1`` envelope (mode ``ch6``) around a ``briq.hier/1`` learner.
 """
@@ -19,6 +19,7 @@ from briq.agents.hierarchical import HierStateError, hier_from_dict, hier_to_dic
 from briq.cli.files import SetupError
 from briq.cli.run_ch6 import setup
 from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
+from briq.cli.step import Session
 from briq.protocol import decode_line
 from briq.protocol.ch6 import (
     Ch6ControllerParams,
@@ -30,16 +31,11 @@ from briq.protocol.ch6 import (
 
 
 @dataclass
-class Ch6Session:
-    """The mutable shell around the pure chapter-6 controller."""
+class Ch6Session(Session):
+    """cli/step.py's session around the pure chapter-6 controller: its own snapshot and answer."""
 
-    params: Ch6ControllerParams
-    state: Ch6ControllerState
-    rng: np.random.Generator
-    state_path: Path | None = None
-    save_every: int = 1
-    unsaved: int = 0
-    bad: bool = False
+    params: Ch6ControllerParams  # type: ignore[assignment]
+    state: Ch6ControllerState  # type: ignore[assignment]
 
     def snapshot(self) -> dict[str, Any]:
         return {
@@ -54,23 +50,12 @@ class Ch6Session:
             "learner": hier_to_dict(self.state.hier, self.params.config),
         }
 
-    def save(self, force: bool = False) -> None:
-        """Write the state if anything changed: always when forced, else every ``save_every`` updates."""
-        if self.state_path is None or self.unsaved == 0:
-            return
-        if force or self.unsaved >= self.save_every:
-            save_state(self.state_path, self.snapshot())
-            self.unsaved = 0
-
     def answer(self, raw: bytes) -> tuple[dict[str, Any], Any]:
         """One input line → (reply, what to log as input); a bad line raises ProtocolError."""
         obj = decode_line(raw)
-        msg = parse_ch6_message(obj)
-        new, reply = handle_ch6(self.params, self.state, msg, self.rng)
-        if new is not self.state:
-            self.state = new
-            self.unsaved += 1
-        self.save(force=reply["type"] == "episode_end")
+        new, reply = handle_ch6(self.params, self.state, parse_ch6_message(obj), self.rng)
+        self.update(new)  # type: ignore[arg-type]
+        self.save(force=reply["type"] == "episode_end")  # an episode's end is always saved
         return reply, obj
 
 

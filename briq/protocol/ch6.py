@@ -20,7 +20,7 @@ and changes nothing.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -38,9 +38,9 @@ from briq.protocol.messages import (
     _num,
     _obj,
     _show,
+    parse_message,
 )
 from briq.tasks.ch6 import MOTIONS, Act, Ch6Error, Ch6Observation, Sighting
-from briq.tasks.observation import RESULTS
 
 MODE = "ch6"
 
@@ -93,57 +93,40 @@ def _contour(raw: Any) -> tuple[tuple[float, float], ...]:
 
 
 def parse_ch6_message(obj: Any) -> Ch6Message:
-    """A decoded JSON value → a chapter-6 message (module docstring)."""
-    if not isinstance(obj, dict):
-        raise ProtocolError(
-            f"expected a JSON object, got {type(obj).__name__ if obj is not None else 'null'}"
-        )
-    typ = obj.get("type")
+    """A decoded JSON value → a chapter-6 message (module docstring).
+
+    ``hello``, ``episode_end`` and every error of a message that is no observation are
+    :func:`briq.protocol.messages.parse_message`'s.
+    """
+    if not (isinstance(obj, dict) and obj.get("type") == "observation"):
+        return cast(Hello | EpisodeEnd, parse_message(obj))
     msg_id = _id("id", obj["id"]) if "id" in obj else None
-    if typ == "hello":
-        return Hello(msg_id)
-    if typ == "episode_end":
-        result = obj.get("result")
-        if result not in RESULTS:
-            raise ProtocolError(
-                f"episode_end.result: expected success, failure or aborted, got {_show(result)}"
-            )
-        reason = obj.get("reason")
-        if reason is not None and not isinstance(reason, str):
-            raise ProtocolError(f"episode_end.reason: expected a string, got {_show(reason)}")
-        return EpisodeEnd(result, reason, msg_id)
-    if typ == "observation":
-        t = _num("observation", obj, "t")
-        robots = obj.get("robots")
-        if not isinstance(robots, list) or len(robots) != 1:
-            raise ProtocolError(
-                f"observation.robots: mode ch6 drives 1 robot, expected [{{id, x, y, heading}}], got {_show(robots)}"
-            )
-        r = _obj("observation.robots[0]", robots[0])
-        if "id" not in r:
-            raise ProtocolError("observation.robots[0].id: missing (expected a string or a number)")
-        rid = _id("observation.robots[0].id", r["id"])
-        pose = tuple(_num("observation.robots[0]", r, k) for k in ("x", "y", "heading"))
-        cam = obj.get("camera")
-        sighting = None
-        if cam is not None:
-            c = _obj("observation.camera", cam)
-            contour = _contour(c["contour"]) if c.get("contour") is not None else None
-            sighting = Sighting(
-                _num("observation.camera", c, "azimuth"),
-                _num("observation.camera", c, "elevation"),
-                contour,
-            )
-        if "insect" in obj:
-            raise ProtocolError(
-                "observation.insect: mode ch6 sees the insect through the camera only (send camera)"
-            )
-        return Ch6ObservationMsg(
-            Ch6Observation(t, (pose[0], pose[1], pose[2]), sighting), rid, msg_id
+    t = _num("observation", obj, "t")
+    robots = obj.get("robots")
+    if not isinstance(robots, list) or len(robots) != 1:
+        raise ProtocolError(
+            f"observation.robots: mode ch6 drives 1 robot, expected [{{id, x, y, heading}}], got {_show(robots)}"
         )
-    if "type" not in obj:
-        raise ProtocolError('missing "type" (expected observation, episode_end or hello)')
-    raise ProtocolError(f"unknown type {_show(typ)} (expected observation, episode_end or hello)")
+    r = _obj("observation.robots[0]", robots[0])
+    if "id" not in r:
+        raise ProtocolError("observation.robots[0].id: missing (expected a string or a number)")
+    rid = _id("observation.robots[0].id", r["id"])
+    pose = tuple(_num("observation.robots[0]", r, k) for k in ("x", "y", "heading"))
+    cam = obj.get("camera")
+    sighting = None
+    if cam is not None:
+        c = _obj("observation.camera", cam)
+        contour = _contour(c["contour"]) if c.get("contour") is not None else None
+        sighting = Sighting(
+            _num("observation.camera", c, "azimuth"),
+            _num("observation.camera", c, "elevation"),
+            contour,
+        )
+    if "insect" in obj:
+        raise ProtocolError(
+            "observation.insect: mode ch6 sees the insect through the camera only (send camera)"
+        )
+    return Ch6ObservationMsg(Ch6Observation(t, (pose[0], pose[1], pose[2]), sighting), rid, msg_id)
 
 
 def _with_id(reply: dict[str, Any], msg_id: Any) -> dict[str, Any]:
