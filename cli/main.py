@@ -352,7 +352,16 @@ def experiment(**kwargs: Any) -> None:
     help="Episode whose path to draw (default: the last success, else the last).",
 )
 def plot(log: str, out: str | None, episode: int | None) -> None:
-    """Learning curves (like Fig. 4.7) and the insect's path from a briq run/sim --log."""
+    """Learning curves (like Fig. 4.7) and the insect's path from a briq run/sim --log.
+
+    A `briq run --mode ch6` log gives PREFIX-paths.png (the paths by block of 50
+    iterations, like Fig. 6.4) and PREFIX-values.png (the behaviour states' summed
+    values, like Fig. 6.5-(a)).
+    """
+    from briq.cli.plot_ch6 import is_ch6_log, plot_ch6_command
+
+    if is_ch6_log(log):  # briq run --mode ch6: paths by block (Fig. 6.4), values (Fig. 6.5-(a))
+        sys.exit(plot_ch6_command(log, out))
     from briq.cli.plot import plot_command
 
     sys.exit(plot_command(log, out, episode))

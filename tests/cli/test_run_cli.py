@@ -208,3 +208,29 @@ def test_experiment_ch6_writes_json(tmp_path):
     )
     r = CliRunner().invoke(cli, ["experiment", "ch4", "--json", str(out)])
     assert (r.exit_code, r.output) == (2, "briq experiment: --json: only for ch6\n")
+
+
+def test_plot_of_a_ch6_log_writes_paths_by_block_and_values(tmp_path):
+    if not os.environ.get("CI"):
+        pytest.importorskip("matplotlib")
+    log = tmp_path / "ch6.jsonl"
+    assert (
+        invoke(
+            "run",
+            "--mode",
+            "ch6",
+            "--iterations",
+            "60",
+            "--seed",
+            "3",
+            "--quiet",
+            "--log",
+            str(log),
+        ).exit_code
+        == 0
+    )
+    r = invoke("plot", str(log), "-o", str(tmp_path / "p"))
+    assert r.exit_code == 0, r.output
+    assert r.output.splitlines() == [str(tmp_path / "p-paths.png"), str(tmp_path / "p-values.png")]
+    for name in ("p-paths.png", "p-values.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

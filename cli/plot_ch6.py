@@ -1,0 +1,116 @@
+"""`briq plot` of a `briq run --mode ch6 --log` file: the paths by block (Fig. 6.4) and the
+behaviour states' value sums (Fig. 6.5-(a)), as PNG (needs the ``plot`` extra)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import click
+
+from briq import codec
+from briq.geometry.trajectory import distances
+
+EX_USAGE = 2
+BLOCK = 50
+
+
+def is_ch6_log(path: str) -> bool:
+    """Whether the log's first record is a ``run`` line of mode ch6."""
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if line.strip():
+                try:
+                    rec = codec.loads(line)
+                except codec.JsonError:
+                    return False
+                return (
+                    isinstance(rec, dict) and rec.get("type") == "run" and rec.get("mode") == "ch6"
+                )
+    return False
+
+
+def read_ch6_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """(the run header, the iteration records) of a ch6 log; only the first run is read."""
+    header: dict[str, Any] | None = None
+    its: list[dict[str, Any]] = []
+    with open(path, encoding="utf-8") as fh:
+        for n, line in enumerate(fh, start=1):
+            if not line.strip():
+                continue
+            try:
+                rec = codec.loads(line)
+            except codec.JsonError:
+                raise click.ClickException(f"{path}: line {n} is not JSON") from None
+            kind = rec.get("type") if isinstance(rec, dict) else None
+            if kind == "run":
+                if header is not None:
+                    break
+                header = rec
+            elif kind == "iteration":
+                its.append(rec)
+    if header is None or not its:
+        raise click.ClickException(
+            f"{path}: no ch6 iteration records (is it a briq run --mode ch6 --log file?)"
+        )
+    return header, its
+
+
+def plot_ch6_command(log: str, out: str | None) -> int:
+    header, its = read_ch6_log(log)
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        click.echo('briq plot: needs matplotlib: pip install "briq[plot]"', err=True)
+        return EX_USAGE
+    prefix = out if out is not None else str(Path(log).with_suffix(""))
+    traj = [tuple(p) for p in header["trajectory"]]
+    closed = bool(header["closed"])
+    w, h = header["size_mm"]
+    loop = [*traj, traj[0]] if closed else traj
+    blocks = [its[b : b + BLOCK] for b in range(0, len(its), BLOCK)]
+    cols = min(5, len(blocks))
+    rows = math.ceil(len(blocks) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(blocks):
+            ax.axis("off")
+            continue
+        pts = [p for r in blocks[k] for p in r["path"]]
+        ax.plot([p[0] for p in loop], [p[1] for p in loop], color="0.6", lw=1.5)
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], ".", color="tab:blue", ms=2)
+        d = float(distances(pts, traj, closed).mean())
+        first, last = blocks[k][0]["iteration"] + 1, blocks[k][-1]["iteration"] + 1
+        ax.set_title(f"{first}-{last}: {d:.0f} mm", fontsize=9)
+        ax.set_xlim(0, w)
+        ax.set_ylim(0, h)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(
+        "insect's path per block of iterations (Fig. 6.4), mean distance to the trajectory"
+    )
+    fig.tight_layout()
+    paths_png = f"{prefix}-paths.png"
+    fig.savefig(paths_png, dpi=100)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    xs = [r["iteration"] + 1 for r in its]
+    for s in range(len(its[0]["value_sums"])):
+        ax.plot(xs, [r["value_sums"][s] for r in its], label=f"state {s + 1}")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("sum of Q(s, ·)")
+    ax.set_title("behaviour level: summed values per state (Fig. 6.5-(a))")
+    ax.legend(fontsize=8, ncol=4)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    values_png = f"{prefix}-values.png"
+    fig.savefig(values_png, dpi=100)
+    plt.close(fig)
+    click.echo(f"{paths_png}\n{values_png}")
+    return 0
