@@ -4,15 +4,19 @@ A pure, dependency-light implementation of Son (2015). The rooms (docs/architect
 
 - :mod:`briq.fuzzy`: membership functions, rule bases as data, Mamdani inference
   with an exact centroid, FCL and FLL;
-- :mod:`briq.geometry`: angles and sectors, arenas and their area rules (Algorithm 1);
+- :mod:`briq.geometry`: angles and sectors, arenas and their area rules (Algorithm 1),
+  chapter 6's camera (eq. 6.1–6.2), contour heading and trajectory goal;
 - :mod:`briq.rl`: spaces, Q-tables and ε-greedy, schedules;
-- :mod:`briq.tasks`: what is perceived, rewarded and ended (chapter 4: :mod:`briq.tasks.ch4`);
-- :mod:`briq.agents`: learners over a task (:mod:`briq.agents.tabular`, Algorithm 2);
+- :mod:`briq.tasks`: what is perceived, rewarded and ended (chapter 4: :mod:`briq.tasks.ch4`;
+  chapter 6's two levels: :mod:`briq.tasks.ch6`);
+- :mod:`briq.agents`: learners over a task (:mod:`briq.agents.tabular`, Algorithm 2;
+  :mod:`briq.agents.hierarchical`, chapter 6);
 - :mod:`briq.protocol`: ``briq step``'s messages and its controller as a pure ``handle``;
 - :mod:`briq.sim`: the embedded simulator and the one episode loop;
 - :mod:`briq.experiments`: runs, the paired-seed design, the thesis' tables.
 
-The names most users need are re-exported here. SPEC.md's decisions are cited in
+The names most users need are re-exported here (chapter 6's lazily; the trajectory's
+``nearest`` and ``goal`` as ``nearest_point`` and ``trajectory_goal``). SPEC.md's decisions are cited in
 each docstring.
 """
 

@@ -240,7 +240,8 @@ def run(**kwargs: Any) -> None:
 
     With --mode ch6 (chapter 6's camera and trajectory, on track_ch6) it runs
     ITERATIONS actions instead and prints the insect's mean distance to the
-    trajectory per block of 50 iterations.
+    trajectory per block of 50 iterations (--episodes and --rulebase do not apply;
+    --config overrides briq/data/ch6.toml).
 
     \b
     Example:

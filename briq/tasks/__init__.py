@@ -3,7 +3,8 @@
 A task is a frozen spec with methods ``perceive``, ``reward``, ``terminal``,
 ``allowed_actions`` and ``action_target`` and the sizes ``n_states`` and
 ``n_actions`` of its spaces; an agent (:mod:`briq.agents`) learns on any of them.
-Chapter 4's is :class:`briq.tasks.ch4.Ch4Task`.
+Chapter 4's is :class:`briq.tasks.ch4.Ch4Task`. Chapter 6's two levels, its
+observations and decisions are the functions and types of :mod:`briq.tasks.ch6`.
 """
 
 from briq.tasks.ch4 import Ch4Task, Percept, state_index

@@ -88,7 +88,10 @@ class Ch6Params:
             if f.name == "sub_steps":
                 if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                     p.append(f"sub_steps must be a positive integer, got {v!r}")
-            elif not all(isinstance(x, float) and math.isfinite(x) for x in vals):
+            elif not all(
+                isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+                for x in vals
+            ):
                 p.append(f"{f.name} must be finite numbers, got {v!r}")
         if p:
             return p

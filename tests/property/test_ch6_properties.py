@@ -8,7 +8,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from briq.geometry.camera import aim, insect_position
-from briq.geometry.trajectory import goal, nearest
+from briq.geometry.trajectory import distances, goal, nearest
 from briq.rl.qtable import q_update
 from briq.tasks.ch6 import (
     CHOOSE,
@@ -27,6 +27,10 @@ elev = st.floats(0.5, 85.0)
 dims = st.fixed_dictionaries(
     {"r1": st.floats(0.0, 60.0), "l": st.floats(5.0, 80.0), "h1": st.floats(5.0, 150.0)}
 )
+
+
+def segments(pts, closed):
+    return [*itertools.pairwise(pts), *([(pts[-1], pts[0])] if closed else [])]
 
 
 def rot(x, y, deg):
@@ -71,7 +75,7 @@ def test_aim_inverts_insect_position(rx, ry, h, az, el, d):
     st.floats(1.0, 500.0),
 )
 def test_goal_is_on_the_circle_and_points_right(pts, closed, x, y, m):
-    segs = [*itertools.pairwise(pts), *([(pts[-1], pts[0])] if closed else [])]
+    segs = segments(pts, closed)
     assume(all(math.dist(a, b) > 1.0 for a, b in segs))
     try:
         g = goal((x, y), pts, m, closed)
@@ -157,3 +161,32 @@ def test_inner_search_learns_only_what_it_walked(seed, start, steps, goals):
         assert res.q[last, CHOOSE] == want[last, CHOOSE]
     else:
         assert np.array_equal(res.q[:, CHOOSE], q0[:, CHOOSE])
+
+
+@given(
+    st.lists(
+        st.tuples(coord, coord, angle, st.floats(-179.0, 180.0), elev), min_size=1, max_size=20
+    ),
+    dims,
+)
+def test_batched_camera_equals_one_point_at_a_time(rows, d):
+    a = np.array(rows)
+    batched = insect_position(a[:, :2], a[:, 2], a[:, 3], a[:, 4], **d)
+    one = [insect_position([x, y], h, az, el, **d) for x, y, h, az, el in rows]
+    assert np.array_equal(batched, np.array(one))
+
+
+@given(
+    st.lists(st.tuples(coord, coord), min_size=2, max_size=6),
+    st.booleans(),
+    st.lists(st.tuples(coord, coord), min_size=1, max_size=10),
+)
+def test_batched_distances_equal_nearest_one_point_at_a_time(pts, closed, queries):
+    segs = segments(pts, closed)
+    assume(all(math.dist(a, b) > 1.0 for a, b in segs))
+    want = [nearest(q, pts, closed).distance for q in queries]
+    got = distances(queries, pts, closed)
+    assert np.allclose(got, want, rtol=1e-12, atol=1e-9)
+    # and no trajectory point is nearer than that: the nearest is a minimum over the vertices too
+    for q, dq in zip(queries, got, strict=True):
+        assert dq <= min(math.dist(q, p) for p in pts) + 1e-9
