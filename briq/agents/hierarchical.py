@@ -5,7 +5,7 @@ observation, rng) -> (state, decision)``. An observation carries the robot's pos
 and, when the camera sees the insect, the camera's azimuth and elevation (and
 optionally the silhouette's contour); otherwise nothing.
 
-Seen: the insect's position comes from eq. 6.1–6.2 (:func:`briq.geometry.camera.insect_position`),
+Seen: the insect's position comes from eq. 6.1–6.2 (:func:`briq.geometry.camera.insect_xy`),
 its heading from the contour (:func:`briq.geometry.contour.heading_from_contour`).
 Without a contour briq reads the heading as the direction the insect moved since
 it was last seen (if it moved at least ``go_mm``), else the last heading known,
@@ -35,7 +35,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from briq.geometry.camera import insect_position
+from briq.geometry.camera import insect_xy
 from briq.geometry.contour import heading_from_contour
 from briq.geometry.trajectory import as_polyline, goal
 from briq.rl.qtable import FloatArray, epsilon_greedy, q_update, zero_table
@@ -202,11 +202,10 @@ def hier_step(
             state, pending=None, lost=k + 1, search_heading=heading0, searches=state.searches + 1
         )
         return state, Search(cmd, k)
-    b = insect_position(
+    xy = insect_xy(
         (rx, ry), rh, s.azimuth_deg, s.elevation_deg,
         r1=params.r1_mm, l=params.l_mm, h1=params.h1_mm,
     )  # fmt: skip
-    xy = (float(b[0]), float(b[1]))
     pose = (xy[0], xy[1], _heading(params, state, obs.robot, s, xy))
     reached = False
     if state.pending is not None:

@@ -20,6 +20,8 @@ The thesis prints no value of r1, l or h1; briq's reading is in ``briq/data/ch6.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
@@ -34,7 +36,64 @@ def _dimensions(r1: float, l: float, h1: float) -> None:  # noqa: E741 (the thes
     for name, v, positive in (("r1", r1, False), ("l", l, True), ("h1", h1, True)):
         if not (np.isfinite(v) and (v > 0 if positive else v >= 0)):
             want = "> 0" if positive else ">= 0"
-            raise CameraError(f"camera dimension {name} must be a finite number {want}, got {v!r}")
+            raise CameraError(
+                f"camera dimension {name} must be a finite number {want}, got {float(v)!r}"
+            )
+
+
+def _refuse_elevation(e0: float) -> None:
+    """The CameraError for an elevation outside (0°, 90°), saying why."""
+    why = (
+        "tan(90° − θ3) is infinite (the camera looks straight down at its own pivot)"
+        if e0 == 0.0
+        else "tan(90° − θ3) is zero (the camera looks at the horizon)"
+        if e0 == 90.0
+        else "tan(90° − θ3) is negative (the camera looks above the horizon or behind)"
+        if e0 > 90.0 or e0 < 0.0
+        else "it is not a number"
+    )
+    raise CameraError(f"cam_elevation_deg must be in (0, 90), got {e0!r}: {why}")
+
+
+def insect_xy(
+    robot_xy: tuple[float, float],
+    robot_heading_deg: float,
+    cam_azimuth_deg: float,
+    cam_elevation_deg: float,
+    *,
+    r1: float,
+    l: float,  # noqa: E741 (the thesis' l)
+    h1: float,
+) -> tuple[float, float]:
+    """One reading's floor position (eq. 6.1–6.2), in plain floats: the learner's scalar path.
+
+    The same equation as :func:`insect_position` (a property test holds them equal),
+    computed with :mod:`math`, so that ``briq step`` answers the same bytes on every
+    numpy version; the same errors.
+
+    >>> insect_xy((0.0, 0.0), 0.0, 0.0, 45.0, r1=10.0, l=20.0, h1=30.0)[0].__round__(6)
+    68.284271
+    """
+    _dimensions(r1, l, h1)
+    x, y = float(robot_xy[0]), float(robot_xy[1])
+    t1, t2, t3 = float(robot_heading_deg), float(cam_azimuth_deg), float(cam_elevation_deg)
+    for name, v in (
+        ("robot_xy", x),
+        ("robot_xy", y),
+        ("robot_heading_deg", t1),
+        ("cam_azimuth_deg", t2),
+    ):
+        if not math.isfinite(v):
+            raise CameraError(f"{name} must be finite, got {v!r}")
+    if not 0.0 < t3 < 90.0:
+        _refuse_elevation(t3)
+    e = math.radians(t3)
+    reach = l * math.cos(e) + (h1 + l * math.sin(e)) / math.tan(math.radians(90.0 - t3))
+    a1, a12 = math.radians(t1), math.radians(t1 + t2)
+    return (
+        x + r1 * math.cos(a1) + reach * math.cos(a12),
+        y + r1 * math.sin(a1) + reach * math.sin(a12),
+    )
 
 
 def insect_position(
@@ -66,20 +125,10 @@ def insect_position(
     t3 = np.asarray(cam_elevation_deg, dtype=np.float64)
     for name, v in (("robot_xy", r), ("robot_heading_deg", t1), ("cam_azimuth_deg", t2)):
         if not np.isfinite(v).all():
-            raise CameraError(f"{name} must be finite, got {v[~np.isfinite(v)].flat[0]!r}")
+            raise CameraError(f"{name} must be finite, got {float(v[~np.isfinite(v)].flat[0])!r}")
     bad = ~((t3 > 0.0) & (t3 < 90.0))  # NaN is bad too
     if bad.any():
-        e0 = float(t3[bad].flat[0])
-        why = (
-            "tan(90° − θ3) is infinite (the camera looks straight down at its own pivot)"
-            if e0 == 0.0
-            else "tan(90° − θ3) is zero (the camera looks at the horizon)"
-            if e0 == 90.0
-            else "tan(90° − θ3) is negative (the camera looks above the horizon or behind)"
-            if e0 > 90.0 or e0 < 0.0
-            else "it is not a number"
-        )
-        raise CameraError(f"cam_elevation_deg must be in (0, 90), got {e0!r}: {why}")
+        _refuse_elevation(float(t3[bad].flat[0]))
     e = np.radians(t3)
     r2 = l * np.cos(e)
     h2 = l * np.sin(e)
@@ -115,20 +164,20 @@ def aim(
     _dimensions(r1, l, h1)
     x, y, h = (float(v) for v in robot_pose)
     bx, by = (float(v) for v in insect_xy)
-    if not all(np.isfinite(v) for v in (x, y, h, bx, by)):
+    if not all(math.isfinite(v) for v in (x, y, h, bx, by)):
         raise CameraError(
-            f"robot_pose and insect_xy must be finite, got {robot_pose!r}, {insect_xy!r}"
+            f"robot_pose and insect_xy must be finite, got {(x, y, h)!r}, {(bx, by)!r}"
         )
-    a1 = np.radians(h)
-    px, py = x + r1 * float(np.cos(a1)), y + r1 * float(np.sin(a1))
+    a1 = math.radians(h)
+    px, py = x + r1 * math.cos(a1), y + r1 * math.sin(a1)
     dx, dy = bx - px, by - py
-    d = float(np.hypot(dx, dy))
+    d = math.hypot(dx, dy)
     if not d > l:
         raise CameraError(
             f"the insect at ({bx!r}, {by!r}) is {d:.6g} mm from the camera's pivot, "
             f"no farther than l = {l!r} mm: no elevation in (0, 90) degrees sees it"
         )
-    az = (float(np.degrees(np.arctan2(dy, dx))) - h + 180.0) % 360.0 - 180.0
+    az = (math.degrees(math.atan2(dy, dx)) - h + 180.0) % 360.0 - 180.0
     az = 180.0 if az == -180.0 else az
-    el = float(np.degrees(np.arccos(l / np.hypot(d, h1)) - np.arctan2(h1, d)))
+    el = math.degrees(math.acos(l / math.hypot(d, h1)) - math.atan2(h1, d))
     return az, el

@@ -10,7 +10,9 @@ of their unit vectors. Two symmetric jaws so give the direction between them.
 
 The centre of mass is the mean of the points, so the result does not depend on
 their order or on where the contour starts; it assumes the points are spread
-along the outline roughly evenly (as an image's contour is).
+along the outline roughly evenly (as an image's contour is). The sums are
+:func:`math.fsum`, exactly rounded, so the result is the same on every numpy version
+and for every order of the points.
 """
 
 from __future__ import annotations
@@ -48,18 +50,35 @@ def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
         raise ContourError("contour points must be finite, got a NaN or an infinity")
     if not 0.0 < top < 1.0:
         raise ContourError(f"top must be in (0, 1), got {top!r}")
-    v = p - p.mean(axis=0)
-    r = np.hypot(v[:, 0], v[:, 1])
-    scale = float(r.max())
-    ev = np.linalg.eigvalsh(v.T @ v / n)
-    if scale == 0.0 or ev[0] <= 1e-9 * ev[1]:
+    pts = p.tolist()
+    cx = math.fsum(q[0] for q in pts) / n
+    cy = math.fsum(q[1] for q in pts) / n
+    v = [(q[0] - cx, q[1] - cy) for q in pts]
+    r = [math.hypot(a, b) for a, b in v]
+    # degenerate: the 2 x 2 covariance's smaller eigenvalue vanishes beside the larger
+    sxx = math.fsum(a * a for a, _ in v) / n
+    syy = math.fsum(b * b for _, b in v) / n
+    sxy = math.fsum(a * b for a, b in v) / n
+    half, gap = (sxx + syy) / 2.0, math.hypot((sxx - syy) / 2.0, sxy)
+    if max(r) == 0.0 or half - gap <= 1e-9 * (half + gap):
         raise ContourError("degenerate contour: its points lie on one line or one point")
-    w = np.clip(r - np.quantile(r, top), 0.0, None)
-    total = float(w.sum())
-    ux, uy = v[:, 0] / np.where(r > 0, r, 1.0), v[:, 1] / np.where(r > 0, r, 1.0)
-    sx, sy = float(w @ ux), float(w @ uy)
-    if total == 0.0 or math.hypot(sx, sy) < 0.25 * total:
+    cut = _quantile(sorted(r), top)
+    w = [max(ri - cut, 0.0) for ri in r]
+    total = math.fsum(w)
+    sx = math.fsum(wi * a / ri for wi, (a, _), ri in zip(w, v, r, strict=True) if wi > 0.0)
+    sy = math.fsum(wi * b / ri for wi, (_, b), ri in zip(w, v, r, strict=True) if wi > 0.0)
+    protrudes = max(r) - cut > 1e-9 * max(r)  # not a circle up to rounding
+    if not protrudes or math.hypot(sx, sy) < 0.25 * total:
         raise ContourError(
             "the contour's farthest points have no common direction (no jaws stick out)"
         )
     return math.degrees(math.atan2(sy, sx)) % 360.0
+
+
+def _quantile(ordered: list[float], q: float) -> float:
+    """The q-quantile of sorted values, linearly interpolated (numpy's default method)."""
+    pos = q * (len(ordered) - 1)
+    k = int(pos)
+    if k + 1 >= len(ordered):
+        return ordered[-1]
+    return ordered[k] + (pos - k) * (ordered[k + 1] - ordered[k])

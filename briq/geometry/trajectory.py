@@ -84,7 +84,7 @@ def _segments(p: FloatArray, closed: bool) -> tuple[FloatArray, FloatArray, Floa
     b = np.vstack([p[1:], p[:1]]) if closed else p[1:]
     a = a[: len(b)]
     d = b - a
-    length = np.hypot(d[:, 0], d[:, 1])
+    length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])  # IEEE-exact ops: same on every numpy
     s0 = np.concatenate([[0.0], np.cumsum(length)[:-1]])
     return a, d, np.stack([length, s0], axis=1)
 
@@ -96,7 +96,7 @@ def distances(points: npt.ArrayLike, polyline: npt.ArrayLike, closed: bool = Fal
     rel = q[:, None, :] - a[None, :, :]
     t = np.clip((rel * d[None]).sum(axis=2) / (ls[:, 0] ** 2)[None], 0.0, 1.0)
     off = rel - t[:, :, None] * d[None]
-    out: FloatArray = np.hypot(off[..., 0], off[..., 1]).min(axis=1)
+    out: FloatArray = np.sqrt(off[..., 0] ** 2 + off[..., 1] ** 2).min(axis=1)
     return out
 
 
@@ -109,7 +109,7 @@ def nearest(point: tuple[float, float], polyline: npt.ArrayLike, closed: bool = 
     rx, ry = x - a[:, 0], y - a[:, 1]
     t = np.clip((rx * d[:, 0] + ry * d[:, 1]) / ls[:, 0] ** 2, 0.0, 1.0)
     ox, oy = rx - t * d[:, 0], ry - t * d[:, 1]
-    dist = np.hypot(ox, oy)
+    dist = np.sqrt(ox * ox + oy * oy)
     i = int(np.argmin(dist))
     ti = float(t[i])
     return Nearest(

@@ -112,8 +112,9 @@ def main() -> None:
 
 
 def ch6_session_lines() -> list[str]:
-    """Chapter 6 (#14): hello, 14 observations taken from the simulator with the learner
-    seeded 7 in the loop (contours on the first four), an episode_end from the shim."""
+    """Chapter 6 (#14): hello, the observations of 14 actions (and the searches between
+    them) taken from the simulator with the learner seeded 7 in the loop, contours on
+    the first six sightings, an episode_end from the shim."""
     from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
     from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
     from briq.tasks.ch6 import load_ch6_params
@@ -122,12 +123,15 @@ def ch6_session_lines() -> list[str]:
     params = load_ch6_params()
     agent = HierAgent(HierConfig(params, track.points, track.closed), np.random.default_rng(7))
     lines = [json.dumps({"type": "hello", "id": "h1"})]
+    sightings = []
 
     class Recorder:
         def decide(self, state, obs):
             k = len(lines)
             s = obs.sighting
-            if s is not None and k > 4:
+            if s is not None:
+                sightings.append(k)
+            if s is not None and len(sightings) > 6:
                 obs = obs._replace(sighting=s._replace(contour=None))
                 s = obs.sighting
             camera = None

@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from briq.geometry.camera import aim, insect_position
+from briq.geometry.camera import aim, insect_position, insect_xy
 from briq.geometry.trajectory import distances, goal, nearest
 from briq.rl.qtable import q_update
 from briq.tasks.ch6 import (
@@ -174,6 +174,9 @@ def test_batched_camera_equals_one_point_at_a_time(rows, d):
     batched = insect_position(a[:, :2], a[:, 2], a[:, 3], a[:, 4], **d)
     one = [insect_position([x, y], h, az, el, **d) for x, y, h, az, el in rows]
     assert np.array_equal(batched, np.array(one))
+    # the learner's scalar path (math, not numpy) is the same equation
+    scalar = [insect_xy((x, y), h, az, el, **d) for x, y, h, az, el in rows]
+    assert np.allclose(batched, np.array(scalar), rtol=1e-12, atol=1e-9)
 
 
 @given(

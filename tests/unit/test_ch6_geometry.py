@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from briq.geometry.camera import CameraError, aim, insect_position
+from briq.geometry.camera import CameraError, aim, insect_position, insect_xy
 from briq.geometry.contour import ContourError, heading_from_contour
 from briq.geometry.trajectory import TrajectoryError, as_polyline, distances, goal, nearest
 from briq.sim.camera import CameraParams, render_contour
@@ -50,6 +50,19 @@ def test_insect_position_outside_domain(elevation, why):
         match=re.escape(f"cam_elevation_deg must be in (0, 90), got {elevation!r}: {why}"),
     ):
         insect_position([0.0, 0.0], 0.0, 0.0, [30.0, elevation], **DIMS)
+
+
+def test_insect_xy_by_hand_and_its_errors():
+    assert insect_xy((100.0, 200.0), 90.0, 30.0, 60.0, **DIMS) == pytest.approx(
+        (8.038476, 389.282032), abs=1e-6
+    )
+    with pytest.raises(
+        CameraError,
+        match=re.escape("cam_elevation_deg must be in (0, 90), got 90.0: tan(90° − θ3) is zero"),
+    ):
+        insect_xy((0.0, 0.0), 0.0, 0.0, 90.0, **DIMS)
+    with pytest.raises(CameraError, match=re.escape("cam_azimuth_deg must be finite, got nan")):
+        insect_xy((0.0, 0.0), 0.0, math.nan, 30.0, **DIMS)
 
 
 def test_insect_position_bad_arguments():
