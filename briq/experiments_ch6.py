@@ -30,12 +30,13 @@ from briq.agents.hierarchical import (
     hier_step,
     init_hier,
 )
+from briq.experiments import THESIS
 from briq.geometry.trajectory import distances
 from briq.sim.ch6 import Ch6Run, Ch6SimParams, Track, run_ch6
 from briq.stats import bootstrap_mean_interval, sign_flip_p
 from briq.tasks.ch6 import Act, Ch6Observation, Search
 
-THESIS_CH6 = {"iterations": 747, "seconds": 11708.0, "episodes": 11}
+THESIS_CH6: dict[str, Any] = THESIS["ch6"]  # briq/data/thesis.toml
 MODES_CH6 = ("learner", "baseline")
 
 
@@ -147,7 +148,9 @@ def summary_ch6(
             lo, hi = bootstrap_mean_interval(v, rng)
             row[mode] = {"mean_mm": float(np.mean(v)), "ci95_mm": [lo, hi]}
         blocks.append(row)
-    k = min(last_blocks, n_blocks)
+    k = max(
+        1, min(last_blocks, n_blocks - 1)
+    )  # the last blocks, without the first when there are two
 
     def tail(mode: str) -> list[float]:
         return [float(np.mean(r[mode]["block_mm"][-k:])) for r in results]
@@ -196,7 +199,7 @@ def summary_lines_ch6(summary: dict[str, Any], seeds: int) -> list[str]:
         f"{'episodes':<12}{pm['learner']['episodes']:<32.1f}{pm['baseline']['episodes']:<32.1f}"
         f"thesis: {th['episodes']} (Table 6.1)",
         f"{'time (s)':<12}{pm['learner']['seconds']:<32.0f}{pm['baseline']['seconds']:<32.0f}"
-        f"thesis: {th['seconds']:.0f} for {th['iterations']} iterations",
+        f"thesis: {th['time_s']} for {th['iterations']} iterations",
         f"{'searches':<12}{pm['learner']['searches']:<32.1f}{pm['baseline']['searches']:<32.1f}",
         f"{'motion done':<12}{100 * pm['learner']['motion_success_rate']:<32.1f}"
         f"{'-':<32}(% of the learner's actions whose chosen motion happened)",

@@ -74,8 +74,12 @@ class Track:
         """The platform as an :class:`Arena` for the insect model: its edges, no cells to stop at."""
         w, h = self.size_mm
         edges = ((0.0, 0.0, w, 0.0), (w, 0.0, w, h), (w, h, 0.0, h), (0.0, h, 0.0, 0.0))
-        return Arena(self.name, self.size_mm, (1, 1), edges, frozenset(), frozenset(), (), (), 1,
-                     self.insect_start, self.robot_start, self.description)  # fmt: skip
+        return Arena(
+            name=self.name, size_mm=self.size_mm, grid=(1, 1), walls=edges,
+            restricted=frozenset(), goal=frozenset(), subgoals=(), transitions=(), start_area=1,
+            insect_start=self.insect_start, robot_start=self.robot_start,
+            description=self.description,
+        )  # fmt: skip
 
 
 _TRACK_KEYS = {"name", "description", "reconstruction", "size_mm", "closed", "points",

@@ -160,6 +160,18 @@ def test_experiment_ch6_is_paired_and_summarised():
     for b in s["blocks"]:
         lo, hi = b["learner"]["ci95_mm"]
         assert lo <= b["learner"]["mean_mm"] <= hi
+    # the last blocks leave the first out; the difference is the seeds' mean of paired differences
+    assert s["last_blocks"] == 2
+    want = np.mean(
+        [
+            np.mean(r["learner"]["block_mm"][1:]) - np.mean(r["baseline"]["block_mm"][1:])
+            for r in res
+        ]
+    )
+    assert s["learner_minus_baseline_mm"] == pytest.approx(want)
+    assert s["blocks"][0]["learner"]["mean_mm"] == pytest.approx(
+        np.mean([r["learner"]["block_mm"][0] for r in res])
+    )
     assert (
         experiment_ch6(CFG, TRACK, Ch6SimParams(), seeds=2, iterations=30, block=10, seed=7) == res
     )
