@@ -217,8 +217,7 @@ def hier_step(
         g = (found.x, found.y)
     direction, dist = _goal_geometry(pose, g)
     bs = behavior_state(pose[2], direction, dist, params)
-    motion, _ = epsilon_greedy(state.q_behavior[bs - 1], params.epsilon_behavior, rng)
-    m = motion
+    m, _ = epsilon_greedy(state.q_behavior[bs - 1], params.epsilon_behavior, rng)
     search = inner_search(
         state.q_action[m], goal_rates(state.tries[m], state.successes[m]),
         start_cell(pose, (rx, ry), params), rng, params,
