@@ -64,8 +64,9 @@ def setup(
             raise SetupError(f"config {config_file}: {exc}") from None
     try:
         cfg = HierConfig(params, track.points, track.closed)
-    except (Ch6Error, ValueError) as exc:
-        raise SetupError(f"config {config_file}: {exc}") from None
+    except ValueError as exc:  # Ch6Error: near_mm against m_mm, checked with the track
+        where = f"config {config_file}: " if config_file is not None else ""
+        raise SetupError(f"{where}{exc}") from None
     sp = Ch6SimParams()
     if sim_config is not None:
         try:

@@ -177,6 +177,17 @@ def test_run_ch6_refuses_what_it_cannot_use(tmp_path):
     bad.write_text("[goal]\nm_mm = -1\n")
     r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--config", str(bad)])
     assert r.exit_code == 2 and r.output == f"briq run: config {bad}: m_mm must be > 0, got -1.0\n"
+    bad.write_text("[goal]\nnear_mm = 200\n")
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--config", str(bad)])
+    assert (r.exit_code, r.output) == (
+        2,
+        f"briq run: config {bad}: near_mm must be < m_mm (120.0), got 200.0\n",
+    )
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--arena", "open_ch3"])
+    assert (r.exit_code, r.output) == (
+        2,
+        "briq run: open_ch3: not a shipped track (track_ch6) and not a .toml file\n",
+    )
 
 
 def test_experiment_ch6_writes_json(tmp_path):
