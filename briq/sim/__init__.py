@@ -5,7 +5,8 @@ Pure like the rest of briq: state in, state out, randomness from an explicit
 robot, :mod:`briq.sim.world` for one iteration of the closed loop, and
 :mod:`briq.sim.episode` for the one loop that plays it to any agent, and
 :mod:`briq.sim.policies` for the scripted operator and random policies used to
-calibrate it (docs/simulator.md).
+calibrate it (docs/simulator.md). Chapter 6's camera and trajectory task are
+:mod:`briq.sim.camera` and :mod:`briq.sim.ch6` (imported on their own).
 """
 
 from briq.sim.episode import (
