@@ -271,3 +271,23 @@ def test_zero_tables_have_the_spaces_sizes():
     st = init_hier()
     assert st.q_behavior.shape == (8, 5) and all(q.shape == (21, 9) for q in st.q_action)
     assert np.array_equal(st.q_action[0], zero_table(21, 9))
+
+
+def test_hier_step_is_pure():
+    """State in, state out: the argument is unchanged and the same rng draws give the same step."""
+    from briq.agents.hierarchical import hier_to_dict
+
+    robot = (500.0, 300.0, 90.0)
+    st, _ = hier_step(
+        CFG,
+        init_hier(),
+        Ch6Observation(0.0, robot, seen(robot, (500.0, 400.0))),
+        np.random.default_rng(1),
+    )
+    before = hier_to_dict(st, CFG)
+    o = Ch6Observation(9.0, robot, seen(robot, (510.0, 430.0)))
+    a = hier_step(CFG, st, o, np.random.default_rng(2))
+    b = hier_step(CFG, st, o, np.random.default_rng(2))
+    assert hier_to_dict(st, CFG) == before
+    assert a[1] == b[1] and hier_to_dict(a[0], CFG) == hier_to_dict(b[0], CFG)
+    assert not st.q_behavior.flags.writeable and not a[0].q_action[0].flags.writeable
