@@ -227,6 +227,7 @@ def step(**kwargs: Any) -> None:
 @options.config
 @options.sim_config
 @options.episodes
+@options.iterations
 @options.seed("Seed of the learner and the simulator (default: fresh entropy, printed).")
 @options.state("Learner state file: continue learning from it, saved at every episode's end.")
 @options.log("Append every step as JSON lines (for briq plot).")
@@ -237,10 +238,24 @@ def run(**kwargs: Any) -> None:
     Runs EPISODES episodes through the same step function and protocol messages as
     briq step, shows progress on stderr and prints a summary laid out like Table 4.2.
 
+    With --mode ch6 (chapter 6's camera and trajectory, on track_ch6) it runs
+    ITERATIONS actions instead and prints the insect's mean distance to the
+    trajectory per block of 50 iterations (--episodes and --rulebase do not apply;
+    --config overrides briq/data/ch6.toml).
+
     \b
     Example:
       briq run --mode ch4 --episodes 32 --seed 1
+      briq run --mode ch6 --seed 1
     """
+    iterations = kwargs.pop("iterations")
+    if kwargs["mode"] == "ch6":
+        from briq.cli.run_ch6 import run_ch6_command
+
+        sys.exit(run_ch6_command(arena=kwargs["arena"], config_file=kwargs["config_file"],
+                                 sim_config=kwargs["sim_config"], iterations=iterations,
+                                 seed=kwargs["seed"], state=kwargs["state"], log=kwargs["log"],
+                                 quiet=kwargs["quiet"]))  # fmt: skip
     from briq.cli.run import run_command
 
     sys.exit(run_command(**kwargs))
@@ -305,14 +320,26 @@ def check(**kwargs: Any) -> None:
     sys.exit(check_command(**kwargs))
 
 
-@cli.command(short_help="The thesis' experiments over many seeds: Table 3.1 or Table 4.2.")
-@click.argument("which", type=click.Choice(["ch3", "ch4"]))
+@cli.command(short_help="The thesis' experiments over many seeds: Table 3.1, 4.2 or Fig. 6.4.")
+@click.argument("which", type=click.Choice(["ch3", "ch4", "ch6"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
 @click.option(
     "--episodes",
     type=click.IntRange(min=1),
     default=None,
-    help="Episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4).",
+    help="ch3, ch4: episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4).",
+)
+@click.option(
+    "--iterations",
+    type=click.IntRange(min=1),
+    default=None,
+    help="ch6: actions to take (default: the thesis' experiment, 747).",
+)
+@click.option(
+    "--block",
+    type=click.IntRange(min=1),
+    default=None,
+    help="ch6: iterations per block of the distance table (default 50).",
 )
 @options.seed("Root seed; each seed is a SeedSequence child of it.", default=0)
 @click.option(
@@ -322,10 +349,19 @@ def check(**kwargs: Any) -> None:
     show_default="the number of CPUs",
     help="Worker processes (results do not depend on it).",
 )
-@options.config
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="ch4: a learner config (alpha, gamma, epsilon, standoff_mm, ...); ch6: overrides of "
+    "briq/data/ch6.toml.",
+)
 @options.sim_config
 @click.option(
-    "--arena", default=None, help="Shipped arena name or file (default: open_ch3 / maze_ch4)."
+    "--arena",
+    default=None,
+    help="Shipped arena (or track) name or file (default: open_ch3 / maze_ch4 / track_ch6).",
 )
 @options.rulebase
 @click.option(
@@ -333,7 +369,8 @@ def check(**kwargs: Any) -> None:
     "json_path",
     type=click.Path(dir_okay=False),
     default=None,
-    help="Write one JSON record per mode, seed and episode (for pandas, jq, briq plot).",
+    help="ch3, ch4: one JSON record per mode, seed and episode (for pandas, jq, briq plot); "
+    "ch6: every seed's blocks and the summary.",
 )
 def experiment(**kwargs: Any) -> None:
     """The thesis' experiments on the simulator over many paired seeds.
@@ -342,9 +379,29 @@ def experiment(**kwargs: Any) -> None:
     ch3: the scripted operator and a random policy on open_ch3, beside Table 3.1.
     ch4: Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) on maze_ch4, beside
          Table 4.2, with the learning curve and the per-insect rates.
+    ch6: the hierarchical learner against the same agent with learning off, the
+         insect's mean distance to the trajectory per block, beside Fig. 6.4.
     """
+    which = kwargs["which"]
+    only = {"ch6": ("episodes",), "ch3": ("iterations", "block"), "ch4": ("iterations", "block")}
+    given = [f"--{k}" for k in only[which] if kwargs[k] is not None]
+    if given:
+        click.echo(
+            f"briq experiment {which}: {', '.join(given)}: not an option of {which}", err=True
+        )
+        sys.exit(2)
+    if which == "ch6":
+        from briq.cli.run_ch6 import CH4_DEFAULT_ARENA, experiment_ch6_command
+
+        sys.exit(experiment_ch6_command(
+            seeds=kwargs["seeds"], seed=kwargs["seed"], jobs=kwargs["jobs"],
+            arena=kwargs["arena"] or CH4_DEFAULT_ARENA, sim_config=kwargs["sim_config"],
+            iterations=kwargs["iterations"] or 747, block=kwargs["block"] or 50,
+            config_file=kwargs["config_file"], json_file=kwargs["json_path"],
+        ))  # fmt: skip
     from briq.cli.run import experiment_command
 
+    del kwargs["iterations"], kwargs["block"]
     sys.exit(experiment_command(**kwargs))
 
 
@@ -366,8 +423,15 @@ def plot(log: str, out: str | None, episode: int | None) -> None:
     """Learning curves (like Fig. 4.7) and the insect's path from a briq run/sim --log.
 
     Given the records of briq experiment --json instead, it draws the learning curves
-    over seeds (mean success and iterations per episode with a 95% band).
+    over seeds (mean success and iterations per episode with a 95% band). A
+    `briq run --mode ch6` log gives PREFIX-paths.png (the paths by block of 50
+    iterations, like Fig. 6.4) and PREFIX-values.png (the behaviour states' summed
+    values, like Fig. 6.5-(a)).
     """
+    from briq.cli.plot_ch6 import is_ch6_log, plot_ch6_command
+
+    if is_ch6_log(log):  # briq run --mode ch6: paths by block (Fig. 6.4), values (Fig. 6.5-(a))
+        sys.exit(plot_ch6_command(log, out))
     from briq.cli.plot import plot_command
 
     sys.exit(plot_command(log, out, episode))

@@ -256,10 +256,18 @@ def run(
     code = EX_OK
     old_handlers = {}
     try:
-        config = build_config(mode, arena, rulebase, config_file)
-        session, lock = start_session(
-            ControllerParams(mode, config, seed, explain), state, save_every
-        )
+        if mode == "ch6":  # chapter 6 (#14): its own session, the same loop
+            from briq.cli.step_ch6 import start_ch6_session
+
+            session, lock = start_ch6_session(
+                arena=arena, config_file=config_file, seed=seed, state=state,
+                save_every=save_every, explain=explain, lock_state=lock_state,
+            )  # fmt: skip
+        else:
+            config = build_config(mode, arena, rulebase, config_file)
+            session, lock = start_session(
+                ControllerParams(mode, config, seed, explain), state, save_every
+            )
         if log is not None:
             log_fh = open_log(log)
         for sig in (signal.SIGTERM, signal.SIGINT):

@@ -34,13 +34,14 @@ def _validator(schema: dict[str, Any], ref: str | None) -> Draft202012Validator:
 
 
 @cache
-def _reply_validators() -> dict[str, tuple[str, Draft202012Validator]]:
+def _reply_validators() -> dict[str, tuple[tuple[str, Draft202012Validator], ...]]:
+    """Per reply ``type``, every ``*_reply`` definition of that type (modes may add their own)."""
     schema = load_schema()
-    out = {}
+    out: dict[str, tuple[tuple[str, Draft202012Validator], ...]] = {}
     for name, sub in schema.get("$defs", {}).items():
         const = sub.get("properties", {}).get("type", {}).get("const")
         if name.endswith("_reply") and isinstance(const, str):
-            out[const] = (name, _validator(schema, name))
+            out[const] = (*out.get(const, ()), (name, _validator(schema, name)))
     return out
 
 
@@ -74,9 +75,13 @@ def reply_problem(value: Any) -> str | None:
     typ = value.get("type")
     if typ not in kinds:
         return f"type {codec.dumps(typ)} is not a reply kind of the schema ({', '.join(kinds)})"
-    name, v = kinds[typ]
-    err = _first_error(v, value)
-    return None if err is None else f"not a valid {name} {err}"
+    problems = []
+    for name, v in kinds[typ]:  # valid if any definition of its type accepts it
+        err = _first_error(v, value)
+        if err is None:
+            return None
+        problems.append(f"not a valid {name} {err}")
+    return "; ".join(problems)
 
 
 def message_problem(value: Any) -> str | None:

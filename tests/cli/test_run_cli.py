@@ -222,3 +222,112 @@ def test_example_shim_runs_against_briq_step():
     lines = r.stdout.splitlines()
     assert lines[0].startswith("controller: briq ") and "arena maze_ch4" in lines[0]
     assert [line.split(":")[0] for line in lines[1:]] == ["episode 1", "episode 2"]
+
+
+# ----------------------------------------------------------------------------- chapter 6 (#14)
+
+
+def test_run_ch6_prints_the_distance_per_block(tmp_path):
+    log = tmp_path / "ch6.jsonl"
+    r = invoke(
+        "run", "--mode", "ch6", "--iterations", "60", "--seed", "2", "--quiet", "--log", str(log)
+    )
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert lines[0].startswith("briq run: mode ch6, track track_ch6, seed 2, 60 iterations, ")
+    assert lines[1] == "iterations  mean distance of the insect's path to the trajectory (mm)"
+    assert [ln.split()[0] for ln in lines[2:4]] == ["1-50", "51-60"]
+    assert lines[4].startswith("behaviour-state value sums (Fig. 6.5-(a)): ")
+    recs = [json.loads(x) for x in log.read_text().splitlines()]
+    assert recs[0]["type"] == "run" and recs[0]["mode"] == "ch6"
+    its = [x for x in recs if x["type"] == "iteration"]
+    assert [x["iteration"] for x in its] == list(range(60))
+    assert (
+        invoke("run", "--mode", "ch6", "--iterations", "60", "--seed", "2", "--quiet").output
+        == r.output
+    )
+
+
+def test_run_ch6_refuses_what_it_cannot_use(tmp_path):
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--state", str(tmp_path / "s.json")])
+    assert (r.exit_code, r.output) == (
+        2,
+        "briq run: --state is not supported with --mode ch6 (the run starts untrained)\n",
+    )
+    bad = tmp_path / "c.toml"
+    bad.write_text("[goal]\nm_mm = -1\n")
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--config", str(bad)])
+    assert r.exit_code == 2 and r.output == f"briq run: config {bad}: m_mm must be > 0, got -1.0\n"
+    bad.write_text("[goal]\nnear_mm = 200\n")
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--config", str(bad)])
+    assert (r.exit_code, r.output) == (
+        2,
+        f"briq run: config {bad}: near_mm must be < m_mm (120.0), got 200.0\n",
+    )
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--arena", "open_ch3"])
+    assert (r.exit_code, r.output) == (
+        2,
+        "briq run: open_ch3: not a shipped track (track_ch6) and not a .toml file\n",
+    )
+
+
+def test_experiment_ch6_writes_json(tmp_path):
+    out = tmp_path / "ch6.json"
+    r = invoke(
+        "experiment",
+        "ch6",
+        "--seeds",
+        "2",
+        "--iterations",
+        "40",
+        "--block",
+        "20",
+        "--jobs",
+        "1",
+        "--json",
+        str(out),
+    )
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert (
+        lines[0]
+        == "briq experiment ch6: 2 seeds x 40 iterations, blocks of 20, root seed 0, track track_ch6"
+    )
+    assert [ln.split()[0] for ln in lines[2:4]] == ["1-20", "21-40"]
+    doc = json.loads(out.read_text())
+    assert (
+        doc["which"] == "ch6" and len(doc["per_seed"]) == 2 and len(doc["summary"]["blocks"]) == 2
+    )
+    r = CliRunner().invoke(cli, ["experiment", "ch4", "--iterations", "40", "--block", "20"])
+    assert (r.exit_code, r.output) == (
+        2,
+        "briq experiment ch4: --iterations, --block: not an option of ch4\n",
+    )
+    r = CliRunner().invoke(cli, ["experiment", "ch6", "--episodes", "3"])
+    assert (r.exit_code, r.output) == (2, "briq experiment ch6: --episodes: not an option of ch6\n")
+
+
+def test_plot_of_a_ch6_log_writes_paths_by_block_and_values(tmp_path):
+    if not os.environ.get("CI"):
+        pytest.importorskip("matplotlib")
+    log = tmp_path / "ch6.jsonl"
+    assert (
+        invoke(
+            "run",
+            "--mode",
+            "ch6",
+            "--iterations",
+            "60",
+            "--seed",
+            "3",
+            "--quiet",
+            "--log",
+            str(log),
+        ).exit_code
+        == 0
+    )
+    r = invoke("plot", str(log), "-o", str(tmp_path / "p"))
+    assert r.exit_code == 0, r.output
+    assert r.output.splitlines() == [str(tmp_path / "p-paths.png"), str(tmp_path / "p-values.png")]
+    for name in ("p-paths.png", "p-values.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,84 @@
+"""The insect's heading from its silhouette's contour (thesis §6.3, Fig. 6.2-(e)).
+
+The stag beetle's jaws stick out ahead of its body. The contour points are moved
+into polar coordinates about their centre of mass; the jaws are the points of
+largest radius, and their direction is the heading. briq's reading of "the
+distance and angle relation": the points whose radius exceeds the ``top``
+quantile of the radii vote for their direction, each weighted by how far it
+sticks out beyond that quantile; the heading is the direction of the weighted sum
+of their unit vectors. Two symmetric jaws so give the direction between them.
+
+The centre of mass is the mean of the points, so the result does not depend on
+their order or on where the contour starts; it assumes the points are spread
+along the outline roughly evenly (as an image's contour is). The sums are
+:func:`math.fsum`, exactly rounded, so the result is the same on every numpy version
+and for every order of the points.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+MIN_POINTS = 8
+
+
+class ContourError(ValueError):
+    """A contour that gives no heading: too few points, non-finite, degenerate or symmetric."""
+
+
+def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
+    """The heading in [0, 360) degrees of the silhouette outlined by ``points`` (shape (n, 2)).
+
+    Errors (:class:`ContourError`): fewer than 8 points, a non-finite coordinate, all
+    points on one line or one point (degenerate), and a contour whose farthest
+    points have no common direction (a circle, an ellipse without jaws).
+
+    >>> round(heading_from_contour([[30, 0], [28, 3], [28, -3], [0, 10], [-15, 8], [-20, 0],
+    ...                             [-15, -8], [0, -10]]), 6)
+    0.0
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ContourError(f"points must have shape (n, 2), got {p.shape}")
+    n = p.shape[0]
+    if n < MIN_POINTS:
+        raise ContourError(f"a contour needs at least {MIN_POINTS} points, got {n}")
+    if not np.isfinite(p).all():
+        raise ContourError("contour points must be finite, got a NaN or an infinity")
+    if not 0.0 < top < 1.0:
+        raise ContourError(f"top must be in (0, 1), got {top!r}")
+    pts = p.tolist()
+    cx = math.fsum(q[0] for q in pts) / n
+    cy = math.fsum(q[1] for q in pts) / n
+    v = [(q[0] - cx, q[1] - cy) for q in pts]
+    r = [math.hypot(a, b) for a, b in v]
+    # degenerate: the 2 x 2 covariance's smaller eigenvalue vanishes beside the larger
+    sxx = math.fsum(a * a for a, _ in v) / n
+    syy = math.fsum(b * b for _, b in v) / n
+    sxy = math.fsum(a * b for a, b in v) / n
+    half, gap = (sxx + syy) / 2.0, math.hypot((sxx - syy) / 2.0, sxy)
+    if max(r) == 0.0 or half - gap <= 1e-9 * (half + gap):
+        raise ContourError("degenerate contour: its points lie on one line or one point")
+    cut = _quantile(sorted(r), top)
+    w = [max(ri - cut, 0.0) for ri in r]
+    total = math.fsum(w)
+    sx = math.fsum(wi * a / ri for wi, (a, _), ri in zip(w, v, r, strict=True) if wi > 0.0)
+    sy = math.fsum(wi * b / ri for wi, (_, b), ri in zip(w, v, r, strict=True) if wi > 0.0)
+    protrudes = max(r) - cut > 1e-9 * max(r)  # not a circle up to rounding
+    if not protrudes or math.hypot(sx, sy) < 0.25 * total:
+        raise ContourError(
+            "the contour's farthest points have no common direction (no jaws stick out)"
+        )
+    return math.degrees(math.atan2(sy, sx)) % 360.0
+
+
+def _quantile(ordered: list[float], q: float) -> float:
+    """The q-quantile of sorted values, linearly interpolated (numpy's default method)."""
+    pos = q * (len(ordered) - 1)
+    k = int(pos)
+    if k + 1 >= len(ordered):
+        return ordered[-1]
+    return ordered[k] + (pos - k) * (ordered[k + 1] - ordered[k])
