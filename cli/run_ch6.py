@@ -29,6 +29,7 @@ from briq.agents.hierarchical import (
 )
 from briq.cli.files import SetupError, read_mapping
 from briq.cli.run import _log_writer, _run_header, reported
+from briq.cli.statefile import write_atomic
 from briq.experiments_ch6 import block_distances, experiment_ch6, summary_ch6, summary_lines_ch6
 from briq.sim.ch6 import (
     SHIPPED_TRACKS,
@@ -156,7 +157,7 @@ def experiment_ch6_command(
                    "block": block, "root_seed": seed, "track": track.name, "summary": summary,
                    "per_seed": results}  # fmt: skip
             try:
-                Path(json_file).write_text(codec.dumps(doc) + "\n", encoding="utf-8")
+                write_atomic(Path(json_file), (codec.dumps(doc) + "\n").encode("utf-8"))
             except OSError as exc:
                 raise SetupError(f"json {json_file}: cannot write: {exc.strerror or exc}") from None
         return 0
