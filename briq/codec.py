@@ -27,6 +27,7 @@ import itertools
 import json
 import math
 import re
+import tomllib
 from typing import Any
 
 MAX_DEPTH = 100
@@ -60,9 +61,49 @@ def _unique_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 _FLOAT_MAX = 1.7976931348623157e308
 
 
+def is_finite_number(v: object) -> bool:
+    """An int or float (not a bool) that a float holds finitely: what every numeric field must be.
+
+    Never raises: an int beyond the largest float (``10**400``) is simply not one.
+
+    >>> is_finite_number(1e308), is_finite_number(10**400), is_finite_number(True)
+    (True, False, False)
+    """
+    if type(v) is float:
+        return v - v == 0.0  # False for NaN and ±inf
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    return abs(v) <= _FLOAT_MAX if isinstance(v, int) else math.isfinite(v)
+
+
+def _shown(token: str) -> str:
+    return token if len(token) <= 40 else token[:40] + "..."
+
+
+def show(v: Any, width: int = 80) -> str:
+    """A value for an error message: as JSON where it can be, cut to ``width`` characters.
+
+    Never raises (Python's ``repr`` refuses an int of more than 4300 digits).
+
+    >>> show([1, "a"]), show(10**400)[:12], show(float("nan"))
+    ('[1,"a"]', '100000000000', 'nan')
+    """
+    if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 1000:
+        return f"an integer of {len(str(v)) if v.bit_length() < 14000 else 'over 4000'} digits"[
+            :width
+        ]
+    try:
+        text = _ENCODER.encode(v)
+    except (ValueError, TypeError, RecursionError):
+        try:
+            text = repr(v)
+        except Exception:  # a message must never fail
+            text = f"<{type(v).__name__}>"
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
 def _out_of_range(token: str) -> JsonError:
-    shown = token if len(token) <= 40 else token[:40] + "..."
-    return JsonError(f"number {shown} is out of range (expected a finite number)")
+    return JsonError(f"number {_shown(token)} is out of range (expected a finite number)")
 
 
 def _finite_float(token: str) -> float:
@@ -134,8 +175,40 @@ def loads(text: str | bytes) -> Any:
         raise JsonError(TOO_DEEP) from None
 
 
+def loads_toml(text: str) -> Any:
+    """Parse TOML as strictly as :func:`loads` parses JSON.
+
+    TOML allows ``nan``, ``inf`` and integers of any size, and Python's reader
+    recurses on nesting; here all of these are a :class:`JsonError` naming the
+    place (``$["insect"]["dt_s"]``), so that a file's numbers are the ones a float holds.
+
+    >>> loads_toml("a = [1, 2.5]")
+    {'a': [1, 2.5]}
+    >>> loads_toml("a = nan")
+    Traceback (most recent call last):
+    briq.codec.JsonError: not valid TOML: NaN at $["a"] is not allowed (expected a finite number)
+    """
+    if text.count("[") + text.count("{") > MAX_DEPTH and _depth(text) > MAX_DEPTH:
+        raise JsonError(f"not valid TOML: nested deeper than {MAX_DEPTH} levels")
+    try:
+        obj = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise JsonError(f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise JsonError(
+            f"not valid TOML: {TOO_DEEP.removeprefix('not JSON that briq reads: ')}"
+        ) from None
+    found = _non_finite(obj, "$", frozenset())
+    if found is not None:
+        token, where = found
+        raise JsonError(
+            f"not valid TOML: {token} at {where} is not allowed (expected a finite number)"
+        )
+    return obj
+
+
 def _non_finite(obj: Any, path: str, open_ids: frozenset[int]) -> tuple[str, str] | None:
-    """(token, path) of the first NaN or ±inf in ``obj``, depth first, or None.
+    """(token, path) of the first NaN, ±inf or int no float holds in ``obj``, depth first, or None.
 
     ``open_ids``: the containers being walked (a container inside itself is not walked again).
     """
@@ -143,6 +216,17 @@ def _non_finite(obj: Any, path: str, open_ids: frozenset[int]) -> tuple[str, str
         if math.isfinite(obj):
             return None
         return ("NaN" if obj != obj else "Infinity" if obj > 0 else "-Infinity"), path
+    if isinstance(obj, int) and not isinstance(obj, bool):
+        return (
+            None
+            if abs(obj) <= _FLOAT_MAX
+            else (
+                _shown(str(obj))
+                if obj.bit_length() < 14000
+                else "an integer of more than 4000 digits",
+                path,
+            )
+        )
     if id(obj) in open_ids:
         return None
     items: Any = ()
@@ -176,4 +260,13 @@ def dumps(obj: Any) -> str:
         raise JsonError(f"{token} at {where} is not allowed (expected a finite number)") from None
 
 
-__all__ = ["MAX_DEPTH", "TOO_DEEP", "JsonError", "dumps", "loads"]
+__all__ = [
+    "MAX_DEPTH",
+    "TOO_DEEP",
+    "JsonError",
+    "dumps",
+    "is_finite_number",
+    "loads",
+    "loads_toml",
+    "show",
+]

@@ -6,7 +6,6 @@ naming the file and the problem (exit 2 at start-up).
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -38,13 +37,8 @@ def read_mapping(path: str, what: str) -> Any:
         raise SetupError(
             f"{what} {path}: cannot read: {getattr(exc, 'strerror', None) or exc}"
         ) from None
-    if p.suffix.lower() == ".toml":
-        try:
-            return tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise SetupError(f"{what} {path}: not valid TOML: {exc}") from None
     try:
-        return codec.loads(text)
+        return codec.loads_toml(text) if p.suffix.lower() == ".toml" else codec.loads(text)
     except codec.JsonError as exc:
         raise SetupError(f"{what} {path}: {exc}") from None
 

@@ -8,12 +8,11 @@
 
 from __future__ import annotations
 
-import tomllib
 from functools import cache
 from importlib import resources
 from pathlib import Path
 
-from briq.codec import JsonError, loads
+from briq.codec import JsonError, loads, loads_toml
 from briq.fuzzy.rulebase import RuleBase, RuleBaseError, rulebase_from_dict
 
 SHIPPED = ("reward_ch4", "reward_ch5", "expertise_ch5")
@@ -34,9 +33,9 @@ def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase
         return from_fll(text, source=source)
     if fmt == "toml":
         try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise RuleBaseError([f"not valid TOML: {exc}"], source) from None
+            data = loads_toml(text)  # strict: no nan/inf, no int beyond a float (briq.codec)
+        except JsonError as exc:
+            raise RuleBaseError([str(exc)], source) from None
     elif fmt == "json":
         try:
             data = loads(text)  # strict: no NaN/Infinity, no duplicate keys (briq.codec)

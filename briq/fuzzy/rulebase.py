@@ -28,6 +28,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from briq.codec import is_finite_number, show
+
 SHAPES: dict[str, int] = {"lshoulder": 2, "rshoulder": 2, "triangle": 3, "trapezoid": 4}
 """Parameter count of each closed shape (``points`` takes an even number ≥ 2)."""
 
@@ -116,10 +118,6 @@ class RuleBase:
     description: str = ""
 
 
-def _is_finite_number(v: object) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> list[str]:
     problems: list[str] = []
     if not _NAME.match(term.name):
@@ -128,7 +126,7 @@ def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> lis
         )
     where = f"{where} term {term.name!r}"
     p = term.params
-    if not all(_is_finite_number(v) for v in p):
+    if not all(is_finite_number(v) for v in p):
         return [*problems, f"{where}: parameters must be finite numbers, got {p!r}"]
     if term.shape in SHAPES:
         n = SHAPES[term.shape]
@@ -177,7 +175,7 @@ def _validate_variable(where: str, var: Variable) -> list[str]:
         problems.append(f"{where}: name {var.name!r} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
     where = f"{where} {var.name!r}"
     u = var.universe
-    if len(u) != 2 or not all(_is_finite_number(v) for v in u) or not u[0] < u[1]:
+    if len(u) != 2 or not all(is_finite_number(v) for v in u) or not u[0] < u[1]:
         return [*problems, f"{where}: universe must be two finite numbers lo < hi, got {u!r}"]
     if not var.terms:
         problems.append(f"{where}: has no terms")
@@ -204,7 +202,7 @@ def validate(rb: RuleBase) -> list[str]:
     problems.extend(_validate_variable("output", rb.output))
     if rb.output.name in names:
         problems.append(f"duplicate variable name {rb.output.name!r}")
-    if not _is_finite_number(rb.default):
+    if not is_finite_number(rb.default):
         problems.append(f"default must be a finite number, got {rb.default!r}")
     if not rb.rules:
         problems.append("rule base has no rules")
@@ -244,8 +242,8 @@ def check(rb: RuleBase, source: str = "") -> RuleBase:
 
 
 def _num(where: str, v: Any, problems: list[str]) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        problems.append(f"{where}: expected a number, got {v!r}")
+    if not is_finite_number(v):
+        problems.append(f"{where}: expected a finite number, got {show(v)}")
         return math.nan
     return float(v)
 

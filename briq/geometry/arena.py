@@ -26,7 +26,6 @@ Transitions are tried in file order for the current area; the first whose
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
@@ -34,9 +33,15 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from briq.codec import JsonError, loads
+from briq.codec import JsonError, is_finite_number, loads, loads_toml, show
 
 SHIPPED_ARENAS = ("maze_ch4", "open_ch3")
+
+MAX_GRID = 1000
+"""Most cells along each side of an arena's grid (the thesis uses 24 x 16)."""
+
+MAX_SIZE_MM = 1e6
+"""Largest platform side in mm (a kilometre; the thesis' platform is 2.2 m x 1.8 m)."""
 
 
 class ArenaError(ValueError):
@@ -139,12 +144,12 @@ def validate_arena(a: Arena) -> list[str]:
     """Every problem of an arena spec."""
     p: list[str] = []
     w, h = a.size_mm
-    if not (math.isfinite(w) and math.isfinite(h) and w > 0 and h > 0):
-        p.append(f"size_mm must be two positive numbers, got {a.size_mm!r}")
+    if not (0 < w <= MAX_SIZE_MM and 0 < h <= MAX_SIZE_MM):
+        p.append(f"size_mm must be two numbers in (0, {MAX_SIZE_MM:g}] mm, got {a.size_mm!r}")
         return p
     nx, ny = a.grid
-    if not (nx >= 1 and ny >= 1):
-        p.append(f"grid must be two positive integers, got {a.grid!r}")
+    if not (1 <= nx <= MAX_GRID and 1 <= ny <= MAX_GRID):
+        p.append(f"grid must be two integers in [1, {MAX_GRID}], got {show(list(a.grid))}")
         return p
     for name, cells in (("restricted", a.restricted), ("goal", a.goal)):
         bad = sorted(c for c in cells if not (0 <= c[0] < nx and 0 <= c[1] < ny))
@@ -191,6 +196,8 @@ def validate_arena(a: Arena) -> list[str]:
 
 
 def _cells(where: str, raw: Any, problems: list[str]) -> frozenset[tuple[int, int]]:
+    """The cells of ``[{x = [i0, i1], y = [j0, j1]}, ...]``; a range wider than
+    :data:`MAX_GRID` is refused before its cells are listed."""
     out: set[tuple[int, int]] = set()
     if not isinstance(raw, list):
         problems.append(
@@ -200,21 +207,34 @@ def _cells(where: str, raw: Any, problems: list[str]) -> frozenset[tuple[int, in
     for k, r in enumerate(raw):
         try:
             (x0, x1), (y0, y1) = r["x"], r["y"]
-            rx, ry = range(int(x0), int(x1) + 1), range(int(y0), int(y1) + 1)
+            if not all(type(v) is int for v in (x0, x1, y0, y1)):
+                raise TypeError
+            rx, ry = range(x0, x1 + 1), range(y0, y1 + 1)
         except (KeyError, TypeError, ValueError):
-            problems.append(f"{where}[{k}]: expected {{x = [i0, i1], y = [j0, j1]}}, got {r!r}")
+            problems.append(
+                f"{where}[{k}]: expected {{x = [i0, i1], y = [j0, j1]}} integers, got {show(r)}"
+            )
+            continue
+        if len(rx) > MAX_GRID or len(ry) > MAX_GRID:
+            problems.append(
+                f"{where}[{k}]: a range wider than the largest grid ({MAX_GRID}): {show(r)}"
+            )
             continue
         out.update((i, j) for i in rx for j in ry)
     return frozenset(out)
 
 
+def _list(key: str, d: Mapping[str, Any], problems: list[str]) -> list[Any]:
+    v = d.get(key, [])
+    if not isinstance(v, list):
+        problems.append(f"{key}: expected a list, got {show(v)}")
+        return []
+    return v
+
+
 def _floats(where: str, raw: Any, n: int, problems: list[str]) -> tuple[float, ...]:
-    if (
-        not isinstance(raw, list)
-        or len(raw) != n
-        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in raw)
-    ):
-        problems.append(f"{where}: expected {n} numbers, got {raw!r}")
+    if not isinstance(raw, list) or len(raw) != n or not all(is_finite_number(v) for v in raw):
+        problems.append(f"{where}: expected {n} finite numbers, got {show(raw)}")
         return tuple([math.nan] * n)
     return tuple(float(v) for v in raw)
 
@@ -268,24 +288,32 @@ def arena_from_dict(d: Mapping[str, Any], source: str = "") -> Arena:
     ):
         grid = (int(grid_raw[0]), int(grid_raw[1]))
     else:
-        problems.append(f"grid: expected two integers, got {grid_raw!r}")
-    walls = tuple(_floats(f"walls[{i}]", w, 4, problems) for i, w in enumerate(d.get("walls", [])))
+        problems.append(f"grid: expected two integers, got {show(grid_raw)}")
+    walls = tuple(
+        _floats(f"walls[{i}]", w, 4, problems) for i, w in enumerate(_list("walls", d, problems))
+    )
     subgoals = []
-    for i, s in enumerate(d["subgoals"]):
+    for i, s in enumerate(_list("subgoals", d, problems)):
         try:
-            subgoals.append((int(s["area"]), float(s["x"]), float(s["y"])))
+            if type(s["area"]) is not int or not (
+                is_finite_number(s["x"]) and is_finite_number(s["y"])
+            ):
+                raise TypeError
+            subgoals.append((s["area"], float(s["x"]), float(s["y"])))
         except (KeyError, TypeError, ValueError):
-            problems.append(f"subgoals[{i}]: expected {{area = n, x = mm, y = mm}}, got {s!r}")
+            problems.append(f"subgoals[{i}]: expected {{area = n, x = mm, y = mm}}, got {show(s)}")
     transitions = []
-    for i, t in enumerate(d.get("transitions", [])):
+    for i, t in enumerate(_list("transitions", d, problems)):
         try:
+            if not all(type(t[k]) is int for k in ("from", "to", "value")):
+                raise TypeError
             transitions.append(
-                Transition(
-                    int(t["from"]), int(t["to"]), str(t["axis"]), str(t["op"]), int(t["value"])
-                )
+                Transition(t["from"], t["to"], str(t["axis"]), str(t["op"]), t["value"])
             )
         except (KeyError, TypeError, ValueError):
-            problems.append(f"transitions[{i}]: expected {{from, to, axis, op, value}}, got {t!r}")
+            problems.append(
+                f"transitions[{i}]: expected {{from, to, axis, op, value}}, got {show(t)}"
+            )
     arena = Arena(
         name=str(d["name"]),
         size_mm=(size[0], size[1]),
@@ -315,7 +343,7 @@ def _pose(where: str, raw: Any, problems: list[str]) -> tuple[float, float, floa
 @cache  # read-only package data
 def _shipped(name: str) -> Arena:
     text = resources.files("briq.data.arenas").joinpath(f"{name}.toml").read_text("utf-8")
-    return arena_from_dict(tomllib.loads(text), f"{name}.toml")
+    return arena_from_dict(loads_toml(text), f"{name}.toml")
 
 
 def load_arena(name_or_path: str | Path) -> Arena:
@@ -331,14 +359,12 @@ def load_arena(name_or_path: str | Path) -> Arena:
     try:
         text = path.read_text(encoding="utf-8")
         data: Sequence[Any] | Mapping[str, Any] = (
-            tomllib.loads(text) if path.suffix.lower() == ".toml" else loads(text)
+            loads_toml(text) if path.suffix.lower() == ".toml" else loads(text)
         )
     except OSError as exc:
         raise ArenaError(f"{key}: cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise ArenaError(f"{key}: not UTF-8 text: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ArenaError(f"{key}: not valid TOML: {exc}") from None
     except JsonError as exc:  # strict: no NaN/Infinity, no duplicate keys (briq.codec)
         raise ArenaError(f"{key}: {exc}") from None
     if not isinstance(data, Mapping):

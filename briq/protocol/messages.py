@@ -59,12 +59,7 @@ def decode_line(raw: bytes) -> Any:
         raise ProtocolError(str(exc)) from None
 
 
-def _show(v: Any) -> str:
-    """A value as it would appear in JSON, cut to 80 characters, for a message."""
-    try:
-        return codec.dumps(v)[:80]
-    except codec.JsonError:
-        return repr(v)[:80]
+_show = codec.show
 
 
 def _num(where: str, obj: Mapping[str, Any], key: str) -> float:

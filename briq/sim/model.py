@@ -46,6 +46,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from briq.codec import is_finite_number, show
 from briq.geometry.arena import Arena
 
 MODES = ("rest", "walk", "follow", "wall", "ignore")
@@ -57,6 +58,16 @@ _POSITIVE = frozenset(
     {"dt_s", "c_half", "follow_mean_s", "ignore_s", "recovery_s", "wall_mean_s", "sigma0_mm",
      "horizon_s", "speed_mm_s", "travel_timeout_s", "react_s", "follow_speed_mm_s", "walk_speed_mm_s"}
 )  # fmt: skip
+
+
+MIN_POSITIVE, MAX_PARAM = 1e-6, 1e9
+"""Ranges of the simulator's parameters (docs/simulator.md): one that must be > 0 is at
+least ``MIN_POSITIVE``, every one at most ``MAX_PARAM``. Beyond them a run divides by
+almost nothing or takes days without a word."""
+DT_RANGE_S = (1e-3, 10.0)
+"""``insect.dt_s``, the insect model's time step, lies in this range (seconds)."""
+MAX_COUNT = 1000
+"""``n_insects`` and ``episodes_per_day`` are integers in [1, MAX_COUNT]."""
 
 
 class SimError(ValueError):
@@ -132,26 +143,32 @@ class SimParams:
 
     def problems(self) -> list[str]:
         p = []
+        lo_pos, hi = MIN_POSITIVE, MAX_PARAM
         for group in (self.insect, self.odor, self.robot):
             gname = type(group).__name__.removesuffix("Params").lower()
             for f in fields(group):
                 v = getattr(group, f.name)
                 positive = f.name in _POSITIVE
+                if group is self.insect and f.name == "dt_s":
+                    continue  # its own range, below
                 if not (
-                    isinstance(v, float) and math.isfinite(v) and (v > 0 if positive else v >= 0)
+                    isinstance(v, float) and (lo_pos <= v <= hi or (v == 0.0 and not positive))
                 ):
-                    want = "> 0" if positive else ">= 0"
-                    p.append(f"{gname}.{f.name} must be a finite number {want}, got {v!r}")
+                    want = f"[{lo_pos:g}, {hi:g}]" + ("" if positive else " or 0")
+                    p.append(f"{gname}.{f.name} must be a number in {want}, got {v!r}")
+        dt_lo, dt_hi = DT_RANGE_S
+        if not (isinstance(self.insect.dt_s, float) and dt_lo <= self.insect.dt_s <= dt_hi):
+            p.append(f"insect.dt_s must be in [{dt_lo:g}, {dt_hi:g}] s, got {self.insect.dt_s!r}")
         if not 0.0 <= self.insect.p_ignore <= 1.0:
             p.append(f"insect.p_ignore must be in [0, 1], got {self.insect.p_ignore!r}")
-        if not (math.isfinite(self.max_episode_s) and self.max_episode_s > 0):
-            p.append(f"max_episode_s must be positive, got {self.max_episode_s!r}")
-        if not math.isfinite(self.rest_between_s) or self.rest_between_s < 0:
-            p.append(f"rest_between_s must be >= 0, got {self.rest_between_s!r}")
+        if not (isinstance(self.max_episode_s, float) and lo_pos <= self.max_episode_s <= hi):
+            p.append(f"max_episode_s must be in [{lo_pos:g}, {hi:g}] s, got {self.max_episode_s!r}")
+        if not (isinstance(self.rest_between_s, float) and 0.0 <= self.rest_between_s <= hi):
+            p.append(f"rest_between_s must be in [0, {hi:g}] s, got {self.rest_between_s!r}")
         for name in ("episodes_per_day", "n_insects"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                p.append(f"{name} must be a positive integer, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_COUNT:
+                p.append(f"{name} must be an integer in [1, {MAX_COUNT}], got {show(v)}")
         return p
 
 
@@ -171,7 +188,7 @@ def sim_params_from_dict(d: Any, base: SimParams | None = None) -> SimParams:
         if key in ("insect", "odor", "robot"):
             group = getattr(base, key)
             if not isinstance(value, dict):
-                problems.append(f"{key}: expected a table, got {value!r}")
+                problems.append(f"{key}: expected a table, got {show(value)}")
                 continue
             known = {f.name for f in fields(group)}
             kw = {}
@@ -180,8 +197,8 @@ def sim_params_from_dict(d: Any, base: SimParams | None = None) -> SimParams:
                     problems.append(
                         f"{key}.{k}: unknown parameter (known: {', '.join(sorted(known))})"
                     )
-                elif isinstance(v, bool) or not isinstance(v, int | float):
-                    problems.append(f"{key}.{k}: expected a number, got {v!r}")
+                elif not is_finite_number(v):
+                    problems.append(f"{key}.{k}: expected a finite number, got {show(v)}")
                 else:
                     kw[k] = float(v)
             groups[key] = type(group)(
@@ -189,9 +206,9 @@ def sim_params_from_dict(d: Any, base: SimParams | None = None) -> SimParams:
             )
         elif key in top_names:
             want_int = key in ("episodes_per_day", "n_insects")
-            if isinstance(value, bool) or not isinstance(value, int if want_int else int | float):
+            if not is_finite_number(value) or (want_int and not isinstance(value, int)):
                 problems.append(
-                    f"{key}: expected {'an integer' if want_int else 'a number'}, got {value!r}"
+                    f"{key}: expected {'an integer' if want_int else 'a finite number'}, got {show(value)}"
                 )
             else:
                 top[key] = value if want_int else float(value)

@@ -7,8 +7,9 @@ time going forward (SPEC.md: positions in mm, angles in degrees).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+
+from briq.codec import is_finite_number as is_finite_number  # re-exported
 
 RESULTS = ("success", "failure", "aborted")
 """How an episode can end."""
@@ -46,11 +47,6 @@ class Observation:
 
 
 _NAMES = ("t", "insect.x", "insect.y", "insect.heading", "robot.x", "robot.y")
-
-
-def is_finite_number(v: object) -> bool:
-    """An int or float (not a bool) that is finite: what every numeric field must be."""
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _check_numbers(prefix: str, values: tuple[object, ...]) -> None:

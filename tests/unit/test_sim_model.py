@@ -119,7 +119,8 @@ def test_params_from_dict_overrides_and_refuses_unknown_keys():
     with pytest.raises(sim.SimError, match=re.escape("insect.speed: unknown parameter")):
         sim.sim_params_from_dict({"insect": {"speed": 1}})
     with pytest.raises(
-        sim.SimError, match=re.escape("robot.speed_mm_s must be a finite number > 0, got 0.0")
+        sim.SimError,
+        match=re.escape("robot.speed_mm_s must be a number in [1e-06, 1e+09], got 0.0"),
     ):
         sim.sim_params_from_dict({"robot": {"speed_mm_s": 0}})
     with pytest.raises(sim.SimError, match=re.escape("n_insects: expected an integer, got 1.5")):
