@@ -19,9 +19,10 @@ import briq
 from briq import codec
 from briq.cli import options
 from briq.cli.lines import iter_raw_lines
+from briq.fuzzy.inference import MAX_RESOLUTION
 from briq.protocol import MAX_LINE_BYTES, explanation_to_dict
 
-EX_DATAERR = 65
+EX_DATAERR, EX_IOERR = 65, 74
 
 
 def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
@@ -77,8 +78,9 @@ def format_explanation(e: briq.Explanation, rb: briq.RuleBase) -> Iterator[str]:
 
 
 def iter_lines(stream: Any) -> Iterator[tuple[int, str | None, str | None]]:
-    """(line number, text, error) for each non-blank input line; an over-long or non-UTF-8
-    line is an error (read with the protocol's bounded reader, so memory stays flat)."""
+    """(line number, text, error) for each input line; an over-long or non-UTF-8 line is an
+    error (read with the protocol's bounded reader, so memory stays flat). A blank line is
+    a line too: it gets an error reply, so that a lock-step client never waits for nothing."""
     for n, raw in enumerate(iter_raw_lines(stream, MAX_LINE_BYTES), start=1):
         if len(raw) > MAX_LINE_BYTES:
             yield n, None, f"line is longer than {MAX_LINE_BYTES} bytes"
@@ -88,9 +90,7 @@ def iter_lines(stream: Any) -> Iterator[tuple[int, str | None, str | None]]:
         except UnicodeDecodeError as exc:
             yield n, None, f"not UTF-8: {exc}"
             continue
-        text = text.rstrip("\r\n")
-        if text.strip():
-            yield n, text, None
+        yield n, text.rstrip("\r\n"), None
 
 
 def echo_line(s: str) -> None:
@@ -115,9 +115,9 @@ def cli(ctx: click.Context, debug: bool) -> None:
 @click.option("--fll", "as_fll", is_flag=True, help="Print the rule base as FLL and exit.")
 @click.option(
     "--resolution",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_RESOLUTION),
     default=None,
-    help="Sampled (midpoint) centroid over N points instead of the exact one.",
+    help="Sampled (midpoint) centroid over N points instead of the exact one (N <= 1000000).",
 )
 def fuzzy(
     rulebase: str,
@@ -163,10 +163,27 @@ def fuzzy(
             raise click.UsageError(str(exc)) from None
         return
     bad = False
+    try:
+        bad = _fuzzy_lines(crb, rb, names, show_explain, resolution)
+    except BrokenPipeError:  # the reader has all it wanted (`| head -1`): a normal end
+        _quiet_stdout()
+    if bad:
+        sys.exit(EX_DATAERR)
+
+
+def _fuzzy_lines(
+    crb: briq.CompiledRuleBase,
+    rb: briq.RuleBase,
+    names: tuple[str, ...],
+    show_explain: bool,
+    resolution: int | None,
+) -> bool:
+    """Answer stdin's lines, one JSON line each; True if some line was bad."""
+    bad = False
     for n, text, err in iter_lines(sys.stdin.buffer):
         try:
-            if err is not None or text is None:
-                raise ValueError(err or "empty line")
+            if err is not None or text is None or not text.strip():
+                raise ValueError(err or 'empty line (expected [dd, de] or {"dd": .., "de": ..})')
             xs = parse_input_line(text, names)
             if show_explain:
                 reply = explanation_to_dict(briq.explain(crb, *xs), rb)
@@ -179,8 +196,7 @@ def fuzzy(
             click.echo(f"briq: line {n}: {msg}", err=True)
             continue
         echo_line(codec.dumps(reply))
-    if bad:
-        sys.exit(EX_DATAERR)
+    return bad
 
 
 @cli.command()
@@ -316,6 +332,15 @@ def plot(log: str, out: str | None, episode: int | None) -> None:
     sys.exit(plot_command(log, out, episode))
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main() -> None:
     """Entry point: run the CLI, turning internal failures into one line (exit 1)."""
     debug = "--debug" in sys.argv[1:]
@@ -329,10 +354,18 @@ def main() -> None:
     except click.exceptions.Abort:
         click.echo("Aborted!", err=True)
         sys.exit(1)
-    except BrokenPipeError:
+    except BrokenPipeError:  # the reader went away (`briq fuzzy ... | head -1`): a normal end
+        _quiet_stdout()
         sys.exit(0)
     except SystemExit:
         raise
+    except OSError as exc:  # the system refused a read or a write (a full disk, /dev/full)
+        if debug:
+            raise
+        _quiet_stdout()
+        where = f"{exc.filename}: " if exc.filename else ""
+        click.echo(f"briq: {where}{exc.strerror or exc}", err=True)
+        sys.exit(EX_IOERR)
     except Exception as exc:
         if debug:
             raise

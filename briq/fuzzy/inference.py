@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from briq._memo import IdentityMemo
+from briq.codec import is_finite_number, show
 from briq.fuzzy.rulebase import RuleBase, Term, check
 
 FloatArray = npt.NDArray[np.float64]
@@ -44,16 +45,28 @@ _CHUNK = 8192
 _FLAT_INV_SLOPE = 1e300  # a flat piece as an almost vertical clip: see _piece_integrals
 
 
+MAX_RESOLUTION = 1_000_000
+"""Most samples of the sampled centroid (``resolution``); the exact centroid needs none."""
+
+
 class InferenceError(ValueError):
     """Inputs that inference cannot take: wrong count, NaN, ±inf, unequal shapes."""
 
 
-def _value_at(pts: Sequence[tuple[float, float]], x: float, *, from_right: bool = False) -> float:
+def _value_at(
+    pts: Sequence[tuple[float, float]],
+    x: float,
+    *,
+    from_right: bool = False,
+    xs: Sequence[float] | None = None,
+) -> float:
     """μ(x) of a point list: left-continuous, or with ``from_right`` the limit from the right.
 
-    Left-continuous: at a vertical edge, the value just left of it.
+    Left-continuous: at a vertical edge, the value just left of it. ``xs``: the
+    points' x, when the caller has them (compiling a term is then linear in its points).
     """
-    xs = [p[0] for p in pts]
+    if xs is None:
+        xs = [p[0] for p in pts]
     i = bisect.bisect_right(xs, x) if from_right else bisect.bisect_left(xs, x)
     if i == 0:
         return pts[0][1]
@@ -116,9 +129,10 @@ class _Fuzzifier:
         for j, p in enumerate(pts):
             y0[j, 0] = p[0][1]
             y0[j, -1] = p[-1][1]
+            pxs = [x for x, _ in p]
             for m in range(1, len(xs)):
                 a, b = xs[m - 1], xs[m]
-                ya, yb = _value_at(p, a, from_right=True), _value_at(p, b)
+                ya, yb = _value_at(p, a, from_right=True, xs=pxs), _value_at(p, b, xs=pxs)
                 xa[m], d[m] = a, b - a
                 y0[j, m], dy[j, m] = ya, yb - ya
                 s[j, m] = (yb - ya) / (b - a)
@@ -547,13 +561,23 @@ def _prepare(
             f"got {len(inputs)}"
         )
     if all(type(x) is float or type(x) is int for x in inputs):
-        vals = [float(x) for x in inputs if isinstance(x, float | int)]
-        for n, v in zip(names, vals, strict=True):
-            if not math.isfinite(v):
-                raise InferenceError(f"input {n!r} must be finite, got {v!r}")
-        return vals, [], ()
+        for n, x in zip(names, inputs, strict=True):
+            if not is_finite_number(x):
+                raise InferenceError(f"input {n!r} must be finite, got {show(x)}")
+        return [float(x) for x in inputs if isinstance(x, float | int)], [], ()
+    raw = []
+    for n, x in zip(names, inputs, strict=True):
+        try:
+            a = np.asarray(x)
+        except (ValueError, TypeError, OverflowError, RecursionError) as exc:
+            raise InferenceError(f"input {n!r} must be numbers, got {show(x)} ({exc})") from None
+        if a.dtype.kind not in "iuf":  # no bool, complex, str or object (huge ints) arrays
+            raise InferenceError(
+                f"input {n!r} must be real numbers (int or float), got {a.dtype} {show(x)}"
+            )
+        raw.append(a.astype(np.float64, copy=False))
     try:
-        arrs = np.broadcast_arrays(*[np.asarray(x, dtype=np.float64) for x in inputs])
+        arrs = np.broadcast_arrays(*raw)
     except ValueError as exc:
         shapes = ", ".join(f"{n}: {np.shape(x)}" for n, x in zip(names, inputs, strict=True))
         raise InferenceError(f"input shapes do not match ({shapes})") from exc
@@ -611,9 +635,13 @@ def evaluate(
         else:
             return crb.scalar_centroid(crb.scalar_levels(inputs)[1])[0]  # type: ignore[arg-type]
     if resolution is not None and (
-        isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 1
+        isinstance(resolution, bool)
+        or not isinstance(resolution, int)
+        or not 1 <= resolution <= MAX_RESOLUTION
     ):
-        raise InferenceError(f"resolution must be a positive integer or None, got {resolution!r}")
+        raise InferenceError(
+            f"resolution must be None or an integer in [1, {MAX_RESOLUTION}], got {show(resolution)}"
+        )
     scalars, flat, shape = _prepare(crb, inputs)
     if scalars is not None:
         if resolution is None:

@@ -22,6 +22,7 @@ linear, constant beyond the first and last point, as in FCL).
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -36,6 +37,23 @@ SHAPES: dict[str, int] = {"lshoulder": 2, "rshoulder": 2, "triangle": 3, "trapez
 _TOP_KEYS = {"name", "description", "default", "reconstruction", "inputs", "output", "rules"}
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 DONT_CARE = "-"
+
+
+MAX_ABS = 1e100
+"""Largest magnitude of a universe's ends and a term's breakpoints: the centroid's
+closed forms take cubes of them, which stay far from float overflow."""
+
+MIN_GAP = 1e-9
+"""Two distinct breakpoints of a term lie at least this fraction of the universe's
+width apart (equal ones make a vertical edge): a slope over a denormal width overflows."""
+
+MAX_POINTS = 1000
+"""Most (x, μ) points of a ``points`` term; compiling is linear in them."""
+
+
+def _min_width(u: tuple[float, float]) -> float:
+    """The narrowest universe floats resolve: 1/MAX_ABS, and 1e-12 of its magnitude."""
+    return max(1.0 / MAX_ABS, 1e-12 * max(abs(u[0]), abs(u[1])))
 
 
 class RuleBaseError(ValueError):
@@ -127,7 +145,11 @@ def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> lis
     where = f"{where} term {term.name!r}"
     p = term.params
     if not all(is_finite_number(v) for v in p):
-        return [*problems, f"{where}: parameters must be finite numbers, got {p!r}"]
+        return [*problems, f"{where}: parameters must be finite numbers, got {show(list(p))}"]
+    if term.shape == "points" and len(p) > 2 * MAX_POINTS:
+        return [*problems, f"{where}: at most {MAX_POINTS} points, got {len(p) // 2}"]
+    if any(abs(v) > MAX_ABS for v in p):
+        return [*problems, f"{where}: parameters must lie within ±{MAX_ABS:g}, got {show(list(p))}"]
     if term.shape in SHAPES:
         n = SHAPES[term.shape]
         if len(p) != n:
@@ -154,6 +176,13 @@ def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> lis
         problems.append(f"{where}: parameters must be in non-decreasing order, got {p!r}")
         return problems
     lo, hi = universe
+    gap = MIN_GAP * (hi - lo)
+    close = [(a, b) for a, b in itertools.pairwise(xs) if 0 < b - a < gap]
+    if close:
+        problems.append(
+            f"{where}: breakpoints {close[0][0]!r} and {close[0][1]!r} are closer than "
+            f"{MIN_GAP:g} of the universe's width (equal ones make a vertical edge)"
+        )
     pts = term.points()
     # Support (where mu > 0) must meet the open universe, or the term never matters.
     left, right = pts[0][1] > 0, pts[-1][1] > 0
@@ -176,7 +205,16 @@ def _validate_variable(where: str, var: Variable) -> list[str]:
     where = f"{where} {var.name!r}"
     u = var.universe
     if len(u) != 2 or not all(is_finite_number(v) for v in u) or not u[0] < u[1]:
-        return [*problems, f"{where}: universe must be two finite numbers lo < hi, got {u!r}"]
+        return [
+            *problems,
+            f"{where}: universe must be two finite numbers lo < hi, got {show(list(u))}",
+        ]
+    if not (u[0] >= -MAX_ABS and u[1] <= MAX_ABS and u[1] - u[0] >= _min_width(u)):
+        return [
+            *problems,
+            f"{where}: universe must lie within ±{MAX_ABS:g} and be wider than 1/{MAX_ABS:g} "
+            f"and than 1e-12 of its magnitude, got {show(list(u))}",
+        ]
     if not var.terms:
         problems.append(f"{where}: has no terms")
     seen: set[str] = set()

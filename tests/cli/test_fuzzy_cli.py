@@ -57,6 +57,7 @@ def test_json_lines_from_stdin_one_reply_per_line(run):
     assert r.stdout.splitlines() == [
         '{"output":-0.5878048780487803}',
         '{"output":0.0}',
+        '{"type":"error","line":3,"error":"empty line (expected [dd, de] or {\\"dd\\": .., \\"de\\": ..})"}',
         '{"type":"error","line":4,"error":"expected 2 numbers (dd, de), got 1"}',
         '{"type":"error","line":5,"error":"expected the fields dd, de; missing de"}',
         '{"type":"error","line":6,"error":"not JSON: Expecting value: line 1 column 1 (char 0)"}',
@@ -65,6 +66,7 @@ def test_json_lines_from_stdin_one_reply_per_line(run):
         '{"output":0.8333333333333333}',
     ]
     assert r.stderr.splitlines() == [
+        'briq: line 3: empty line (expected [dd, de] or {"dd": .., "de": ..})',
         "briq: line 4: expected 2 numbers (dd, de), got 1",
         "briq: line 5: expected the fields dd, de; missing de",
         "briq: line 6: not JSON: Expecting value: line 1 column 1 (char 0)",

@@ -176,19 +176,19 @@ def test_eof_on_dev_null_is_a_clean_exit(tmp_path):
 
 
 @pytest.mark.parametrize("debug", [False, True])
-def test_internal_failures_are_one_line_unless_debug(tmp_path, debug):
-    # A state path inside a file cannot be written: an OS error, reported in one line.
-    blocker = tmp_path / "f"
-    blocker.write_text("x")
-    args = [
-        sys.executable,
-        "-m",
-        "briq.cli",
-        *(["--debug"] if debug else []),
-        "step",
-        "--state",
-        str(blocker / "s.json"),
-    ]
-    r = subprocess.run(args, stdin=subprocess.DEVNULL, capture_output=True, timeout=30)
-    assert r.returncode != 0
+def test_internal_failures_are_one_line_unless_debug(debug):
+    # A bug of briq's (here planted: the rule-base loader raises) is one line, exit 1.
+    code = (
+        "import sys, briq, briq.cli.main as m\n"
+        "def boom(*a, **k): raise RuntimeError('planted bug')\n"
+        "briq.load_rulebase = boom\n"
+        f"sys.argv = ['briq', *{['--debug'] if debug else []!r}, 'fuzzy', 'reward_ch4', '1', '2']\n"
+        "m.main()\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=30)
+    assert r.returncode == 1
     assert (b"Traceback" in r.stderr) == debug
+    if not debug:
+        assert r.stderr == (
+            b"briq: internal error: RuntimeError: planted bug (run with --debug for details)\n"
+        )

@@ -153,9 +153,11 @@ def test_resolution_reproduces_a_midpoint_sampled_centroid():
     assert evaluate(CH4, 30.0, -40.0, resolution=n) == pytest.approx(expected, abs=1e-13)
 
 
-@pytest.mark.parametrize("bad", [0, -3, 2.5, True])
-def test_resolution_must_be_a_positive_integer(bad):
-    with pytest.raises(InferenceError, match="resolution must be a positive integer or None"):
+@pytest.mark.parametrize("bad", [0, -3, 2.5, True, 10**12])
+def test_resolution_must_be_an_integer_in_range(bad):
+    with pytest.raises(
+        InferenceError, match=re.escape("resolution must be None or an integer in [1, 1000000]")
+    ):
         evaluate(CH4, 0.0, 0.0, resolution=bad)
 
 

@@ -65,7 +65,7 @@ def test_validate_reports_every_problem_at_once():
         "input 0 'x' term 'lo': triangle expects 3 parameters, got 2: (0.1, 0.2)",
         "input 0 'x' term 'far': is zero everywhere on the universe [0.0, 1.0]",
         "input 0 'x' term 'odd': unknown shape 'blob' (expected one of lshoulder, rshoulder, triangle, trapezoid, points)",
-        "output 'x': universe must be two finite numbers lo < hi, got (1.0, 0.0)",
+        "output 'x': universe must be two finite numbers lo < hi, got [1.0,0.0]",
         "duplicate variable name 'x'",
         "default must be a finite number, got nan",
         "rule 1: input 'x' has no term 'nope' (expected one of lo, lo, far, odd)",
