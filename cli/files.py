@@ -81,10 +81,18 @@ def load_arena(name_or_path: str) -> briq.Arena:
         raise SetupError(str(exc)) from None
 
 
-def open_log(path: str) -> IO[str]:
-    """Open a --log file for appending; a failure is a SetupError naming it."""
+def open_log(path: str, append: bool = False) -> IO[str]:
+    """Open a --log file: a new one, or with ``append`` an existing one to add to.
+
+    An existing file without ``append`` is refused (two runs in one file are easily
+    plotted as one); a failure is a SetupError naming it.
+    """
     try:
-        return open(path, "a", encoding="utf-8")
+        return open(path, "a" if append else "x", encoding="utf-8")
+    except FileExistsError:
+        raise SetupError(
+            f"log {path}: the file exists; give --append to add to it, or another name"
+        ) from None
     except OSError as exc:
         raise SetupError(f"log {path}: cannot open: {exc.strerror or exc}") from None
 

@@ -208,6 +208,7 @@ def _fuzzy_lines(
     "RNG seed (default: fresh entropy, reported in the hello reply and saved with --state)."
 )
 @options.state("Learner state file: loaded at start (created if absent), saved atomically.")
+@options.force_config
 @click.option(
     "--save-every",
     type=click.IntRange(min=1),
@@ -215,7 +216,7 @@ def _fuzzy_lines(
     show_default=True,
     help="Save the state after every N updates (episode ends and exit always save).",
 )
-@options.log("Append every line and reply as JSON lines.")
+@options.log("Write every line and reply as JSON lines (a new file; see --append).")
 @click.option("--explain", is_flag=True, help="Add the fuzzy firing table to each reply.")
 @click.option(
     "--on-error",
@@ -245,7 +246,8 @@ def step(**kwargs: Any) -> None:
 @options.episodes
 @options.seed("Seed of the learner and the simulator (default: fresh entropy, printed).")
 @options.state("Learner state file: continue learning from it, saved at every episode's end.")
-@options.log("Append every step as JSON lines (for briq plot).")
+@options.force_config
+@options.log("Write every step as JSON lines (for briq plot; a new file, see --append).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run(**kwargs: Any) -> None:
     """The closed loop on the embedded simulator: the learner entices a simulated beetle.
@@ -267,7 +269,7 @@ def run(**kwargs: Any) -> None:
 @options.sim_config
 @options.episodes
 @options.seed("Seed of the simulator (the controller has its own).", default=1)
-@options.log("Append every step as JSON lines (for briq plot).")
+@options.log("Write every step as JSON lines (for briq plot; a new file, see --append).")
 @click.option(
     "--compare",
     "mode_label",
@@ -275,6 +277,13 @@ def run(**kwargs: Any) -> None:
     default="none",
     show_default=True,
     help="Thesis column to print beside the summary.",
+)
+@click.option(
+    "--reply-timeout",
+    type=click.FloatRange(min=0.001, max=86400.0),
+    default=30.0,
+    show_default=True,
+    help="Seconds to wait for each controller reply; a silent controller ends the run (exit 65).",
 )
 @click.argument("controller", nargs=-1, type=click.UNPROCESSED)
 def sim(**kwargs: Any) -> None:

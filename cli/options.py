@@ -57,5 +57,19 @@ def state(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
 
 
 def log(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """``--log``, with the command's own help."""
-    return click.option("--log", type=click.Path(dir_okay=False), default=None, help=help)
+    """``--log`` (a new file) and ``--append`` (add to an existing one), with the command's own help."""
+
+    def both(f: Callable[..., Any]) -> Callable[..., Any]:
+        f = click.option(
+            "--append", is_flag=True, help="Add to an existing --log file (refused otherwise)."
+        )(f)
+        return click.option("--log", type=click.Path(dir_okay=False), default=None, help=help)(f)
+
+    return both
+
+
+force_config = click.option(
+    "--force-config",
+    is_flag=True,
+    help="Resume a --state under a --seed or rule base other than the saved one.",
+)

@@ -2,56 +2,112 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import selectors
 import subprocess
+import time
 from collections.abc import Sequence
 from typing import Any
 
 from briq import codec
-from briq.protocol import Message, message_to_dict
+from briq.protocol import Message, ProtocolError, message_to_dict, parse_reply
+from briq.protocol.messages import MAX_LINE_BYTES
 from briq.sim import LoopError
+
+
+class ControllerError(LoopError):
+    """The controller answered what the protocol does not allow, or nothing in time:
+    bad input from outside briq (exit 65), not a bug of briq's."""
 
 
 class PipeAgent:
     """A controller started as a child process, spoken to one JSON line at a time.
 
     Its ``state`` is unused (the controller keeps its own); messages are encoded
-    with :func:`briq.protocol.message_to_dict`, replies decoded strictly.
+    with :func:`briq.protocol.message_to_dict`, every reply read strictly
+    (:func:`briq.protocol.parse_reply`, targets within one platform size of the
+    platform ``size_mm``). A reply that takes longer than ``timeout_s`` ends the run.
     """
 
-    def __init__(self, argv: Sequence[str]) -> None:
+    def __init__(
+        self,
+        argv: Sequence[str],
+        timeout_s: float = 30.0,
+        size_mm: tuple[float, float] | None = None,
+    ) -> None:
         try:
             self.proc = subprocess.Popen(
                 list(argv), stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0
             )
         except OSError as exc:
-            raise LoopError(f"cannot start {argv[0]!r}: {exc.strerror or exc}") from None
+            raise ControllerError(f"cannot start {argv[0]!r}: {exc.strerror or exc}") from None
         self.argv = list(argv)
+        self.timeout_s = timeout_s
+        self.size_mm = size_mm
+        self._buf = b""
+
+    def _readline(self) -> bytes:
+        """One line of the controller's output (b"" at its end), or ControllerError after
+        ``timeout_s`` without one."""
+        stdout = self.proc.stdout
+        assert stdout is not None  # Popen(PIPE) sets it
+        deadline = time.monotonic() + self.timeout_s
+        with selectors.DefaultSelector() as sel:
+            sel.register(stdout, selectors.EVENT_READ)
+            while b"\n" not in self._buf:
+                left = deadline - time.monotonic()
+                if left <= 0 or not sel.select(left):
+                    raise ControllerError(
+                        f"controller {self.argv[0]!r} sent no reply within {self.timeout_s:g} s "
+                        "(--reply-timeout)"
+                    )
+                data = os.read(stdout.fileno(), 1 << 16)
+                if not data:
+                    line, self._buf = self._buf, b""
+                    return line
+                self._buf += data
+                if len(self._buf) > MAX_LINE_BYTES and b"\n" not in self._buf:
+                    raise ControllerError(
+                        f"controller {self.argv[0]!r} sent a line longer than {MAX_LINE_BYTES} bytes"
+                    )
+        line, _, self._buf = self._buf.partition(b"\n")
+        return line + b"\n"
 
     def respond(self, state: None, message: Message) -> tuple[None, Any]:
-        stdin, stdout = self.proc.stdin, self.proc.stdout
-        if stdin is None or stdout is None:  # unreachable: Popen(PIPE) sets both
-            raise LoopError("controller has no pipes")
+        stdin = self.proc.stdin
+        assert stdin is not None  # Popen(PIPE) sets it
         try:
             stdin.write(codec.dumps(message_to_dict(message)).encode("utf-8") + b"\n")
             stdin.flush()
         except BrokenPipeError:
-            raise LoopError(
+            raise ControllerError(
                 f"controller {self.argv[0]!r} exited (code {self.proc.wait()})"
             ) from None
-        line = stdout.readline()
+        line = self._readline()
         if not line:
-            raise LoopError(
+            raise ControllerError(
                 f"controller {self.argv[0]!r} closed its output (code {self.proc.wait()})"
             )
         try:
-            reply = codec.loads(line.rstrip(b"\r\n"))
+            reply = parse_reply(codec.loads(line.rstrip(b"\r\n")), size_mm=self.size_mm)
         except codec.JsonError as exc:
-            raise LoopError(
+            raise ControllerError(
                 f"controller replied with a line that is not JSON ({exc}): {line[:200]!r}"
             ) from None
-        return None, reply  # the loop checks that it is an object
+        except ProtocolError as exc:
+            raise ControllerError(
+                f"controller's reply to {message_to_dict(message)['type']} is not valid: {exc}"
+            ) from None
+        return None, reply
 
     def close(self) -> int:
+        """Close its input and wait for it (killed if it does not end within the timeout)."""
         if self.proc.stdin is not None:
-            self.proc.stdin.close()
-        return self.proc.wait()
+            with contextlib.suppress(OSError):
+                self.proc.stdin.close()
+        try:
+            return self.proc.wait(timeout=self.timeout_s)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            return self.proc.wait()

@@ -12,10 +12,10 @@ import io
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from typing import Any
 
 import click
-import numpy as np
 
 import briq
 from briq import experiments, sim
@@ -27,13 +27,13 @@ from briq.cli.files import (
     load_sim_params,
     open_log,
 )
-from briq.cli.pipe import PipeAgent
-from briq.cli.step import start_session
+from briq.cli.pipe import ControllerError, PipeAgent
+from briq.cli.step import StateNotSaved, fresh_seed, start_session
 from briq.protocol import MODES, ControllerParams, Hello
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
-EX_SOFTWARE = 1
+EX_SOFTWARE, EX_DATAERR, EX_IOERR = 1, 65, 74
 
 
 def summary_lines(mode: str, episodes: Sequence[EpisodeRecord], n_insects: int) -> list[str]:
@@ -76,7 +76,9 @@ def reported(name: str, body: Callable[[contextlib.ExitStack[Any]], int]) -> int
     """Run a command's body; its setup and loop errors become one line and an exit code.
 
     The body gets an ExitStack for what it opens (logs, locks, child processes),
-    all closed when it ends, whatever the way.
+    all closed when it ends, whatever the way. A controller over a pipe that
+    answers wrongly or not at all is bad input (65); the loop refusing briq's own
+    in-process controller is briq's bug (1); a failed save 74.
     """
     try:
         with contextlib.ExitStack() as stack:
@@ -84,13 +86,19 @@ def reported(name: str, body: Callable[[contextlib.ExitStack[Any]], int]) -> int
     except SetupError as exc:
         click.echo(f"briq {name}: {exc}", err=True)
         return exc.code
+    except ControllerError as exc:
+        click.echo(f"briq {name}: {exc}", err=True)
+        return EX_DATAERR
     except LoopError as exc:
         click.echo(f"briq {name}: {exc}", err=True)
         return EX_SOFTWARE
+    except StateNotSaved as exc:
+        click.echo(f"briq {name}: {exc}", err=True)
+        return EX_IOERR
 
 
-def _log_writer(stack: contextlib.ExitStack[Any], log: str | None) -> Record | None:
-    return None if log is None else jsonl_writer(stack.enter_context(open_log(log)))
+def _log_writer(stack: contextlib.ExitStack[Any], log: str | None, append: bool) -> Record | None:
+    return None if log is None else jsonl_writer(stack.enter_context(open_log(log, append)))
 
 
 def run_command(
@@ -105,6 +113,8 @@ def run_command(
     state: str | None,
     log: str | None,
     quiet: bool,
+    append: bool = False,
+    force_config: bool = False,
 ) -> int:
     """`briq run`: returns the exit code."""
 
@@ -112,13 +122,15 @@ def run_command(
         config = build_config(mode, arena, rulebase, config_file)
         params = load_sim_params(sim_config)
         # Saved at the end of the run, not after every update.
-        session, lock = start_session(ControllerParams(mode, config, seed), state, 10**9)
+        session, lock = start_session(
+            ControllerParams(mode, config, seed), state, 10**9, force_config
+        )
         if lock is not None:
             stack.callback(lock.release)
-        record = _log_writer(stack, log)
+        record = _log_writer(stack, log, append)
         run_seed = session.params.seed
         if run_seed is None:  # a state saved without a seed: draw one, and say it
-            run_seed = int(np.random.SeedSequence().entropy)
+            run_seed = fresh_seed()
         first = session.state.learner.episode
         _run_header(record, mode=mode, arena=config.task.arena.name,
                     arena_source=arena, seed=run_seed, first_episode=first, episodes=episodes,
@@ -128,7 +140,9 @@ def run_command(
                 mode, config, params, episodes, session.rng, sim.sim_rng(run_seed, first),
                 state=session.state, seed=run_seed, on_record=record, on_episode=tick,
             )  # fmt: skip
-        session.update(learned)
+        # The simulator's robot id is no hardware's: `briq step` takes the first
+        # observation's ids (by order) when it resumes this state.
+        session.update(replace(learned, robot_ids=None))
         session.save(force=True)
         click.echo(f"briq run: mode {mode}, arena {config.task.arena.name}, seed {run_seed}, "
                    f"episodes {first + 1}-{first + episodes}")  # fmt: skip
@@ -141,7 +155,7 @@ def run_command(
 
 def sim_command(
     *, arena: str, sim_config: str | None, episodes: int, seed: int, log: str | None,
-    mode_label: str, controller: Sequence[str],
+    mode_label: str, controller: Sequence[str], append: bool = False, reply_timeout: float = 30.0,
 ) -> int:  # fmt: skip
     """`briq sim -- CONTROLLER...`: play the simulator to a controller command over pipes."""
 
@@ -152,8 +166,8 @@ def sim_command(
             )
         the_arena = load_arena(arena)
         params = load_sim_params(sim_config)
-        record = _log_writer(stack, log)
-        pipe = PipeAgent(controller)
+        record = _log_writer(stack, log, append)
+        pipe = PipeAgent(controller, reply_timeout, the_arena.size_mm)
         stack.callback(pipe.close)
         _, hello = pipe.respond(None, Hello())
         their = (hello.get("arena") or {}).get("name") if hello.get("type") == "hello" else None
@@ -173,7 +187,7 @@ def sim_command(
                    f"(exit {code})")  # fmt: skip
         for line in summary_lines(mode_label, done, params.n_insects):
             click.echo(line)
-        return 0 if code == 0 else EX_SOFTWARE
+        return 0 if code == 0 else EX_DATAERR  # the controller's failure, not briq's
 
     return reported("sim", body)
 

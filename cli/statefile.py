@@ -2,9 +2,16 @@
 
 A save writes a temporary file in the state file's folder, fsyncs it, renames it
 over the state file and fsyncs the folder: a ``kill -9`` at any moment leaves the
-previous or the new state, never a torn file. ``FILE.lock`` beside the state file
-holds an exclusive ``flock`` for the life of the process, so a second ``briq
-step`` on the same state refuses at once instead of overwriting the first.
+previous or the new state, never a torn file (a temporary file it leaves behind
+is removed by the next process that takes the lock). ``FILE.lock`` beside the
+state file holds an exclusive ``flock`` for the life of the process, so a second
+``briq step`` on the same state refuses at once instead of overwriting the first.
+
+The lock and the saves follow the file, not the name: a symlinked state is
+resolved to its real file (the lock sits beside it, a save replaces it and the
+link keeps pointing where it did), and a state file with more than one hard link
+is refused, since an atomic save would split the names onto two files. A save
+keeps the file's permission bits.
 """
 
 from __future__ import annotations
@@ -12,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import IO, Any
@@ -25,30 +33,51 @@ class StateFileError(Exception):
     """A state file that cannot be used; it is never overwritten."""
 
 
+class StateLocked(StateFileError):
+    """Another process holds the state file's lock (exit 75, not a usage error)."""
+
+
+def real_path(path: Path) -> Path:
+    """The file a state path names, symlinks resolved (the file need not exist yet)."""
+    return Path(os.path.realpath(path))
+
+
 class StateLock:
-    """An exclusive, non-blocking lock on ``<state>.lock``; released when the process ends."""
+    """An exclusive, non-blocking lock on ``<real state file>.lock``; released when the process ends."""
 
     def __init__(self, state_path: Path) -> None:
-        self.path = state_path.with_name(state_path.name + ".lock")
+        real = real_path(state_path)
+        self.path = real.with_name(real.name + ".lock")
         self._fh: IO[str] | None = None
 
     def acquire(self) -> None:
-        fh = open(self.path, "a+", encoding="utf-8")  # noqa: SIM115 - held for the process's life
+        try:
+            fh = open(self.path, "a+", encoding="utf-8")  # noqa: SIM115 - held for the process's life
+        except OSError as exc:
+            raise StateFileError(
+                f"state file {self.path.with_suffix('')}: cannot open its lock {self.path}: "
+                f"{exc.strerror or exc}"
+            ) from None
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             fh.seek(0)
             holder = fh.read().strip() or "another process"
             fh.close()
-            raise StateFileError(
+            raise StateLocked(
                 f"state file {self.path.with_suffix('')} is in use by {holder}; "
                 "two briq step processes on one state would overwrite each other's learning"
             ) from None
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"briq step pid {os.getpid()}\n")
-        fh.flush()
+        except OSError as exc:
+            fh.close()
+            raise StateFileError(f"lock {self.path}: cannot lock: {exc.strerror or exc}") from None
+        with contextlib.suppress(OSError):  # the holder's pid is a courtesy, not the lock
+            fh.seek(0)
+            fh.truncate()
+            fh.write(f"briq step pid {os.getpid()}\n")
+            fh.flush()
         self._fh = fh
+        _remove_stale_temporaries(real_path(self.path.with_suffix("")))
 
     def release(self) -> None:
         if self._fh is not None:
@@ -58,14 +87,53 @@ class StateLock:
             self._fh = None
 
 
+def _temp_prefix(real: Path) -> str:
+    return f".{real.name}."
+
+
+def _remove_stale_temporaries(real: Path) -> None:
+    """Remove what a save killed half-way left (only ever called under the lock)."""
+    with contextlib.suppress(OSError):
+        for p in real.parent.glob(f"{glob_escape(_temp_prefix(real))}*.tmp"):
+            with contextlib.suppress(OSError):
+                p.unlink()
+
+
+def glob_escape(s: str) -> str:
+    """``s`` with glob's special characters taken literally."""
+    return "".join(f"[{c}]" if c in "*?[" else c for c in s)
+
+
+def check_links(path: Path) -> None:
+    """Refuse a state file that has more than one hard link (a save would split them)."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
+    if st.st_nlink > 1:
+        raise StateFileError(
+            f"state file {path} has {st.st_nlink} hard links: a save replaces the file, which "
+            "would leave the other names on the old state (and their own lock); use one name, "
+            "or a symlink"
+        )
+
+
 def load_state(path: Path) -> dict[str, Any] | None:
     """The saved object, or None if the file does not exist; anything else unusable raises."""
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except FileNotFoundError:
         return None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StateFileError(f"state file {path}: cannot read: {exc}") from None
+    except OSError as exc:
+        raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise StateFileError(
+            f"state file {path} is corrupt (not UTF-8: {exc}); it was left untouched"
+        ) from None
 
     try:
         obj = codec.loads(text)
@@ -84,22 +152,47 @@ def load_state(path: Path) -> dict[str, Any] | None:
 
 
 def save_state(path: Path, obj: dict[str, Any]) -> None:
-    """Write ``obj`` as JSON atomically: temp file, fsync, rename, fsync the folder."""
+    """Write ``obj`` as JSON atomically: temp file, fsync, rename, fsync the folder.
+
+    ``path`` may be a symlink: the real file is replaced and the link left as it
+    was. The file keeps its permission bits (a new one gets 0666 less the umask).
+    Any failure before the rename raises ``OSError`` and leaves the old file as it
+    was; once renamed, the new state is in place, and a failing fsync of the
+    folder is not reported (the data itself was synced).
+    """
     data = codec.dumps(obj).encode("utf-8")
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    real = real_path(path)
+    folder = real.parent
+    try:
+        mode: int | None = stat.S_IMODE(os.stat(real).st_mode)
+    except FileNotFoundError:
+        mode = None
+    fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(real), suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), mode if mode is not None else 0o666 & ~_umask())
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        os.replace(tmp, real)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-    dfd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(dfd)
-    finally:
-        os.close(dfd)
+    with contextlib.suppress(OSError):
+        dfd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+
+
+def _umask() -> int:
+    """The process's umask (read from /proc where there is one, else set and restored)."""
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask

@@ -25,7 +25,16 @@ import briq
 from briq import codec
 from briq.cli.files import EX_TEMPFAIL, SetupError, build_config, open_log
 from briq.cli.lines import iter_line_batches
-from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
+from briq.cli.statefile import (
+    STATE_SCHEMA,
+    StateFileError,
+    StateLock,
+    StateLocked,
+    check_links,
+    load_state,
+    save_state,
+)
+from briq.codec import is_finite_number, show
 from briq.protocol import (
     BAD_MESSAGE,
     ControllerParams,
@@ -36,12 +45,21 @@ from briq.protocol import (
     parse_message,
 )
 
-EX_OK, EX_SOFTWARE, EX_DATAERR = 0, 1, 65
+EX_OK, EX_SOFTWARE, EX_DATAERR, EX_IOERR = 0, 1, 65, 74
+
+
+class StateNotSaved(Exception):
+    """A save failed; the session is back at its last saved state. The message says why."""
 
 
 @dataclass
 class Session:
-    """The mutable shell around the pure controller: what one process holds between lines."""
+    """The mutable shell around the pure controller: what one process holds between lines.
+
+    ``saved`` and ``saved_rng`` are what the state file holds (with ``--state``): a
+    failed save brings the session back to them, so that the brain never runs ahead
+    of its file.
+    """
 
     params: ControllerParams
     state: ControllerState
@@ -50,6 +68,15 @@ class Session:
     save_every: int = 1
     unsaved: int = 0
     bad: bool = False
+    io_failed: bool = False
+    saved: ControllerState | None = None
+    saved_rng: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        self.mark_saved()
+
+    def mark_saved(self) -> None:
+        self.saved, self.saved_rng, self.unsaved = self.state, self.rng.bit_generator.state, 0
 
     def snapshot(self) -> dict[str, Any]:
         ids = self.state.robot_ids
@@ -59,17 +86,37 @@ class Session:
             "mode": self.params.mode,
             "seed": self.params.seed,
             "robot_ids": None if ids is None else list(ids),
+            "updates": self.state.updates,
             "rng": self.rng.bit_generator.state,
             "learner": briq.learner_to_dict(self.state.learner, self.params.config),
         }
 
     def save(self, force: bool = False) -> None:
-        """Write the state if anything changed: always when forced, else every ``save_every`` updates."""
+        """Write the state if anything changed: always when forced, else every ``save_every`` updates.
+
+        Raises:
+            StateNotSaved: the write failed; the session is back at its last saved state.
+        """
         if self.state_path is None or self.unsaved == 0:
             return
         if force or self.unsaved >= self.save_every:
-            save_state(self.state_path, self.snapshot())
-            self.unsaved = 0
+            try:
+                save_state(self.state_path, self.snapshot())
+            except OSError as exc:
+                self.io_failed = True
+                assert self.saved is not None and self.saved_rng is not None  # set at creation
+                self.state, self.unsaved = self.saved, 0
+                self.rng.bit_generator.state = self.saved_rng
+                raise StateNotSaved(
+                    f"state not saved: {self.state_path}: {exc.strerror or exc}; the learner is "
+                    f"back at its last saved state (update {self.state.updates})"
+                ) from None
+            self.mark_saved()
+
+    @property
+    def saved_updates(self) -> int | None:
+        """The update count the state file holds, or None without ``--state``."""
+        return None if self.state_path is None or self.saved is None else self.saved.updates
 
     def update(self, state: ControllerState) -> None:
         """Take the controller's new state; it is saved when due."""
@@ -77,25 +124,54 @@ class Session:
             self.state = state
             self.unsaved += 1
 
+    def stamp(self, reply: dict[str, Any]) -> dict[str, Any]:
+        """Add what the state file holds (``saved_updates``) to a reply, with ``--state``."""
+        if self.state_path is not None:
+            reply["saved_updates"] = self.saved_updates
+        return reply
+
     def answer(self, raw: bytes) -> tuple[dict[str, Any], Any]:
-        """One input line → (reply, what to log as input); a bad line raises a BAD_MESSAGE error."""
+        """One input line → (reply, what to log as input); a bad line raises a BAD_MESSAGE
+        error, a failed save :class:`StateNotSaved`."""
         obj = decode_line(raw)
         msg = parse_message(obj, self.params.n_robots)
         new, reply = handle(self.params, self.state, msg, self.rng)
+        if reply["type"] == "hello":
+            reply["seed"] = _seed_out(reply["seed"])
         self.update(new)
         self.save(force=reply["type"] == "episode_end")  # an episode's end is always saved
-        return reply, obj
+        return self.stamp(reply), obj
 
 
-def open_session(params: ControllerParams, state: Path | None, save_every: int) -> Session:
+MAX_SEED = 2**53 - 1
+"""Seeds are kept below 2^53, so that every JSON parser (JavaScript's, ROS's) reads
+them exactly; a fresh seed is drawn in that range."""
+
+
+def fresh_seed() -> int:
+    """A seed from fresh entropy, below 2^53."""
+    return int(np.random.SeedSequence().entropy) % (MAX_SEED + 1)
+
+
+def _seed_out(seed: int | None) -> int | str | None:
+    """A seed as a reply carries it: an int up to :data:`MAX_SEED`, else (a state saved
+    by an older briq) its decimal string."""
+    return seed if seed is None or seed <= MAX_SEED else str(seed)
+
+
+def open_session(
+    params: ControllerParams, state: Path | None, save_every: int, force_config: bool = False
+) -> Session:
     """A fresh session, or the one saved in ``state`` (which must match mode and arena).
 
     A fresh session without a seed draws one from fresh entropy; it is reported in
-    ``hello`` and saved, so that a run can be replayed.
+    ``hello`` and saved, so that a run can be replayed. Resuming, a ``--seed`` or
+    rule base other than the saved one is refused with both values named, unless
+    ``force_config``: then the option wins (a new seed restarts the random stream).
     """
     saved = load_state(state) if state is not None else None
     if saved is None:
-        seed = params.seed if params.seed is not None else int(np.random.SeedSequence().entropy)
+        seed = params.seed if params.seed is not None else fresh_seed()
         return Session(
             replace(params, seed=seed),
             ControllerState(briq.init_learner(params.config)),
@@ -105,26 +181,62 @@ def open_session(params: ControllerParams, state: Path | None, save_every: int) 
         )
     if saved.get("mode") != params.mode:
         raise StateFileError(
-            f"state file {state} was written by mode {saved.get('mode')!r}, not {params.mode!r}; "
+            f"state file {state} was written by mode {saved.get('mode')!r}, not "
+            f"{params.mode!r}; it was left untouched"
+        )
+    learned = saved.get("learner")
+    conflicts = []
+    their_rb = learned.get("rulebase") if isinstance(learned, dict) else None
+    if their_rb != params.config.task.rulebase.name:
+        conflicts.append(
+            f"rule base: the state learned with {show(their_rb)}, the option gives "
+            f"{params.config.task.rulebase.name!r}"
+        )
+    seed = saved.get("seed")
+    if params.seed is not None and params.seed != seed:
+        conflicts.append(f"seed: the state has {show(seed)}, --seed gives {params.seed}")
+    if conflicts and not force_config:
+        raise StateFileError(
+            f"state file {state} contradicts the options ({'; '.join(conflicts)}); "
+            "drop the options, or give --force-config to resume under them; "
             "it was left untouched"
         )
     try:
-        learner = briq.learner_from_dict(saved.get("learner"), params.config)
+        learner = briq.learner_from_dict(learned, params.config)
     except briq.LearnerError as exc:
         raise StateFileError(f"state file {state}: {exc}; it was left untouched") from None
-    rng = np.random.default_rng()
-    try:
-        rng.bit_generator.state = saved["rng"]
-    except (KeyError, TypeError, ValueError) as exc:
+    updates = saved.get("updates", 0)
+    if type(updates) is not int or updates < 0:
         raise StateFileError(
-            f"state file {state}: rng: not a PCG64 state ({exc}); it was left untouched"
-        ) from None
+            f"state file {state}: updates must be a non-negative integer, got {show(updates)}"
+        )
+    if seed is not None and (type(seed) is not int or seed < 0):
+        raise StateFileError(
+            f"state file {state}: seed must be a non-negative integer or null, got {show(seed)}"
+        )
+    rng = np.random.default_rng()
+    if params.seed is not None and params.seed != seed:  # --force-config: the option wins
+        seed, rng = params.seed, np.random.default_rng(params.seed)
+    else:
+        try:
+            rng.bit_generator.state = saved["rng"]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise StateFileError(
+                f"state file {state}: rng: not a PCG64 state ({show(exc)}); it was left untouched"
+            ) from None
     ids = saved.get("robot_ids")
-    if ids is not None and not isinstance(ids, list):
-        raise StateFileError(f"state file {state}: robot_ids must be a list or null, got {ids!r}")
+    if ids is not None and not (
+        isinstance(ids, list)
+        and ids
+        and all(isinstance(i, str) or is_finite_number(i) for i in ids)
+    ):
+        raise StateFileError(
+            f"state file {state}: robot_ids must be a list of strings or numbers, or null, "
+            f"got {show(ids)}"
+        )
     return Session(
-        replace(params, seed=saved.get("seed")),
-        ControllerState(learner, None if ids is None else tuple(ids)),
+        replace(params, seed=seed),
+        ControllerState(learner, None if ids is None else tuple(ids), updates),
         rng,
         state_path=state,
         save_every=save_every,
@@ -132,23 +244,32 @@ def open_session(params: ControllerParams, state: Path | None, save_every: int) 
 
 
 def lock_state(path: Path) -> StateLock:
-    """Take the state file's lock; another process holding it is a SetupError (exit 75)."""
+    """Take the state file's lock: held by another process is exit 75, unusable exit 2."""
     lock = StateLock(path)
     try:
         lock.acquire()
-    except StateFileError as exc:
+    except StateLocked as exc:
         raise SetupError(str(exc), EX_TEMPFAIL) from None
+    except StateFileError as exc:
+        raise SetupError(str(exc)) from None
     return lock
 
 
 def start_session(
-    params: ControllerParams, state: str | None, save_every: int
+    params: ControllerParams, state: str | None, save_every: int, force_config: bool = False
 ) -> tuple[Session, StateLock | None]:
-    """Lock and open the state file (created at once, so a crash keeps the seed), or none."""
-    path = Path(state) if state else None
+    """Lock and open the state file (created at once, so a crash keeps the seed), or none.
+
+    ``--state ''`` is refused: an empty name would silently run without persistence.
+    """
+    if state is not None and not state.strip():
+        raise SetupError("--state: expected a file name, got an empty string")
+    path = Path(state) if state is not None else None
     lock = lock_state(path) if path is not None else None
     try:
-        session = open_session(params, path, save_every)
+        if path is not None:
+            check_links(path)
+        session = open_session(params, path, save_every, force_config)
         if path is not None and not path.exists():
             save_state(path, session.snapshot())
     except StateFileError as exc:
@@ -198,31 +319,65 @@ def _encode(reply: dict[str, Any]) -> bytes:
     return codec.dumps(reply).encode("utf-8") + b"\n"
 
 
+class Log:
+    """The ``--log`` file: one JSON line per line answered. A failed write (a full disk)
+    is said once on stderr and ends the logging; the replies go on (exit 74 at the end)."""
+
+    def __init__(self, fh: IO[str], path: str, stderr: IO[str]) -> None:
+        self.fh: IO[str] | None = fh
+        self.path, self.stderr = path, stderr
+        self.failed = False
+
+    def write(self, obj: dict[str, Any]) -> None:
+        if self.fh is None:
+            return
+        try:
+            self.fh.write(codec.dumps(obj) + "\n")
+            self.fh.flush()
+        except OSError as exc:
+            self.failed = True
+            self.stderr.write(
+                f"briq step: log {self.path}: cannot write: {exc.strerror or exc}; "
+                "logging stopped, the replies go on\n"
+            )
+            self.stderr.flush()
+            self.close()
+
+    def close(self) -> None:
+        if self.fh is not None:
+            fh, self.fh = self.fh, None
+            with contextlib.suppress(OSError):
+                fh.close()
+
+
 def _answer_line(
     session: Session,
     raw: bytes,
     n: int,
-    log_fh: IO[str] | None,
+    log: Log | None,
     stdout: IO[bytes],
     unsent: list[bytes],
     stderr: IO[str],
 ) -> dict[str, Any]:
-    """Answer line ``n``: queue its reply (a bad line's error reply too) and log it."""
+    """Answer line ``n``: queue its reply (a bad line's or a failed save's error reply too)
+    and log it."""
     logged_in: Any = None
     try:
         reply, logged_in = session.answer(raw)
-    except BAD_MESSAGE as exc:
-        session.bad = True
-        reply = error_reply(n, str(exc))
+    except (*BAD_MESSAGE, StateNotSaved) as exc:
+        if isinstance(exc, StateNotSaved):
+            logged_in = codec.loads(raw)  # it was read: only the save failed
+        else:
+            session.bad = True
+        reply = session.stamp(error_reply(n, str(exc), session.state.updates))
         _flush(stdout, unsent)  # earlier replies go out before the stderr line
         stderr.write(f"briq step: line {n}: {exc}\n")
         stderr.flush()
     unsent.append(_encode(reply))
-    if log_fh is not None:
+    if log is not None:
         if logged_in is None:
             logged_in = raw.decode("utf-8", "replace")[:1000]
-        log_fh.write(codec.dumps({"line": n, "in": logged_in, "out": reply}) + "\n")
-        log_fh.flush()
+        log.write({"line": n, "in": logged_in, "out": reply})
     return reply
 
 
@@ -242,15 +397,20 @@ def run(
     stdout: IO[bytes],
     stderr: IO[str],
     debug: bool = False,
+    append: bool = False,
+    force_config: bool = False,
 ) -> int:
     """The whole `briq step` process; returns the exit code.
 
-    A bad line gets an error reply and changes nothing. An internal error (a bug of
-    briq's) still writes every reply already computed, then an error reply for the
-    line it happened on and one line on stderr, and exits 1.
+    A bad line gets an error reply and changes nothing; so does a line whose update
+    could not be saved (the learner goes back to its last saved state). An internal
+    error (a bug of briq's) still writes every reply already computed, then an
+    error reply for the line it happened on and one line on stderr, and exits 1.
+    Exit codes, the first that applies: 1 a bug, 130/143 a signal, 74 a failed
+    save, log or stdout write, 65 a bad line, else 0.
     """
     lock: StateLock | None = None
-    log_fh: IO[str] | None = None
+    log_file: Log | None = None
     session: Session | None = None
     unsent: list[bytes] = []  # replies computed but not yet written
     code = EX_OK
@@ -258,10 +418,10 @@ def run(
     try:
         config = build_config(mode, arena, rulebase, config_file)
         session, lock = start_session(
-            ControllerParams(mode, config, seed, explain), state, save_every
+            ControllerParams(mode, config, seed, explain), state, save_every, force_config
         )
         if log is not None:
-            log_fh = open_log(log)
+            log_file = Log(open_log(log, append), log, stderr)
         for sig in (signal.SIGTERM, signal.SIGINT):
             old_handlers[sig] = signal.signal(sig, _on_signal)
         n = 0
@@ -270,7 +430,9 @@ def run(
             for raw in batch:
                 n += 1
                 try:
-                    reply = _answer_line(session, raw, n, log_fh, stdout, unsent, stderr)
+                    reply = _answer_line(session, raw, n, log_file, stdout, unsent, stderr)
+                except OSError:
+                    raise  # stdout refused a write: below
                 except Exception as exc:  # briq's own bug: answer what was answered, then stop
                     unsent.append(_encode(error_reply(n, f"internal error: {type(exc).__name__}")))
                     _flush(stdout, unsent)
@@ -291,8 +453,6 @@ def run(
             _flush(stdout, unsent)  # before the next read, which may block
             if stop_now:
                 break
-        if code == EX_OK:
-            code = EX_DATAERR if session.bad else EX_OK
     except SetupError as exc:
         stderr.write(f"briq step: {exc}\n")
         return exc.code
@@ -304,18 +464,27 @@ def run(
             _silence(stdout)
     except BrokenPipeError:
         _silence(stdout)  # the shim went away: save (below) and end quietly
-        code = EX_DATAERR if session is not None and session.bad else EX_OK
+    except OSError as exc:  # stdout refused a write (a full disk, /dev/full)
+        _silence(stdout)
+        stderr.write(f"briq step: stdout: cannot write: {exc.strerror or exc}; stopped\n")
+        code = EX_IOERR
     finally:
         for sig, h in old_handlers.items():
             signal.signal(sig, h)
         try:
             if session is not None:
-                session.save(force=True)
+                try:
+                    session.save(force=True)
+                except StateNotSaved as exc:
+                    stderr.write(f"briq step: at exit: {exc}\n")
         finally:
-            if log_fh is not None:
-                log_fh.close()
+            if log_file is not None:
+                log_file.close()
             if lock is not None:
                 lock.release()
+    if code == EX_OK and session is not None:
+        failed = session.io_failed or (log_file is not None and log_file.failed)
+        code = EX_IOERR if failed else EX_DATAERR if session.bad else EX_OK
     return code
 
 

@@ -27,13 +27,13 @@ the Q-table carries over ("load previous states and values", Algorithm 2), and
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from briq.codec import show
 from briq.rl.qtable import epsilon_greedy, q_update, zero_table
 from briq.rl.schedules import PRESETS, Schedule, Schedules
 from briq.tasks.ch4 import TASK_KEYS, Ch4Task, task_changes
@@ -216,9 +216,18 @@ def episode_in_progress(learner: Learner) -> bool:
 
 
 def end_episode(config: LearnerConfig, learner: Learner, result: str) -> Learner:
-    """Close the episode: tally ``result``, advance the schedules, reset per-episode fields."""
+    """Close the episode: tally ``result``, advance the schedules, reset per-episode fields.
+
+    Raises :class:`LearnerError` when no episode is in progress (no observation since
+    the last end): there is nothing to tally.
+    """
     if result not in RESULTS:
         raise LearnerError(f"result must be one of {', '.join(RESULTS)}, got {result!r}")
+    if not episode_in_progress(learner):
+        raise LearnerError(
+            f"no episode in progress (episode {learner.episode} has had no observation): "
+            "nothing to end"
+        )
     return replace(
         learner,
         episode=learner.episode + 1,
@@ -273,19 +282,24 @@ def learner_to_dict(learner: Learner, config: LearnerConfig) -> dict[str, Any]:
 
 def _count(d: dict[str, Any], key: str, problems: list[str]) -> int:
     v = d.get(key)
-    if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
-        problems.append(f"{key} must be a non-negative integer, got {v!r}")
+    if not (type(v) is int and 0 <= v <= 2**53):
+        problems.append(f"{key} must be a non-negative integer, got {show(v)}")
         return 0
     return v
 
 
 def _q_from(raw: Any, shape: tuple[int, int], problems: list[str]) -> FloatArray:
     q = zero_table(*shape)
-    try:
-        arr = np.array(raw, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError):
+    rows = raw if isinstance(raw, list) else []
+    if not all(isinstance(r, list) for r in rows) or not rows:
         problems.append(f"q must be a {shape[0]} x {shape[1]} array of numbers")
         return q
+    for i, r in enumerate(rows):  # numpy would take "1.5" and true as numbers
+        for j, v in enumerate(r):
+            if not is_finite_number(v):
+                problems.append(f"q[{i}][{j}] must be finite, got {show(v)}")
+                return q
+    arr = np.array(raw, dtype=np.float64) if len({len(r) for r in rows}) == 1 else np.zeros(0)
     if arr.shape != shape:
         problems.append(f"q must be {shape[0]} x {shape[1]}, got shape {arr.shape}")
     elif not np.isfinite(arr).all():
@@ -297,24 +311,40 @@ def _q_from(raw: Any, shape: tuple[int, int], problems: list[str]) -> FloatArray
     return q
 
 
+def _real(v: Any) -> float:
+    """A JSON number as a float; anything else (a string, a bool, 1e400) is a TypeError."""
+    if not is_finite_number(v):
+        raise TypeError(v)
+    return float(v)
+
+
+def _index(v: Any) -> int:
+    """A JSON integer; 5.9, "5" or true is a TypeError (never truncated)."""
+    if type(v) is not int:
+        raise TypeError(v)
+    return v
+
+
+def _reals(v: Any, n: int) -> tuple[float, ...]:
+    if not isinstance(v, list) or len(v) != n:
+        raise TypeError(v)
+    return tuple(_real(x) for x in v)
+
+
 def _pending_from(p: Any, shape: tuple[int, int], problems: list[str]) -> Pending | None:
     if p is None:
         return None
     try:
         at = p["at"]
-        snap = Snapshot(
-            float(at["t"]),
-            (float(at["insect"][0]), float(at["insect"][1]), float(at["insect"][2])),
-            (float(at["robot"][0]), float(at["robot"][1])),
+        ins, rob, goal = _reals(at["insect"], 3), _reals(at["robot"], 2), _reals(p["goal"], 2)
+        snap = Snapshot(_real(at["t"]), (ins[0], ins[1], ins[2]), (rob[0], rob[1]))
+        pending = Pending(snap, _index(p["state"]), _index(p["action"]), (goal[0], goal[1]))
+    except (KeyError, TypeError, ValueError, IndexError):
+        problems.append(
+            f"pending must be null or {{at: {{t, insect, robot}}, state, action, goal}} of "
+            f"numbers (integer state and action), got {show(p)}"
         )
-        pending = Pending(
-            snap, int(p["state"]), int(p["action"]), (float(p["goal"][0]), float(p["goal"][1]))
-        )
-    except (KeyError, TypeError, ValueError, IndexError, OverflowError):
-        problems.append(f"pending must be null or {{at, state, action, goal}}, got {p!r}")
         return None
-    if not all(math.isfinite(v) for v in (snap.t, *snap.insect, *snap.robot, *pending.goal)):
-        problems.append("pending: every number must be finite")
     if not (0 <= pending.state < shape[0] and 0 <= pending.action < shape[1]):
         problems.append(f"pending: state {pending.state} or action {pending.action} out of range")
     return pending
@@ -344,15 +374,15 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
     episode = _count(d, "episode", problems)
     iteration = _count(d, "iteration", problems)
     area = d.get("area")
-    if not isinstance(area, int) or area not in task.arena.areas():
-        problems.append(f"area must be one of {task.arena.areas()}, got {area!r}")
+    if type(area) is not int or area not in task.arena.areas():
+        problems.append(f"area must be one of {task.arena.areas()}, got {show(area)}")
         area = task.arena.start_area
     est = d.get("episode_start_t")
     if est is not None and not is_finite_number(est):
-        problems.append(f"episode_start_t must be a finite number or null, got {est!r}")
+        problems.append(f"episode_start_t must be a finite number or null, got {show(est)}")
     outcome = d.get("outcome")
     if outcome not in (None, "success", "failure"):
-        problems.append(f"outcome must be null, success or failure, got {outcome!r}")
+        problems.append(f"outcome must be null, success or failure, got {show(outcome)}")
     raw_tallies = d.get("tallies")
     tallies: dict[str, Any] = raw_tallies if isinstance(raw_tallies, dict) else {}
     if not tallies:

@@ -27,6 +27,7 @@ from briq.protocol.replies import (
     error_reply,
     explanation_to_dict,
     hello_reply,
+    parse_reply,
 )
 
 __all__ = [
@@ -52,4 +53,5 @@ __all__ = [
     "message_to_dict",
     "mode_config",
     "parse_message",
+    "parse_reply",
 ]

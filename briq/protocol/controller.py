@@ -67,10 +67,12 @@ class ControllerParams:
 
 @dataclass(frozen=True, slots=True)
 class ControllerState:
-    """What a controller holds between messages: the learner and the robots' ids."""
+    """What a controller holds between messages: the learner, the robots' ids, and
+    ``updates``, how many messages have changed the learner since it was created."""
 
     learner: Learner
     robot_ids: tuple[Any, ...] | None = None
+    updates: int = 0
 
 
 def handle(
@@ -80,7 +82,20 @@ def handle(
 
     An observation that ends the episode closes it at once (the reply is
     ``episode_end`` with ``ended_by: briq``), so the next observation starts the next.
+    Every reply carries ``updates``: the learner's update count after this message
+    (one more than before when the message changed the learner, the same otherwise),
+    so that a shim can match what the brain holds with what it has seen.
     """
+    new, reply = _answer(params, state, message, rng)
+    if new is not state:
+        new = replace(new, updates=state.updates + 1)
+    reply["updates"] = new.updates
+    return new, reply
+
+
+def _answer(
+    params: ControllerParams, state: ControllerState, message: Message, rng: np.random.Generator
+) -> tuple[ControllerState, dict[str, Any]]:
     cfg, lr = params.config, state.learner
     if isinstance(message, Hello):
         reply = hello_reply(params.mode, cfg.task.arena, lr.episode, params.seed, message.id)
@@ -108,7 +123,7 @@ def handle(
     fuzzy = params.explain and cfg.task.reward_mode == "fuzzy"
     explain_with = cfg.task.rulebase if fuzzy else None
     reply = decision_reply(decision, message.robot_ids[0], message.id, explain_with)
-    return ControllerState(learner, message.robot_ids), reply
+    return replace(state, learner=learner, robot_ids=message.robot_ids), reply
 
 
 @dataclass(frozen=True, slots=True)

@@ -6,10 +6,11 @@ from typing import Any
 
 from briq._version import __version__
 from briq.agents.tabular import Decision
+from briq.codec import is_finite_number, show
 from briq.fuzzy.inference import Explanation, explain
 from briq.fuzzy.rulebase import RuleBase
 from briq.geometry.arena import Arena
-from briq.protocol.messages import PROTOCOL_VERSION
+from briq.protocol.messages import PROTOCOL_VERSION, ProtocolError
 
 
 def _with_id(reply: dict[str, Any], msg_id: Any) -> dict[str, Any]:
@@ -128,6 +129,158 @@ def hello_reply(
     )
 
 
-def error_reply(line: int, message: str) -> dict[str, Any]:
-    """The reply to a bad line: its number and what was wrong."""
-    return {"type": "error", "line": line, "error": message}
+def error_reply(line: int, message: str, updates: int | None = None) -> dict[str, Any]:
+    """The reply to a bad line: its number and what was wrong (and the learner's update
+    count, unchanged by it, where the caller knows it)."""
+    reply: dict[str, Any] = {"type": "error", "line": line, "error": message}
+    if updates is not None:
+        reply["updates"] = updates
+    return reply
+
+
+# ----------------------------------------------------------------------------- reading replies
+
+REPLY_TYPES = ("hello", "actions", "episode_end", "error")
+_INT_MAX = 2**53
+"""Every integer in a reply lies within ±2^53 (what a JSON parser holds exactly)."""
+
+
+def _need(where: str, obj: dict[str, Any], key: str) -> Any:
+    if key not in obj:
+        raise ProtocolError(f"{where}.{key}: missing")
+    return obj[key]
+
+
+def _int_in(where: str, v: Any, lo: int, hi: int) -> int:
+    if type(v) is not int or not lo <= v <= hi:
+        raise ProtocolError(f"{where}: expected an integer in [{lo}, {hi}], got {show(v)}")
+    return v
+
+
+def _real(where: str, v: Any, nullable: bool = False) -> float | None:
+    if v is None and nullable:
+        return None
+    if not is_finite_number(v) or abs(v) > _FLOAT_LIMIT:
+        raise ProtocolError(f"{where}: expected a finite number, got {show(v)}")
+    return float(v)
+
+
+_FLOAT_LIMIT = 1e300
+"""Largest magnitude of a reply's float (so that arithmetic on it cannot overflow)."""
+
+
+def _one_of(where: str, v: Any, allowed: tuple[Any, ...]) -> Any:
+    if v not in allowed or isinstance(v, bool):
+        shown = ", ".join("null" if a is None else str(a) for a in allowed)
+        raise ProtocolError(f"{where}: expected one of {shown}, got {show(v)}")
+    return v
+
+
+def _str_or_null(where: str, v: Any) -> str | None:
+    if v is not None and not isinstance(v, str):
+        raise ProtocolError(f"{where}: expected a string or null, got {show(v)}")
+    return v
+
+
+def _id_field(where: str, obj: dict[str, Any], key: str, required: bool = False) -> None:
+    if key not in obj and not required:
+        return
+    v = _need(where, obj, key)
+    if not (isinstance(v, str) or (is_finite_number(v) and abs(v) <= _INT_MAX)):
+        raise ProtocolError(f"{where}.{key}: expected a string or a number, got {show(v)}")
+
+
+def _target(where: str, t: Any, size_mm: tuple[float, float] | None) -> None:
+    if not isinstance(t, dict):
+        raise ProtocolError(f"{where}: expected an object {{x, y}}, got {show(t)}")
+    xy = [_real(f"{where}.{k}", _need(where, t, k)) for k in ("x", "y")]
+    if size_mm is not None:
+        w, h = size_mm
+        x, y = xy
+        assert x is not None and y is not None  # not nullable
+        if not (-w <= x <= 2 * w and -h <= y <= 2 * h):
+            raise ProtocolError(
+                f"{where}: ({x!r}, {y!r}) is more than the platform's size off the "
+                f"[0, {w!r}] x [0, {h!r}] mm platform"
+            )
+
+
+def parse_reply(
+    obj: Any, n_actions: int = 8, n_states: int = 64, size_mm: tuple[float, float] | None = None
+) -> dict[str, Any]:
+    """Check a controller's reply strictly (what ``protocol.schema.json`` says, and
+    more): returns it unchanged, or raises :class:`ProtocolError` naming the field.
+
+    ``n_actions``/``n_states`` bound ``action`` and ``state`` (chapter 4: 8, 64);
+    with ``size_mm`` a target must lie within one platform size of the platform.
+    Every number must be a finite float of magnitude at most 1e300, or an integer
+    within ±2^53. ``briq sim`` reads every reply of its controller through this.
+
+    >>> parse_reply({"type": "error", "line": 3, "error": "bad"})["line"]
+    3
+    >>> parse_reply({"type": "actions", "episode": 0, "iteration": 1, "area": 1, "actions": []})
+    Traceback (most recent call last):
+    briq.protocol.messages.ProtocolError: actions.actions: expected a list of at least one action, got []
+    """
+    if not isinstance(obj, dict):
+        raise ProtocolError(f"reply: expected a JSON object, got {show(obj)}")
+    typ = obj.get("type")
+    if typ not in REPLY_TYPES:
+        raise ProtocolError(
+            f"reply.type: expected one of {', '.join(REPLY_TYPES)}, got {show(typ)}"
+        )
+    where = typ
+    _id_field(where, obj, "id")
+    if "updates" in obj:
+        _int_in(f"{where}.updates", obj["updates"], 0, _INT_MAX)
+    if typ == "error":
+        _int_in(f"{where}.line", _need(where, obj, "line"), 0, _INT_MAX)
+        if not isinstance(_need(where, obj, "error"), str):
+            raise ProtocolError(f"{where}.error: expected a string, got {show(obj['error'])}")
+        return obj
+    if typ == "hello":
+        _one_of(f"{where}.protocol", _need(where, obj, "protocol"), (PROTOCOL_VERSION,))
+        for key in ("briq", "mode"):
+            if not isinstance(_need(where, obj, key), str):
+                raise ProtocolError(f"{where}.{key}: expected a string, got {show(obj[key])}")
+        _int_in(f"{where}.episodes", _need(where, obj, "episodes"), 0, _INT_MAX)
+        seed = obj.get("seed")
+        if seed is not None and not isinstance(seed, str):
+            _int_in(f"{where}.seed", seed, 0, _INT_MAX)
+        arena = _need(where, obj, "arena")
+        if not isinstance(arena, dict) or not isinstance(arena.get("name"), str):
+            raise ProtocolError(f"{where}.arena: expected an object with a name, got {show(arena)}")
+        return obj
+    _int_in(f"{where}.episode", _need(where, obj, "episode"), 0, _INT_MAX)
+    for key in ("reward", "dd", "de"):
+        if key in obj:
+            _real(f"{where}.{key}", obj[key], nullable=True)
+    if typ == "episode_end":
+        _one_of(
+            f"{where}.result", _need(where, obj, "result"), ("success", "failure", "aborted", None)
+        )
+        _str_or_null(f"{where}.reason", obj.get("reason"))
+        _int_in(f"{where}.iterations", _need(where, obj, "iterations"), 0, _INT_MAX)
+        _one_of(f"{where}.ended_by", _need(where, obj, "ended_by"), ("briq", "shim", "none"))
+        return obj
+    _int_in(f"{where}.iteration", _need(where, obj, "iteration"), 0, _INT_MAX)
+    _int_in(f"{where}.area", _need(where, obj, "area"), 0, _INT_MAX)
+    actions = _need(where, obj, "actions")
+    if not isinstance(actions, list) or not actions:
+        raise ProtocolError(
+            f"{where}.actions: expected a list of at least one action, got {show(actions)}"
+        )
+    for i, a in enumerate(actions):
+        aw = f"{where}.actions[{i}]"
+        if not isinstance(a, dict):
+            raise ProtocolError(f"{aw}: expected an object, got {show(a)}")
+        _id_field(aw, a, "robot", required=True)
+        _int_in(f"{aw}.action", _need(aw, a, "action"), 0, n_actions - 1)
+        _target(f"{aw}.target", _need(aw, a, "target"), size_mm)
+        for key in ("spray", "explored"):
+            if not isinstance(_need(aw, a, key), bool):
+                raise ProtocolError(f"{aw}.{key}: expected true or false, got {show(a[key])}")
+        _int_in(f"{aw}.state", _need(aw, a, "state"), 0, n_states - 1)
+        for key in ("reward", "dd", "de"):
+            _real(f"{aw}.{key}", _need(aw, a, key), nullable=True)
+    return obj

@@ -99,6 +99,7 @@ def test_over_long_line_is_an_error_and_skipped():
         "type": "error",
         "line": 1,
         "error": "line is longer than 1048576 bytes",
+        "updates": 0,
     }
     assert json.loads(out[1])["type"] == "hello"
 
@@ -136,8 +137,10 @@ def test_hello_and_ids_are_echoed():
             "robot_start": [2000.0, 1600.0, 180.0],
         },
         "id": 42,
+        "updates": 0,
     }
     assert actions["id"] == "a" and actions["actions"][0]["robot"] == "r1"
+    assert actions["updates"] == 1
 
 
 def test_episode_end_from_the_shim_and_when_nothing_is_in_progress():
@@ -152,7 +155,9 @@ def test_episode_end_from_the_shim_and_when_nothing_is_in_progress():
         "episode": 0,
         "iterations": 1,
         "ended_by": "shim",
+        "updates": 2,
     }
+    assert a["updates"] == 0  # nothing changed
 
 
 def test_explain_adds_the_firing_table():
@@ -196,7 +201,16 @@ def test_state_file_round_trip_continues_the_same_run(tmp_path):
         )
         .stdout
     )
-    assert first + second == whole
+
+    # With --state every reply also says what the file holds: here always all of it.
+    def without_saved(out):
+        replies = [json.loads(x) for x in out.splitlines()]
+        assert all(r.pop("saved_updates") == r["updates"] for r in replies)
+        return replies
+
+    assert without_saved(first) + without_saved(second) == [
+        json.loads(x) for x in whole.splitlines()
+    ]
 
 
 @pytest.mark.parametrize(
@@ -354,5 +368,6 @@ def test_replies_are_the_same_bytes_however_the_input_arrives():
         "type": "error",
         "line": 41,
         "error": "not JSON: Expecting value: line 1 column 1 (char 0)",
+        "updates": 40,
     }
     assert writes <= 120 // step_mod.FLUSH_LINES + 2 < t_writes

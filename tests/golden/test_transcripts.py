@@ -1,10 +1,12 @@
 """`briq step` answers the committed transcripts byte for byte (fixed seed)."""
 
+import json
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
+from briq import codec
 from briq.cli.main import cli
 
 HERE = Path(__file__).parent / "transcripts"
@@ -33,7 +35,8 @@ STATES = Path(__file__).parent / "states"
 
 def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
     """A state saved mid-episode by the previous version (C kernel, tuple Q-table) loads,
-    and the rest of the transcript gets the bytes that version answered."""
+    and the rest of the transcript gets the bytes that version answered, but for the
+    update counts that replies carry since #11 (counted from 0: that state has none)."""
     state = tmp_path / "brain.json"
     state.write_bytes((STATES / "ch4-v0.1.0.state.json").read_bytes())
     r = CliRunner().invoke(
@@ -43,4 +46,8 @@ def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
         catch_exceptions=False,
     )
     assert r.exit_code == 0, r.stderr
-    assert r.stdout_bytes == (STATES / "ch4-resume.out.jsonl").read_bytes()
+    replies = [json.loads(x) for x in r.stdout_bytes.splitlines()]
+    counts = [(x.pop("updates"), x.pop("saved_updates")) for x in replies]
+    assert [c[0] for c in counts] == [c[1] for c in counts] == list(range(1, len(replies) + 1))
+    old = [json.loads(x) for x in (STATES / "ch4-resume.out.jsonl").read_bytes().splitlines()]
+    assert [codec.dumps(x) for x in replies] == [codec.dumps(x) for x in old]
