@@ -341,6 +341,21 @@ def plot(log: str, out: str | None, episode: int | None) -> None:
     sys.exit(plot_command(log, out, episode))
 
 
+@cli.group()
+def state() -> None:
+    """Saved brains (--state files)."""
+
+
+@state.command("show")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="One JSON object instead of text.")
+def state_show(file: str, as_json: bool) -> None:
+    """Summarise a state file: mode, arena, episodes, tallies, epsilon, alpha, best actions."""
+    from briq.cli.state import show_command
+
+    sys.exit(show_command(file, as_json))
+
+
 def _quiet_stdout() -> None:
     """Point stdout at /dev/null, so that the interpreter's last flush cannot fail again."""
     try:

@@ -46,6 +46,7 @@ class PipeAgent:
         self.timeout_s = timeout_s
         self.size_mm = size_mm
         self._buf = b""
+        self.hung = False  # it missed a reply's deadline: closing it does not wait
 
     def _readline(self) -> bytes:
         """One line of the controller's output (b"" at its end), or ControllerError after
@@ -58,6 +59,7 @@ class PipeAgent:
             while b"\n" not in self._buf:
                 left = deadline - time.monotonic()
                 if left <= 0 or not sel.select(left):
+                    self.hung = True
                     raise ControllerError(
                         f"controller {self.argv[0]!r} sent no reply within {self.timeout_s:g} s "
                         "(--reply-timeout)"
@@ -102,12 +104,13 @@ class PipeAgent:
         return None, reply
 
     def close(self) -> int:
-        """Close its input and wait for it (killed if it does not end within the timeout)."""
+        """Close its input and wait for it (killed if it does not end within the timeout,
+        or at once if it already missed one)."""
         if self.proc.stdin is not None:
             with contextlib.suppress(OSError):
                 self.proc.stdin.close()
         try:
-            return self.proc.wait(timeout=self.timeout_s)
+            return self.proc.wait(timeout=0.0 if self.hung else self.timeout_s)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             return self.proc.wait()

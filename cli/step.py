@@ -189,12 +189,12 @@ def open_session(
     their_rb = learned.get("rulebase") if isinstance(learned, dict) else None
     if their_rb != params.config.task.rulebase.name:
         conflicts.append(
-            f"rule base: the state learned with {show(their_rb)}, the option gives "
+            f"rule base: the state learned with {their_rb!r}, the option gives "
             f"{params.config.task.rulebase.name!r}"
         )
     seed = saved.get("seed")
     if params.seed is not None and params.seed != seed:
-        conflicts.append(f"seed: the state has {show(seed)}, --seed gives {params.seed}")
+        conflicts.append(f"seed: the state has {seed!r}, --seed gives {params.seed}")
     if conflicts and not force_config:
         raise StateFileError(
             f"state file {state} contradicts the options ({'; '.join(conflicts)}); "

@@ -161,7 +161,9 @@ def _real(where: str, v: Any, nullable: bool = False) -> float | None:
     if v is None and nullable:
         return None
     if not is_finite_number(v) or abs(v) > _FLOAT_LIMIT:
-        raise ProtocolError(f"{where}: expected a finite number, got {show(v)}")
+        raise ProtocolError(
+            f"{where}: expected a finite number within ±{_FLOAT_LIMIT:g}, got {show(v)}"
+        )
     return float(v)
 
 

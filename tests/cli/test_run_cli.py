@@ -77,7 +77,7 @@ def test_plot_refuses_a_file_that_is_not_a_run_log(tmp_path):
     bad = tmp_path / "x.jsonl"
     bad.write_text('{"type": "hello"}\n')
     r = CliRunner().invoke(cli, ["plot", str(bad)])
-    assert r.exit_code == 1
+    assert r.exit_code == 2  # bad input, not a bug of briq's (#11)
     assert "no episode records" in r.output
 
 
