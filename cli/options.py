@@ -46,8 +46,8 @@ def seed(
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--seed``, with the command's own help and default."""
     return click.option(
-        "--seed", type=click.IntRange(min=0), default=default, show_default=default is not None,
-        help=help,
+        "--seed", type=click.IntRange(min=0, max=2**53 - 1), default=default,
+        show_default=default is not None, help=f"{help} Below 2^53.",
     )  # fmt: skip
 
 

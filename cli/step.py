@@ -234,13 +234,16 @@ def open_session(
             f"state file {state}: robot_ids must be a list of strings or numbers, or null, "
             f"got {show(ids)}"
         )
-    return Session(
+    session = Session(
         replace(params, seed=seed),
         ControllerState(learner, None if ids is None else tuple(ids), updates),
         rng,
         state_path=state,
         save_every=save_every,
     )
+    if conflicts:  # --force-config: the file takes the options at the next save
+        session.unsaved = 1
+    return session
 
 
 def lock_state(path: Path) -> StateLock:

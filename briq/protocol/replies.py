@@ -188,7 +188,7 @@ def _id_field(where: str, obj: dict[str, Any], key: str, required: bool = False)
     if key not in obj and not required:
         return
     v = _need(where, obj, key)
-    if not (isinstance(v, str) or (is_finite_number(v) and abs(v) <= _INT_MAX)):
+    if not (isinstance(v, str) or is_finite_number(v)):
         raise ProtocolError(f"{where}.{key}: expected a string or a number, got {show(v)}")
 
 
