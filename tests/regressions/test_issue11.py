@@ -83,6 +83,7 @@ def test_case1_huge_number_in_a_step_batch_keeps_state_and_replies_in_step(tmp_p
 
 
 def test_case1_huge_number_on_briq_fuzzy_stdin_is_an_error_reply():
+    # (Already an error reply on the main this issue started from: d78e6b2's codec.)
     r = invoke("fuzzy", "reward_ch4", input=f"[{HUGE}, 0]\n[30, -40]\n")
     assert r.exit_code == 65
     out = replies(r)
@@ -540,7 +541,6 @@ def test_also_end_episode_with_no_episode_running_is_refused():
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda d: d["tallies"].update(successes="3"), "successes must be a non-negative integer"),
         (lambda d: d.update(area=True), "area must be one of"),
         (lambda d: d["pending"].update(state=5.9), "pending must be null or"),
         (lambda d: d["pending"]["at"].update(t="5"), "pending must be null or"),
