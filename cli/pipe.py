@@ -52,7 +52,8 @@ class PipeAgent:
         """One line of the controller's output (b"" at its end), or ControllerError after
         ``timeout_s`` without one."""
         stdout = self.proc.stdout
-        assert stdout is not None  # Popen(PIPE) sets it
+        if stdout is None:  # unreachable: Popen(PIPE) sets it
+            raise LoopError("controller has no pipes")
         deadline = time.monotonic() + self.timeout_s
         with selectors.DefaultSelector() as sel:
             sel.register(stdout, selectors.EVENT_READ)
@@ -78,7 +79,8 @@ class PipeAgent:
 
     def respond(self, state: None, message: Message) -> tuple[None, Any]:
         stdin = self.proc.stdin
-        assert stdin is not None  # Popen(PIPE) sets it
+        if stdin is None:  # unreachable: Popen(PIPE) sets it
+            raise LoopError("controller has no pipes")
         try:
             stdin.write(codec.dumps(message_to_dict(message)).encode("utf-8") + b"\n")
             stdin.flush()

@@ -14,7 +14,7 @@ import os
 import signal
 import sys
 import traceback
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import FrameType
 from typing import IO, Any
@@ -69,8 +69,8 @@ class Session:
     unsaved: int = 0
     bad: bool = False
     io_failed: bool = False
-    saved: ControllerState | None = None
-    saved_rng: dict[str, Any] | None = None
+    saved: ControllerState = field(init=False)
+    saved_rng: dict[str, Any] = field(init=False)
 
     def __post_init__(self) -> None:
         self.mark_saved()
@@ -104,7 +104,6 @@ class Session:
                 save_state(self.state_path, self.snapshot())
             except OSError as exc:
                 self.io_failed = True
-                assert self.saved is not None and self.saved_rng is not None  # set at creation
                 self.state, self.unsaved = self.saved, 0
                 self.rng.bit_generator.state = self.saved_rng
                 raise StateNotSaved(
@@ -116,7 +115,7 @@ class Session:
     @property
     def saved_updates(self) -> int | None:
         """The update count the state file holds, or None without ``--state``."""
-        return None if self.state_path is None or self.saved is None else self.saved.updates
+        return None if self.state_path is None else self.saved.updates
 
     def update(self, state: ControllerState) -> None:
         """Take the controller's new state; it is saved when due."""

@@ -157,14 +157,17 @@ def _int_in(where: str, v: Any, lo: int, hi: int) -> int:
     return v
 
 
-def _real(where: str, v: Any, nullable: bool = False) -> float | None:
-    if v is None and nullable:
-        return None
+def _real(where: str, v: Any) -> float:
     if not is_finite_number(v) or abs(v) > _FLOAT_LIMIT:
         raise ProtocolError(
             f"{where}: expected a finite number within ±{_FLOAT_LIMIT:g}, got {show(v)}"
         )
     return float(v)
+
+
+def _real_or_null(where: str, v: Any) -> None:
+    if v is not None:
+        _real(where, v)
 
 
 _FLOAT_LIMIT = 1e300
@@ -195,11 +198,9 @@ def _id_field(where: str, obj: dict[str, Any], key: str, required: bool = False)
 def _target(where: str, t: Any, size_mm: tuple[float, float] | None) -> None:
     if not isinstance(t, dict):
         raise ProtocolError(f"{where}: expected an object {{x, y}}, got {show(t)}")
-    xy = [_real(f"{where}.{k}", _need(where, t, k)) for k in ("x", "y")]
+    x, y = (_real(f"{where}.{k}", _need(where, t, k)) for k in ("x", "y"))
     if size_mm is not None:
         w, h = size_mm
-        x, y = xy
-        assert x is not None and y is not None  # not nullable
         if not (-w <= x <= 2 * w and -h <= y <= 2 * h):
             raise ProtocolError(
                 f"{where}: ({x!r}, {y!r}) is more than the platform's size off the "
@@ -256,7 +257,7 @@ def parse_reply(
     _int_in(f"{where}.episode", _need(where, obj, "episode"), 0, _INT_MAX)
     for key in ("reward", "dd", "de"):
         if key in obj:
-            _real(f"{where}.{key}", obj[key], nullable=True)
+            _real_or_null(f"{where}.{key}", obj[key])
     if typ == "episode_end":
         _one_of(
             f"{where}.result", _need(where, obj, "result"), ("success", "failure", "aborted", None)
@@ -284,5 +285,5 @@ def parse_reply(
                 raise ProtocolError(f"{aw}.{key}: expected true or false, got {show(a[key])}")
         _int_in(f"{aw}.state", _need(aw, a, "state"), 0, n_states - 1)
         for key in ("reward", "dd", "de"):
-            _real(f"{aw}.{key}", _need(aw, a, key), nullable=True)
+            _real_or_null(f"{aw}.{key}", _need(aw, a, key))
     return obj

@@ -92,3 +92,14 @@ def test_both_accept_every_reply_briq_writes(reply):
 def test_both_refuse_each_bad_reply(reply):
     assert not _schema_ok(reply)
     assert not _parser_ok(reply)
+
+
+def test_parse_reply_keeps_a_target_within_one_platform_size_of_the_platform():
+    size = (2200.0, 1800.0)
+    for x, ok in ((-2200.0, True), (4400.0, True), (-2200.1, False), (4400.1, False)):
+        reply = _with(ACTIONS, ("actions", 0, "target", "x"), x)
+        if ok:
+            assert parse_reply(reply, size_mm=size) is reply
+        else:
+            with pytest.raises(ProtocolError, match=r"actions\[0\]\.target: .* off the"):
+                parse_reply(reply, size_mm=size)
