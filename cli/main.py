@@ -1,8 +1,9 @@
 """``briq``: parse (pure) → core → format (pure) → echo. No logic lives here.
 
-Exit codes: 0 all fine; 65 (EX_DATAERR) some input line was bad; 2 usage error
-(click's); 1 an internal failure, reported in one line (``--debug`` for the
-traceback).
+Exit codes (the one rule of #11): 0 all fine; 65 (EX_DATAERR) some input line was
+bad; 2 a usage error or an unusable file, said at start-up; 74 (EX_IOERR) the system
+refused a read or a write; 1 only for briq's own bugs, reported in one line
+(``--debug`` for the traceback).
 """
 
 from __future__ import annotations
@@ -229,8 +230,9 @@ def step(**kwargs: Any) -> None:
     """The controller a hardware shim talks to: JSON lines in, one JSON line out each.
 
     See docs/protocol.md. Exit codes: 0 all lines fine, 65 some line was bad, 2 usage
-    or unusable files, 75 the state file is locked by another briq step, 1 internal
-    failure, 130/143 after SIGINT/SIGTERM (the state is saved first).
+    or unusable files, 74 a save, log or stdout write failed (replies say so), 75 the
+    state file is locked by another briq step, 1 internal failure, 130/143 after
+    SIGINT/SIGTERM (the state is saved first).
     """
     from briq.cli.step import main_step  # imported here: `briq fuzzy` does not pay for it
 

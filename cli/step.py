@@ -219,7 +219,7 @@ def open_session(
     else:
         try:
             rng.bit_generator.state = saved["rng"]
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise StateFileError(
                 f"state file {state}: rng: not a PCG64 state ({show(exc)}); it was left untouched"
             ) from None

@@ -228,3 +228,39 @@ def test_evaluate_is_finite_or_refuses(x, y, name):
     assert np.isfinite(out) and lo <= out <= hi
     arr = briq.evaluate(rb, *[np.array([v]) for v in xs])  # the batch path: the same
     assert np.isfinite(arr).all() and arr[0] == pytest.approx(out, abs=1e-12)
+
+
+@given(data=st.data())
+def test_a_sim_config_file_is_taken_or_refused_with_exit_2(tmp_path_factory, data):
+    f = tmp_path_factory.mktemp("f") / "sim.json"
+    f.write_text(json.dumps(data.draw(mutated(SIM))))
+    # `true` answers nothing: a sim-config that loads ends at the controller (65).
+    r = CliRunner().invoke(cli, ["sim", "--episodes", "1", "--sim-config", str(f), "--", "true"])
+    no_crash(r, (2, 65))
+
+
+def _run_log(tmp: Path) -> list[dict]:
+    log = tmp / "run.jsonl"
+    r = CliRunner().invoke(
+        cli, ["run", "--episodes", "1", "--seed", "1", "--quiet", "--log", str(log)]
+    )
+    assert r.exit_code == 0
+    return [json.loads(x) for x in log.read_text().splitlines()]
+
+
+@given(data=st.data())
+def test_a_plot_log_is_read_or_refused_with_its_line(tmp_path_factory, data):
+    from briq.cli.plot import LogError, read_log
+
+    folder = tmp_path_factory.mktemp("p")
+    records = _run_log(folder)
+    k = data.draw(st.integers(0, len(records) - 1))
+    records[k] = data.draw(mutated(records[k]))
+    f = folder / "mutated.jsonl"
+    f.write_text("".join(json.dumps(r) + "\n" for r in records))
+    try:
+        runs = read_log(str(f))
+    except LogError as exc:
+        assert exc.exit_code == 2 and str(f) in exc.message
+        return
+    assert all(r.episodes for r in runs)
