@@ -50,6 +50,34 @@ width apart (equal ones make a vertical edge): a slope over a denormal width ove
 MAX_POINTS = 1000
 """Most (x, μ) points of a ``points`` term; compiling is linear in them."""
 
+MAX_OVERLAP = 12
+"""Most output terms that may be above 0 together anywhere on the output universe:
+the exact centroid splits each overlap into its 2^k subsets at compile time
+(12 compile in about a second; each one more doubles it)."""
+
+
+def _support(term: Term) -> tuple[float, float]:
+    """The hull of where the term is above 0 (±inf where it stays above 0 beyond an end)."""
+    pts = term.points()
+    pos = [i for i, (_, mu) in enumerate(pts) if mu > 0]
+    if not pos:
+        return (math.inf, -math.inf)
+    lo = -math.inf if pos[0] == 0 else pts[pos[0] - 1][0]
+    hi = math.inf if pos[-1] == len(pts) - 1 else pts[pos[-1] + 1][0]
+    return lo, hi
+
+
+def _max_overlap(terms: Sequence[Term], universe: tuple[float, float]) -> int:
+    """How many of ``terms`` are above 0 together at most, on the open universe."""
+    spans = [_support(t) for t in terms]
+    cuts = sorted({universe[0], universe[1], *(x for s in spans for x in s if math.isfinite(x))})
+    cuts = [x for x in cuts if universe[0] <= x <= universe[1]]
+    most = 0
+    for a, b in itertools.pairwise(cuts):
+        m = 0.5 * (a + b)
+        most = max(most, sum(lo < m < hi for lo, hi in spans))
+    return most
+
 
 def _min_width(u: tuple[float, float]) -> float:
     """The narrowest universe floats resolve: 1/MAX_ABS, and 1e-12 of its magnitude."""
@@ -238,6 +266,12 @@ def validate(rb: RuleBase) -> list[str]:
             problems.append(f"duplicate variable name {v.name!r}")
         names.add(v.name)
     problems.extend(_validate_variable("output", rb.output))
+    if not problems and _max_overlap(rb.output.terms, rb.output.universe) > MAX_OVERLAP:
+        problems.append(
+            f"output {rb.output.name!r}: more than {MAX_OVERLAP} terms overlap "
+            f"({_max_overlap(rb.output.terms, rb.output.universe)} are above 0 together somewhere); "
+            "the exact centroid's compile time doubles with each"
+        )
     if rb.output.name in names:
         problems.append(f"duplicate variable name {rb.output.name!r}")
     if not is_finite_number(rb.default):

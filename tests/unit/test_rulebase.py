@@ -146,3 +146,29 @@ def test_load_user_files_in_every_format(tmp_path):
         other = briq.load_rulebase(tmp_path / f"r.{suffix}")
         assert other.rules == rb.rules
         assert briq.evaluate(other, 30.0, -40.0) == briq.evaluate(rb, 30.0, -40.0)
+
+
+def test_more_than_max_overlap_output_terms_above_zero_together_are_refused():
+    # The exact centroid compiles each overlap into its 2^k subsets: 13 together would
+    # take seconds, 30 for ever. Side by side, 30 are fine.
+    import copy
+
+    from briq.fuzzy.rulebase import MAX_OVERLAP, rulebase_from_dict, rulebase_to_dict
+
+    base = rulebase_to_dict(briq.load_rulebase("reward_ch4"))
+
+    def with_terms(params):
+        d = copy.deepcopy(base)
+        d["output"]["terms"] = [
+            {"name": f"T{i}", "shape": "triangle", "params": p} for i, p in enumerate(params)
+        ]
+        d["rules"] = [[r[0], r[1], f"T{k % len(params)}"] for k, r in enumerate(d["rules"])]
+        return d
+
+    n = MAX_OVERLAP + 1
+    stacked = [[-1.0, -0.9 + 1.8 * i / n, 1.0] for i in range(n)]
+    with pytest.raises(briq.RuleBaseError, match=f"more than {MAX_OVERLAP} terms overlap \\({n} "):
+        rulebase_from_dict(with_terms(stacked))
+    rulebase_from_dict(with_terms(stacked[:MAX_OVERLAP]))
+    side = [[-1 + 2 * i / 30, -1 + 2 * (i + 0.5) / 30, -1 + 2 * (i + 1) / 30] for i in range(30)]
+    briq.compile_rulebase(rulebase_from_dict(with_terms(side)))
