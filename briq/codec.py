@@ -85,8 +85,8 @@ def show(v: Any, width: int = 80) -> str:
 
     Never raises (Python's ``repr`` refuses an int of more than 4300 digits).
 
-    >>> show([1, "a"]), show(10**400)[:12], show(float("nan"))
-    ('[1,"a"]', '100000000000', 'nan')
+    >>> show([1, "a"]), show(10**400), show(float("nan"))
+    ('[1,"a"]', 'an integer of 401 digits', 'nan')
     """
     if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 1000:
         return f"an integer of {len(str(v)) if v.bit_length() < 14000 else 'over 4000'} digits"[

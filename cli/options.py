@@ -41,12 +41,17 @@ sim_config = click.option(
 episodes = click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
 
 
+MAX_SEED = 2**53 - 1
+"""Seeds are kept below 2^53, so that every JSON parser (JavaScript's, ROS's) reads
+them exactly; ``--seed`` refuses more and a fresh seed is drawn in that range."""
+
+
 def seed(
     help: str, default: int | None = None
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--seed``, with the command's own help and default."""
     return click.option(
-        "--seed", type=click.IntRange(min=0, max=2**53 - 1), default=default,
+        "--seed", type=click.IntRange(min=0, max=MAX_SEED), default=default,
         show_default=default is not None, help=f"{help} Below 2^53.",
     )  # fmt: skip
 

@@ -25,6 +25,7 @@ import briq
 from briq import codec
 from briq.cli.files import EX_TEMPFAIL, SetupError, build_config, open_log
 from briq.cli.lines import iter_line_batches
+from briq.cli.options import MAX_SEED
 from briq.cli.statefile import (
     STATE_SCHEMA,
     StateFileError,
@@ -140,11 +141,6 @@ class Session:
         self.update(new)
         self.save(force=reply["type"] == "episode_end")  # an episode's end is always saved
         return self.stamp(reply), obj
-
-
-MAX_SEED = 2**53 - 1
-"""Seeds are kept below 2^53, so that every JSON parser (JavaScript's, ROS's) reads
-them exactly; a fresh seed is drawn in that range."""
 
 
 def fresh_seed() -> int:
