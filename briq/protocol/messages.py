@@ -85,6 +85,10 @@ def _obj(where: str, v: Any) -> Mapping[str, Any]:
     return v
 
 
+MAX_ID_INT = 2**53
+"""An integer id is echoed only within ±2^53, where every JSON parser holds it exactly."""
+
+
 def _id(where: str, v: Any) -> Any:
     if (
         isinstance(v, bool)
@@ -92,6 +96,11 @@ def _id(where: str, v: Any) -> Any:
         or (isinstance(v, float) and not math.isfinite(v))
     ):
         raise ProtocolError(f"{where}: expected a string or a number, got {_show(v)}")
+    if isinstance(v, int) and abs(v) > MAX_ID_INT:
+        raise ProtocolError(
+            f"{where}: an integer beyond ±2^53 is not echoed exactly by every JSON parser "
+            f"(send it as a string), got {_show(v)}"
+        )
     return v
 
 

@@ -596,3 +596,11 @@ def test_also_a_fresh_seed_is_exact_in_any_json_parser():
 def test_also_evaluate_takes_real_numbers_only(bad):
     with pytest.raises(briq.InferenceError, match="input 'dd' must be"):
         briq.evaluate(briq.load_rulebase("reward_ch4"), bad, 0.0)
+
+
+def test_also_ids_beyond_2_53_are_refused_so_every_reply_number_is_exact():
+    big = 2**60
+    r = invoke("step", "--seed", "1", input=lines({"type": "hello", "id": big}, obs(id=2**53)))
+    first, second = replies(r)
+    assert first["type"] == "error" and "beyond ±2^53" in first["error"]
+    assert second["id"] == 2**53  # the edge is echoed
