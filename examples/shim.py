@@ -24,6 +24,7 @@ import argparse
 import json
 import subprocess
 import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -83,10 +84,17 @@ def main() -> int:
     brain = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     assert brain.stdin is not None and brain.stdout is not None
 
-    def ask(msg: dict[str, Any]) -> dict[str, Any]:
-        brain.stdin.write(json.dumps(msg) + "\n")
-        brain.stdin.flush()  # lock-step: the reply comes before we write again
-        reply = json.loads(brain.stdout.readline())
+    def ask(msg: dict[str, Any], tries: int = 3) -> dict[str, Any]:
+        for _ in range(tries):
+            brain.stdin.write(json.dumps(msg) + "\n")
+            brain.stdin.flush()  # lock-step: the reply comes before we write again
+            reply = json.loads(brain.stdout.readline())
+            if reply["type"] != "error" or not reply["error"].startswith("state not saved:"):
+                break
+            # The brain did not take the line (its disk refused the save): do not act on
+            # it; send it again in a while (docs/protocol.md, recovery recipe).
+            print(f"briq step: {reply['error']}; retrying", file=sys.stderr)
+            time.sleep(1.0)
         if reply["type"] == "error":
             raise RuntimeError(f"briq step refused a line: {reply['error']}")
         return reply
