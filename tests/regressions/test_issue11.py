@@ -230,6 +230,23 @@ def test_case2_a_failed_save_is_an_error_reply_and_the_old_state_stays(
     assert r.exit_code == 0 and replies(r)[0]["updates"] == 2
 
 
+def test_case2_a_read_only_file_system_as_root_sees_it(tmp_path, monkeypatch):
+    # Root writes into a read-only folder; a read-only file system refuses even root:
+    # the temporary file cannot be created (EROFS).
+    state = tmp_path / "s.json"
+    assert invoke("step", "--seed", "1", "--state", str(state), input="").exit_code == 0
+    before = state.read_bytes()
+
+    def refuse(*a, **k):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+    monkeypatch.setattr(statefile.tempfile, "mkstemp", refuse)
+    r = invoke("step", "--state", str(state), input=lines(obs(0.0)))
+    assert r.exit_code == 74
+    assert replies(r)[0]["error"].startswith(f"state not saved: {state}: Read-only file system")
+    assert state.read_bytes() == before
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder")
 def test_case2_read_only_folder(tmp_path):
     folder = tmp_path / "ro"
