@@ -80,10 +80,10 @@ def _step_log_line(where: str, run: Run, rec: dict[str, Any]) -> None:
         cur = run.open_episode = {"episode": ep, "t0": float(t)}
     run.paths.setdefault(ep, []).append((x, y))
     if out.get("type") == "episode_end" and isinstance(out.get("result"), str):
-        run.episodes.append(
-            {"episode": ep, "result": out["result"], "reason": str(out.get("reason")),
-             "iterations": out.get("iterations", 0), "lap_s": float(t) - cur["t0"]}
-        )  # fmt: skip
+        run.episodes.append(_episode_record(where, {
+            "episode": ep, "result": out["result"], "reason": str(out.get("reason")),
+            "iterations": out.get("iterations"), "lap_s": float(t) - cur["t0"]
+        }))  # fmt: skip
         run.open_episode = None
 
 

@@ -52,7 +52,7 @@ class StateLock:
 
     def acquire(self) -> None:
         try:
-            fh = open(self.path, "a+", encoding="utf-8")  # noqa: SIM115 - held for the process's life
+            fh = open(self.path, "a+", encoding="utf-8", errors="replace")  # noqa: SIM115 - held
         except OSError as exc:
             raise StateFileError(
                 f"state file {self.path.with_suffix('')}: cannot open its lock {self.path}: "

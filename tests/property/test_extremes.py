@@ -264,3 +264,32 @@ def test_a_plot_log_is_read_or_refused_with_its_line(tmp_path_factory, data):
         assert exc.exit_code == 2 and str(f) in exc.message
         return
     assert all(r.episodes for r in runs)
+
+
+TRANSCRIPTS = Path(__file__).parents[1] / "golden" / "transcripts"
+
+
+def _step_log(tmp: Path) -> list[dict]:
+    log = tmp / "step.jsonl"
+    args = ["step", "--seed", "7", "--config", str(TRANSCRIPTS / "config.toml"), "--log", str(log)]
+    r = CliRunner().invoke(cli, args, input=(TRANSCRIPTS / "ch4.in.jsonl").read_text())
+    assert r.exit_code == 0
+    return [json.loads(x) for x in log.read_text().splitlines()]
+
+
+@given(data=st.data())
+def test_a_step_log_is_read_or_refused_with_its_line(tmp_path_factory, data):
+    from briq.cli.plot import LogError, read_log
+
+    folder = tmp_path_factory.mktemp("p")
+    records = _step_log(folder)
+    k = data.draw(st.integers(0, len(records) - 1))
+    records[k] = data.draw(mutated(records[k]))
+    f = folder / "mutated.jsonl"
+    f.write_text("".join(json.dumps(r) + "\n" for r in records))
+    try:
+        runs = read_log(str(f))
+    except LogError as exc:
+        assert exc.exit_code == 2 and str(f) in exc.message
+        return
+    assert all(r.episodes for r in runs)
