@@ -19,6 +19,7 @@ import click
 
 import briq
 from briq import experiments, sim
+from briq.agents.tabular import episode_in_progress
 from briq.cli.files import (
     SetupError,
     build_config,
@@ -28,8 +29,8 @@ from briq.cli.files import (
     open_log,
 )
 from briq.cli.pipe import ControllerError, PipeAgent
-from briq.cli.step import StateNotSaved, fresh_seed, start_session
-from briq.protocol import MODES, ControllerParams, Hello
+from briq.cli.step import Session, StateNotSaved, fresh_seed, start_session
+from briq.protocol import MODES, ControllerParams, ControllerState, EpisodeEnd, Hello, handle
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
@@ -101,6 +102,17 @@ def _log_writer(stack: contextlib.ExitStack[Any], log: str | None, append: bool)
     return None if log is None else jsonl_writer(stack.enter_context(open_log(log, append)))
 
 
+def _for_the_simulator(session: Session) -> ControllerState:
+    """The saved controller state as the simulator can go on from it: the robot taken by
+    order (no saved id), and an episode a hardware run left in progress ended as
+    aborted (the simulator cannot continue it; its pending action is dropped)."""
+    state = replace(session.state, robot_ids=None)
+    if not episode_in_progress(state.learner):
+        return state
+    end = EpisodeEnd("aborted", "resumed on the simulator")
+    return handle(session.params, state, end, session.rng)[0]
+
+
 def run_command(
     *,
     mode: str,
@@ -131,14 +143,16 @@ def run_command(
         run_seed = session.params.seed
         if run_seed is None:  # a state saved without a seed: draw one, and say it
             run_seed = fresh_seed()
-        first = session.state.learner.episode
+        start = _for_the_simulator(session)
+        first = start.learner.episode
         _run_header(record, mode=mode, arena=config.task.arena.name,
                     arena_source=arena, seed=run_seed, first_episode=first, episodes=episodes,
                     sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet) as tick:
             done, learned = experiments.learn_on_sim(
                 mode, config, params, episodes, session.rng, sim.sim_rng(run_seed, first),
-                state=session.state, seed=run_seed, on_record=record, on_episode=tick,
+                state=start, seed=run_seed, on_record=record,
+                on_episode=tick,
             )  # fmt: skip
         # The simulator's robot id is no hardware's: `briq step` takes the first
         # observation's ids (by order) when it resumes this state.

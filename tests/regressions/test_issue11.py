@@ -621,3 +621,19 @@ def test_also_ids_beyond_2_53_are_refused_so_every_reply_number_is_exact():
     first, second = replies(r)
     assert first["type"] == "error" and "beyond ±2^53" in first["error"]
     assert second["id"] == 2**53  # the edge is echoed
+
+
+def test_a_state_trained_by_briq_run_works_with_briq_step_and_back(tmp_path):
+    state = tmp_path / "brain.json"
+    r = invoke("run", "--episodes", "2", "--seed", "1", "--quiet", "--state", str(state))
+    assert r.exit_code == 0
+    assert json.loads(state.read_text())["robot_ids"] is None  # the simulator's id is kept out
+    r = invoke("step", "--state", str(state), input=lines(obs(50.0)))  # hardware id "r1"
+    assert r.exit_code == 0 and replies(r)[0]["type"] == "actions"
+    assert replies(r)[0]["episode"] == 2
+    # Back on the simulator with hardware's episode in progress: it is ended as aborted.
+    r = invoke("run", "--episodes", "1", "--quiet", "--state", str(state))
+    assert r.exit_code == 0, r.stderr
+    assert "episodes 4-4" in r.stdout
+    summary = json.loads(invoke("state", "show", str(state), "--json").stdout)
+    assert summary["episodes"] == 4 and summary["aborted"] == 1
