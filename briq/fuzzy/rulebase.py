@@ -326,7 +326,9 @@ def _get(where: str, d: Mapping[str, Any], key: str, kind: type, problems: list[
         return None
     v = d[key]
     if not isinstance(v, kind):
-        problems.append(f"{where}.{key}: expected {kind.__name__}, got {type(v).__name__} {v!r}")
+        problems.append(
+            f"{where}.{key}: expected {kind.__name__}, got {type(v).__name__} {show(v)}"
+        )
         return None
     return v
 

@@ -201,7 +201,7 @@ def _cells(where: str, raw: Any, problems: list[str]) -> frozenset[tuple[int, in
     out: set[tuple[int, int]] = set()
     if not isinstance(raw, list):
         problems.append(
-            f"{where}: expected a list of {{x = [i0, i1], y = [j0, j1]}} ranges, got {raw!r}"
+            f"{where}: expected a list of {{x = [i0, i1], y = [j0, j1]}} ranges, got {show(raw)}"
         )
         return frozenset()
     for k, r in enumerate(raw):
@@ -209,15 +209,15 @@ def _cells(where: str, raw: Any, problems: list[str]) -> frozenset[tuple[int, in
             (x0, x1), (y0, y1) = r["x"], r["y"]
             if not all(type(v) is int for v in (x0, x1, y0, y1)):
                 raise TypeError
+            if x1 - x0 >= MAX_GRID or y1 - y0 >= MAX_GRID:  # (len() of a huge range overflows)
+                problems.append(
+                    f"{where}[{k}]: a range wider than the largest grid ({MAX_GRID}): {show(r)}"
+                )
+                continue
             rx, ry = range(x0, x1 + 1), range(y0, y1 + 1)
         except (KeyError, TypeError, ValueError):
             problems.append(
                 f"{where}[{k}]: expected {{x = [i0, i1], y = [j0, j1]}} integers, got {show(r)}"
-            )
-            continue
-        if len(rx) > MAX_GRID or len(ry) > MAX_GRID:
-            problems.append(
-                f"{where}[{k}]: a range wider than the largest grid ({MAX_GRID}): {show(r)}"
             )
             continue
         out.update((i, j) for i in rx for j in ry)

@@ -497,6 +497,11 @@ def test_case8_absurd_options_and_parameters_are_usage_errors(tmp_path):
     f.write_text(json.dumps(a))
     r = invoke("step", "--arena", str(f), input="")
     assert r.exit_code == 2 and "grid must be two integers in [1, 1000]" in r.stderr
+    a = _arena_dict()
+    a["goal"] = [{"x": [19, 22], "y": [1, 2**63]}]  # a cell range of 2^63 rows
+    f.write_text(json.dumps(a))
+    r = invoke("step", "--arena", str(f), input="")
+    assert r.exit_code == 2 and "goal[0]: a range wider than the largest grid (1000)" in r.stderr
     sc = tmp_path / "s.toml"
     sc.write_text("[odor]\nsigma0_mm = 5e-324\n")
     r = invoke("run", "--episodes", "1", "--quiet", "--sim-config", str(sc))
