@@ -6,7 +6,6 @@ naming the file and the problem (exit 2 at start-up).
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -38,13 +37,8 @@ def read_mapping(path: str, what: str) -> Any:
         raise SetupError(
             f"{what} {path}: cannot read: {getattr(exc, 'strerror', None) or exc}"
         ) from None
-    if p.suffix.lower() == ".toml":
-        try:
-            return tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise SetupError(f"{what} {path}: not valid TOML: {exc}") from None
     try:
-        return codec.loads(text)
+        return codec.loads_toml(text) if p.suffix.lower() == ".toml" else codec.loads(text)
     except codec.JsonError as exc:
         raise SetupError(f"{what} {path}: {exc}") from None
 
@@ -88,10 +82,18 @@ def load_arena(name_or_path: str) -> briq.Arena:
         raise SetupError(str(exc)) from None
 
 
-def open_log(path: str) -> IO[str]:
-    """Open a --log file for appending; a failure is a SetupError naming it."""
+def open_log(path: str, append: bool = False) -> IO[str]:
+    """Open a --log file: a new one, or with ``append`` an existing one to add to.
+
+    An existing file without ``append`` is refused (two runs in one file are easily
+    plotted as one); a failure is a SetupError naming it.
+    """
     try:
-        return open(path, "a", encoding="utf-8")
+        return open(path, "a" if append else "x", encoding="utf-8")
+    except FileExistsError:
+        raise SetupError(
+            f"log {path}: the file exists; give --append to add to it, or another name"
+        ) from None
     except OSError as exc:
         raise SetupError(f"log {path}: cannot open: {exc.strerror or exc}") from None
 

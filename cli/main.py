@@ -1,8 +1,9 @@
 """``briq``: parse (pure) → core → format (pure) → echo. No logic lives here.
 
-Exit codes: 0 all fine; 65 (EX_DATAERR) some input line was bad; 2 usage error
-(click's); 1 an internal failure, reported in one line (``--debug`` for the
-traceback).
+Exit codes (the one rule of #11): 0 all fine; 65 (EX_DATAERR) some input line was
+bad; 2 a usage error or an unusable file, said at start-up; 74 (EX_IOERR) the system
+refused a read or a write; 1 only for briq's own bugs, reported in one line
+(``--debug`` for the traceback).
 """
 
 from __future__ import annotations
@@ -19,9 +20,10 @@ import briq
 from briq import codec
 from briq.cli import options
 from briq.cli.lines import iter_raw_lines
+from briq.fuzzy.inference import MAX_RESOLUTION
 from briq.protocol import MAX_LINE_BYTES, explanation_to_dict
 
-EX_DATAERR = 65
+EX_DATAERR, EX_IOERR = 65, 74
 
 
 def parse_input_line(line: str, names: tuple[str, ...]) -> tuple[float, ...]:
@@ -77,8 +79,9 @@ def format_explanation(e: briq.Explanation, rb: briq.RuleBase) -> Iterator[str]:
 
 
 def iter_lines(stream: Any) -> Iterator[tuple[int, str | None, str | None]]:
-    """(line number, text, error) for each non-blank input line; an over-long or non-UTF-8
-    line is an error (read with the protocol's bounded reader, so memory stays flat)."""
+    """(line number, text, error) for each input line; an over-long or non-UTF-8 line is an
+    error (read with the protocol's bounded reader, so memory stays flat). A blank line is
+    a line too: it gets an error reply, so that a lock-step client never waits for nothing."""
     for n, raw in enumerate(iter_raw_lines(stream, MAX_LINE_BYTES), start=1):
         if len(raw) > MAX_LINE_BYTES:
             yield n, None, f"line is longer than {MAX_LINE_BYTES} bytes"
@@ -88,9 +91,7 @@ def iter_lines(stream: Any) -> Iterator[tuple[int, str | None, str | None]]:
         except UnicodeDecodeError as exc:
             yield n, None, f"not UTF-8: {exc}"
             continue
-        text = text.rstrip("\r\n")
-        if text.strip():
-            yield n, text, None
+        yield n, text.rstrip("\r\n"), None
 
 
 def echo_line(s: str) -> None:
@@ -115,9 +116,9 @@ def cli(ctx: click.Context, debug: bool) -> None:
 @click.option("--fll", "as_fll", is_flag=True, help="Print the rule base as FLL and exit.")
 @click.option(
     "--resolution",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_RESOLUTION),
     default=None,
-    help="Sampled (midpoint) centroid over N points instead of the exact one.",
+    help="Sampled (midpoint) centroid over N points instead of the exact one (N <= 1000000).",
 )
 def fuzzy(
     rulebase: str,
@@ -163,10 +164,27 @@ def fuzzy(
             raise click.UsageError(str(exc)) from None
         return
     bad = False
+    try:
+        bad = _fuzzy_lines(crb, rb, names, show_explain, resolution)
+    except BrokenPipeError:  # the reader has all it wanted (`| head -1`): a normal end
+        _quiet_stdout()
+    if bad:
+        sys.exit(EX_DATAERR)
+
+
+def _fuzzy_lines(
+    crb: briq.CompiledRuleBase,
+    rb: briq.RuleBase,
+    names: tuple[str, ...],
+    show_explain: bool,
+    resolution: int | None,
+) -> bool:
+    """Answer stdin's lines, one JSON line each; True if some line was bad."""
+    bad = False
     for n, text, err in iter_lines(sys.stdin.buffer):
         try:
-            if err is not None or text is None:
-                raise ValueError(err or "empty line")
+            if err is not None or text is None or not text.strip():
+                raise ValueError(err or 'empty line (expected [dd, de] or {"dd": .., "de": ..})')
             xs = parse_input_line(text, names)
             if show_explain:
                 reply = explanation_to_dict(briq.explain(crb, *xs), rb)
@@ -179,8 +197,7 @@ def fuzzy(
             click.echo(f"briq: line {n}: {msg}", err=True)
             continue
         echo_line(codec.dumps(reply))
-    if bad:
-        sys.exit(EX_DATAERR)
+    return bad
 
 
 @cli.command()
@@ -192,6 +209,7 @@ def fuzzy(
     "RNG seed (default: fresh entropy, reported in the hello reply and saved with --state)."
 )
 @options.state("Learner state file: loaded at start (created if absent), saved atomically.")
+@options.force_config
 @click.option(
     "--save-every",
     type=click.IntRange(min=1),
@@ -199,7 +217,7 @@ def fuzzy(
     show_default=True,
     help="Save the state after every N updates (episode ends and exit always save).",
 )
-@options.log("Append every line and reply as JSON lines.")
+@options.log("Write every line and reply as JSON lines (a new file; see --append).")
 @click.option("--explain", is_flag=True, help="Add the fuzzy firing table to each reply.")
 @click.option(
     "--on-error",
@@ -212,8 +230,9 @@ def step(**kwargs: Any) -> None:
     """The controller a hardware shim talks to: JSON lines in, one JSON line out each.
 
     See docs/protocol.md. Exit codes: 0 all lines fine, 65 some line was bad, 2 usage
-    or unusable files, 75 the state file is locked by another briq step, 1 internal
-    failure, 130/143 after SIGINT/SIGTERM (the state is saved first).
+    or unusable files, 74 a save, log or stdout write failed (replies say so), 75 the
+    state file is locked by another briq step, 1 internal failure, 130/143 after
+    SIGINT/SIGTERM (the state is saved first).
     """
     from briq.cli.step import main_step  # imported here: `briq fuzzy` does not pay for it
 
@@ -230,7 +249,8 @@ def step(**kwargs: Any) -> None:
 @options.iterations
 @options.seed("Seed of the learner and the simulator (default: fresh entropy, printed).")
 @options.state("Learner state file: continue learning from it, saved at every episode's end.")
-@options.log("Append every step as JSON lines (for briq plot).")
+@options.force_config
+@options.log("Write every step as JSON lines (for briq plot; a new file, see --append).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run(**kwargs: Any) -> None:
     """The closed loop on the embedded simulator: the learner entices a simulated beetle.
@@ -255,7 +275,7 @@ def run(**kwargs: Any) -> None:
         sys.exit(run_ch6_command(arena=kwargs["arena"], config_file=kwargs["config_file"],
                                  sim_config=kwargs["sim_config"], iterations=iterations,
                                  seed=kwargs["seed"], state=kwargs["state"], log=kwargs["log"],
-                                 quiet=kwargs["quiet"]))  # fmt: skip
+                                 append=kwargs["append"], quiet=kwargs["quiet"]))  # fmt: skip
     from briq.cli.run import run_command
 
     sys.exit(run_command(**kwargs))
@@ -266,7 +286,7 @@ def run(**kwargs: Any) -> None:
 @options.sim_config
 @options.episodes
 @options.seed("Seed of the simulator (the controller has its own).", default=1)
-@options.log("Append every step as JSON lines (for briq plot).")
+@options.log("Write every step as JSON lines (for briq plot; a new file, see --append).")
 @click.option(
     "--compare",
     "mode_label",
@@ -274,6 +294,13 @@ def run(**kwargs: Any) -> None:
     default="none",
     show_default=True,
     help="Thesis column to print beside the summary.",
+)
+@click.option(
+    "--reply-timeout",
+    type=click.FloatRange(min=0.001, max=86400.0),
+    default=30.0,
+    show_default=True,
+    help="Seconds to wait for each controller reply; a silent controller ends the run (exit 65).",
 )
 @click.argument("controller", nargs=-1, type=click.UNPROCESSED)
 def sim(**kwargs: Any) -> None:
@@ -437,6 +464,30 @@ def plot(log: str, out: str | None, episode: int | None) -> None:
     sys.exit(plot_command(log, out, episode))
 
 
+@cli.group()
+def state() -> None:
+    """Saved brains (--state files)."""
+
+
+@state.command("show")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="One JSON object instead of text.")
+def state_show(file: str, as_json: bool) -> None:
+    """Summarise a state file: mode, arena, episodes, tallies, epsilon, alpha, best actions."""
+    from briq.cli.state import show_command
+
+    sys.exit(show_command(file, as_json))
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main() -> None:
     """Entry point: run the CLI, turning internal failures into one line (exit 1)."""
     debug = "--debug" in sys.argv[1:]
@@ -450,10 +501,18 @@ def main() -> None:
     except click.exceptions.Abort:
         click.echo("Aborted!", err=True)
         sys.exit(1)
-    except BrokenPipeError:
+    except BrokenPipeError:  # the reader went away (`briq fuzzy ... | head -1`): a normal end
+        _quiet_stdout()
         sys.exit(0)
     except SystemExit:
         raise
+    except OSError as exc:  # the system refused a read or a write (a full disk, /dev/full)
+        if debug:
+            raise
+        _quiet_stdout()
+        where = f"{exc.filename}: " if exc.filename else ""
+        click.echo(f"briq: {where}{exc.strerror or exc}", err=True)
+        sys.exit(EX_IOERR)
     except Exception as exc:
         if debug:
             raise

@@ -49,13 +49,18 @@ sim_config = click.option(
 episodes = click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
 
 
+MAX_SEED = 2**53 - 1
+"""Seeds are kept below 2^53, so that every JSON parser (JavaScript's, ROS's) reads
+them exactly; ``--seed`` refuses more and a fresh seed is drawn in that range."""
+
+
 def seed(
     help: str, default: int | None = None
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--seed``, with the command's own help and default."""
     return click.option(
-        "--seed", type=click.IntRange(min=0), default=default, show_default=default is not None,
-        help=help,
+        "--seed", type=click.IntRange(min=0, max=MAX_SEED), default=default,
+        show_default=default is not None, help=f"{help} Below 2^53.",
     )  # fmt: skip
 
 
@@ -65,5 +70,19 @@ def state(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
 
 
 def log(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """``--log``, with the command's own help."""
-    return click.option("--log", type=click.Path(dir_okay=False), default=None, help=help)
+    """``--log`` (a new file) and ``--append`` (add to an existing one), with the command's own help."""
+
+    def both(f: Callable[..., Any]) -> Callable[..., Any]:
+        f = click.option(
+            "--append", is_flag=True, help="Add to an existing --log file (refused otherwise)."
+        )(f)
+        return click.option("--log", type=click.Path(dir_okay=False), default=None, help=help)(f)
+
+    return both
+
+
+force_config = click.option(
+    "--force-config",
+    is_flag=True,
+    help="Resume a --state under a --seed or rule base other than the saved one.",
+)

@@ -18,16 +18,18 @@ BLOCK = 50
 
 def is_ch6_log(path: str) -> bool:
     """Whether the log's first record is a ``run`` line of mode ch6."""
-    with open(path, encoding="utf-8") as fh:
-        for line in fh:
-            if line.strip():
-                try:
-                    rec = codec.loads(line)
-                except codec.JsonError:
-                    return False
-                return (
-                    isinstance(rec, dict) and rec.get("type") == "run" and rec.get("mode") == "ch6"
-                )
+    try:
+        with open(path, "rb") as fh:
+            for raw in fh:
+                if raw.strip():
+                    rec = codec.loads(raw)
+                    return (
+                        isinstance(rec, dict)
+                        and rec.get("type") == "run"
+                        and rec.get("mode") == "ch6"
+                    )
+    except (OSError, codec.JsonError):
+        return False  # briq plot's reader of run logs then says what is wrong
     return False
 
 

@@ -22,22 +22,40 @@ def is_experiment(first: Any) -> bool:
     return isinstance(first, dict) and "type" not in first and all(k in first for k in KEYS)
 
 
+class RecordsError(click.ClickException):
+    """Experiment records briq plot cannot read: exit 2, naming the line."""
+
+    exit_code = 2
+
+
+def _checked(where: str, rec: Any) -> dict[str, Any]:
+    if not is_experiment(rec):
+        raise RecordsError(f"{where} is not a briq experiment record (keys {', '.join(KEYS)})")
+    ints = [k for k in ("seed", "episode") if type(rec[k]) is not int]
+    if ints or not isinstance(rec["mode"], str) or not isinstance(rec["outcome"], str):
+        raise RecordsError(f"{where}: mode and outcome must be strings, seed and episode integers")
+    if not codec.is_finite_number(rec["iterations"]):
+        raise RecordsError(
+            f"{where}: iterations: expected a number, got {codec.show(rec['iterations'])}"
+        )
+    return dict(rec)
+
+
 def read_records(path: str) -> list[dict[str, Any]]:
     """The records of an experiment file; a line that is not one is an error naming it."""
     out = []
-    with open(path, encoding="utf-8") as fh:
-        for n, line in enumerate(fh, start=1):
-            if not line.strip():
-                continue
-            try:
-                rec = codec.loads(line)
-            except codec.JsonError:
-                raise click.ClickException(f"{path}: line {n} is not JSON") from None
-            if not is_experiment(rec):
-                raise click.ClickException(
-                    f"{path}: line {n} is not a briq experiment record (keys {', '.join(KEYS)})"
-                )
-            out.append(rec)
+    try:
+        with open(path, "rb") as fh:
+            for n, raw in enumerate(fh, start=1):
+                if not raw.strip():
+                    continue
+                try:
+                    rec = codec.loads(raw)
+                except codec.JsonError as exc:
+                    raise RecordsError(f"{path}: line {n} is not JSON ({exc})") from None
+                out.append(_checked(f"{path}: line {n}", rec))
+    except OSError as exc:
+        raise RecordsError(f"{path}: cannot read: {exc.strerror or exc}") from None
     return out
 
 

@@ -12,14 +12,15 @@ import io
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import click
-import numpy as np
 
 import briq
 from briq import codec, experiments, sim
+from briq.agents.tabular import episode_in_progress
 from briq.cli.files import (
     SetupError,
     build_config,
@@ -28,14 +29,14 @@ from briq.cli.files import (
     load_sim_params,
     open_log,
 )
-from briq.cli.pipe import PipeAgent
+from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.statefile import write_atomic
-from briq.cli.step import start_session
-from briq.protocol import MODES, ControllerParams, Hello
+from briq.cli.step import Session, StateNotSaved, fresh_seed, start_session
+from briq.protocol import MODES, ControllerParams, ControllerState, EpisodeEnd, Hello, handle
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
-EX_SOFTWARE = 1
+EX_SOFTWARE, EX_DATAERR, EX_IOERR = 1, 65, 74
 
 
 def summary_lines(mode: str, episodes: Sequence[EpisodeRecord], n_insects: int) -> list[str]:
@@ -78,7 +79,9 @@ def reported(name: str, body: Callable[[contextlib.ExitStack[Any]], int]) -> int
     """Run a command's body; its setup and loop errors become one line and an exit code.
 
     The body gets an ExitStack for what it opens (logs, locks, child processes),
-    all closed when it ends, whatever the way.
+    all closed when it ends, whatever the way. A controller over a pipe that
+    answers wrongly or not at all is bad input (65); the loop refusing briq's own
+    in-process controller is briq's bug (1); a failed save 74.
     """
     try:
         with contextlib.ExitStack() as stack:
@@ -86,13 +89,30 @@ def reported(name: str, body: Callable[[contextlib.ExitStack[Any]], int]) -> int
     except SetupError as exc:
         click.echo(f"briq {name}: {exc}", err=True)
         return exc.code
+    except ControllerError as exc:
+        click.echo(f"briq {name}: {exc}", err=True)
+        return EX_DATAERR
     except LoopError as exc:
         click.echo(f"briq {name}: {exc}", err=True)
         return EX_SOFTWARE
+    except StateNotSaved as exc:
+        click.echo(f"briq {name}: {exc}", err=True)
+        return EX_IOERR
 
 
-def _log_writer(stack: contextlib.ExitStack[Any], log: str | None) -> Record | None:
-    return None if log is None else jsonl_writer(stack.enter_context(open_log(log)))
+def _log_writer(stack: contextlib.ExitStack[Any], log: str | None, append: bool) -> Record | None:
+    return None if log is None else jsonl_writer(stack.enter_context(open_log(log, append)))
+
+
+def _for_the_simulator(session: Session) -> ControllerState:
+    """The saved controller state as the simulator can go on from it: the robot taken by
+    order (no saved id), and an episode a hardware run left in progress ended as
+    aborted (the simulator cannot continue it; its pending action is dropped)."""
+    state = replace(session.state, robot_ids=None)
+    if not episode_in_progress(state.learner):
+        return state
+    end = EpisodeEnd("aborted", "resumed on the simulator")
+    return handle(session.params, state, end, session.rng)[0]
 
 
 def run_command(
@@ -107,6 +127,8 @@ def run_command(
     state: str | None,
     log: str | None,
     quiet: bool,
+    append: bool = False,
+    force_config: bool = False,
 ) -> int:
     """`briq run`: returns the exit code."""
 
@@ -114,23 +136,29 @@ def run_command(
         config = build_config(mode, arena, rulebase, config_file)
         params = load_sim_params(sim_config)
         # Saved at the end of the run, not after every update.
-        session, lock = start_session(ControllerParams(mode, config, seed), state, 10**9)
+        session, lock = start_session(
+            ControllerParams(mode, config, seed), state, 10**9, force_config
+        )
         if lock is not None:
             stack.callback(lock.release)
-        record = _log_writer(stack, log)
+        record = _log_writer(stack, log, append)
         run_seed = session.params.seed
         if run_seed is None:  # a state saved without a seed: draw one, and say it
-            run_seed = int(np.random.SeedSequence().entropy)
-        first = session.state.learner.episode
+            run_seed = fresh_seed()
+        start = _for_the_simulator(session)
+        first = start.learner.episode
         _run_header(record, mode=mode, arena=config.task.arena.name,
                     arena_source=arena, seed=run_seed, first_episode=first, episodes=episodes,
                     sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet) as tick:
             done, learned = experiments.learn_on_sim(
                 mode, config, params, episodes, session.rng, sim.sim_rng(run_seed, first),
-                state=session.state, seed=run_seed, on_record=record, on_episode=tick,
+                state=start, seed=run_seed, on_record=record,
+                on_episode=tick,
             )  # fmt: skip
-        session.update(learned)
+        # The simulator's robot id is no hardware's: `briq step` takes the first
+        # observation's ids (by order) when it resumes this state.
+        session.update(replace(learned, robot_ids=None))
         session.save(force=True)
         click.echo(f"briq run: mode {mode}, arena {config.task.arena.name}, seed {run_seed}, "
                    f"episodes {first + 1}-{first + episodes}")  # fmt: skip
@@ -144,7 +172,7 @@ def run_command(
 
 def sim_command(
     *, arena: str, sim_config: str | None, episodes: int, seed: int, log: str | None,
-    mode_label: str, controller: Sequence[str],
+    mode_label: str, controller: Sequence[str], append: bool = False, reply_timeout: float = 30.0,
 ) -> int:  # fmt: skip
     """`briq sim -- CONTROLLER...`: play the simulator to a controller command over pipes."""
 
@@ -155,8 +183,8 @@ def sim_command(
             )
         the_arena = load_arena(arena)
         params = load_sim_params(sim_config)
-        record = _log_writer(stack, log)
-        pipe = PipeAgent(controller)
+        record = _log_writer(stack, log, append)
+        pipe = PipeAgent(controller, reply_timeout, the_arena.size_mm)
         stack.callback(pipe.close)
         _, hello = pipe.respond(None, Hello())
         their = (hello.get("arena") or {}).get("name") if hello.get("type") == "hello" else None
@@ -177,7 +205,7 @@ def sim_command(
         for line in summary_lines(mode_label, done, params.n_insects):
             click.echo(line)
         click.echo(experiments.halves_line(done))
-        return 0 if code == 0 else EX_SOFTWARE
+        return 0 if code == 0 else EX_DATAERR  # the controller's failure, not briq's
 
     return reported("sim", body)
 

@@ -89,6 +89,7 @@ def _iteration_line(r: IterationRecord, state: HierState) -> dict[str, Any]:
 def run_ch6_command(
     *, arena: str, config_file: str | None, sim_config: str | None, iterations: int,
     seed: int | None, state: str | None, log: str | None, quiet: bool, block: int = 50,
+    append: bool = False,
 ) -> int:  # fmt: skip
     """`briq run --mode ch6`: one run of ``iterations`` actions; returns the exit code."""
 
@@ -98,7 +99,7 @@ def run_ch6_command(
         cfg, track, sp = setup(arena, config_file, sim_config)
         run_seed = int(np.random.SeedSequence().entropy) if seed is None else seed
         agent_ss, sim_ss = np.random.SeedSequence(run_seed).spawn(2)
-        record = _log_writer(stack, log)
+        record = _log_writer(stack, log, append)
         _run_header(record, mode="ch6", arena=track.name, seed=run_seed, iterations=iterations,
                     trajectory=[list(p) for p in track.points], closed=track.closed,
                     size_mm=list(track.size_mm), sim=sim_params_to_dict(sp.sim))  # fmt: skip

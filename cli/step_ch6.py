@@ -54,6 +54,8 @@ class Ch6Session(Session):
         """One input line → (reply, what to log as input); a bad line raises ProtocolError."""
         obj = decode_line(raw)
         new, reply = handle_ch6(self.params, self.state, parse_ch6_message(obj), self.rng)
+        if new is not self.state:
+            new = replace(new, updates=self.state.updates + 1)
         self.update(new)  # type: ignore[arg-type]
         self.save(force=reply["type"] == "episode_end")  # an episode's end is always saved
         return reply, obj

@@ -31,6 +31,7 @@ import contextlib
 import json
 import subprocess
 import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -90,8 +91,32 @@ class Controller:
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         self.refused = 0
 
-    def ask(self, msg: dict[str, Any]) -> dict[str, Any]:
-        """Send one line and wait for its one reply (an error reply is returned too)."""
+    def ask(self, msg: dict[str, Any], tries: int = 3) -> dict[str, Any]:
+        """Send one line and wait for its one reply (an error reply is returned too).
+
+        A "state not saved" reply means the brain did not take the line (its disk
+        refused the save): it is not acted on, and the line is sent again in a while
+        (docs/protocol.md, the recovery recipe), up to ``tries`` times.
+        """
+        for _ in range(tries):
+            reply = self._exchange(msg)
+            error = str(reply.get("error", "")) if reply.get("type") == "error" else ""
+            if not error.startswith("state not saved:"):
+                break
+            print(f"shim: briq step: {error}; retrying", file=sys.stderr)
+            time.sleep(1.0)
+        if reply.get("type") != "error":
+            self.refused = 0
+            return reply
+        # A bad line changes nothing: report it and go on, unless it keeps happening.
+        print(f"shim: the controller refused a line: {reply.get('error')}", file=sys.stderr)
+        self.refused += 1
+        if self.refused >= self.MAX_REFUSED_IN_A_ROW:
+            raise ControllerGone(f"the controller refused {self.refused} lines in a row")
+        return reply
+
+    def _exchange(self, msg: dict[str, Any]) -> dict[str, Any]:
+        """One line out, its one reply in (lock-step)."""
         stdin, stdout = self.proc.stdin, self.proc.stdout
         if stdin is None or stdout is None:
             raise ControllerGone("no pipes to the controller")
@@ -107,14 +132,6 @@ class Controller:
             reply: dict[str, Any] = json.loads(line)
         except ValueError:
             raise ControllerGone(f"the controller's reply is not JSON: {line[:80]!r}") from None
-        if reply.get("type") != "error":
-            self.refused = 0
-            return reply
-        # A bad line changes nothing: report it and go on, unless it keeps happening.
-        print(f"shim: the controller refused a line: {reply.get('error')}", file=sys.stderr)
-        self.refused += 1
-        if self.refused >= self.MAX_REFUSED_IN_A_ROW:
-            raise ControllerGone(f"the controller refused {self.refused} lines in a row")
         return reply
 
     def close(self) -> int:

@@ -22,11 +22,14 @@ linear, constant beyond the first and last point, as in FCL).
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+from briq.codec import is_finite_number, show
 
 SHAPES: dict[str, int] = {"lshoulder": 2, "rshoulder": 2, "triangle": 3, "trapezoid": 4}
 """Parameter count of each closed shape (``points`` takes an even number ≥ 2)."""
@@ -34,6 +37,51 @@ SHAPES: dict[str, int] = {"lshoulder": 2, "rshoulder": 2, "triangle": 3, "trapez
 _TOP_KEYS = {"name", "description", "default", "reconstruction", "inputs", "output", "rules"}
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 DONT_CARE = "-"
+
+
+MAX_ABS = 1e100
+"""Largest magnitude of a universe's ends and a term's breakpoints: the centroid's
+closed forms take cubes of them, which stay far from float overflow."""
+
+MIN_GAP = 1e-9
+"""Two distinct breakpoints of a term lie at least this fraction of the universe's
+width apart (equal ones make a vertical edge): a slope over a denormal width overflows."""
+
+MAX_POINTS = 1000
+"""Most (x, μ) points of a ``points`` term; compiling is linear in them."""
+
+MAX_OVERLAP = 12
+"""Most output terms that may be above 0 together anywhere on the output universe:
+the exact centroid splits each overlap into its 2^k subsets at compile time
+(12 compile in about a second; each one more doubles it)."""
+
+
+def _support(term: Term) -> tuple[float, float]:
+    """The hull of where the term is above 0 (±inf where it stays above 0 beyond an end)."""
+    pts = term.points()
+    pos = [i for i, (_, mu) in enumerate(pts) if mu > 0]
+    if not pos:
+        return (math.inf, -math.inf)
+    lo = -math.inf if pos[0] == 0 else pts[pos[0] - 1][0]
+    hi = math.inf if pos[-1] == len(pts) - 1 else pts[pos[-1] + 1][0]
+    return lo, hi
+
+
+def _max_overlap(terms: Sequence[Term], universe: tuple[float, float]) -> int:
+    """How many of ``terms`` are above 0 together at most, on the open universe."""
+    spans = [_support(t) for t in terms]
+    cuts = sorted({universe[0], universe[1], *(x for s in spans for x in s if math.isfinite(x))})
+    cuts = [x for x in cuts if universe[0] <= x <= universe[1]]
+    most = 0
+    for a, b in itertools.pairwise(cuts):
+        m = 0.5 * (a + b)
+        most = max(most, sum(lo < m < hi for lo, hi in spans))
+    return most
+
+
+def _min_width(u: tuple[float, float]) -> float:
+    """The narrowest universe floats resolve: 1/MAX_ABS, and 1e-12 of its magnitude."""
+    return max(1.0 / MAX_ABS, 1e-12 * max(abs(u[0]), abs(u[1])))
 
 
 class RuleBaseError(ValueError):
@@ -116,10 +164,6 @@ class RuleBase:
     description: str = ""
 
 
-def _is_finite_number(v: object) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> list[str]:
     problems: list[str] = []
     if not _NAME.match(term.name):
@@ -128,8 +172,12 @@ def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> lis
         )
     where = f"{where} term {term.name!r}"
     p = term.params
-    if not all(_is_finite_number(v) for v in p):
-        return [*problems, f"{where}: parameters must be finite numbers, got {p!r}"]
+    if not all(is_finite_number(v) for v in p):
+        return [*problems, f"{where}: parameters must be finite numbers, got {show(list(p))}"]
+    if term.shape == "points" and len(p) > 2 * MAX_POINTS:
+        return [*problems, f"{where}: at most {MAX_POINTS} points, got {len(p) // 2}"]
+    if any(abs(v) > MAX_ABS for v in p):
+        return [*problems, f"{where}: parameters must lie within ±{MAX_ABS:g}, got {show(list(p))}"]
     if term.shape in SHAPES:
         n = SHAPES[term.shape]
         if len(p) != n:
@@ -156,6 +204,13 @@ def _validate_term(where: str, term: Term, universe: tuple[float, float]) -> lis
         problems.append(f"{where}: parameters must be in non-decreasing order, got {p!r}")
         return problems
     lo, hi = universe
+    gap = MIN_GAP * (hi - lo)
+    close = [(a, b) for a, b in itertools.pairwise(xs) if 0 < b - a < gap]
+    if close:
+        problems.append(
+            f"{where}: breakpoints {close[0][0]!r} and {close[0][1]!r} are closer than "
+            f"{MIN_GAP:g} of the universe's width (equal ones make a vertical edge)"
+        )
     pts = term.points()
     # Support (where mu > 0) must meet the open universe, or the term never matters.
     left, right = pts[0][1] > 0, pts[-1][1] > 0
@@ -177,8 +232,17 @@ def _validate_variable(where: str, var: Variable) -> list[str]:
         problems.append(f"{where}: name {var.name!r} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
     where = f"{where} {var.name!r}"
     u = var.universe
-    if len(u) != 2 or not all(_is_finite_number(v) for v in u) or not u[0] < u[1]:
-        return [*problems, f"{where}: universe must be two finite numbers lo < hi, got {u!r}"]
+    if len(u) != 2 or not all(is_finite_number(v) for v in u) or not u[0] < u[1]:
+        return [
+            *problems,
+            f"{where}: universe must be two finite numbers lo < hi, got {show(list(u))}",
+        ]
+    if not (u[0] >= -MAX_ABS and u[1] <= MAX_ABS and u[1] - u[0] >= _min_width(u)):
+        return [
+            *problems,
+            f"{where}: universe must lie within ±{MAX_ABS:g} and be wider than 1/{MAX_ABS:g} "
+            f"and than 1e-12 of its magnitude, got {show(list(u))}",
+        ]
     if not var.terms:
         problems.append(f"{where}: has no terms")
     seen: set[str] = set()
@@ -202,9 +266,15 @@ def validate(rb: RuleBase) -> list[str]:
             problems.append(f"duplicate variable name {v.name!r}")
         names.add(v.name)
     problems.extend(_validate_variable("output", rb.output))
+    if not problems and _max_overlap(rb.output.terms, rb.output.universe) > MAX_OVERLAP:
+        problems.append(
+            f"output {rb.output.name!r}: more than {MAX_OVERLAP} terms overlap "
+            f"({_max_overlap(rb.output.terms, rb.output.universe)} are above 0 together somewhere); "
+            "the exact centroid's compile time doubles with each"
+        )
     if rb.output.name in names:
         problems.append(f"duplicate variable name {rb.output.name!r}")
-    if not _is_finite_number(rb.default):
+    if not is_finite_number(rb.default):
         problems.append(f"default must be a finite number, got {rb.default!r}")
     if not rb.rules:
         problems.append("rule base has no rules")
@@ -244,8 +314,8 @@ def check(rb: RuleBase, source: str = "") -> RuleBase:
 
 
 def _num(where: str, v: Any, problems: list[str]) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        problems.append(f"{where}: expected a number, got {v!r}")
+    if not is_finite_number(v):
+        problems.append(f"{where}: expected a finite number, got {show(v)}")
         return math.nan
     return float(v)
 
@@ -256,7 +326,9 @@ def _get(where: str, d: Mapping[str, Any], key: str, kind: type, problems: list[
         return None
     v = d[key]
     if not isinstance(v, kind):
-        problems.append(f"{where}.{key}: expected {kind.__name__}, got {type(v).__name__} {v!r}")
+        problems.append(
+            f"{where}.{key}: expected {kind.__name__}, got {type(v).__name__} {show(v)}"
+        )
         return None
     return v
 

@@ -73,6 +73,7 @@ class Ch6ControllerState:
     robot_id: Any = None
     t: float | None = None
     episodes: int = 0  # episodes the shim ended
+    updates: int = 0  # lines that changed the state (the failed-save message names it)
 
 
 def init_ch6_state() -> Ch6ControllerState:

@@ -511,7 +511,7 @@ def learner_states(
     ended = draw(st.integers(0, episode))
     successes = draw(st.integers(0, ended))
     failures = draw(st.integers(0, ended - successes))
-    iteration = draw(st.integers(0, t.max_iterations))
+    iteration = draw(st.integers(0, 10_000 if t.max_iterations is None else t.max_iterations))
     outcome = draw(st.sampled_from([None, None, "success", "failure"]))
     pending = None
     start_t = None

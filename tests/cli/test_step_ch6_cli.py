@@ -38,6 +38,7 @@ def test_bad_lines_get_error_replies_and_exit_65():
         "type": "error",
         "line": 1,
         "error": "observation.robots[0].heading: missing (expected a number)",
+        "updates": 0,  # the state's update count, as every error reply carries (#11)
     }
     assert out[1]["type"] == "search"  # the transcript starts with the insect unseen
     assert (

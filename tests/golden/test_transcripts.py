@@ -1,10 +1,12 @@
 """`briq step` answers the committed transcripts byte for byte (fixed seed)."""
 
+import json
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
+from briq import codec
 from briq.cli.main import cli
 
 HERE = Path(__file__).parent / "transcripts"
@@ -36,7 +38,9 @@ def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
 
     Until issue #12 the rest of the transcript got the very bytes 0.1.0 answered; the
     new maze and the 230 mm stand-off change the targets and states, so the expected
-    replies were regenerated then (the state file itself is the one 0.1.0 saved).
+    replies were regenerated then (the state file itself is the one 0.1.0 saved). The
+    update counts that replies carry since #11 are checked apart (counted from 0:
+    that state has none).
     """
     state = tmp_path / "brain.json"
     state.write_bytes((STATES / "ch4-v0.1.0.state.json").read_bytes())
@@ -47,7 +51,11 @@ def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
         catch_exceptions=False,
     )
     assert r.exit_code == 0, r.stderr
-    assert r.stdout_bytes == (STATES / "ch4-resume.out.jsonl").read_bytes()
+    replies = [json.loads(x) for x in r.stdout_bytes.splitlines()]
+    counts = [(x.pop("updates"), x.pop("saved_updates")) for x in replies]
+    assert [c[0] for c in counts] == [c[1] for c in counts] == list(range(1, len(replies) + 1))
+    old = [json.loads(x) for x in (STATES / "ch4-resume.out.jsonl").read_bytes().splitlines()]
+    assert [codec.dumps(x) for x in replies] == [codec.dumps(x) for x in old]
 
 
 def test_ch6_transcript():
