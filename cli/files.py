@@ -6,8 +6,11 @@ naming the file and the problem (exit 2 at start-up).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
+
+import click
 
 import briq
 from briq import codec
@@ -105,3 +108,30 @@ def jsonl_writer(fh: IO[str]) -> Record:
         fh.write(codec.dumps(obj) + "\n")
 
     return write
+
+
+class LogError(click.ClickException):
+    """A log or records file briq plot cannot read: exit 2, naming the line."""
+
+    exit_code = 2
+
+
+def json_lines(path: str) -> Iterator[tuple[str, Any]]:
+    """``(where, value)`` for each non-blank line of a JSON-lines file, read as bytes.
+
+    ``where`` is ``"PATH: line N"``; a line that is not JSON (non-UTF-8 included) or a
+    file that cannot be read is a :class:`LogError` naming it.
+    """
+    try:
+        with open(path, "rb") as fh:
+            for n, raw in enumerate(fh, start=1):
+                if not raw.strip():
+                    continue
+                where = f"{path}: line {n}"
+                try:
+                    value = codec.loads(raw)
+                except codec.JsonError as exc:
+                    raise LogError(f"{where} is not JSON ({exc})") from None
+                yield where, value
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read: {exc.strerror or exc}") from None

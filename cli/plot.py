@@ -21,16 +21,11 @@ import click
 
 import briq
 from briq import codec
+from briq.cli.files import LogError, json_lines
 from briq.cli.plot_experiment import is_experiment, plot_experiment, read_records
 from briq.codec import is_finite_number, show
 
 EX_USAGE = 2
-
-
-class LogError(click.ClickException):
-    """A log briq plot cannot read: exit 2, naming the line."""
-
-    exit_code = EX_USAGE
 
 
 @dataclass
@@ -94,41 +89,26 @@ def read_log(path: str) -> list[Run]:
     """The runs of a log, each begun by its ``run`` line (``briq run``/``sim --log``,
     appended with ``--append``), or the one run of a ``briq step --log``."""
     runs: list[Run] = []
-    try:
-        with open(path, "rb") as fh:
-            for n, raw in enumerate(fh, start=1):
-                where = f"{path}: line {n}"
-                if not raw.strip():
-                    continue
-                try:
-                    rec = codec.loads(raw)
-                except codec.JsonError as exc:
-                    raise LogError(f"{where} is not JSON ({exc})") from None
-                if not isinstance(rec, dict):
-                    raise LogError(f"{where}: expected a JSON object, got {show(rec)}")
-                kind = rec.get("type")
-                if kind == "run" or not runs:
-                    runs.append(Run(label=f"run {len(runs) + 1}"))
-                run = runs[-1]
-                if kind == "run":
-                    arena = rec.get("arena_source") or rec.get("arena")
-                    run.arena = arena if isinstance(arena, str) else None
-                    if is_finite_number(rec.get("seed")):
-                        run.label += f" (seed {rec['seed']})"
-                elif kind == "episode":
-                    run.episodes.append(_episode_record(where, rec))
-                elif kind in ("step", "sim_end") and "path" in rec:
-                    if type(rec.get("episode")) is not int or not isinstance(rec["path"], list):
-                        raise LogError(
-                            f"{where}: a {kind} line needs an integer episode and a path"
-                        )
-                    run.paths.setdefault(rec["episode"], []).extend(
-                        _xy(where, p) for p in rec["path"]
-                    )
-                elif kind is None and "in" in rec and "out" in rec:
-                    _step_log_line(where, run, rec)
-    except OSError as exc:
-        raise LogError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    for where, rec in json_lines(path):
+        if not isinstance(rec, dict):
+            raise LogError(f"{where}: expected a JSON object, got {show(rec)}")
+        kind = rec.get("type")
+        if kind == "run" or not runs:
+            runs.append(Run(label=f"run {len(runs) + 1}"))
+        run = runs[-1]
+        if kind == "run":
+            arena = rec.get("arena_source") or rec.get("arena")
+            run.arena = arena if isinstance(arena, str) else None
+            if is_finite_number(rec.get("seed")):
+                run.label += f" (seed {rec['seed']})"
+        elif kind == "episode":
+            run.episodes.append(_episode_record(where, rec))
+        elif kind in ("step", "sim_end") and "path" in rec:
+            if type(rec.get("episode")) is not int or not isinstance(rec["path"], list):
+                raise LogError(f"{where}: a {kind} line needs an integer episode and a path")
+            run.paths.setdefault(rec["episode"], []).extend(_xy(where, p) for p in rec["path"])
+        elif kind is None and "in" in rec and "out" in rec:
+            _step_log_line(where, run, rec)
     runs = [r for r in runs if r.episodes]
     if not runs:
         raise LogError(f"{path}: no episode records (is it a briq run/sim/step --log file?)")

@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from briq import codec
+from briq.cli.files import LogError, json_lines
 from briq.geometry.trajectory import distances
 
 EX_USAGE = 2
@@ -37,23 +38,16 @@ def read_ch6_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """(the run header, the iteration records) of a ch6 log; only the first run is read."""
     header: dict[str, Any] | None = None
     its: list[dict[str, Any]] = []
-    with open(path, encoding="utf-8") as fh:
-        for n, line in enumerate(fh, start=1):
-            if not line.strip():
-                continue
-            try:
-                rec = codec.loads(line)
-            except codec.JsonError:
-                raise click.ClickException(f"{path}: line {n} is not JSON") from None
-            kind = rec.get("type") if isinstance(rec, dict) else None
-            if kind == "run":
-                if header is not None:
-                    break
-                header = rec
-            elif kind == "iteration":
-                its.append(rec)
+    for _, rec in json_lines(path):
+        kind = rec.get("type") if isinstance(rec, dict) else None
+        if kind == "run":
+            if header is not None:
+                break
+            header = rec
+        elif kind == "iteration":
+            its.append(rec)
     if header is None or not its:
-        raise click.ClickException(
+        raise LogError(
             f"{path}: no ch6 iteration records (is it a briq run --mode ch6 --log file?)"
         )
     return header, its

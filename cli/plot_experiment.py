@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import click
 import numpy as np
 
 from briq import codec
+from briq.cli.files import LogError, json_lines
 
 KEYS = ("mode", "seed", "episode", "outcome", "iterations")
 
@@ -22,20 +22,14 @@ def is_experiment(first: Any) -> bool:
     return isinstance(first, dict) and "type" not in first and all(k in first for k in KEYS)
 
 
-class RecordsError(click.ClickException):
-    """Experiment records briq plot cannot read: exit 2, naming the line."""
-
-    exit_code = 2
-
-
 def _checked(where: str, rec: Any) -> dict[str, Any]:
     if not is_experiment(rec):
-        raise RecordsError(f"{where} is not a briq experiment record (keys {', '.join(KEYS)})")
+        raise LogError(f"{where} is not a briq experiment record (keys {', '.join(KEYS)})")
     ints = [k for k in ("seed", "episode") if type(rec[k]) is not int]
     if ints or not isinstance(rec["mode"], str) or not isinstance(rec["outcome"], str):
-        raise RecordsError(f"{where}: mode and outcome must be strings, seed and episode integers")
+        raise LogError(f"{where}: mode and outcome must be strings, seed and episode integers")
     if not codec.is_finite_number(rec["iterations"]):
-        raise RecordsError(
+        raise LogError(
             f"{where}: iterations: expected a number, got {codec.show(rec['iterations'])}"
         )
     return dict(rec)
@@ -43,20 +37,7 @@ def _checked(where: str, rec: Any) -> dict[str, Any]:
 
 def read_records(path: str) -> list[dict[str, Any]]:
     """The records of an experiment file; a line that is not one is an error naming it."""
-    out = []
-    try:
-        with open(path, "rb") as fh:
-            for n, raw in enumerate(fh, start=1):
-                if not raw.strip():
-                    continue
-                try:
-                    rec = codec.loads(raw)
-                except codec.JsonError as exc:
-                    raise RecordsError(f"{path}: line {n} is not JSON ({exc})") from None
-                out.append(_checked(f"{path}: line {n}", rec))
-    except OSError as exc:
-        raise RecordsError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    return out
+    return [_checked(where, rec) for where, rec in json_lines(path)]
 
 
 def curves(records: list[dict[str, Any]]) -> dict[str, dict[str, np.ndarray]]:

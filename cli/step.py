@@ -14,6 +14,7 @@ import os
 import signal
 import sys
 import traceback
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import FrameType
@@ -260,16 +261,29 @@ def start_session(
 
     ``--state ''`` is refused: an empty name would silently run without persistence.
     """
-    if state is not None and not state.strip():
-        raise SetupError("--state: expected a file name, got an empty string")
-    path = Path(state) if state is not None else None
+    path = state_path(state)
     lock = lock_state(path) if path is not None else None
-    try:
-        if path is not None:
-            check_links(path)
+    with state_setup(lock, path):
         session = open_session(params, path, save_every, force_config)
         if path is not None and not path.exists():
             save_state(path, session.snapshot())
+    return session, lock
+
+
+def state_path(state: str | None) -> Path | None:
+    """``--state`` as a path; ``--state ''`` is refused (it would silently run without one)."""
+    if state is not None and not state.strip():
+        raise SetupError("--state: expected a file name, got an empty string")
+    return Path(state) if state is not None else None
+
+
+@contextlib.contextmanager
+def state_setup(lock: StateLock | None, path: Path | None) -> Iterator[None]:
+    """Open a locked state file: its links checked, its problems a SetupError (lock released)."""
+    try:
+        if path is not None:
+            check_links(path)
+        yield
     except StateFileError as exc:
         if lock is not None:
             lock.release()
@@ -278,7 +292,6 @@ def start_session(
         if lock is not None:
             lock.release()
         raise SetupError(f"state file {path}: cannot write: {exc.strerror or exc}") from None
-    return session, lock
 
 
 FLUSH_LINES = 32

@@ -9,7 +9,6 @@ same ``briq.step-state/1`` envelope (mode ``ch6``) around a ``briq.hier/1`` lear
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,7 +18,7 @@ from briq.agents.hierarchical import HierStateError, hier_from_dict, hier_to_dic
 from briq.cli.files import SetupError
 from briq.cli.run_ch6 import setup
 from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
-from briq.cli.step import Session
+from briq.cli.step import Session, state_path, state_setup
 from briq.protocol import decode_line
 from briq.protocol.ch6 import (
     Ch6ControllerParams,
@@ -69,9 +68,9 @@ def start_ch6_session(
     if explain:
         raise SetupError("--explain is for the fuzzy rewards of ch4; mode ch6 has none")
     cfg, track, _ = setup(arena, config_file, None)
-    path = Path(state) if state else None
+    path = state_path(state)
     lock = lock_state(path) if path is not None else None
-    try:
+    with state_setup(lock, path):
         saved = load_state(path) if path is not None else None
         if saved is None:
             s = seed if seed is not None else int(np.random.SeedSequence().entropy)
@@ -107,11 +106,3 @@ def start_ch6_session(
         params = Ch6ControllerParams(cfg, track.name, track.size_mm, saved.get("seed"))
         st = replace(init_ch6_state(), hier=hier, robot_id=saved.get("robot_id"), t=t, episodes=eps)
         return Ch6Session(params, st, rng, path, save_every), lock
-    except StateFileError as exc:
-        if lock is not None:
-            lock.release()
-        raise SetupError(str(exc)) from None
-    except OSError as exc:
-        if lock is not None:
-            lock.release()
-        raise SetupError(f"state file {path}: cannot write: {exc.strerror or exc}") from None

@@ -248,24 +248,6 @@ def _run_log(tmp: Path) -> list[dict]:
     return [json.loads(x) for x in log.read_text().splitlines()]
 
 
-@given(data=st.data())
-def test_a_plot_log_is_read_or_refused_with_its_line(tmp_path_factory, data):
-    from briq.cli.plot import LogError, read_log
-
-    folder = tmp_path_factory.mktemp("p")
-    records = _run_log(folder)
-    k = data.draw(st.integers(0, len(records) - 1))
-    records[k] = data.draw(mutated(records[k]))
-    f = folder / "mutated.jsonl"
-    f.write_text("".join(json.dumps(r) + "\n" for r in records))
-    try:
-        runs = read_log(str(f))
-    except LogError as exc:
-        assert exc.exit_code == 2 and str(f) in exc.message
-        return
-    assert all(r.episodes for r in runs)
-
-
 TRANSCRIPTS = Path(__file__).parents[1] / "golden" / "transcripts"
 
 
@@ -277,12 +259,13 @@ def _step_log(tmp: Path) -> list[dict]:
     return [json.loads(x) for x in log.read_text().splitlines()]
 
 
+@pytest.mark.parametrize("make_log", [_run_log, _step_log], ids=["run log", "step log"])
 @given(data=st.data())
-def test_a_step_log_is_read_or_refused_with_its_line(tmp_path_factory, data):
+def test_a_plot_log_is_read_or_refused_with_its_line(tmp_path_factory, make_log, data):
     from briq.cli.plot import LogError, read_log
 
     folder = tmp_path_factory.mktemp("p")
-    records = _step_log(folder)
+    records = make_log(folder)
     k = data.draw(st.integers(0, len(records) - 1))
     records[k] = data.draw(mutated(records[k]))
     f = folder / "mutated.jsonl"
