@@ -409,7 +409,11 @@ def halves_line(episodes: Sequence[EpisodeRecord]) -> str:
         return "Learning curve: too few episodes to compare halves"
     (s1, s2), (i1, i2) = h.successes, h.iterations
     verdict = "more" if s2 > s1 else "fewer" if s2 < s1 else "as many"
+
+    def successes(k: int) -> str:
+        return f"{k} success" if k == 1 else f"{k} successes"
+
     return (
-        f"Learning curve: episodes 1-{h.n}: {s1} successes, {i1:.1f} iterations per episode; "
-        f"last {h.n}: {s2} successes ({verdict}), {i2:.1f} iterations per episode"
+        f"Learning curve: episodes 1-{h.n}: {successes(s1)}, {i1:.1f} iterations per episode; "
+        f"last {h.n}: {successes(s2)} ({verdict}), {i2:.1f} iterations per episode"
     )

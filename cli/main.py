@@ -397,7 +397,7 @@ def check(**kwargs: Any) -> None:
     type=click.Path(dir_okay=False),
     default=None,
     help="ch3, ch4: one JSON record per mode, seed and episode (for pandas, jq, briq plot); "
-    "ch6: every seed's blocks and the summary.",
+    "ch6: every seed's blocks and the summary. Written atomically; an existing file is replaced.",
 )
 def experiment(**kwargs: Any) -> None:
     """The thesis' experiments on the simulator over many paired seeds.

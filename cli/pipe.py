@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from briq import codec
+from briq.cli.files import SetupError
 from briq.protocol import Message, ProtocolError, message_to_dict, parse_reply
 from briq.protocol.messages import MAX_LINE_BYTES
 from briq.sim import LoopError
@@ -41,7 +42,8 @@ class PipeAgent:
                 list(argv), stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0
             )
         except OSError as exc:
-            raise ControllerError(f"cannot start {argv[0]!r}: {exc.strerror or exc}") from None
+            # A command that cannot start is a usage error of the command line (exit 2).
+            raise SetupError(f"cannot start {argv[0]!r}: {exc.strerror or exc}") from None
         self.argv = list(argv)
         self.timeout_s = timeout_s
         self.size_mm = size_mm

@@ -30,6 +30,7 @@ from briq.agents.hierarchical import (
 from briq.cli.files import SetupError, read_mapping
 from briq.cli.run import _log_writer, _run_header, reported
 from briq.cli.statefile import write_atomic
+from briq.cli.step import fresh_seed
 from briq.experiments_ch6 import block_distances, experiment_ch6, summary_ch6, summary_lines_ch6
 from briq.sim.ch6 import (
     SHIPPED_TRACKS,
@@ -97,7 +98,7 @@ def run_ch6_command(
         if state is not None:
             raise SetupError("--state is not supported with --mode ch6 (the run starts untrained)")
         cfg, track, sp = setup(arena, config_file, sim_config)
-        run_seed = int(np.random.SeedSequence().entropy) if seed is None else seed
+        run_seed = fresh_seed() if seed is None else seed
         agent_ss, sim_ss = np.random.SeedSequence(run_seed).spawn(2)
         record = _log_writer(stack, log, append)
         _run_header(record, mode="ch6", arena=track.name, seed=run_seed, iterations=iterations,

@@ -18,7 +18,7 @@ from briq.agents.hierarchical import HierStateError, hier_from_dict, hier_to_dic
 from briq.cli.files import SetupError
 from briq.cli.run_ch6 import setup
 from briq.cli.statefile import STATE_SCHEMA, StateFileError, StateLock, load_state, save_state
-from briq.cli.step import Session, state_path, state_setup
+from briq.cli.step import Session, fresh_seed, state_path, state_setup
 from briq.protocol import decode_line
 from briq.protocol.ch6 import (
     Ch6ControllerParams,
@@ -73,7 +73,7 @@ def start_ch6_session(
     with state_setup(lock, path):
         saved = load_state(path) if path is not None else None
         if saved is None:
-            s = seed if seed is not None else int(np.random.SeedSequence().entropy)
+            s = seed if seed is not None else fresh_seed()
             params = Ch6ControllerParams(cfg, track.name, track.size_mm, s)
             session = Ch6Session(
                 params, init_ch6_state(), np.random.default_rng(s), path, save_every

@@ -152,7 +152,13 @@ def main() -> int:
     # The controller: `briq step` as a child process (add --state FILE to keep what it learns).
     cmd = args.controller or [sys.executable, "-m", "briq.cli", "step", "--mode", "ch4",
                               "--arena", args.arena, "--seed", str(args.seed)]  # fmt: skip
-    brain = Controller(cmd)
+    try:
+        brain = Controller(cmd)
+    except OSError as exc:
+        print(
+            f"shim: cannot start the controller {cmd[0]!r}: {exc.strerror or exc}", file=sys.stderr
+        )
+        return 1
     try:
         run(brain, args)
     except ControllerGone as exc:

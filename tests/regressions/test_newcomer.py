@@ -1,0 +1,45 @@
+"""What a newcomer's run of the README on a clean clone found (after #11, #12, #14, #16)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from briq.cli.main import cli
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_a_controller_that_cannot_start_is_a_usage_error_of_briq_sim():
+    r = CliRunner().invoke(cli, ["sim", "--episodes", "1", "--", "no-such-command-xyz"])
+    assert r.exit_code == 2
+    assert "briq sim: cannot start 'no-such-command-xyz'" in r.output
+
+
+def test_the_seed_briq_run_ch6_prints_can_be_given_back():
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--iterations", "3", "--quiet"])
+    assert r.exit_code == 0, r.output
+    seed = int(re.search(r"seed (\d+)", r.output.splitlines()[0]).group(1))
+    assert seed < 2**53
+    again = CliRunner().invoke(
+        cli, ["run", "--mode", "ch6", "--iterations", "3", "--quiet", "--seed", str(seed)]
+    )
+    assert again.exit_code == 0 and again.output == r.output
+
+
+def test_the_example_shim_says_in_one_line_that_its_controller_cannot_start():
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "shim.py"), "--", "no-such-command-xyz"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert (
+        r.stderr
+        == "shim: cannot start the controller 'no-such-command-xyz': No such file or directory\n"
+    )
