@@ -260,7 +260,7 @@ def run(**kwargs: Any) -> None:
 
     With --mode ch6 (chapter 6's camera and trajectory, on track_ch6) it runs
     ITERATIONS actions instead and prints the insect's mean distance to the
-    trajectory per block of 50 iterations (--episodes and --rulebase do not apply;
+    trajectory per block of 50 iterations (--episodes and --rulebase are refused;
     --config overrides briq/data/ch6.toml).
 
     \b
@@ -271,6 +271,16 @@ def run(**kwargs: Any) -> None:
     iterations = kwargs.pop("iterations")
     if kwargs["mode"] == "ch6":
         from briq.cli.run_ch6 import run_ch6_command
+
+        ctx = click.get_current_context()
+        given = [
+            f"--{name}"
+            for name in ("episodes", "rulebase")
+            if ctx.get_parameter_source(name) is click.core.ParameterSource.COMMANDLINE
+        ]
+        if given:  # said, not silently ignored
+            click.echo(f"briq run --mode ch6: {', '.join(given)}: not an option of ch6", err=True)
+            sys.exit(2)
 
         sys.exit(run_ch6_command(arena=kwargs["arena"], config_file=kwargs["config_file"],
                                  sim_config=kwargs["sim_config"], iterations=iterations,

@@ -43,3 +43,13 @@ def test_the_example_shim_says_in_one_line_that_its_controller_cannot_start():
         r.stderr
         == "shim: cannot start the controller 'no-such-command-xyz': No such file or directory\n"
     )
+
+
+def test_briq_run_ch6_refuses_the_options_it_would_ignore():
+    r = CliRunner().invoke(
+        cli, ["run", "--mode", "ch6", "--episodes", "5", "--rulebase", "reward_ch5"]
+    )
+    assert (r.exit_code, r.output) == (
+        2,
+        "briq run --mode ch6: --episodes, --rulebase: not an option of ch6\n",
+    )
