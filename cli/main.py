@@ -140,6 +140,8 @@ def fuzzy(
       briq fuzzy expertise_ch5 --fcl
       echo '[30, -40]' | briq fuzzy reward_ch4
     """
+    if as_fcl and as_fll:
+        raise click.UsageError("--fcl and --fll: give one of them")
     try:
         rb = briq.load_rulebase(rulebase)
     except briq.RuleBaseError as exc:

@@ -53,3 +53,8 @@ def test_briq_run_ch6_refuses_the_options_it_would_ignore():
         2,
         "briq run --mode ch6: --episodes, --rulebase: not an option of ch6\n",
     )
+
+
+def test_briq_fuzzy_refuses_fcl_and_fll_together():
+    r = CliRunner().invoke(cli, ["fuzzy", "reward_ch4", "--fcl", "--fll"])
+    assert r.exit_code == 2 and "--fcl and --fll: give one of them" in r.output
