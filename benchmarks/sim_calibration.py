@@ -40,7 +40,8 @@ def main() -> None:
     fails = [e for e in op if e.result != "success"]
     unre = sum(e.reactivity < experiments.UNREACTIVE for e in fails)
     q = " / ".join(f"{v:.0f}" for v in np.percentile(laps, [10, 50, 90]))
-    within = np.mean([120.0 <= v <= 252.0 for v in laps])
+    lo_s, hi_s = experiments.LAP_WINDOW_S
+    within = np.mean([lo_s <= v <= hi_s for v in laps])
     runs = experiments.experiment(
         {"ch4": briq.LearnerConfig(briq.Ch4Task())}, params, seeds=args.seeds, episodes=4
     )

@@ -317,11 +317,14 @@ def policy_experiment(
 
 UNREACTIVE = 0.1
 """Below this reactivity an insect-day counts as unreactive in the tables."""
+LAP_WINDOW_S = (120.0, 252.0)
+"""Calibration target 1's laps, "2-4 minutes" (Table 3.1: 2:08-4:12), in seconds."""
 
 
 def ch3_rows(results: Sequence[SeedRun]) -> list[list[str]]:
     """The operator and the random policy beside Table 3.1: a header and rows of strings."""
     th = THESIS["ch3"]
+    lo_s, hi_s = LAP_WINDOW_S
     header = ["", *(f"briq {m}" for m in results[0].by_mode), "thesis (Table 3.1)"]
     cols = []
     for m in results[0].by_mode:
@@ -335,7 +338,7 @@ def ch3_rows(results: Sequence[SeedRun]) -> list[list[str]]:
             f"{100 * k / len(eps):.1f}% ({k}/{len(eps)})",
             f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
             " / ".join(f"{v:.0f}" for v in q) if q is not None else "-",
-            f"{100 * np.mean([120.0 <= v <= 252.0 for v in laps]):.0f}%" if laps else "-",
+            f"{100 * np.mean([lo_s <= v <= hi_s for v in laps]):.0f}%" if laps else "-",
             f"{sum(e.reactivity < UNREACTIVE for e in fails)} of {len(fails)}",
             f"{sum(e.lap_s for e in eps) / max(1, sum(e.iterations for e in eps)):.1f}",
         ])  # fmt: skip

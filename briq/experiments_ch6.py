@@ -108,14 +108,20 @@ def run_ch6_seed(job: Ch6SeedJob) -> dict[str, Any]:
     return out
 
 
+ITERATIONS = 747
+"""The thesis' chapter-6 experiment: 747 iterations (§6.4)."""
+BLOCK = 50
+"""Iterations per block of the distance table: about Fig. 6.4's blocks."""
+
+
 def experiment_ch6(
     cfg: HierConfig,
     track: Track,
     sim: Ch6SimParams,
     *,
     seeds: int = 10,
-    iterations: int = 747,
-    block: int = 50,
+    iterations: int = ITERATIONS,
+    block: int = BLOCK,
     seed: int = 0,
     mapper: Callable[
         [Callable[[Ch6SeedJob], dict[str, Any]], Iterable[Ch6SeedJob]], Iterator[dict[str, Any]]

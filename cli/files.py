@@ -110,10 +110,27 @@ def jsonl_writer(fh: IO[str]) -> Record:
     return write
 
 
+def require_folder(path: str | None, what: str) -> None:
+    """Refuse an output file in no folder before a run, not after it (a run may take minutes)."""
+    if path is not None and not Path(path).resolve().parent.is_dir():
+        raise SetupError(f"{what} {path}: cannot write: no such folder")
+
+
 class LogError(click.ClickException):
     """A log or records file briq plot cannot read: exit 2, naming the line."""
 
     exit_code = 2
+
+
+def first_record(path: str) -> Any:
+    """The first JSON value of a JSON-lines file, or None if there is none or it is not JSON
+    (the reader of the file's kind then says what is wrong)."""
+    try:
+        for _, value in json_lines(path):
+            return value
+    except LogError:
+        return None
+    return None
 
 
 def json_lines(path: str) -> Iterator[tuple[str, Any]]:

@@ -435,7 +435,7 @@ def experiment(**kwargs: Any) -> None:
         sys.exit(experiment_ch6_command(
             seeds=kwargs["seeds"], seed=kwargs["seed"], jobs=kwargs["jobs"],
             arena=kwargs["arena"] or CH4_DEFAULT_ARENA, sim_config=kwargs["sim_config"],
-            iterations=kwargs["iterations"] or 747, block=kwargs["block"] or 50,
+            iterations=kwargs["iterations"], block=kwargs["block"],
             config_file=kwargs["config_file"], json_file=kwargs["json_path"],
         ))  # fmt: skip
     from briq.cli.run import experiment_command

@@ -20,9 +20,8 @@ mode = click.option(
 iterations = click.option(
     "--iterations",
     type=click.IntRange(min=1),
-    default=747,
-    show_default=True,
-    help="ch6: actions to take (the thesis' experiment: 747).",
+    default=None,
+    help="ch6: actions to take (default: the thesis' experiment, 747).",
 )
 arena = click.option(
     "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."

@@ -20,8 +20,7 @@ from typing import Any
 import click
 
 import briq
-from briq import codec
-from briq.cli.files import LogError, json_lines
+from briq.cli.files import LogError, first_record, json_lines
 from briq.cli.plot_experiment import is_experiment, plot_experiment, read_records
 from briq.codec import is_finite_number, show
 
@@ -171,20 +170,8 @@ def _draw_curves(plt: Any, runs: list[Run], curves: str) -> None:
     plt.close(fig)
 
 
-def _first_record(path: str) -> Any:
-    """The first JSON value of a file, or None (read_log then says what is wrong)."""
-    try:
-        with open(path, "rb") as fh:
-            for raw in fh:
-                if raw.strip():
-                    return codec.loads(raw)
-    except (OSError, codec.JsonError):
-        return None
-    return None
-
-
 def plot_command(log: str, out: str | None, episode: int | None) -> int:
-    experiment = is_experiment(_first_record(log))
+    experiment = is_experiment(first_record(log))
     # A file that is neither a log nor experiment records is refused before matplotlib is needed.
     records = read_records(log) if experiment else []
     runs = [] if experiment else read_log(log)

@@ -9,8 +9,7 @@ from typing import Any
 
 import click
 
-from briq import codec
-from briq.cli.files import LogError, json_lines
+from briq.cli.files import LogError, first_record, json_lines
 from briq.geometry.trajectory import distances
 
 EX_USAGE = 2
@@ -19,19 +18,8 @@ BLOCK = 50
 
 def is_ch6_log(path: str) -> bool:
     """Whether the log's first record is a ``run`` line of mode ch6."""
-    try:
-        with open(path, "rb") as fh:
-            for raw in fh:
-                if raw.strip():
-                    rec = codec.loads(raw)
-                    return (
-                        isinstance(rec, dict)
-                        and rec.get("type") == "run"
-                        and rec.get("mode") == "ch6"
-                    )
-    except (OSError, codec.JsonError):
-        return False  # briq plot's reader of run logs then says what is wrong
-    return False
+    rec = first_record(path)
+    return isinstance(rec, dict) and rec.get("type") == "run" and rec.get("mode") == "ch6"
 
 
 def read_ch6_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:

@@ -28,6 +28,7 @@ from briq.cli.files import (
     load_arena,
     load_sim_params,
     open_log,
+    require_folder,
 )
 from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.statefile import write_atomic
@@ -232,9 +233,7 @@ def experiment_command(
     """`briq experiment ch3|ch4`: the thesis' experiments over ``seeds`` paired seeds."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
-        if json_path is not None and not Path(json_path).resolve().parent.is_dir():
-            # Refused before the run, not after it: the run may take minutes.
-            raise SetupError(f"json {json_path}: cannot write: no such folder")
+        require_folder(json_path, "json")
         pool_map = (
             stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
         )

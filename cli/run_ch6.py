@@ -27,11 +27,18 @@ from briq.agents.hierarchical import (
     behavior_value_sums,
     init_hier,
 )
-from briq.cli.files import SetupError, read_mapping
+from briq.cli.files import SetupError, read_mapping, require_folder
 from briq.cli.run import _log_writer, _run_header, reported
 from briq.cli.statefile import write_atomic
 from briq.cli.step import fresh_seed
-from briq.experiments_ch6 import block_distances, experiment_ch6, summary_ch6, summary_lines_ch6
+from briq.experiments_ch6 import (
+    BLOCK,
+    ITERATIONS,
+    block_distances,
+    experiment_ch6,
+    summary_ch6,
+    summary_lines_ch6,
+)
 from briq.sim.ch6 import (
     SHIPPED_TRACKS,
     Ch6SimParams,
@@ -88,11 +95,12 @@ def _iteration_line(r: IterationRecord, state: HierState) -> dict[str, Any]:
 
 
 def run_ch6_command(
-    *, arena: str, config_file: str | None, sim_config: str | None, iterations: int,
+    *, arena: str, config_file: str | None, sim_config: str | None, iterations: int | None,
     seed: int | None, state: str | None, log: str | None, quiet: bool, block: int = 50,
     append: bool = False,
 ) -> int:  # fmt: skip
-    """`briq run --mode ch6`: one run of ``iterations`` actions; returns the exit code."""
+    """`briq run --mode ch6`: one run of ``iterations`` actions (default: the thesis' 747)."""
+    iterations = ITERATIONS if iterations is None else iterations
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
         if state is not None:
@@ -137,12 +145,16 @@ def run_ch6_command(
 
 
 def experiment_ch6_command(
-    *, seeds: int, iterations: int, block: int, seed: int, jobs: int, json_file: str | None,
+    *, seeds: int, iterations: int | None, block: int | None, seed: int, jobs: int,
+    json_file: str | None,
     arena: str, config_file: str | None, sim_config: str | None,
 ) -> int:  # fmt: skip
     """`briq experiment ch6`: learner against no learning over ``seeds`` seeds."""
+    iterations = ITERATIONS if iterations is None else iterations
+    block = BLOCK if block is None else block
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
+        require_folder(json_file, "json")
         cfg, track, sp = setup(arena, config_file, sim_config)
         pool_map = (
             stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map

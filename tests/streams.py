@@ -1,7 +1,8 @@
-"""Test doubles for byte streams."""
+"""Test doubles for byte streams, and JSON documents with one value replaced."""
 
 from __future__ import annotations
 
+import copy
 import io
 
 
@@ -21,3 +22,13 @@ class Trickle(io.RawIOBase):
         out = self.data[self.pos : self.pos + size]
         self.pos += len(out)
         return out
+
+
+def replaced(doc, path, value):
+    """A deep copy of ``doc`` with the value at ``path`` (keys and indices) set to ``value``."""
+    out = copy.deepcopy(doc)
+    node = out
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return out

@@ -10,7 +10,6 @@ wrong types); non-UTF-8 bytes are put into the encoded text at any offset.
 from __future__ import annotations
 
 import contextlib
-import copy
 import json
 from pathlib import Path
 
@@ -24,6 +23,7 @@ import briq
 from briq import sim
 from briq.cli.main import cli
 from briq.fuzzy.rulebase import rulebase_to_dict
+from tests.streams import replaced
 
 START = {"x": 1695.8333333333333, "y": 1406.25, "heading": 180.0}
 
@@ -53,15 +53,6 @@ def paths(doc, prefix=()):
     for k, v in items:
         out.append((*prefix, k))
         out.extend(paths(v, (*prefix, k)))
-    return out
-
-
-def replaced(doc, path, value):
-    out = copy.deepcopy(doc)
-    node = out
-    for k in path[:-1]:
-        node = node[k]
-    node[path[-1]] = value
     return out
 
 

@@ -58,3 +58,11 @@ def test_briq_run_ch6_refuses_the_options_it_would_ignore():
 def test_briq_fuzzy_refuses_fcl_and_fll_together():
     r = CliRunner().invoke(cli, ["fuzzy", "reward_ch4", "--fcl", "--fll"])
     assert r.exit_code == 2 and "--fcl and --fll: give one of them" in r.output
+
+
+def test_every_experiment_refuses_json_into_a_missing_folder_before_it_runs(tmp_path):
+    target = tmp_path / "nodir" / "x.json"
+    for which in ("ch3", "ch4", "ch6"):
+        r = CliRunner().invoke(cli, ["experiment", which, "--seeds", "1", "--json", str(target)])
+        assert r.exit_code == 2, (which, r.output)
+        assert f"json {target}: cannot write: no such folder" in r.output

@@ -10,6 +10,7 @@ from click.testing import CliRunner
 
 from briq.cli import step as step_mod
 from briq.cli.main import cli
+from tests.streams import replaced
 
 GOOD = {
     "type": "observation",
@@ -45,15 +46,6 @@ FIELDS = [
 ]
 
 
-def _with(msg, path, value):
-    out = copy.deepcopy(msg)
-    node = out
-    for key in path[:-1]:
-        node = node[key]
-    node[path[-1]] = value
-    return out
-
-
 def _lines(*msgs):
     return "".join(json.dumps(m) + "\n" for m in msgs)
 
@@ -67,7 +59,7 @@ def _run(data):
 def test_extreme_finite_numbers_in_an_observation_get_a_reply(path, value):
     """1e308 in insect.x once ended briq step with an OverflowError from math.fsum (exit 1),
     and the reply to the good line read in the same batch was never written."""
-    r = _run(_lines(GOOD, _with(LATER, path, value), {"type": "hello"}))
+    r = _run(_lines(GOOD, replaced(LATER, path, value), {"type": "hello"}))
     replies = [json.loads(x) for x in r.stdout.splitlines()]
     assert len(replies) == 3, r.stderr
     assert replies[0]["type"] == "actions" and replies[2]["type"] == "hello"

@@ -206,7 +206,7 @@ def test_unreactive_days_happen_unless_swapped_and_draw_the_same_numbers():
     raw = [sim.day_factor(b, ch3) for _ in range(2000)]
     low = [r / p for r, p in zip(raw, plain, strict=True)]
     assert set(np.round(low, 12)) == {1.0, 0.01}  # same draws; unswapped days x 0.01
-    share = low.count(0.01) / len(low) if 0.01 in low else np.mean(np.isclose(low, 0.01))
+    share = np.mean(np.isclose(low, 0.01))
     assert 0.17 < share < 0.23  # p_unreactive_day = 0.2
     assert a.random() == b.random()  # the streams stay in step
 
