@@ -18,6 +18,7 @@ File form (TOML or JSON; ``briq/data/arenas/maze_ch4.toml`` is the example)::
     subgoals = [{area = 1, x = 320.0, y = 956.0}, ...]   # mm
     transitions = [{from = 1, to = 2, axis = "x", op = "<", value = 8}, ...]  # Algorithm 1
     insect_start = [x, y, heading_deg]; robot_start = [x, y, heading_deg]
+    other_robot_starts = [[x, y, heading_deg], ...]   # optional: robots 2, 3, ... (chapter 5)
 
 Transitions are tried in file order for the current area; the first whose
 ``cell[axis] op value`` holds gives the new area; none holding keeps the area.
@@ -79,6 +80,12 @@ class Arena:
     insect_start: tuple[float, float, float]
     robot_start: tuple[float, float, float]
     description: str = ""
+    other_robot_starts: tuple[tuple[float, float, float], ...] = ()
+
+    @property
+    def robot_starts(self) -> tuple[tuple[float, float, float], ...]:
+        """Every robot's start pose: ``robot_start`` first, then ``other_robot_starts``."""
+        return (self.robot_start, *self.other_robot_starts)
 
     def cell_size_mm(self) -> tuple[float, float]:
         """Width and height of one grid cell."""
@@ -181,7 +188,9 @@ def validate_arena(a: Arena) -> list[str]:
     for i, seg in enumerate(a.walls):
         if len(seg) != 4 or not all(math.isfinite(v) for v in seg):
             p.append(f"walls[{i}]: expected [x0, y0, x1, y1], got {seg!r}")
-    for name, pose in (("insect_start", a.insect_start), ("robot_start", a.robot_start)):
+    poses = [("insect_start", a.insect_start), ("robot_start", a.robot_start)]
+    poses += [(f"other_robot_starts[{i}]", q) for i, q in enumerate(a.other_robot_starts)]
+    for name, pose in poses:
         x, y, hd = pose
         if not (0 <= x <= w and 0 <= y <= h and math.isfinite(hd)):
             p.append(f"{name}: {pose!r} is outside the platform or has a non-finite heading")
@@ -252,6 +261,7 @@ _ARENA_KEYS = {
     "start_area",
     "insect_start",
     "robot_start",
+    "other_robot_starts",
     "reconstruction",
 }
 
@@ -327,6 +337,10 @@ def arena_from_dict(d: Mapping[str, Any], source: str = "") -> Arena:
         insect_start=_pose("insect_start", d["insect_start"], problems),
         robot_start=_pose("robot_start", d["robot_start"], problems),
         description=str(d.get("description", "")),
+        other_robot_starts=tuple(
+            _pose(f"other_robot_starts[{i}]", q, problems)
+            for i, q in enumerate(_list("other_robot_starts", d, problems))
+        ),
     )
     if not problems:
         problems = validate_arena(arena)

@@ -106,7 +106,7 @@ def _id(where: str, v: Any) -> Any:
 
 def _poses(
     where: str, obj: Mapping[str, Any], n_robots: int
-) -> tuple[Snapshot, tuple[Any, ...], float | None]:
+) -> tuple[Snapshot, tuple[Any, ...], tuple[float | None, ...]]:
     t = _num(where, obj, "t")
     insect = _obj(f"{where}.insect", obj.get("insect"))
     pose = (
@@ -132,7 +132,14 @@ def _poses(
         ids.append(_id(f"{rw}.id", r["id"]))
         xy.append((_num(rw, r, "x"), _num(rw, r, "y")))
         headings.append(_num(rw, r, "heading") if "heading" in r else None)
-    return Snapshot(t, pose, xy[0]), tuple(ids), headings[0]
+    if len(set(map(_id_key, ids))) != len(ids):
+        raise ProtocolError(f"{where}.robots: two robots have the same id in {_show(ids)}")
+    return Snapshot(t, pose, xy[0], tuple(xy[1:])), tuple(ids), tuple(headings)
+
+
+def _id_key(v: Any) -> tuple[str, Any]:
+    """An id compared as JSON compares it: 1 and 1.0 are one id, "1" another."""
+    return ("s", v) if isinstance(v, str) else ("n", float(v))
 
 
 def parse_message(obj: Any, n_robots: int = 1) -> Message:
@@ -156,7 +163,7 @@ def parse_message(obj: Any, n_robots: int = 1) -> Message:
             raise ProtocolError(f"episode_end.reason: expected a string, got {_show(reason)}")
         return EpisodeEnd(result, reason, msg_id)
     if typ == "observation":
-        now, ids, heading = _poses("observation", obj, n_robots)
+        now, ids, headings = _poses("observation", obj, n_robots)
         spray = None
         if obj.get("spray_start") is not None:
             s = _obj("observation.spray_start", obj["spray_start"])
@@ -165,7 +172,9 @@ def parse_message(obj: Any, n_robots: int = 1) -> Message:
                 raise ProtocolError(
                     f"observation.spray_start.robots: ids {list(sids)} differ from {list(ids)}"
                 )
-        obs = Observation(now.t, now.insect, now.robot, spray, heading)
+        obs = Observation(
+            now.t, now.insect, now.robot, spray, headings[0], now.others, headings[1:]
+        )
         return ObservationMsg(obs, ids, msg_id)
     if "type" not in obj:
         raise ProtocolError('missing "type" (expected observation, episode_end or hello)')
@@ -179,25 +188,32 @@ def _robot(rid: Any, xy: tuple[float, float], heading: float | None) -> dict[str
     return r
 
 
-def _poses_dict(s: Snapshot, rid: Any, heading: float | None) -> dict[str, Any]:
+def _poses_dict(
+    s: Snapshot, ids: tuple[Any, ...], headings: tuple[float | None, ...]
+) -> dict[str, Any]:
     return {
         "t": s.t,
         "insect": {"x": s.insect[0], "y": s.insect[1], "heading": s.insect[2]},
-        "robots": [_robot(rid, s.robot, heading)],
+        "robots": [
+            _robot(rid, xy, hd)
+            for rid, xy, hd in zip(ids, s.robots, headings or (None,) * len(ids), strict=True)
+        ],
     }
 
 
 def message_to_dict(msg: Message) -> dict[str, Any]:
-    """A message as the JSON object :func:`parse_message` reads back (one robot)."""
+    """A message as the JSON object :func:`parse_message` reads back (every robot)."""
     if isinstance(msg, Hello):
         out: dict[str, Any] = {"type": "hello"}
     elif isinstance(msg, EpisodeEnd):
         out = {"type": "episode_end", "result": msg.result, "reason": msg.reason}
     else:
-        o, rid = msg.observation, msg.robot_ids[0]
-        out = {"type": "observation", **_poses_dict(o.snapshot(), rid, o.robot_heading)}
+        o, ids = msg.observation, msg.robot_ids
+        headings = (o.robot_heading, *o.other_headings)
+        headings += (None,) * (len(ids) - len(headings))
+        out = {"type": "observation", **_poses_dict(o.snapshot(), ids, headings)}
         if o.spray_start is not None:
-            out["spray_start"] = _poses_dict(o.spray_start, rid, None)
+            out["spray_start"] = _poses_dict(o.spray_start, ids, ())
     if msg.id is not None:
         out["id"] = msg.id
     return out

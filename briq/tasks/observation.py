@@ -21,11 +21,21 @@ class ObservationError(ValueError):
 
 @dataclass(frozen=True, slots=True)
 class Snapshot:
-    """Poses at one instant: the insect (x, y, heading°) and the robot (x, y), mm."""
+    """Poses at one instant: the insect (x, y, heading°) and the robot (x, y), mm.
+
+    With several robots (chapter 5), ``robot`` is the first and ``others`` the rest,
+    in the order of the observation's ``robots`` list; :attr:`robots` gives them all.
+    """
 
     t: float
     insect: tuple[float, float, float]
     robot: tuple[float, float]
+    others: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def robots(self) -> tuple[tuple[float, float], ...]:
+        """Every robot's (x, y), the first robot first."""
+        return (self.robot, *self.others)
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,7 +43,9 @@ class Observation:
     """What the camera saw at time t, and optionally the poses when spraying began (t_s).
 
     ``robot_heading`` (degrees) is carried for controllers that use it; the
-    chapter-4 learner does not.
+    chapter-4 learner does not. With several robots (chapter 5) ``robot`` and
+    ``robot_heading`` are the first robot's, ``others`` and ``other_headings`` the
+    rest's, in the order of the observation's ``robots`` list.
     """
 
     t: float
@@ -41,9 +53,16 @@ class Observation:
     robot: tuple[float, float]
     spray_start: Snapshot | None = None
     robot_heading: float | None = None
+    others: tuple[tuple[float, float], ...] = ()
+    other_headings: tuple[float | None, ...] = ()
+
+    @property
+    def robots(self) -> tuple[tuple[float, float], ...]:
+        """Every robot's (x, y), the first robot first."""
+        return (self.robot, *self.others)
 
     def snapshot(self) -> Snapshot:
-        return Snapshot(self.t, self.insect, self.robot)
+        return Snapshot(self.t, self.insect, self.robot, self.others)
 
 
 _NAMES = ("t", "insect.x", "insect.y", "insect.heading", "robot.x", "robot.y")
@@ -67,14 +86,27 @@ def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[flo
     _check_numbers("", (obs.t, *obs.insect, *obs.robot))
     if s is not None:
         _check_numbers("spray_start.", (s.t, *s.insect, *s.robot))
-    if obs.robot_heading is not None and not is_finite_number(obs.robot_heading):
+    if s is not None and len(s.others) != len(obs.others):
         raise ObservationError(
-            f"robot.heading must be a finite number or absent, got {obs.robot_heading!r}"
+            f"spray_start has {1 + len(s.others)} robot(s), the observation {1 + len(obs.others)}"
         )
+    for prefix, snap in (("", obs), ("spray_start.", s)):
+        for i, xy in enumerate(() if snap is None else snap.others, start=1):
+            for name, v in zip(("x", "y"), xy, strict=True):
+                if not is_finite_number(v):
+                    raise ObservationError(
+                        f"{prefix}robots[{i}].{name} must be a finite number, got {v!r}"
+                    )
+    for i, hd in enumerate((obs.robot_heading, *obs.other_headings)):
+        if hd is not None and not is_finite_number(hd):
+            where = "robot.heading" if i == 0 else f"robots[{i}].heading"
+            raise ObservationError(f"{where} must be a finite number or absent, got {hd!r}")
     w, h = size_mm
     points = [("insect", obs.insect), ("robot", obs.robot)]
+    points += [(f"robots[{i}]", xy) for i, xy in enumerate(obs.others, start=1)]
     if s is not None:
         points += [("spray_start.insect", s.insect), ("spray_start.robot", s.robot)]
+        points += [(f"spray_start.robots[{i}]", xy) for i, xy in enumerate(s.others, start=1)]
     for name, p in points:
         if not (0.0 <= p[0] <= w and 0.0 <= p[1] <= h):
             raise ObservationError(
