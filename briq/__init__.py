@@ -8,8 +8,9 @@ A pure, dependency-light implementation of Son (2015). The rooms (docs/architect
   chapter 6's camera (eq. 6.1–6.2), contour heading and trajectory goal;
 - :mod:`briq.rl`: spaces, Q-tables and ε-greedy, schedules;
 - :mod:`briq.tasks`: what is perceived, rewarded and ended (chapter 4: :mod:`briq.tasks.ch4`;
-  chapter 6's two levels: :mod:`briq.tasks.ch6`);
+  chapter 5's two robots: :mod:`briq.tasks.ch5`; chapter 6's two levels: :mod:`briq.tasks.ch6`);
 - :mod:`briq.agents`: learners over a task (:mod:`briq.agents.tabular`, Algorithm 2;
+  :mod:`briq.agents.team` and :mod:`briq.agents.expertise`, chapter 5's Algorithms 4–5;
   :mod:`briq.agents.hierarchical`, chapter 6);
 - :mod:`briq.protocol`: ``briq step``'s messages and its controller as a pure ``handle``;
 - :mod:`briq.sim`: the embedded simulator and the one episode loop;
@@ -38,6 +39,19 @@ from briq.agents.tabular import (
     learner_from_dict,
     learner_to_dict,
     step,
+)
+from briq.agents.team import (
+    Team,
+    TeamConfig,
+    TeamDecision,
+    TeamPending,
+    end_team_episode,
+    init_team,
+    team_config_from_dict,
+    team_from_dict,
+    team_scores,
+    team_step,
+    team_to_dict,
 )
 from briq.codec import JsonError
 from briq.fuzzy import (
@@ -98,6 +112,7 @@ from briq.rl import (
 )
 from briq.tasks import (
     Ch4Task,
+    Ch5Task,
     Observation,
     ObservationError,
     Percept,
@@ -210,6 +225,7 @@ __all__ = [
     "Arena",
     "ArenaError",
     "Ch4Task",
+    "Ch5Task",
     "CompiledRuleBase",
     "Decision",
     "Discrete",
@@ -237,6 +253,10 @@ __all__ = [
     "Schedules",
     "Snapshot",
     "SpaceError",
+    "Team",
+    "TeamConfig",
+    "TeamDecision",
+    "TeamPending",
     "Term",
     "Transition",
     "Variable",
@@ -319,14 +339,21 @@ __all__ += [
     "cell_centre",
     "ch6_params_from_dict",
     "classify_motion",
+    "end_team_episode",
     "heading_from_contour",
     "hier_step",
     "init_hier",
+    "init_team",
     "inner_search",
     "insect_position",
     "is_behavior_goal",
     "load_ch6_params",
     "nearest_point",
     "search_command",
+    "team_config_from_dict",
+    "team_from_dict",
+    "team_scores",
+    "team_step",
+    "team_to_dict",
     "trajectory_goal",
 ]

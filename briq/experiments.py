@@ -32,9 +32,17 @@ from typing import Any
 import numpy as np
 
 from briq import stats
-from briq.agents.tabular import LearnerConfig, LearnerError, init_learner
+from briq.agents.tabular import LearnerConfig, LearnerError
+from briq.agents.team import TeamConfig
 from briq.geometry.arena import Arena
-from briq.protocol.controller import MODES, Controller, ControllerParams, ControllerState
+from briq.protocol.controller import (
+    MODES,
+    TEAM_MODES,
+    Controller,
+    ControllerParams,
+    ControllerState,
+    init_brain,
+)
 from briq.sim.episode import EpisodeRecord, Record, run_episodes
 from briq.sim.model import SimParams
 from briq.sim.policies import POLICIES, PolicyAgent
@@ -47,7 +55,7 @@ THESIS: dict[str, dict[str, Any]] = tomllib.loads(
 
 def learn_on_sim(
     mode: str,
-    config: LearnerConfig,
+    config: LearnerConfig | TeamConfig,
     params: SimParams,
     episodes: int,
     learner_rng: np.random.Generator,
@@ -59,8 +67,11 @@ def learn_on_sim(
     on_record: Record | None = None,
     on_episode: Callable[[EpisodeRecord], None] | None = None,
 ) -> tuple[list[EpisodeRecord], ControllerState]:
-    """``episodes`` episodes of a chapter-4 learner (fresh, or ``state``) on the simulator."""
-    start = ControllerState(init_learner(config)) if state is None else state
+    """``episodes`` episodes of a learner (fresh, or ``state``) on the simulator.
+
+    A chapter-4 learner or a chapter-5 team (``params.n_robots`` must match the team).
+    """
+    start = ControllerState(init_brain(config)) if state is None else state
     agent = Controller(ControllerParams(mode, config, seed, explain), learner_rng)
     return run_episodes(
         agent, start, config.task.arena, params, episodes, sim_rng,
@@ -76,7 +87,7 @@ class SeedJob:
     seed: np.random.SeedSequence
     episodes: int
     params: SimParams
-    configs: tuple[tuple[str, LearnerConfig], ...]
+    configs: tuple[tuple[str, LearnerConfig | TeamConfig], ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,7 +112,7 @@ def run_seed(job: SeedJob) -> SeedRun:
 
 
 def experiment(
-    configs: dict[str, LearnerConfig],
+    configs: dict[str, LearnerConfig | TeamConfig],
     params: SimParams,
     *,
     seeds: int = 20,
@@ -115,8 +126,10 @@ def experiment(
     in parallel; the results do not depend on it.
     """
     for mode in configs:
-        if mode not in MODES:
-            raise LearnerError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        if mode not in MODES and mode not in TEAM_MODES:
+            raise LearnerError(
+                f"mode must be one of {', '.join([*MODES, *TEAM_MODES])}, got {mode!r}"
+            )
     children = np.random.SeedSequence(seed).spawn(seeds)
     jobs = [SeedJob(i, c, episodes, params, tuple(configs.items())) for i, c in enumerate(children)]
     return sorted(mapper(run_seed, jobs), key=lambda r: r.index)
@@ -157,7 +170,9 @@ def summary_rows(
     return rows
 
 
-def _mode_column(runs: list[list[EpisodeRecord]], rng: np.random.Generator) -> list[str]:
+def _mode_column(
+    runs: list[list[EpisodeRecord]], rng: np.random.Generator, n_insects: int
+) -> list[str]:
     k = sum(e.result == "success" for run in runs for e in run)
     n = sum(len(run) for run in runs)
     per_seed = [sum(e.result == "success" for e in run) / len(run) for run in runs]
@@ -180,7 +195,7 @@ def _mode_column(runs: list[list[EpisodeRecord]], rng: np.random.Generator) -> l
         f"{np.median([e.lap_s for e in wins]):.0f}" if wins else "-",
         f"{np.mean([e.iterations for e in wins]):.1f}" if wins else "-",
     ]
-    for i in range(3):
+    for i in range(n_insects):
         mine = [e for run in runs for e in run if e.insect == i]
         ok = sum(e.result == "success" for e in mine)
         col.append(f"{100 * ok / len(mine):.1f}% ({ok}/{len(mine)})" if mine else "-")
@@ -203,20 +218,42 @@ def _thesis_column(t: dict[str, Any]) -> list[str]:
     ]
 
 
-def experiment_rows(
-    results: Sequence[SeedRun], episodes: int, seed: int
-) -> tuple[list[list[str]], str]:
-    """Exp. 1 against Exp. 2 beside Table 4.2: a header and rows of strings, and the verdict.
+@dataclass(frozen=True, slots=True)
+class Comparison:
+    """Two modes of an experiment side by side: which, their labels, which minus which."""
 
-    Columns: label, briq Exp. 1, briq Exp. 2, thesis Exp. 1, thesis Exp. 2. Rows:
-    success with its intervals, the learning curve (first half of each run against
-    the second), iterations and time, and the per-insect rates of Table 4.3. The
-    verdict line gives the mean per-seed difference with its paired sign-flip p
-    and the thesis' difference with its Fisher exact p.
+    modes: tuple[str, str]  # in the thesis table's column order
+    labels: tuple[str, str]
+    treatment: str  # the difference is treatment - control, per seed
+    control: str
+    name: str  # "Exp. 1 - Exp. 2"
+    insect_table: str  # where the per-insect rates are printed
+
+
+CH4 = Comparison(("ch4", "ch4-simple"), ("briq Exp. 1 (fuzzy)", "briq Exp. 2 (simple)"),
+                 "ch4", "ch4-simple", "Exp. 1 - Exp. 2", "Table 4.3")  # fmt: skip
+"""Chapter 4 (Table 4.2): the fuzzy reward against Algorithm 3's."""
+CH5 = Comparison(("ch5-noshare", "ch5"), ("briq Exp. A (no sharing)", "briq Exp. B (sharing)"),
+                 "ch5", "ch5-noshare", "Exp. B - Exp. A", "Table 5.3")  # fmt: skip
+"""Chapter 5 (Table 5.3): sharing knowledge against the control group."""
+
+
+def experiment_rows(
+    results: Sequence[SeedRun], episodes: int, seed: int, comparison: Comparison = CH4
+) -> tuple[list[list[str]], str]:
+    """Two modes beside the thesis' table: a header and rows of strings, and the verdict.
+
+    Columns: label, briq's two modes, the thesis' two (Table 4.2 for :data:`CH4`,
+    Table 5.3 for :data:`CH5`). Rows: success with its intervals, the learning curve
+    (first half of each run against the second), iterations and time, and the
+    per-insect rates. The verdict line gives the mean per-seed difference (treatment
+    − control) with its paired sign-flip p, and the thesis' difference with its
+    Fisher exact p.
     """
     rng = np.random.default_rng(seed)
-    modes = ("ch4", "ch4-simple")
-    cols = [_mode_column([r.by_mode[m] for r in results], rng) for m in modes]
+    modes = comparison.modes
+    n_insects = len(THESIS[modes[0]]["per_insect"])
+    cols = [_mode_column([r.by_mode[m] for r in results], rng, n_insects) for m in modes]
     cols += [_thesis_column(THESIS[m]) for m in modes]
     labels = [
         "success rate",
@@ -228,26 +265,26 @@ def experiment_rows(
         f"learning time per {episodes} ep. (s)",
         "median lap, successes (s)",
         "iterations per success",
-        "success of bio-insect 1 (Table 4.3)",
-        "success of bio-insect 2",
-        "success of bio-insect 3",
+        f"success of bio-insect 1 ({comparison.insect_table})",
+        *(f"success of bio-insect {i + 1}" for i in range(1, n_insects)),
     ]
-    header = ["", "briq Exp. 1 (fuzzy)", "briq Exp. 2 (simple)", "thesis Exp. 1", "thesis Exp. 2"]
+    header = ["", *comparison.labels, *(THESIS[m]["label"] for m in modes)]
     rows = [header] + [[lab, *(c[i] for c in cols)] for i, lab in enumerate(labels)]
     rates = {
         m: [sum(e.result == "success" for e in r.by_mode[m]) / len(r.by_mode[m]) for r in results]
         for m in modes
     }
-    diffs = [a - b for a, b in zip(rates["ch4"], rates["ch4-simple"], strict=True)]
+    treat, ctrl = comparison.treatment, comparison.control
+    diffs = [a - b for a, b in zip(rates[treat], rates[ctrl], strict=True)]
     p = stats.sign_flip_p(diffs, rng)
-    t1, t2 = THESIS["ch4"], THESIS["ch4-simple"]
+    t1, t2 = THESIS[treat], THESIS[ctrl]
     p_thesis = stats.fisher_exact_p(
         t1["successes"], t1["episodes"], t2["successes"], t2["episodes"]
     )
     gap = 100 * (t1["successes"] / t1["episodes"] - t2["successes"] / t2["episodes"])
     verdict = "significant" if p < 0.05 else "not significant"
     line = (
-        f"Exp. 1 - Exp. 2: {100 * float(np.mean(diffs)):+.1f} points over {len(diffs)} seeds, "
+        f"{comparison.name}: {100 * float(np.mean(diffs)):+.1f} points over {len(diffs)} seeds, "
         f"paired sign-flip test p = {p:.3g} ({verdict} at 5%); "
         f"thesis: {gap:+.2f} points, Fisher exact p = {p_thesis:.3g}"
     )

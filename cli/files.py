@@ -14,7 +14,7 @@ import click
 
 import briq
 from briq import codec
-from briq.protocol import mode_config
+from briq.protocol import DEFAULTS, mode_config
 
 if TYPE_CHECKING:
     from briq.sim import SimParams
@@ -47,13 +47,25 @@ def read_mapping(path: str, what: str) -> Any:
 
 
 def build_config(
-    mode: str, arena: str, rulebase: str, config_file: str | None
-) -> briq.LearnerConfig:
-    """The learner's config from the command's options (the core does the checking)."""
+    mode: str, arena: str | None, rulebase: str | None, config_file: str | None
+) -> briq.LearnerConfig | briq.TeamConfig:
+    """The learner's config from the command's options (the core does the checking).
+
+    ``arena`` and ``rulebase`` default to the mode's own (:data:`briq.protocol.DEFAULTS`).
+    """
+    default_arena, default_rb = DEFAULTS[mode]
     try:
-        base = mode_config(mode, briq.load_arena(arena), briq.load_rulebase(rulebase))
+        base = mode_config(
+            mode,
+            briq.load_arena(arena or default_arena),
+            briq.load_rulebase(rulebase or default_rb),
+        )
         if config_file is not None:
-            base = briq.config_from_dict(read_mapping(config_file, "config"), base)
+            raw = read_mapping(config_file, "config")
+            if isinstance(base, briq.TeamConfig):
+                base = briq.team_config_from_dict(raw, base)
+            else:
+                base = briq.config_from_dict(raw, base)
         problems = base.problems()
         if problems:
             raise briq.LearnerError("; ".join(problems))

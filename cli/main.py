@@ -204,7 +204,7 @@ def _fuzzy_lines(
 
 @cli.command()
 @options.mode
-@options.arena
+@options.mode_arena
 @options.rulebase
 @options.config
 @options.seed(
@@ -243,7 +243,7 @@ def step(**kwargs: Any) -> None:
 
 @cli.command()
 @options.mode
-@options.arena
+@options.mode_arena
 @options.rulebase
 @options.config
 @options.sim_config
@@ -359,14 +359,15 @@ def check(**kwargs: Any) -> None:
     sys.exit(check_command(**kwargs))
 
 
-@cli.command(short_help="The thesis' experiments over many seeds: Table 3.1, 4.2 or Fig. 6.4.")
-@click.argument("which", type=click.Choice(["ch3", "ch4", "ch6"]))
+@cli.command(short_help="The thesis' experiments over many seeds: Table 3.1, 4.2, 5.3 or Fig. 6.4.")
+@click.argument("which", type=click.Choice(["ch3", "ch4", "ch5", "ch6"]))
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
 @click.option(
     "--episodes",
     type=click.IntRange(min=1),
     default=None,
-    help="ch3, ch4: episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4).",
+    help="ch3, ch4, ch5: episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4, "
+    "30 for ch5).",
 )
 @click.option(
     "--iterations",
@@ -393,14 +394,15 @@ def check(**kwargs: Any) -> None:
     "config_file",
     type=click.Path(dir_okay=False),
     default=None,
-    help="ch4: a learner config (alpha, gamma, epsilon, standoff_mm, ...); ch6: overrides of "
+    help="ch4, ch5: a learner config (alpha, gamma, epsilon, ...); ch6: overrides of "
     "briq/data/ch6.toml.",
 )
 @options.sim_config
 @click.option(
     "--arena",
     default=None,
-    help="Shipped arena (or track) name or file (default: open_ch3 / maze_ch4 / track_ch6).",
+    help="Shipped arena (or track) name or file (default: open_ch3 / maze_ch4 / arena_ch5 / "
+    "track_ch6).",
 )
 @options.rulebase
 @click.option(
@@ -408,7 +410,7 @@ def check(**kwargs: Any) -> None:
     "json_path",
     type=click.Path(dir_okay=False),
     default=None,
-    help="ch3, ch4: one JSON record per mode, seed and episode (for pandas, jq, briq plot); "
+    help="ch3, ch4, ch5: one JSON record per mode, seed and episode (for pandas, jq, briq plot); "
     "ch6: every seed's blocks and the summary. Written atomically; an existing file is replaced.",
 )
 def experiment(**kwargs: Any) -> None:
@@ -418,11 +420,14 @@ def experiment(**kwargs: Any) -> None:
     ch3: the scripted operator and a random policy on open_ch3, beside Table 3.1.
     ch4: Exp. 1 (fuzzy reward) against Exp. 2 (simple reward) on maze_ch4, beside
          Table 4.2, with the learning curve and the per-insect rates.
+    ch5: two robots, Exp. A (no sharing) against Exp. B (sharing knowledge) on
+         arena_ch5, beside Table 5.3.
     ch6: the hierarchical learner against the same agent with learning off, the
          insect's mean distance to the trajectory per block, beside Fig. 6.4.
     """
     which = kwargs["which"]
-    only = {"ch6": ("episodes",), "ch3": ("iterations", "block"), "ch4": ("iterations", "block")}
+    only = {"ch6": ("episodes",), "ch3": ("iterations", "block"), "ch4": ("iterations", "block"),
+            "ch5": ("iterations", "block")}  # fmt: skip
     given = [f"--{k}" for k in only[which] if kwargs[k] is not None]
     if given:
         click.echo(

@@ -7,14 +7,15 @@ from typing import Any
 
 import click
 
-from briq.protocol import MODES
+from briq.protocol import MODES, TEAM_MODES
 
 mode = click.option(
     "--mode",
-    type=click.Choice([*MODES, "ch6"]),
+    type=click.Choice([*MODES, *TEAM_MODES, "ch6"]),
     default="ch4",
     show_default=True,
     help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2); "
+    "ch5: two robots sharing knowledge (Exp. B); ch5-noshare: the control group (Exp. A); "
     "ch6: camera, hierarchical learning, trajectory (track_ch6).",
 )
 iterations = click.option(
@@ -26,11 +27,17 @@ iterations = click.option(
 arena = click.option(
     "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."
 )
+mode_arena = click.option(
+    "--arena",
+    default=None,
+    help="Shipped arena name or .toml/.json file (default: the mode's own: maze_ch4 for ch4, "
+    "arena_ch5 for ch5, track_ch6 for ch6).",
+)
 rulebase = click.option(
     "--rulebase",
-    default="reward_ch4",
-    show_default=True,
-    help="Reward rule base: shipped name or .toml/.json/.fcl/.fll file.",
+    default=None,
+    help="Reward rule base: shipped name or .toml/.json/.fcl/.fll file (default: the mode's "
+    "own: reward_ch4 for ch4, reward_ch5 for ch5).",
 )
 config = click.option(
     "--config",

@@ -20,7 +20,6 @@ import click
 
 import briq
 from briq import codec, experiments, sim
-from briq.agents.tabular import episode_in_progress
 from briq.cli.files import (
     SetupError,
     build_config,
@@ -33,7 +32,16 @@ from briq.cli.files import (
 from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.statefile import write_atomic
 from briq.cli.step import Session, StateNotSaved, fresh_seed, start_session
-from briq.protocol import MODES, ControllerParams, ControllerState, EpisodeEnd, Hello, handle
+from briq.protocol import (
+    DEFAULTS,
+    TEAM_MODES,
+    ControllerParams,
+    ControllerState,
+    EpisodeEnd,
+    Hello,
+    brain_in_progress,
+    handle,
+)
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
@@ -110,7 +118,7 @@ def _for_the_simulator(session: Session) -> ControllerState:
     order (no saved id), and an episode a hardware run left in progress ended as
     aborted (the simulator cannot continue it; its pending action is dropped)."""
     state = replace(session.state, robot_ids=None)
-    if not episode_in_progress(state.learner):
+    if not brain_in_progress(state.learner):
         return state
     end = EpisodeEnd("aborted", "resumed on the simulator")
     return handle(session.params, state, end, session.rng)[0]
@@ -119,8 +127,8 @@ def _for_the_simulator(session: Session) -> ControllerState:
 def run_command(
     *,
     mode: str,
-    arena: str,
-    rulebase: str,
+    arena: str | None,
+    rulebase: str | None,
     config_file: str | None,
     sim_config: str | None,
     episodes: int,
@@ -135,7 +143,7 @@ def run_command(
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
         config = build_config(mode, arena, rulebase, config_file)
-        params = load_sim_params(sim_config)
+        params = load_sim_params(sim_config, mode_sim_params(mode))
         # Saved at the end of the run, not after every update.
         session, lock = start_session(
             ControllerParams(mode, config, seed), state, 10**9, force_config
@@ -211,6 +219,12 @@ def sim_command(
     return reported("sim", body)
 
 
+def mode_sim_params(mode: str) -> sim.SimParams:
+    """The simulator's defaults for a mode: chapter 5's two robots, four insects and
+    15-minute episodes (:func:`briq.sim.ch5_sim_params`), else chapter 4's."""
+    return sim.ch5_sim_params() if mode in TEAM_MODES else sim.SimParams()
+
+
 def _write_records(path: str, rows: list[dict[str, Any]]) -> None:
     """``--json FILE``: one record per line, written atomically (a failure leaves no half file)."""
     data = "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
@@ -228,9 +242,9 @@ def _table(rows: list[list[str]]) -> list[str]:
 
 def experiment_command(
     *, which: str, seeds: int, episodes: int | None, seed: int, jobs: int, sim_config: str | None,
-    arena: str | None, rulebase: str, config_file: str | None, json_path: str | None,
+    arena: str | None, rulebase: str | None, config_file: str | None, json_path: str | None,
 ) -> int:  # fmt: skip
-    """`briq experiment ch3|ch4`: the thesis' experiments over ``seeds`` paired seeds."""
+    """`briq experiment ch3|ch4|ch5`: the thesis' experiments over ``seeds`` paired seeds."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
         require_folder(json_path, "json")
@@ -252,16 +266,18 @@ def experiment_command(
             for line in _table(experiments.ch3_rows(results)):
                 click.echo(line)
         else:
-            name = arena or "maze_ch4"
-            n = episodes or experiments.THESIS["ch4"]["episodes"]
-            params = load_sim_params(sim_config)
-            configs = {m: build_config(m, name, rulebase, config_file) for m in MODES}
+            comparison = experiments.CH5 if which == "ch5" else experiments.CH4
+            treatment = comparison.treatment
+            name = arena or DEFAULTS[treatment][0]
+            n = episodes or experiments.THESIS[treatment]["episodes"]
+            params = load_sim_params(sim_config, mode_sim_params(treatment))
+            configs = {m: build_config(m, name, rulebase, config_file) for m in comparison.modes}
             results = experiments.experiment(
                 configs, params, seeds=seeds, episodes=n, seed=seed, mapper=pool_map
             )
-            click.echo(f"briq experiment ch4: {seeds} seeds x {n} episodes per mode, "
+            click.echo(f"briq experiment {which}: {seeds} seeds x {n} episodes per mode, "
                        f"root seed {seed}, arena {name}")  # fmt: skip
-            rows, verdict = experiments.experiment_rows(results, n, seed)
+            rows, verdict = experiments.experiment_rows(results, n, seed, comparison)
             for line in _table(rows):
                 click.echo(line)
             click.echo(verdict)

@@ -56,11 +56,11 @@ CH4_DEFAULT_ARENA = "maze_ch4"
 
 
 def setup(
-    arena: str, config_file: str | None, sim_config: str | None
+    arena: str | None, config_file: str | None, sim_config: str | None
 ) -> tuple[HierConfig, Track, Ch6SimParams]:
-    """The track (``--arena``; chapter 4's default maze means ``track_ch6``), ch6.toml
-    overridden by ``--config``, the chapter-6 simulator overridden by ``--sim-config``."""
-    name = SHIPPED_TRACKS[0] if arena == CH4_DEFAULT_ARENA else arena
+    """The track (``--arena``; none, or chapter 4's default maze, means ``track_ch6``),
+    ch6.toml overridden by ``--config``, the chapter-6 simulator overridden by ``--sim-config``."""
+    name = SHIPPED_TRACKS[0] if arena in (None, CH4_DEFAULT_ARENA) else arena
     try:
         track = load_track(name)
     except TrackError as exc:
@@ -95,7 +95,7 @@ def _iteration_line(r: IterationRecord, state: HierState) -> dict[str, Any]:
 
 
 def run_ch6_command(
-    *, arena: str, config_file: str | None, sim_config: str | None, iterations: int | None,
+    *, arena: str | None, config_file: str | None, sim_config: str | None, iterations: int | None,
     seed: int | None, state: str | None, log: str | None, quiet: bool, block: int = 50,
     append: bool = False,
 ) -> int:  # fmt: skip
@@ -147,7 +147,7 @@ def run_ch6_command(
 def experiment_ch6_command(
     *, seeds: int, iterations: int | None, block: int | None, seed: int, jobs: int,
     json_file: str | None,
-    arena: str, config_file: str | None, sim_config: str | None,
+    arena: str | None, config_file: str | None, sim_config: str | None,
 ) -> int:  # fmt: skip
     """`briq experiment ch6`: learner against no learning over ``seeds`` seeds."""
     iterations = ITERATIONS if iterations is None else iterations

@@ -41,9 +41,12 @@ from briq.protocol import (
     BAD_MESSAGE,
     ControllerParams,
     ControllerState,
+    brain_from_dict,
+    brain_to_dict,
     decode_line,
     error_reply,
     handle,
+    init_brain,
     parse_message,
 )
 
@@ -90,7 +93,7 @@ class Session:
             "robot_ids": None if ids is None else list(ids),
             "updates": self.state.updates,
             "rng": self.rng.bit_generator.state,
-            "learner": briq.learner_to_dict(self.state.learner, self.params.config),
+            "learner": brain_to_dict(self.state.learner, self.params.config),
         }
 
     def save(self, force: bool = False) -> None:
@@ -170,7 +173,7 @@ def open_session(
         seed = params.seed if params.seed is not None else fresh_seed()
         return Session(
             replace(params, seed=seed),
-            ControllerState(briq.init_learner(params.config)),
+            ControllerState(init_brain(params.config)),
             np.random.default_rng(seed),
             state_path=state,
             save_every=save_every,
@@ -198,7 +201,7 @@ def open_session(
             "it was left untouched"
         )
     try:
-        learner = briq.learner_from_dict(learned, params.config)
+        learner = brain_from_dict(learned, params.config)
     except briq.LearnerError as exc:
         raise StateFileError(f"state file {state}: {exc}; it was left untouched") from None
     updates = saved.get("updates", 0)
@@ -395,8 +398,8 @@ def _answer_line(
 def run(
     *,
     mode: str,
-    arena: str,
-    rulebase: str,
+    arena: str | None,
+    rulebase: str | None,
     config_file: str | None,
     seed: int | None,
     state: str | None,

@@ -61,7 +61,7 @@ class Ch6Session(Session):
 
 
 def start_ch6_session(
-    *, arena: str, config_file: str | None, seed: int | None, state: str | None, save_every: int,
+    *, arena: str | None, config_file: str | None, seed: int | None, state: str | None, save_every: int,
     explain: bool, lock_state: Any,
 ) -> tuple[Ch6Session, StateLock | None]:  # fmt: skip
     """Configure, lock and open (or create) the state file; a problem is a SetupError."""

@@ -36,7 +36,7 @@ from typing import Any
 
 from briq.codec import JsonError, is_finite_number, loads, loads_toml, show
 
-SHIPPED_ARENAS = ("maze_ch4", "open_ch3")
+SHIPPED_ARENAS = ("maze_ch4", "open_ch3", "arena_ch5")
 
 MAX_GRID = 1000
 """Most cells along each side of an arena's grid (the thesis uses 24 x 16)."""

@@ -22,19 +22,53 @@ from briq.agents.tabular import (
     LearnerError,
     end_episode,
     episode_in_progress,
+    init_learner,
+    learner_from_dict,
+    learner_to_dict,
     step,
+)
+from briq.agents.team import (
+    Team,
+    TeamConfig,
+    end_team_episode,
+    init_team,
+    team_episode_in_progress,
+    team_from_dict,
+    team_step,
+    team_to_dict,
 )
 from briq.fuzzy.rulebase import RuleBase
 from briq.geometry.angles import AngleError
 from briq.geometry.arena import Arena, ArenaError
 from briq.protocol.messages import EpisodeEnd, Hello, Message, ProtocolError
-from briq.protocol.replies import decision_reply, episode_end_reply, error_reply, hello_reply
+from briq.protocol.replies import (
+    decision_reply,
+    episode_end_reply,
+    error_reply,
+    hello_reply,
+    sharing_dict,
+    team_decision_reply,
+)
 from briq.tasks.ch4 import Ch4Task
+from briq.tasks.ch5 import Ch5Task
 from briq.tasks.observation import ObservationError
 from briq.tasks.reaction import ReactionError
 
 MODES = {"ch4": "fuzzy", "ch4-simple": "simple"}
 """``briq step --mode`` → the chapter-4 task's reward mode (Exp. 1, Exp. 2)."""
+TEAM_MODES = {"ch5": True, "ch5-noshare": False}
+"""``briq step --mode`` → whether chapter 5's two robots share (Exp. B, Exp. A)."""
+DEFAULTS = {
+    "ch4": ("maze_ch4", "reward_ch4"),
+    "ch4-simple": ("maze_ch4", "reward_ch4"),
+    "ch5": ("arena_ch5", "reward_ch5"),
+    "ch5-noshare": ("arena_ch5", "reward_ch5"),
+}
+"""Each mode's default arena and reward rule base."""
+
+Config = LearnerConfig | TeamConfig
+"""A controller's learner: one robot (chapter 4) or a team (chapter 5)."""
+Brain = Learner | Team
 
 BAD_MESSAGE = (
     ProtocolError,
@@ -47,11 +81,50 @@ BAD_MESSAGE = (
 """What a message that cannot be taken raises (an error reply, never a crash)."""
 
 
-def mode_config(mode: str, arena: Arena, rulebase: RuleBase) -> LearnerConfig:
-    """The learner's config for a ``--mode`` (the chapter-4 schedules)."""
+def mode_config(mode: str, arena: Arena, rulebase: RuleBase) -> Config:
+    """The learner's config for a ``--mode``: chapter 4's schedules, or chapter 5's team."""
+    if mode in TEAM_MODES:
+        return TeamConfig(Ch5Task(arena=arena, rulebase=rulebase), share=TEAM_MODES[mode])
     if mode not in MODES:
-        raise LearnerError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        raise LearnerError(f"mode must be one of {', '.join([*MODES, *TEAM_MODES])}, got {mode!r}")
     return LearnerConfig(Ch4Task(arena=arena, reward_mode=MODES[mode], rulebase=rulebase))
+
+
+def init_brain(config: Config) -> Brain:
+    """A fresh learner for ``config``: one robot's or a team's."""
+    return init_team(config) if isinstance(config, TeamConfig) else init_learner(config)
+
+
+def brain_to_dict(brain: Brain, config: Config) -> dict[str, Any]:
+    """What a state file holds of the learner (``briq.learner/1`` or ``briq.team/1``)."""
+    if isinstance(config, TeamConfig) and isinstance(brain, Team):
+        return team_to_dict(brain, config)
+    if isinstance(config, LearnerConfig) and isinstance(brain, Learner):
+        return learner_to_dict(brain, config)
+    raise LearnerError(f"a {type(brain).__name__} does not go with a {type(config).__name__}")
+
+
+def brain_from_dict(d: Any, config: Config) -> Brain:
+    """The learner a state file holds, checked against ``config``."""
+    if isinstance(config, TeamConfig):
+        return team_from_dict(d, config)
+    return learner_from_dict(d, config)
+
+
+def brain_in_progress(brain: Brain) -> bool:
+    """Whether the learner's episode has begun and not been closed."""
+    return (
+        team_episode_in_progress(brain) if isinstance(brain, Team) else episode_in_progress(brain)
+    )
+
+
+def end_brain_episode(config: Config, brain: Brain, result: str) -> Brain:
+    """Close the learner's episode (a team scores and, in mode ch5, shares)."""
+    if isinstance(config, TeamConfig) and isinstance(brain, Team):
+        return end_team_episode(config, brain, result)
+    if isinstance(config, LearnerConfig) and isinstance(brain, Learner):
+        return end_episode(config, brain, result)
+    raise LearnerError(f"a {type(brain).__name__} does not go with a {type(config).__name__}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,10 +132,14 @@ class ControllerParams:
     """What a controller is run with: the mode, the learner's config, the seed it reports."""
 
     mode: str
-    config: LearnerConfig
+    config: Config
     seed: int | None = None
     explain: bool = False
-    n_robots: int = 1
+
+    @property
+    def n_robots(self) -> int:
+        """How many robots each observation carries: the team's size, or 1."""
+        return self.config.n_robots if isinstance(self.config, TeamConfig) else 1
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,7 +147,7 @@ class ControllerState:
     """What a controller holds between messages: the learner, the robots' ids, and
     ``updates``, how many messages have changed the learner since it was created."""
 
-    learner: Learner
+    learner: Brain
     robot_ids: tuple[Any, ...] | None = None
     updates: int = 0
 
@@ -101,13 +178,16 @@ def _answer(
         reply = hello_reply(params.mode, cfg.task.arena, lr.episode, params.seed, message.id)
         return state, reply
     if isinstance(message, EpisodeEnd):
-        if not episode_in_progress(lr):
+        if not brain_in_progress(lr):
             reply = episode_end_reply(None, message.reason, lr.episode, 0, message.id, False)
             return state, reply
         reply = episode_end_reply(
             message.result, message.reason, lr.episode, lr.iteration, message.id, True
         )
-        return replace(state, learner=end_episode(cfg, lr, message.result)), reply
+        new = end_brain_episode(cfg, lr, message.result)
+        if isinstance(new, Team) and isinstance(cfg, TeamConfig):
+            reply["sharing"] = sharing_dict(new, cfg.task.fields, state.robot_ids)
+        return replace(state, learner=new), reply
     known = state.robot_ids
     if known is not None and message.robot_ids != known:
         unknown = [i for i in message.robot_ids if i not in known]
@@ -116,6 +196,17 @@ def _answer(
             f"observation.robots: robot id {codec.dumps(unknown[0] if unknown else message.robot_ids[0])} "
             f"was not there before (known: {shown})"
         )
+    if isinstance(cfg, TeamConfig) and isinstance(lr, Team):
+        team, td = team_step(cfg, lr, message.observation, rng)
+        if td.outcome is not None:
+            team = end_team_episode(cfg, team, td.outcome)
+        explain_with = cfg.task.rulebase if params.explain else None
+        reply = team_decision_reply(td, message.robot_ids, message.id, explain_with)
+        if td.outcome is not None:
+            reply["sharing"] = sharing_dict(team, cfg.task.fields, message.robot_ids)
+        return replace(state, learner=team, robot_ids=message.robot_ids), reply
+    if not (isinstance(cfg, LearnerConfig) and isinstance(lr, Learner)):
+        raise LearnerError(f"a {type(lr).__name__} does not go with a {type(cfg).__name__}")
     learner, decision = step(cfg, lr, message.observation, rng)
     if decision.outcome is not None:
         learner = end_episode(cfg, learner, decision.outcome)

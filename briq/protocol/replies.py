@@ -6,6 +6,7 @@ from typing import Any
 
 from briq._version import __version__
 from briq.agents.tabular import Decision
+from briq.agents.team import Team, TeamDecision
 from briq.codec import is_finite_number, show
 from briq.fuzzy.inference import Explanation, explain
 from briq.fuzzy.rulebase import RuleBase
@@ -82,6 +83,79 @@ def decision_reply(
         },
         msg_id,
     )
+
+
+def team_decision_reply(
+    d: TeamDecision, robot_ids: tuple[Any, ...], msg_id: Any, explain_with: RuleBase | None = None
+) -> dict[str, Any]:
+    """The reply to a team's observation (chapter 5): one action per robot, or ``episode_end``.
+
+    Each robot's entry carries its own reward and reaction (eq. 5.2, 5.3) for its
+    previous action; ``order`` lists the robots (by id) in the order they chose.
+    """
+    n = len(robot_ids)
+
+    def per_robot(k: int) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "robot": robot_ids[k],
+            "reward": None if d.rewards is None else d.rewards[k],
+            "dd": None if d.dd is None else d.dd[k],
+            "de": None if d.de is None else d.de[k],
+        }
+        if explain_with is not None and d.dd is not None and d.de is not None:
+            e = explain(explain_with, d.dd[k], d.de[k])
+            out["explain"] = explanation_to_dict(e, explain_with)
+        return out
+
+    if d.outcome is not None or d.targets is None or d.actions is None or d.explored is None:
+        return _with_id(
+            {
+                "type": "episode_end",
+                "result": d.outcome,
+                "reason": d.reason,
+                "episode": d.episode,
+                "iterations": d.iteration,
+                "ended_by": "briq",
+                "robots": [per_robot(k) for k in range(n)],
+            },
+            msg_id,
+        )
+    actions: list[dict[str, Any]] = []
+    for k in range(n):
+        entry = per_robot(k)
+        reaction: dict[str, Any] = {
+            key: entry.pop(key) for key in ("reward", "dd", "de", "explain") if key in entry
+        }
+        tx, ty = d.targets[k]
+        actions.append({
+            **entry, "action": d.actions[k], "target": {"x": tx, "y": ty}, "spray": True,
+            "state": d.state, "explored": d.explored[k], **reaction,
+        })  # fmt: skip
+    return _with_id(
+        {
+            "type": "actions",
+            "episode": d.episode,
+            "iteration": d.iteration,
+            "area": d.area,
+            "field": d.field,
+            "order": [robot_ids[k] for k in d.order or ()],
+            "actions": actions,
+        },
+        msg_id,
+    )
+
+
+def sharing_dict(
+    team: Team, fields: tuple[int, ...], robot_ids: tuple[Any, ...] | None
+) -> dict[str, Any]:
+    """What the episode end did with the robots' knowledge: the scores used, and whether shared.
+
+    ``scores[k][l]`` is robot k's expertise score (eq. 5.21) in field ``fields[l]``;
+    robots are named by id when known, else by their place (0, 1, …).
+    """
+    scores = [list(r) for r in team.scores or ()]
+    ids = list(robot_ids) if robot_ids is not None else list(range(len(scores)))
+    return {"shared": team.shared, "fields": list(fields), "robots": ids, "scores": scores}
 
 
 def episode_end_reply(

@@ -3,11 +3,13 @@
 A task is a frozen spec with methods ``perceive``, ``reward``, ``terminal``,
 ``allowed_actions`` and ``action_target`` and the sizes ``n_states`` and
 ``n_actions`` of its spaces; an agent (:mod:`briq.agents`) learns on any of them.
-Chapter 4's is :class:`briq.tasks.ch4.Ch4Task`. Chapter 6's two levels, its
+Chapter 4's is :class:`briq.tasks.ch4.Ch4Task`, chapter 5's (two robots, 24 action
+points, a field per area) :class:`briq.tasks.ch5.Ch5Task`. Chapter 6's two levels, its
 observations and decisions are the functions and types of :mod:`briq.tasks.ch6`.
 """
 
 from briq.tasks.ch4 import Ch4Task, Percept, state_index
+from briq.tasks.ch5 import Ch5Task
 from briq.tasks.observation import Observation, ObservationError, Snapshot, check_observation
 from briq.tasks.reaction import (
     ReactionError,
@@ -20,6 +22,7 @@ from briq.tasks.reaction import (
 
 __all__ = [
     "Ch4Task",
+    "Ch5Task",
     "Observation",
     "ObservationError",
     "Percept",

@@ -72,18 +72,7 @@ class Ch4Task:
             p.append(
                 f"reward_mode must be one of {', '.join(REWARD_MODES)}, got {self.reward_mode!r}"
             )
-        if self.max_iterations is not None and not (
-            isinstance(self.max_iterations, int)
-            and not isinstance(self.max_iterations, bool)
-            and self.max_iterations >= 1
-        ):
-            p.append(
-                f"max_iterations must be a positive integer or None, got {self.max_iterations!r}"
-            )
-        if self.max_seconds is not None and not (
-            math.isfinite(self.max_seconds) and self.max_seconds > 0
-        ):
-            p.append(f"max_seconds must be positive or None, got {self.max_seconds!r}")
+        p += budget_problems(self.max_iterations, self.max_seconds)
         if not (math.isfinite(self.standoff_mm) and self.standoff_mm > 0):
             p.append(f"standoff_mm must be positive, got {self.standoff_mm!r}")
         if not (math.isfinite(self.simple_threshold) and self.simple_threshold >= 0):
@@ -94,16 +83,7 @@ class Ch4Task:
 
     def perceive(self, area: int, insect: tuple[float, float, float]) -> Percept:
         """The insect's cell, area (Algorithm 1 from ``area``), sub-goal and state."""
-        x, y, heading = insect
-        cell = geometry.location_cell(x, y, self.arena)
-        new_area = geometry.next_area(area, cell, self.arena)
-        goal = geometry.subgoal(new_area, self.arena)
-        h_sec = geometry.sector8(heading)
-        try:
-            g_sec = geometry.sector8(geometry.direction_deg((x, y), goal))
-        except geometry.AngleError:
-            g_sec = 1  # the insect stands on its sub-goal: no direction, call it sector 1
-        return Percept(cell, new_area, goal, h_sec, g_sec, state_index(h_sec, g_sec))
+        return perceive(self.arena, area, insect)
 
     def reward(
         self, start: Snapshot, end: Snapshot, goal: tuple[float, float]
@@ -127,21 +107,10 @@ class Ch4Task:
     def terminal(
         self, percept: Percept, iterations: int, elapsed_s: float
     ) -> tuple[str, str] | None:
-        """(outcome, reason) if the episode ends at this percept, else None.
-
-        Tested in this order: the goal area (success), a restricted cell (failure),
-        ``iterations`` actions already taken ≥ ``max_iterations`` if set (failure), and
-        ``elapsed_s`` since the episode began ≥ ``max_seconds`` (failure).
-        """
-        if geometry.in_goal(percept.cell, self.arena):
-            return "success", "goal"
-        if geometry.is_restricted(percept.cell, self.arena):
-            return "failure", "restricted"
-        if self.max_iterations is not None and iterations >= self.max_iterations:
-            return "failure", "max_iterations"
-        if self.max_seconds is not None and elapsed_s >= self.max_seconds:
-            return "failure", "max_seconds"
-        return None
+        """(outcome, reason) if the episode ends at this percept, else None (:func:`terminal`)."""
+        return terminal(
+            self.arena, percept, iterations, elapsed_s, self.max_iterations, self.max_seconds
+        )
 
     def allowed_actions(self, percept: Percept) -> range:
         """Chapter 4 allows every action point in every state."""
@@ -162,6 +131,60 @@ class Percept:
     heading_sector: int
     goal_sector: int
     state: int
+
+
+def perceive(arena: geometry.Arena, area: int, insect: tuple[float, float, float]) -> Percept:
+    """The insect's cell, area (Algorithm 1 from ``area``; Algorithm 6 reads the same
+    rules), sub-goal and state (heading sector, goal sector); chapters 4 and 5."""
+    x, y, heading = insect
+    cell = geometry.location_cell(x, y, arena)
+    new_area = geometry.next_area(area, cell, arena)
+    goal = geometry.subgoal(new_area, arena)
+    h_sec = geometry.sector8(heading)
+    try:
+        g_sec = geometry.sector8(geometry.direction_deg((x, y), goal))
+    except geometry.AngleError:
+        g_sec = 1  # the insect stands on its sub-goal: no direction, call it sector 1
+    return Percept(cell, new_area, goal, h_sec, g_sec, state_index(h_sec, g_sec))
+
+
+def terminal(
+    arena: geometry.Arena,
+    percept: Percept,
+    iterations: int,
+    elapsed_s: float,
+    max_iterations: int | None,
+    max_seconds: float | None,
+) -> tuple[str, str] | None:
+    """(outcome, reason) if the episode ends at this percept, else None; chapters 4 and 5.
+
+    Tested in this order: the goal area (success), a restricted cell (failure),
+    ``iterations`` actions already taken ≥ ``max_iterations`` if set (failure), and
+    ``elapsed_s`` since the episode began ≥ ``max_seconds`` if set (failure).
+    """
+    if geometry.in_goal(percept.cell, arena):
+        return "success", "goal"
+    if geometry.is_restricted(percept.cell, arena):
+        return "failure", "restricted"
+    if max_iterations is not None and iterations >= max_iterations:
+        return "failure", "max_iterations"
+    if max_seconds is not None and elapsed_s >= max_seconds:
+        return "failure", "max_seconds"
+    return None
+
+
+def budget_problems(max_iterations: int | None, max_seconds: float | None) -> list[str]:
+    """What is wrong with an episode's budget (chapters 4 and 5; empty when nothing is)."""
+    p = []
+    if max_iterations is not None and not (
+        isinstance(max_iterations, int)
+        and not isinstance(max_iterations, bool)
+        and max_iterations >= 1
+    ):
+        p.append(f"max_iterations must be a positive integer or None, got {max_iterations!r}")
+    if max_seconds is not None and not (math.isfinite(max_seconds) and max_seconds > 0):
+        p.append(f"max_seconds must be positive or None, got {max_seconds!r}")
+    return p
 
 
 def state_index(heading_sector: int, goal_sector: int) -> int:

@@ -21,7 +21,6 @@ from typing import Any
 import numpy as np
 
 from briq import codec
-from briq.agents.tabular import init_learner
 from briq.fuzzy.loading import load_rulebase
 from briq.geometry.arena import load_arena
 from briq.protocol import (
@@ -34,6 +33,7 @@ from briq.protocol import (
     mode_config,
     parse_message,
 )
+from briq.protocol.controller import init_brain
 
 SCRIPTED_ERROR = "scripted error reply from check_shim's stand-in controller"
 
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     params = ControllerParams(
         args.mode, mode_config(args.mode, arena, load_rulebase("reward_ch4")), args.seed
     )
-    state = ControllerState(init_learner(params.config))
+    state = ControllerState(init_brain(params.config))
     rng = np.random.default_rng(args.seed)
     src = _Input()
     with open(args.record, "a", encoding="utf-8") as rec:

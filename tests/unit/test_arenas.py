@@ -140,3 +140,28 @@ def test_the_straight_ways_to_the_sub_goals_keep_clear_of_the_restricted_cells()
     for area in MAZE.areas():
         cell = briq.location_cell(*briq.subgoal(area, MAZE), MAZE)
         assert cell not in MAZE.restricted
+
+
+CH5 = briq.load_arena("arena_ch5")
+
+
+def test_arena_ch5_is_the_test_bed_maze_with_a_second_robot():
+    # Our reading of Fig. 5.5 (issue #13): the maze the checks above hold for, so they
+    # hold for arena_ch5 too; only the name, the description and robot 2 differ.
+    same = ("size_mm", "grid", "walls", "restricted", "goal", "subgoals", "transitions")
+    for name in (*same, "start_area", "insect_start", "robot_start"):
+        assert getattr(CH5, name) == getattr(MAZE, name), name
+    assert len(CH5.robot_starts) == 2 and MAZE.robot_starts == (MAZE.robot_start,)
+    assert CH5.areas() == (1, 2, 3)  # three fields, sub-goals #2, #3, #4
+
+
+def test_arena_ch5_robots_start_clear_of_walls_the_insect_and_each_other():
+    params = sim.SimParams()
+    r = params.robot.radius_mm
+    x0, y0, x1, y1 = sim.robot_bounds(CH5, params.robot)
+    starts = CH5.robot_starts
+    for x, y, _ in starts:
+        assert x0 <= x <= x1 and y0 <= y <= y1
+        assert min(point_segment_distance(x, y, w) for w in CH5.walls) >= r
+        assert math.dist((x, y), CH5.insect_start[:2]) >= sim.contact_mm(params) + 100.0
+    assert math.dist(starts[0][:2], starts[1][:2]) >= 2 * r + 100.0

@@ -1,0 +1,596 @@
+"""Robots learning together: Algorithms 4 and 5 as pure steps over chapter 5's task.
+
+``params`` (a :class:`TeamConfig`) stay apart from what the team learned (a
+:class:`Team`), as for one robot (:mod:`briq.agents.tabular`)::
+
+    team = init_team(config)
+    team, decision = team_step(config, team, observation, rng)   # per observation
+    team = end_team_episode(config, team, result)                 # per episode
+
+Every robot k keeps one Q-table per field l (the insect's area, SPEC.md §4): ``q`` is
+shaped (robots, fields, states, actions). One observation, in stages:
+
+1. check it (:func:`briq.tasks.check_observation`; it must carry ``n_robots`` robots),
+   perceive (area, field, sub-goal, state: :class:`briq.tasks.ch5.Ch5Task`);
+2. reward each robot's previous action with its own (Δd, Δe) (eq. 5.2, 5.3, Table 5.1)
+   and update its table of the field the action was chosen in (eq. 5.1; the next
+   state's value is read from the same field's table, as eq. 5.1 prints it, even when
+   the action moved the insect into another area); the reward is also recorded for
+   the expertise measures of (k, l) (eq. 5.10–5.14);
+3. unless the episode ended, choose each robot's next action ε-greedily in turn, in
+   an order drawn at random each iteration (one ``rng.permutation``), each robot
+   among the action points the robots before it left free
+   (:meth:`~briq.tasks.ch5.Ch5Task.allowed_actions`: masked, never retried).
+
+:func:`end_team_episode` is the end of Algorithm 4: it tallies the result, computes
+every robot's expertise score per field from the rewards recorded (eq. 5.10–5.21) and,
+with ``share`` (Experiment B), gives every robot the score-weighted mean of the
+robots' tables per field (Algorithm 5, eq. 5.22–5.23); without it (Experiment A, the
+control group) the scores are computed and reported but the tables stay apart.
+The measures cover the episode just ended (``measures_over = "episode"``: "During
+each episode, the expertise measurement part stores every robot's specific
+criteria", §5.2.1) or, with ``"run"``, every reward since the team was created.
+α, Γ, ε follow chapter 5's schedules by episode (eq. 5.24, 5.25; SPEC.md §2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from briq.agents.expertise import expertise_score, measures_of, share_knowledge
+from briq.agents.tabular import (
+    LearnerError,
+    _count,
+    _index,
+    _real,
+    _reals,
+    _schedule_from,
+    _snap_dict,
+)
+from briq.codec import is_finite_number, show
+from briq.fuzzy.loading import load_rulebase
+from briq.fuzzy.rulebase import RuleBase
+from briq.rl.qtable import epsilon_greedy, q_update
+from briq.rl.schedules import PRESETS, Schedule, Schedules
+from briq.tasks.ch4 import task_changes
+from briq.tasks.ch5 import Ch5Task
+from briq.tasks.observation import RESULTS, Observation, Snapshot, check_observation
+
+FloatArray = npt.NDArray[np.float64]
+SCHEMA = "briq.team/1"
+MEASURES_OVER = ("episode", "run")
+MAX_ROBOTS = 8
+
+
+@dataclass(frozen=True, slots=True)
+class TeamConfig:
+    """A team's parameters: its task, schedules, size, and whether it shares (defaults: Exp. B)."""
+
+    task: Ch5Task = field(default_factory=Ch5Task)
+    schedules: Schedules = PRESETS["ch5"]
+    n_robots: int = 2
+    share: bool = True
+    delta: float = 0.0
+    expertise: RuleBase = field(default_factory=lambda: load_rulebase("expertise_ch5"))
+    measures_over: str = "episode"
+
+    def problems(self) -> list[str]:
+        """Every reason this config cannot run (empty when it can)."""
+        p = self.task.problems()
+        for name in ("alpha", "gamma", "epsilon"):
+            s: Schedule = getattr(self.schedules, name)
+            if not (0.0 <= s.floor <= s.start <= 1.0):
+                p.append(f"schedule {name} must stay within [0, 1], got {s!r}")
+        n = self.n_robots
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_ROBOTS:
+            p.append(f"n_robots must be an integer in [1, {MAX_ROBOTS}], got {show(n)}")
+        if not isinstance(self.share, bool):
+            p.append(f"share must be true or false, got {show(self.share)}")
+        if not (is_finite_number(self.delta) and -1.0 <= self.delta <= 1.0):
+            p.append(f"delta must be a number in [-1, 1], got {show(self.delta)}")
+        if self.measures_over not in MEASURES_OVER:
+            p.append(
+                f"measures_over must be one of {', '.join(MEASURES_OVER)}, got {self.measures_over!r}"
+            )
+        if len(self.expertise.inputs) != 3:
+            p.append(
+                f"expertise rule base must take three inputs (avg, cnt, pst), got {len(self.expertise.inputs)}"
+            )
+        return p
+
+
+@dataclass(frozen=True, slots=True)
+class TeamPending:
+    """The robots' actions under way: chosen at ``at`` in ``state`` of field ``field``."""
+
+    at: Snapshot
+    state: int
+    field: int
+    actions: tuple[int, ...]
+    goal: tuple[float, float]
+
+
+Rewards = tuple[tuple[tuple[float, ...], ...], ...]
+"""rewards[k][l]: robot k's rewards in field l, in order."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Team:
+    """What a team has learned and counted; ``q`` is a read-only float64 array shaped
+    (robots, fields, states, actions). Compare ``team_to_dict`` forms, not teams."""
+
+    q: FloatArray
+    rewards: Rewards
+    episode: int = 0
+    iteration: int = 0
+    area: int = 1
+    episode_start_t: float | None = None
+    pending: TeamPending | None = None
+    outcome: str | None = None
+    scores: tuple[tuple[float, ...], ...] | None = (
+        None  # the last episode end's, per robot and field
+    )
+    shared: bool = False  # whether the last episode end shared the tables
+    successes: int = 0
+    failures: int = 0
+    aborted: int = 0
+    total_iterations: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class TeamDecision:
+    """What one observation led to: per-robot tuples in the observation's robot order."""
+
+    state: int
+    heading_sector: int
+    goal_sector: int
+    area: int
+    field: int
+    subgoal: tuple[float, float]
+    actions: tuple[int, ...] | None
+    targets: tuple[tuple[float, float], ...] | None
+    explored: tuple[bool, ...] | None
+    order: tuple[int, ...] | None  # the robots in the order they chose
+    rewards: tuple[float, ...] | None
+    dd: tuple[float, ...] | None
+    de: tuple[float, ...] | None
+    outcome: str | None
+    reason: str | None
+    episode: int
+    iteration: int
+
+
+def _value(config: TeamConfig, name: str, team: Team) -> float:
+    s: Schedule = getattr(config.schedules, name)
+    return s.value_at(team.episode)
+
+
+def _empty_rewards(config: TeamConfig) -> Rewards:
+    return tuple(tuple(() for _ in config.task.fields) for _ in range(config.n_robots))
+
+
+def init_team(config: TeamConfig | None = None) -> Team:
+    """A fresh team: every table 0 (every action a tie), no rewards, episode 0."""
+    cfg = TeamConfig() if config is None else config
+    problems = cfg.problems()
+    if problems:
+        raise LearnerError("; ".join(problems))
+    t = cfg.task
+    q = np.zeros((cfg.n_robots, t.n_fields, t.n_states, t.n_actions))
+    q.setflags(write=False)
+    return Team(q=q, rewards=_empty_rewards(cfg), area=t.arena.start_area)
+
+
+def team_step(
+    config: TeamConfig, team: Team, observation: Observation, rng: np.random.Generator
+) -> tuple[Team, TeamDecision]:
+    """One observation → each robot's reward and update, and the robots' next actions."""
+    if team.outcome is not None:
+        raise LearnerError(
+            f"episode {team.episode} is over ({team.outcome}): call end_team_episode before the next observation"
+        )
+    task, pend, n = config.task, team.pending, config.n_robots
+    if len(observation.robots) != n:
+        raise LearnerError(
+            f"the team drives {n} robot(s), the observation has {len(observation.robots)}"
+        )
+    check_observation(observation, None if pend is None else pend.at.t, task.arena.size_mm)
+    seen = task.perceive(team.area, observation.insect)
+    fld = task.field_of(seen.area)
+    start_t = observation.t if team.episode_start_t is None else team.episode_start_t
+    now = observation.snapshot()
+    end = task.terminal(seen, team.iteration, observation.t - start_t)
+    q, rewards = team.q, team.rewards
+    taus = dds = des = None
+    if pend is not None:
+        start = observation.spray_start or pend.at
+        out = [task.reward(start, now, pend.goal, k) for k in range(n)]
+        taus = tuple(o[0] for o in out)
+        dds, des = tuple(o[1] for o in out), tuple(o[2] for o in out)
+        a, g = _value(config, "alpha", team), _value(config, "gamma", team)
+        new_q = q.copy()
+        for k in range(n):
+            new_q[k, pend.field] = q_update(
+                q[k, pend.field], pend.state, pend.actions[k], taus[k], seen.state,
+                alpha=a, gamma=g, terminal=end is not None,
+            )  # fmt: skip
+        new_q.setflags(write=False)
+        q = new_q
+        rewards = tuple(
+            tuple((*r, taus[k]) if f == pend.field else r for f, r in enumerate(rewards[k]))
+            for k in range(n)
+        )
+    actions = targets = explored = order = new_pending = None
+    if end is None:
+        order = tuple(int(k) for k in rng.permutation(n))
+        eps = _value(config, "epsilon", team)
+        chosen: dict[int, tuple[int, bool]] = {}
+        taken: tuple[int, ...] = ()
+        for k in order:
+            free = task.allowed_actions(taken)
+            if not free:
+                raise LearnerError(
+                    f"no action point is left for robot {k} after {list(taken)}: "
+                    f"separation_mm {task.separation_mm!r} is too large for {n} robots"
+                )
+            act, exp = epsilon_greedy(q[k, fld, seen.state], eps, rng, free)
+            chosen[k] = (act, exp)
+            taken += (act,)
+        actions = tuple(chosen[k][0] for k in range(n))
+        explored = tuple(chosen[k][1] for k in range(n))
+        xy = (observation.insect[0], observation.insect[1])
+        targets = tuple(task.action_target(xy, a) for a in actions)
+        new_pending = TeamPending(now, seen.state, fld, actions, seen.goal)
+    acted = int(actions is not None)
+    new = replace(
+        team,
+        q=q,
+        rewards=rewards,
+        iteration=team.iteration + acted,
+        area=seen.area,
+        episode_start_t=start_t,
+        pending=new_pending,
+        outcome=None if end is None else end[0],
+        total_iterations=team.total_iterations + acted,
+    )
+    decision = TeamDecision(
+        state=seen.state,
+        heading_sector=seen.heading_sector,
+        goal_sector=seen.goal_sector,
+        area=seen.area,
+        field=fld,
+        subgoal=seen.goal,
+        actions=actions,
+        targets=targets,
+        explored=explored,
+        order=order,
+        rewards=taus,
+        dd=dds,
+        de=des,
+        outcome=None if end is None else end[0],
+        reason=None if end is None else end[1],
+        episode=team.episode,
+        iteration=new.iteration,
+    )
+    return new, decision
+
+
+def team_episode_in_progress(team: Team) -> bool:
+    """Whether an observation has started an episode that :func:`end_team_episode` has not closed."""
+    return team.episode_start_t is not None
+
+
+def team_scores(config: TeamConfig, team: Team) -> FloatArray:
+    """Every robot's expertise score per field from the rewards recorded (eq. 5.10–5.21).
+
+    Shaped (robots, fields); a (k, l) with no reward has measures 0 (Algorithm 5).
+    """
+    avg, cnt, pst = measures_of(team.rewards, config.delta)
+    return np.asarray(expertise_score(avg, cnt, pst, config.expertise), dtype=np.float64)
+
+
+def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
+    """Close the episode: tally, score every robot per field, share if ``config.share``.
+
+    Raises :class:`~briq.agents.tabular.LearnerError` when no episode is in progress.
+    An action still pending (an aborted episode) is dropped unrewarded.
+    """
+    if result not in RESULTS:
+        raise LearnerError(f"result must be one of {', '.join(RESULTS)}, got {result!r}")
+    if not team_episode_in_progress(team):
+        raise LearnerError(
+            f"no episode in progress (episode {team.episode} has had no observation): nothing to end"
+        )
+    scores = team_scores(config, team)
+    q = share_knowledge(team.q, scores) if config.share else team.q
+    rewards = _empty_rewards(config) if config.measures_over == "episode" else team.rewards
+    return replace(
+        team,
+        q=q,
+        rewards=rewards,
+        episode=team.episode + 1,
+        iteration=0,
+        area=config.task.arena.start_area,
+        episode_start_t=None,
+        pending=None,
+        outcome=None,
+        scores=tuple(tuple(float(v) for v in row) for row in scores),
+        shared=config.share,
+        successes=team.successes + (result == "success"),
+        failures=team.failures + (result == "failure"),
+        aborted=team.aborted + (result == "aborted"),
+    )
+
+
+# ----------------------------------------------------------------------------- persistence
+
+
+def team_to_dict(team: Team, config: TeamConfig) -> dict[str, Any]:
+    """A JSON-ready dict of everything the team learned and counted, and what under.
+
+    The sharing, arena, rule bases and team size are recorded beside the learning;
+    :func:`team_from_dict` checks them.
+    """
+    p = team.pending
+    return {
+        "schema": SCHEMA,
+        "share": config.share,
+        "arena": config.task.arena.name,
+        "rulebase": config.task.rulebase.name,
+        "expertise": config.expertise.name,
+        "robots": config.n_robots,
+        "q": team.q.tolist(),
+        "rewards": [[list(r) for r in rk] for rk in team.rewards],
+        "scores": None if team.scores is None else [list(r) for r in team.scores],
+        "shared": team.shared,
+        "episode": team.episode,
+        "iteration": team.iteration,
+        "area": team.area,
+        "episode_start_t": team.episode_start_t,
+        "pending": None
+        if p is None
+        else {
+            "at": _snap_dict(p.at) | {"others": [list(xy) for xy in p.at.others]},
+            "state": p.state,
+            "field": p.field,
+            "actions": list(p.actions),
+            "goal": list(p.goal),
+        },
+        "outcome": team.outcome,
+        "tallies": {
+            "successes": team.successes,
+            "failures": team.failures,
+            "aborted": team.aborted,
+            "total_iterations": team.total_iterations,
+        },
+    }
+
+
+def _q_from(raw: Any, shape: tuple[int, ...], problems: list[str]) -> FloatArray:
+    zero = np.zeros(shape)
+    zero.setflags(write=False)
+
+    def numbers(v: Any, depth: int) -> bool:
+        if depth == len(shape):
+            return is_finite_number(v)
+        return (
+            isinstance(v, list) and len(v) == shape[depth] and all(numbers(x, depth + 1) for x in v)
+        )
+
+    if not numbers(raw, 0):
+        problems.append(
+            f"q must be a {' x '.join(map(str, shape))} array of finite numbers "
+            "(robots x fields x states x actions)"
+        )
+        return zero
+    arr = np.array(raw, dtype=np.float64)
+    arr.setflags(write=False)
+    return arr
+
+
+def _rewards_from(raw: Any, config: TeamConfig, problems: list[str]) -> Rewards:
+    n, f = config.n_robots, config.task.n_fields
+    try:
+        if not (isinstance(raw, list) and len(raw) == n):
+            raise TypeError
+        out = []
+        for rk in raw:
+            if not (isinstance(rk, list) and len(rk) == f):
+                raise TypeError
+            rows = []
+            for r in rk:
+                if not isinstance(r, list):
+                    raise TypeError
+                vals = tuple(_real(v) for v in r)
+                if any(not -1.0 <= v <= 1.0 for v in vals):
+                    raise ValueError
+                rows.append(vals)
+            out.append(tuple(rows))
+        return tuple(out)
+    except (TypeError, ValueError):
+        problems.append(
+            f"rewards must be {n} x {f} lists of rewards in [-1, 1] (robots x fields), got {show(raw)}"
+        )
+        return _empty_rewards(config)
+
+
+def _scores_from(
+    raw: Any, config: TeamConfig, problems: list[str]
+) -> tuple[tuple[float, ...], ...] | None:
+    if raw is None:
+        return None
+    n, f = config.n_robots, config.task.n_fields
+    try:
+        if not (isinstance(raw, list) and len(raw) == n):
+            raise TypeError
+        out = tuple(_reals(r, f) for r in raw)
+        if any(v < 0 for r in out for v in r):
+            raise ValueError
+        return out
+    except (TypeError, ValueError):
+        problems.append(f"scores must be null or {n} x {f} numbers >= 0, got {show(raw)}")
+        return None
+
+
+def _pending_from(p: Any, config: TeamConfig, problems: list[str]) -> TeamPending | None:
+    if p is None:
+        return None
+    task, n = config.task, config.n_robots
+    try:
+        at = p["at"]
+        ins, rob, goal = _reals(at["insect"], 3), _reals(at["robot"], 2), _reals(p["goal"], 2)
+        others = at.get("others", [])
+        if not isinstance(others, list):
+            raise TypeError
+        oth = tuple(_reals(xy, 2) for xy in others)
+        snap = Snapshot(
+            _real(at["t"]), (ins[0], ins[1], ins[2]), (rob[0], rob[1]),
+            tuple((xy[0], xy[1]) for xy in oth),
+        )  # fmt: skip
+        acts = p["actions"]
+        if not isinstance(acts, list):
+            raise TypeError
+        pending = TeamPending(
+            snap, _index(p["state"]), _index(p["field"]), tuple(_index(a) for a in acts),
+            (goal[0], goal[1]),
+        )  # fmt: skip
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+        problems.append(
+            "pending must be null or {at: {t, insect, robot, others}, state, field, actions, goal} "
+            f"of numbers (integer state, field and actions), got {show(p)}"
+        )
+        return None
+    if not (
+        0 <= pending.state < task.n_states
+        and 0 <= pending.field < task.n_fields
+        and len(pending.actions) == n
+        and len(pending.at.others) == n - 1
+        and all(0 <= a < task.n_actions for a in pending.actions)
+    ):
+        problems.append(
+            f"pending: state {pending.state}, field {pending.field}, actions {list(pending.actions)} "
+            f"or its {1 + len(pending.at.others)} robot(s) do not fit the task"
+        )
+    return pending
+
+
+def team_from_dict(d: Any, config: TeamConfig) -> Team:
+    """Rebuild a team saved by :func:`team_to_dict`; every problem is named.
+
+    The state must have this schema and have been written for the same sharing,
+    arena, team size and rule bases as ``config``; the tables must have the task's
+    shape and be finite.
+    """
+    if not isinstance(d, dict):
+        raise LearnerError(f"team state must be an object, got {type(d).__name__}")
+    if d.get("schema") != SCHEMA:
+        raise LearnerError(f"schema must be {SCHEMA!r}, got {show(d.get('schema'))}")
+    task = config.task
+    problems: list[str] = []
+    for key, want in (
+        ("share", config.share),
+        ("arena", task.arena.name),
+        ("robots", config.n_robots),
+        ("rulebase", task.rulebase.name),
+        ("expertise", config.expertise.name),
+    ):
+        if d.get(key) != want or type(d.get(key)) is not type(want):
+            problems.append(f"state was written for {key} {show(d.get(key))}, not {show(want)}")
+    if problems:
+        raise LearnerError("; ".join(problems))
+    shape = (config.n_robots, task.n_fields, task.n_states, task.n_actions)
+    q = _q_from(d.get("q"), shape, problems)
+    rewards = _rewards_from(d.get("rewards"), config, problems)
+    scores = _scores_from(d.get("scores"), config, problems)
+    shared = d.get("shared")
+    if not isinstance(shared, bool):
+        problems.append(f"shared must be true or false, got {show(shared)}")
+        shared = False
+    episode = _count(d, "episode", problems)
+    iteration = _count(d, "iteration", problems)
+    area = d.get("area")
+    if type(area) is not int or area not in task.arena.areas():
+        problems.append(f"area must be one of {task.arena.areas()}, got {show(area)}")
+        area = task.arena.start_area
+    est = d.get("episode_start_t")
+    if est is not None and not is_finite_number(est):
+        problems.append(f"episode_start_t must be a finite number or null, got {show(est)}")
+    outcome = d.get("outcome")
+    if outcome not in (None, "success", "failure"):
+        problems.append(f"outcome must be null, success or failure, got {show(outcome)}")
+    raw_tallies = d.get("tallies")
+    tallies: dict[str, Any] = raw_tallies if isinstance(raw_tallies, dict) else {}
+    if not tallies:
+        problems.append("tallies must be an object")
+    counts = {
+        k: _count(tallies, k, problems)
+        for k in ("successes", "failures", "aborted", "total_iterations")
+    }
+    pending = _pending_from(d.get("pending"), config, problems)
+    if problems:
+        raise LearnerError("; ".join(problems))
+    return Team(
+        q=q,
+        rewards=rewards,
+        episode=episode,
+        iteration=iteration,
+        area=area,
+        episode_start_t=None if est is None else float(est),
+        pending=pending,
+        outcome=outcome,
+        scores=scores,
+        shared=shared,
+        **counts,
+    )
+
+
+# ----------------------------------------------------------------------------- config files
+
+TEAM_KEYS = ("alpha", "gamma", "epsilon", "max_iterations", "max_seconds", "delta", "measures_over")
+
+
+def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
+    """``base`` with a config file's keys applied (every problem reported at once).
+
+    Keys: ``alpha``, ``gamma``, ``epsilon`` (a number or ``{start, delta, floor}``, as
+    for one robot), ``max_iterations``, ``max_seconds``, ``delta`` (δ of eq. 5.11,
+    5.13) and ``measures_over`` (``"episode"`` or ``"run"``).
+    """
+    if not isinstance(d, dict):
+        raise LearnerError(f"config must be an object/table, got {type(d).__name__}")
+    problems = [
+        f"unknown config key {k!r} for a team (expected {', '.join(sorted(TEAM_KEYS))})"
+        for k in d
+        if k not in TEAM_KEYS
+    ]
+    sch = {}
+    for name in ("alpha", "gamma", "epsilon"):
+        sch[name] = getattr(base.schedules, name)
+        if name in d:
+            s = _schedule_from(name, d[name], problems)
+            if s is not None:
+                sch[name] = s
+    budget = {k: d[k] for k in ("max_iterations", "max_seconds") if k in d}
+    task = replace(base.task, **task_changes(budget, problems))
+    changes: dict[str, Any] = {}
+    if "delta" in d:
+        if is_finite_number(d["delta"]):
+            changes["delta"] = float(d["delta"])
+        else:
+            problems.append(f"delta: expected a finite number, got {show(d['delta'])}")
+    if "measures_over" in d:
+        changes["measures_over"] = d["measures_over"]
+    cfg = replace(
+        base,
+        task=task,
+        schedules=Schedules(sch["alpha"], sch["gamma"], sch["epsilon"]),
+        **changes,
+    )
+    problems += cfg.problems()
+    if problems:
+        raise LearnerError("; ".join(problems))
+    return cfg
