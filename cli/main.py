@@ -294,7 +294,12 @@ def run(**kwargs: Any) -> None:
 
 
 @cli.command(context_settings={"ignore_unknown_options": True})
-@options.arena
+@click.option(
+    "--arena",
+    default=None,
+    help="Shipped arena name or .toml/.json file (default: the arena the controller's hello "
+    "names, if shipped, else maze_ch4).",
+)
 @options.sim_config
 @options.episodes
 @options.seed("Seed of the simulator (the controller has its own).", default=1)
@@ -302,7 +307,7 @@ def run(**kwargs: Any) -> None:
 @click.option(
     "--compare",
     "mode_label",
-    type=click.Choice(["ch4", "ch4-simple", "none"]),
+    type=click.Choice(["ch4", "ch4-simple", "ch5", "ch5-noshare", "none"]),
     default="none",
     show_default=True,
     help="Thesis column to print beside the summary.",
@@ -319,8 +324,13 @@ def sim(**kwargs: Any) -> None:
     """Play the simulated arena and beetle to a controller command over pipes.
 
     \b
+    A controller whose hello names mode ch5 or ch5-noshare gets two robots, four
+    insects and 15-minute episodes (chapter 5), on its own arena.
+
+    \b
     Example:
       briq sim --episodes 5 -- briq step --mode ch4 --seed 1
+      briq sim --episodes 5 --compare ch5 -- briq step --mode ch5 --seed 1
     """
     from briq.cli.run import sim_command
 

@@ -36,6 +36,7 @@ class PipeAgent:
         argv: Sequence[str],
         timeout_s: float = 30.0,
         size_mm: tuple[float, float] | None = None,
+        n_actions: int = 8,
     ) -> None:
         try:
             self.proc = subprocess.Popen(
@@ -47,6 +48,7 @@ class PipeAgent:
         self.argv = list(argv)
         self.timeout_s = timeout_s
         self.size_mm = size_mm
+        self.n_actions = n_actions
         self._buf = b""
         self.hung = False  # it missed a reply's deadline: closing it does not wait
 
@@ -96,7 +98,9 @@ class PipeAgent:
                 f"controller {self.argv[0]!r} closed its output (code {self.proc.wait()})"
             )
         try:
-            reply = parse_reply(codec.loads(line.rstrip(b"\r\n")), size_mm=self.size_mm)
+            reply = parse_reply(
+                codec.loads(line.rstrip(b"\r\n")), n_actions=self.n_actions, size_mm=self.size_mm
+            )
         except codec.JsonError as exc:
             raise ControllerError(
                 f"controller replied with a line that is not JSON ({exc}): {line[:200]!r}"

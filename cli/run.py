@@ -32,6 +32,7 @@ from briq.cli.files import (
 from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.statefile import write_atomic
 from briq.cli.step import Session, StateNotSaved, fresh_seed, start_session
+from briq.geometry.arena import SHIPPED_ARENAS
 from briq.protocol import (
     DEFAULTS,
     TEAM_MODES,
@@ -157,7 +158,7 @@ def run_command(
         start = _for_the_simulator(session)
         first = start.learner.episode
         _run_header(record, mode=mode, arena=config.task.arena.name,
-                    arena_source=arena, seed=run_seed, first_episode=first, episodes=episodes,
+                    arena_source=arena or config.task.arena.name, seed=run_seed, first_episode=first, episodes=episodes,
                     sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet) as tick:
             done, learned = experiments.learn_on_sim(
@@ -180,7 +181,7 @@ def run_command(
 
 
 def sim_command(
-    *, arena: str, sim_config: str | None, episodes: int, seed: int, log: str | None,
+    *, arena: str | None, sim_config: str | None, episodes: int, seed: int, log: str | None,
     mode_label: str, controller: Sequence[str], append: bool = False, reply_timeout: float = 30.0,
 ) -> int:  # fmt: skip
     """`briq sim -- CONTROLLER...`: play the simulator to a controller command over pipes."""
@@ -190,18 +191,25 @@ def sim_command(
             raise SetupError(
                 "give the controller command after --, e.g. briq sim -- briq step --mode ch4"
             )
-        the_arena = load_arena(arena)
-        params = load_sim_params(sim_config)
-        record = _log_writer(stack, log, append)
-        pipe = PipeAgent(controller, reply_timeout, the_arena.size_mm)
+        pipe = PipeAgent(controller, reply_timeout)
         stack.callback(pipe.close)
         _, hello = pipe.respond(None, Hello())
-        their = (hello.get("arena") or {}).get("name") if hello.get("type") == "hello" else None
+        is_hello = hello.get("type") == "hello"
+        their = (hello.get("arena") or {}).get("name") if is_hello else None
+        their_mode = hello.get("mode") if is_hello else None
+        name = arena  # default: the controller's arena when it is a shipped one
+        if name is None:
+            name = their if their in SHIPPED_ARENAS else DEFAULTS["ch4"][0]
+        the_arena = load_arena(name)
         if their is not None and their != the_arena.name:
             raise SetupError(
                 f"the controller runs arena {their!r}, the simulator {the_arena.name!r}"
             )
-        _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=arena,
+        team = their_mode in TEAM_MODES  # chapter 5: two robots, 24 action points
+        params = load_sim_params(sim_config, mode_sim_params(their_mode if team else "ch4"))
+        pipe.size_mm, pipe.n_actions = the_arena.size_mm, 24 if team else 8
+        record = _log_writer(stack, log, append)
+        _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name,
                     seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet=False) as tick:
             done, _ = sim.run_episodes(

@@ -197,6 +197,11 @@ def hello_reply(
                 "size_mm": list(arena.size_mm),
                 "insect_start": list(arena.insect_start),
                 "robot_start": list(arena.robot_start),
+                **(
+                    {"other_robot_starts": [list(p) for p in arena.other_robot_starts]}
+                    if arena.other_robot_starts
+                    else {}
+                ),
             },
         },
         msg_id,
@@ -282,13 +287,54 @@ def _target(where: str, t: Any, size_mm: tuple[float, float] | None) -> None:
             )
 
 
+def _team_reactions(where: str, robots: Any) -> None:
+    """Chapter 5's ``robots`` of an ``episode_end``: each robot's reward and reaction."""
+    if not isinstance(robots, list):
+        raise ProtocolError(f"{where}: expected a list, got {show(robots)}")
+    for i, r in enumerate(robots):
+        rw = f"{where}[{i}]"
+        if not isinstance(r, dict):
+            raise ProtocolError(f"{rw}: expected an object, got {show(r)}")
+        _id_field(rw, r, "robot", required=True)
+        for key in ("reward", "dd", "de"):
+            _real_or_null(f"{rw}.{key}", _need(rw, r, key))
+
+
+def _sharing(where: str, sharing: Any) -> None:
+    """Chapter 5's ``sharing`` of an ``episode_end``: the scores used, and whether shared."""
+    if not isinstance(sharing, dict):
+        raise ProtocolError(f"{where}: expected an object, got {show(sharing)}")
+    if not isinstance(_need(where, sharing, "shared"), bool):
+        raise ProtocolError(
+            f"{where}.shared: expected true or false, got {show(sharing['shared'])}"
+        )
+    for key in ("fields", "robots", "scores"):
+        if not isinstance(_need(where, sharing, key), list):
+            raise ProtocolError(f"{where}.{key}: expected a list, got {show(sharing[key])}")
+    for i, f in enumerate(sharing["fields"]):
+        if type(f) is not int:
+            raise ProtocolError(f"{where}.fields[{i}]: expected an integer, got {show(f)}")
+    for i in range(len(sharing["robots"])):
+        _id_field(f"{where}.robots", {f"[{i}]": sharing["robots"][i]}, f"[{i}]", required=True)
+    for i, row in enumerate(sharing["scores"]):
+        if not isinstance(row, list):
+            raise ProtocolError(f"{where}.scores[{i}]: expected a list, got {show(row)}")
+        for j, v in enumerate(row):
+            if _real(f"{where}.scores[{i}][{j}]", v) < 0:
+                raise ProtocolError(
+                    f"{where}.scores[{i}][{j}]: expected a score >= 0, got {show(v)}"
+                )
+
+
 def parse_reply(
     obj: Any, n_actions: int = 8, n_states: int = 64, size_mm: tuple[float, float] | None = None
 ) -> dict[str, Any]:
     """Check a controller's reply strictly (what ``protocol.schema.json`` says, and
     more): returns it unchanged, or raises :class:`ProtocolError` naming the field.
 
-    ``n_actions``/``n_states`` bound ``action`` and ``state`` (chapter 4: 8, 64);
+    ``n_actions``/``n_states`` bound ``action`` and ``state`` (chapter 4: 8, 64;
+    chapter 5: 24, 64, whose replies also carry ``field`` and ``order``, and at an
+    episode's end ``robots`` and ``sharing``);
     with ``size_mm`` a target must lie within one platform size of the platform.
     Every number must be a finite float of magnitude at most 1e300, or an integer
     within ±2^53. ``briq sim`` reads every reply of its controller through this.
@@ -339,9 +385,20 @@ def parse_reply(
         _str_or_null(f"{where}.reason", obj.get("reason"))
         _int_in(f"{where}.iterations", _need(where, obj, "iterations"), 0, _INT_MAX)
         _one_of(f"{where}.ended_by", _need(where, obj, "ended_by"), ("briq", "shim", "none"))
+        if "robots" in obj:
+            _team_reactions(f"{where}.robots", obj["robots"])
+        if "sharing" in obj:
+            _sharing(f"{where}.sharing", obj["sharing"])
         return obj
     _int_in(f"{where}.iteration", _need(where, obj, "iteration"), 0, _INT_MAX)
     _int_in(f"{where}.area", _need(where, obj, "area"), 0, _INT_MAX)
+    if "field" in obj or "order" in obj:  # chapter 5: both or neither
+        _int_in(f"{where}.field", _need(where, obj, "field"), 0, _INT_MAX)
+        order = _need(where, obj, "order")
+        if not isinstance(order, list):
+            raise ProtocolError(f"{where}.order: expected a list of robot ids, got {show(order)}")
+        for i in range(len(order)):
+            _id_field(f"{where}.order", {f"[{i}]": order[i]}, f"[{i}]", required=True)
     actions = _need(where, obj, "actions")
     if not isinstance(actions, list) or not actions:
         raise ProtocolError(

@@ -181,6 +181,87 @@ def main_ch6() -> None:
     print(f"ch6: {len(out.splitlines())} replies")
 
 
+def ch5_session_lines() -> list[str]:
+    """Chapter 5 (#13): two robots; hello, one episode cut by max_iterations = 12, three
+    observations of a second, an episode_end from the shim. The insect walks 30 mm
+    toward robot 1's spraying position each iteration; robot 2 stays where it sprayed."""
+    cfg = briq.team_config_from_dict({"max_iterations": 12}, briq.TeamConfig())
+    team = briq.init_team(cfg)
+    rng = np.random.default_rng(7)
+    arena = cfg.task.arena
+    lines = [json.dumps({"type": "hello", "id": "h1"})]
+    for episode, limit in ((0, None), (1, 3)):
+        x, y, h = arena.insect_start
+        robots = [p[:2] for p in arena.robot_starts]
+        t = 100.0 * episode
+        spray = None
+        for k in range(limit or 10**6):
+            obs = {
+                "type": "observation",
+                "id": f"e{episode}o{k}",
+                "t": t,
+                "insect": _pose(x, y, h),
+                "robots": [
+                    {"id": rid, "x": r[0], "y": r[1], "heading": 0.0}
+                    for rid, r in zip(("r1", "r2"), robots, strict=True)
+                ],
+            }
+            if spray is not None:
+                obs["spray_start"] = spray
+            lines.append(json.dumps(obs))
+            sp = (
+                None
+                if spray is None
+                else briq.Snapshot(
+                    spray["t"],
+                    (spray["insect"]["x"], spray["insect"]["y"], spray["insect"]["heading"]),
+                    (spray["robots"][0]["x"], spray["robots"][0]["y"]),
+                    ((spray["robots"][1]["x"], spray["robots"][1]["y"]),),
+                )
+            )
+            o = briq.Observation(t, (x, y, h), robots[0], sp, 0.0, (robots[1],), (0.0,))
+            team, d = briq.team_step(cfg, team, o, rng)
+            if d.outcome is not None:
+                team = briq.end_team_episode(cfg, team, d.outcome)
+                break
+            spray = {
+                "t": t + 4.0,
+                "insect": _pose(x, y, h),
+                "robots": [
+                    {"id": rid, "x": tx, "y": ty}
+                    for rid, (tx, ty) in zip(("r1", "r2"), d.targets, strict=True)
+                ],
+            }
+            (tx, ty) = d.targets[0]
+            dist = math.hypot(tx - x, ty - y)
+            h = math.degrees(math.atan2(ty - y, tx - x)) % 360.0
+            x, y = x + 30.0 * (tx - x) / dist, y + 30.0 * (ty - y) / dist
+            robots = list(d.targets)
+            t += 10.0
+    lines.append(
+        json.dumps(
+            {"type": "episode_end", "result": "aborted", "reason": "operator stop", "id": "end"}
+        )
+    )
+    return lines
+
+
+def main_ch5() -> None:
+    for mode in ("ch5", "ch5-noshare"):
+        inp = HERE / f"{mode}.in.jsonl"
+        inp.write_text("\n".join(ch5_session_lines()) + "\n", encoding="utf-8")
+        out = subprocess.run(
+            [sys.executable, "-m", "briq.cli", "step", "--mode", mode, "--seed", "7",
+             "--config", str(CONFIG)],
+            input=inp.read_bytes(),
+            capture_output=True,
+            check=True,
+        ).stdout  # fmt: skip
+        (HERE / f"{mode}.out.jsonl").write_bytes(out)
+        print(f"{mode}: {len(out.splitlines())} replies")
+
+
 if __name__ == "__main__":
     main()
+    main_ch5()
     main_ch6()

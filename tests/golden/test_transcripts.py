@@ -72,3 +72,25 @@ def test_ch6_transcript():
     assert len(lines) == len(inp.splitlines())
     assert sum(b'"type":"actions"' in ln for ln in lines) == 14
     assert b'"type":"search"' in expected and b'"ended_by":"shim"' in lines[-1]
+
+
+@pytest.mark.parametrize("mode", ["ch5", "ch5-noshare"])
+def test_ch5_transcript(mode):
+    """Two robots (#13): one action per robot, the sharing reported at each episode's end."""
+    inp = (HERE / f"{mode}.in.jsonl").read_bytes()
+    expected = (HERE / f"{mode}.out.jsonl").read_bytes()
+    r = CliRunner().invoke(
+        cli,
+        ["step", "--mode", mode, "--seed", "7", "--config", str(HERE / "config.toml")],
+        input=inp,
+        catch_exceptions=False,
+    )
+    assert r.exit_code == 0, r.stderr
+    assert r.stderr == ""
+    assert r.stdout_bytes == expected
+    replies = [json.loads(x) for x in expected.splitlines()]
+    assert len(replies) == len(inp.splitlines())
+    assert all(len(x["actions"]) == 2 for x in replies if x["type"] == "actions")
+    ends = [x for x in replies if x["type"] == "episode_end"]
+    assert [e["ended_by"] for e in ends] == ["briq", "shim"]
+    assert all(e["sharing"]["shared"] is (mode == "ch5") for e in ends)

@@ -26,7 +26,7 @@ def _schema_ok(reply) -> bool:
 
 def _parser_ok(reply) -> bool:
     try:
-        parse_reply(reply)
+        parse_reply(reply, n_actions=24 if "field" in reply else 8)
     except ProtocolError:
         return False
     return True
@@ -43,6 +43,14 @@ GOOD = [
 ACTIONS = next(r for r in GOOD if r["type"] == "actions")
 END = next(r for r in GOOD if r["type"] == "episode_end")
 HELLO = next(r for r in GOOD if r["type"] == "hello")
+TEAM = [
+    json.loads(line)
+    for mode in ("ch5", "ch5-noshare")
+    for line in (TRANSCRIPTS / f"{mode}.out.jsonl").read_text().splitlines()
+]
+GOOD += TEAM
+TEAM_ACTIONS = next(r for r in TEAM if r["type"] == "actions")
+TEAM_END = next(r for r in TEAM if r["type"] == "episode_end")
 
 
 def _with(reply, path, value):
@@ -77,6 +85,13 @@ BAD = [
     _with(HELLO, ("protocol",), 2),
     _with(HELLO, ("seed",), 2**64),
     _with(HELLO, ("arena",), "maze_ch4"),
+    _with(TEAM_ACTIONS, ("actions", 1, "action"), 24),
+    _with(TEAM_ACTIONS, ("field",), -1),
+    _with(TEAM_ACTIONS, ("order",), "r1"),
+    _with(TEAM_END, ("sharing", "shared"), "yes"),
+    _with(TEAM_END, ("sharing", "scores", 0, 0), -0.5),
+    _with(TEAM_END, ("robots", 0, "reward"), "0.1"),
+    _with(TEAM_END, ("robots", 0, "robot"), _DROP),
     {"type": "error", "line": "5", "error": "x"},
     {"type": "error", "line": 5},
     {"type": "nonsense"},
