@@ -23,6 +23,15 @@ each docstring.
 from typing import TYPE_CHECKING, Any
 
 from briq._version import __version__
+from briq.agents.expertise import (
+    ExpertiseError,
+    expertise_measures,
+    expertise_score,
+    measures_of,
+    share_knowledge,
+    sharing_round,
+    sharing_weights,
+)
 from briq.agents.tabular import (
     Decision,
     Learner,
@@ -294,6 +303,16 @@ __all__ = [
     "validate_arena",
     "wrap_angle",
     "zero_table",
+]
+# chapter 5 (#13)
+__all__ += [
+    "ExpertiseError",
+    "expertise_measures",
+    "expertise_score",
+    "measures_of",
+    "share_knowledge",
+    "sharing_round",
+    "sharing_weights",
 ]
 # chapter 6 (#14)
 __all__ += [
