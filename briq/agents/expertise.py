@@ -43,6 +43,7 @@ BoolArray = npt.NDArray[np.bool_]
 MEASURES = ("avg", "cnt", "pst")
 """The expertise rule base's input names (Table 5.2), matched by name, in any order."""
 
+_FLOAT_MAX = float(np.finfo(np.float64).max)
 _SMALL_BATCH = 16
 """Batches of at most this many scores go through ``evaluate``'s scalar path.
 
@@ -311,26 +312,25 @@ def expertise_score(
 
 
 def _small_batch(crb: CompiledRuleBase, xs: Sequence[npt.ArrayLike]) -> FloatArray | None:
-    """``evaluate``'s scalar path over a small finite float batch; None to let evaluate decide.
+    """``evaluate``'s scalar path over a small float batch; None to let evaluate decide.
 
-    Anything unusual (non-floats, non-finite values, large or 0-d batches) returns
-    None, so ``evaluate`` checks it and gives its own answer or message.
+    Only equal-shaped float64 arrays of 1 to ``_SMALL_BATCH`` elements qualify; for
+    anything else, and for a value ``evaluate`` refuses, None hands the whole batch to
+    ``evaluate``'s numpy path, which answers or names the input and index.
     """
-    arrs = [x for x in xs if isinstance(x, np.ndarray)]
-    if len(arrs) != len(xs) or any(a.dtype != np.float64 for a in arrs):
+    first = xs[0]
+    if not isinstance(first, np.ndarray) or not 0 < first.size <= _SMALL_BATCH:
         return None
+    shape = first.shape
+    for x in xs:
+        if not isinstance(x, np.ndarray) or x.dtype != np.float64 or x.shape != shape:
+            return None
+    cols = [x.ravel().tolist() for x in xs if isinstance(x, np.ndarray)]
     try:
-        shape = np.broadcast_shapes(*(a.shape for a in arrs))
-    except ValueError:
+        out = [evaluate(crb, *p) for p in zip(*cols, strict=True)]
+    except InferenceError:
         return None
-    size = math.prod(shape)
-    if not 0 < size <= _SMALL_BATCH or shape == ():
-        return None
-    cols = [(a if a.shape == shape else np.broadcast_to(a, shape)).ravel().tolist() for a in arrs]
-    if not all(math.isfinite(v) for col in cols for v in col):
-        return None
-    out = np.array([evaluate(crb, *p) for p in zip(*cols, strict=True)], dtype=np.float64)
-    return out.reshape(shape)
+    return np.array(out, dtype=np.float64).reshape(shape)
 
 
 # ----------------------------------------------------------------------------- sharing
@@ -348,33 +348,34 @@ def _as_numbers(name: str, x: npt.ArrayLike, what: str) -> npt.NDArray[np.generi
     return raw
 
 
-def _check_scores(raw: npt.NDArray[np.generic]) -> FloatArray:
-    """Scores already known to be a 2-D numeric array: finite, >= 0, at least one robot."""
-    if raw.shape[0] == 0:
+def _weights(raw: npt.NDArray[np.generic]) -> FloatArray:
+    """eq. 5.22–5.23's S^{k,l} / S^l, scores checked first; equal weights where S^l = 0.
+
+    ``raw``: a 2-D numeric array (robots, fields). Scores must be finite and ≥ 0, with
+    at least one robot.
+    """
+    n_r = raw.shape[0]
+    if n_r == 0:
         raise ExpertiseError(f"scores must have at least one robot, got shape {raw.shape}")
     s = raw.astype(np.float64, copy=False)
-    if s.size == 0 or (s.min() >= 0.0 and s.max() < np.inf):  # False for any NaN
-        return s
-    bad = ~((s >= 0.0) & (s < np.inf))  # NaN, +inf and negatives
-    if bad.any():
-        k, ell = np.unravel_index(int(np.flatnonzero(bad)[0]), s.shape)
+    if s.size == 0:
+        return s.copy()
+    lo, hi = s.min(), s.max()
+    if not (lo >= 0.0 and hi < np.inf):  # False for any NaN
+        bad = ~((s >= 0.0) & (s < np.inf))
+        k, ell = np.unravel_index(int(np.argmax(bad)), s.shape)
         raise ExpertiseError(
             f"scores[{int(k)}, {int(ell)}] must be a finite number >= 0, got {float(s[k, ell])!r}"
         )
-    return s
-
-
-def _weights(s: FloatArray) -> FloatArray:
-    """eq. 5.22–5.23's S^{k,l} / S^l for checked scores; equal weights where S^l = 0."""
-    if s.size and s.max() > np.finfo(np.float64).max / s.shape[0]:
+    if hi > _FLOAT_MAX / n_r:
         s = s / s.max(axis=0)  # S^l would overflow: scale each field by its largest score
     total = s.sum(axis=0)
-    if total.size == 0 or total.min() > 0.0:
+    if total.min() > 0.0:
         fast: FloatArray = s / total
         return fast
     zero = total == 0.0
     w: FloatArray = s / np.where(zero, 1.0, total)
-    w[:, zero] = 1.0 / s.shape[0]  # S^l = 0: every robot weighs the same (SPEC.md §4)
+    w[:, zero] = 1.0 / n_r  # S^l = 0: every robot weighs the same (SPEC.md §4)
     return w
 
 
@@ -400,7 +401,7 @@ def sharing_weights(scores: npt.ArrayLike) -> FloatArray:
     raw = _as_numbers("scores", scores, "(robots, fields)")
     if raw.ndim != 2:
         raise ExpertiseError(f"scores must be 2-D (robots, fields), got shape {raw.shape}")
-    return _weights(_check_scores(raw))
+    return _weights(raw)
 
 
 def _check_q(q: npt.ArrayLike) -> FloatArray:
@@ -440,16 +441,15 @@ def share_knowledge(q: npt.ArrayLike, scores: npt.ArrayLike) -> FloatArray:
             f"scores shape {raw.shape} does not match q's (robots, fields) {qf.shape[:2]} "
             f"(q shape {qf.shape})"
         )
-    w = _weights(_check_scores(raw))
+    w = _weights(raw)
     n_r, n_f, n_s, n_a = qf.shape
     # (fields, 1, robots) @ (fields, robots, states * actions): one weighted sum per field.
     with np.errstate(invalid="ignore", over="ignore"):  # a NaN or inf in q: refused below
         shared = np.matmul(w.T[:, None, :], qf.reshape(n_r, n_f, n_s * n_a).transpose(1, 0, 2))
     # A NaN or ±inf in a table of weight > 0 reaches the sum; a table of weight 0 may
     # be skipped by the BLAS (0 * inf), so those are checked apart.
-    unweighted = w == 0.0
     if not np.isfinite(shared).all() or (
-        unweighted.any() and not np.isfinite(qf[unweighted]).all()
+        w.size and w.min() == 0.0 and not np.isfinite(qf[w == 0.0]).all()
     ):
         _raise_non_finite(qf)
     out: FloatArray = np.broadcast_to(shared.reshape(1, n_f, n_s, n_a), qf.shape)
