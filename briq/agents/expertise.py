@@ -47,9 +47,10 @@ _FLOAT_MAX = float(np.finfo(np.float64).max)
 _SMALL_BATCH = 16
 """Batches of at most this many scores go through ``evaluate``'s scalar path.
 
-``evaluate``'s numpy path costs a fixed ~0.3 ms however few its inputs, its
-scalar path ~20 µs per point: below this size the scalar path is faster. Both
-are ``briq.fuzzy.inference``'s own (equal to 1e-12, tests/property).
+On the benchmark's machine ``evaluate``'s numpy path costs a fixed ~0.3 ms however
+few its inputs and its scalar path ~20 µs per point: below this size the scalar
+path is faster. Both are ``briq.fuzzy.inference``'s own (equal to 1e-12,
+tests/property); this only picks one.
 """
 
 
@@ -109,7 +110,7 @@ def _measures(
 @overload
 def expertise_measures(
     rewards: Sequence[float], delta: float = 0.0, *, mask: npt.ArrayLike | None = None
-) -> tuple[float, float, float] | tuple[FloatArray, FloatArray, FloatArray]: ...
+) -> tuple[float, float, float]: ...
 @overload
 def expertise_measures(
     rewards: npt.ArrayLike, delta: float = 0.0, *, mask: npt.ArrayLike | None = None
@@ -182,8 +183,10 @@ def measures_of(
 
     The lists are padded into one (robots, fields, max M) array with a mask and go
     through :func:`expertise_measures`' one implementation. Every robot must list the
-    same number of fields; a field's list may be empty (M = 0 → zeros). Each reward
-    is read as numpy reads a number (``float()``); errors name ``lists[k][l][i]``.
+    same number of fields; a field's list may be empty (M = 0 → zeros). Rewards are
+    read with ``float()`` in one pass (``numpy.fromiter``, the fast way from Python
+    lists): what ``float()`` takes (a bool, a numeric string) is read as its number,
+    None as NaN (then refused); errors name ``lists[k][l][i]``.
 
     >>> avg, cnt, pst = measures_of([[[0.5, -0.5], []], [[1.0], [0.2, 0.4, -0.3]]])
     >>> cnt.tolist()
