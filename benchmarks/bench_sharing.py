@@ -51,6 +51,13 @@ def timed(fn, repeats: int, budget_s: float = 0.2) -> tuple[float, float]:
     return min(runs), statistics.median(runs)
 
 
+def calibration() -> float:
+    """Seconds for sum(range(10**6)): how fast this machine runs Python right now."""
+    t0 = time.perf_counter()
+    sum(range(10**6))
+    return time.perf_counter() - t0
+
+
 def fmt(seconds: float) -> str:
     if seconds < 1e-3:
         return f"{seconds * 1e6:8.1f} us"
@@ -63,12 +70,11 @@ def main() -> None:
     args = ap.parse_args()
     repeats = 3 if args.quick else 7
 
-    t0 = time.perf_counter()
-    sum(range(10**6))
-    calib = time.perf_counter() - t0
+    calib = min(calibration() for _ in range(3))
     print(
         f"# numpy {np.__version__}; this machine runs sum(range(10**6)) in {calib * 1e3:.1f} ms "
-        "(a recent desktop: ~10 ms)"
+        "(a recent desktop: ~10 ms); shared machines change speed by 2x from one second "
+        "to the next, so each target is measured in 3 passes apart and the best pass kept"
     )
 
     print("\nTargets (issue #13): one sharing round, 64 x 24 tables, ~40 rewards per list")
@@ -76,22 +82,31 @@ def main() -> None:
         f"{'robots x fields':<16} {'min':>11} {'median':>11} {'target':>11}  {'':<7}"
         f"{'measures':>11} {'scores':>11} {'merge':>11}"
     )
+    problems = {rf: problem(*rf) for rf in TARGETS}
+    best_pass: dict[tuple[int, int], tuple[float, float, list[float]]] = {}
+    for _ in range(1 if args.quick else 3):
+        for rf, (q, lists) in problems.items():
+            best, med = timed(lambda q=q, lists=lists: briq.sharing_round(q, lists), repeats)
+            avg, cnt, pst = briq.measures_of(lists)
+            scores = briq.expertise_score(avg, cnt, pst)
+            parts = [
+                timed(lambda lists=lists: briq.measures_of(lists), repeats)[0],
+                timed(lambda a=avg, c=cnt, p=pst: briq.expertise_score(a, c, p), repeats)[0],
+                timed(lambda q=q, s=scores: briq.share_knowledge(q, s), repeats)[0],
+            ]
+            if rf not in best_pass or best < best_pass[rf][0]:
+                best_pass[rf] = (best, med, parts)
     for (r, f), target in TARGETS.items():
-        q, lists = problem(r, f)
-        best, med = timed(lambda q=q, lists=lists: briq.sharing_round(q, lists), repeats)
-        avg, cnt, pst = briq.measures_of(lists)
-        scores = briq.expertise_score(avg, cnt, pst)
-        parts = [
-            timed(lambda lists=lists: briq.measures_of(lists), repeats)[0],
-            timed(lambda a=avg, c=cnt, p=pst: briq.expertise_score(a, c, p), repeats)[0],
-            timed(lambda q=q, s=scores: briq.share_knowledge(q, s), repeats)[0],
-        ]
+        best, med, parts = best_pass[(r, f)]
         verdict = "met" if best <= target else "MISSED"
         print(
             f"{f'{r} x {f}':<16} {fmt(best)} {fmt(med)} {fmt(target)}  {verdict:<7}"
             + "".join(f"{fmt(p)}" for p in parts)
         )
-    print("(met/missed on the min; measures/scores/merge: min of each stage alone)")
+    print(
+        "(met/missed on the min; measures/scores/merge: min of each stage alone, same pass; "
+        f"sum(range(10**6)) now {calibration() * 1e3:.1f} ms)"
+    )
 
     robots = (2, 10, 100) if args.quick else (2, 10, 100, 1000)
     fields = (1, 3, 10)

@@ -100,7 +100,7 @@ def _measures(
     if mask is not None and delta < 0.0:
         above &= mask  # padding's 0 is above a negative δ
     # M = 0: every sum is 0, and 0 / max(M, 1) = 0 (Algorithm 5's else branch).
-    n = np.maximum(counts, 1).astype(np.float64)
+    n = np.maximum(counts, 1.0)
     avg = r.sum(axis=-1) / n
     cnt = above.sum(axis=-1) / n
     pst = np.where(above, r, 0.0).sum(axis=-1) / n
@@ -215,15 +215,14 @@ def measures_of(
                 )
             cells.append(cell)
     try:
-        lengths = np.fromiter(map(len, cells), dtype=np.intp, count=len(cells))
+        lengths = [len(c) for c in cells]
         flat = np.fromiter(
-            itertools.chain.from_iterable(cells), dtype=np.float64, count=int(lengths.sum())
+            itertools.chain.from_iterable(cells), dtype=np.float64, count=sum(lengths)
         )
     except (ValueError, TypeError, OverflowError):
         raise _bad_reward(cells, n_fields) from None
-    counts = lengths.reshape(len(rows), n_fields)
-    width = int(lengths.max()) if lengths.size else 0
-    mask = np.arange(width) < counts[..., None]
+    counts = np.array(lengths, dtype=np.intp).reshape(len(rows), n_fields)
+    mask = np.arange(max(lengths, default=0)) < counts[..., None]
     padded = np.zeros(mask.shape)
     padded[mask] = flat  # row-major order: lists[k][l][i] lands at [k, l, i]
     return _measures(padded, counts, mask, d, "lists", nested=True)
