@@ -18,6 +18,7 @@ from briq.sim.episode import (
     insect_of,
     leave_episode,
     observation_message,
+    robot_ids,
     run_episode,
     run_episodes,
     sim_rng,
@@ -34,6 +35,7 @@ from briq.sim.model import (
     SimError,
     SimParams,
     antennae,
+    ch5_sim_params,
     concentration,
     contact_mm,
     day_factor,
@@ -50,7 +52,16 @@ from briq.sim.model import (
     spray_point,
 )
 from briq.sim.policies import POLICIES, PolicyAgent, operator_action, random_action
-from briq.sim.world import Iteration, Pose, World, cell_stop, pose, run_action, start_world
+from briq.sim.world import (
+    Iteration,
+    Pose,
+    World,
+    cell_stop,
+    pose,
+    run_action,
+    run_actions,
+    start_world,
+)
 
 __all__ = [
     "MODES",
@@ -73,6 +84,7 @@ __all__ = [
     "World",
     "antennae",
     "cell_stop",
+    "ch5_sim_params",
     "concentration",
     "contact_mm",
     "day_factor",
@@ -89,9 +101,11 @@ __all__ = [
     "reachable_target",
     "response_hazard",
     "robot_bounds",
+    "robot_ids",
     "robot_retreat",
     "robot_toward",
     "run_action",
+    "run_actions",
     "run_episode",
     "run_episodes",
     "sim_params_from_dict",

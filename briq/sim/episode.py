@@ -13,6 +13,11 @@ robot to the reply's target. It ends the episode itself, with an ``episode_end``
 message, for what only it can see: a collision or the 25-minute limit (failures),
 or a goal or restricted cell that the agent did not end the episode for.
 
+With ``params.n_robots`` > 1 (chapter 5) the observations carry every robot (ids
+``epuck1``, ``epuck2``, …, :func:`robot_ids`) and the agent's ``actions`` reply must
+hold one action per robot, matched by its ``robot`` id; the robots spray together
+(:func:`briq.sim.world.run_actions`).
+
 The insect pool follows Tables 4.2–4.4: ``n_insects`` individuals, each with its
 own reactivity, used in blocks of ``episodes_per_day`` episodes that form one
 "day" with its own reactivity factor; habituation carries over within a day
@@ -22,19 +27,21 @@ own reactivity, used in blocks of ``episodes_per_day`` episodes that form one
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
+from briq.codec import show
 from briq.geometry.arena import Arena
 from briq.protocol.messages import EpisodeEnd, Message, ObservationMsg
 from briq.sim.model import SimParams, day_factor, draw_reactivity
-from briq.sim.world import Pose, pose, run_action, start_world
+from briq.sim.world import Pose, pose, run_actions, start_world
 from briq.tasks.observation import Observation, Snapshot
 
 ROBOT_ID = "epuck1"
+"""The first robot's id; robot k (1-based) is ``f"epuck{k}"`` (:func:`robot_ids`)."""
 S = TypeVar("S")
 
 
@@ -114,11 +121,29 @@ def sim_rng(seed: int, first_episode: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, first_episode)))
 
 
+def robot_ids(n: int) -> tuple[str, ...]:
+    """The ids of ``n`` robots in the protocol's messages: ``epuck1``, ``epuck2``, …
+
+    >>> robot_ids(2)
+    ('epuck1', 'epuck2')
+    """
+    return tuple(f"epuck{k}" for k in range(1, n + 1))
+
+
 def observation_message(p: Pose, spray: Pose | None) -> ObservationMsg:
-    """The protocol's observation for a camera pose (and the spray's start, t_s)."""
-    start = None if spray is None else Snapshot(spray.t, spray.insect, spray.robot[:2])
-    obs = Observation(p.t, p.insect, p.robot[:2], start, p.robot[2])
-    return ObservationMsg(obs, (ROBOT_ID,))
+    """The protocol's observation for a camera pose (and the spray's start, t_s): every robot."""
+    start = (
+        None
+        if spray is None
+        else Snapshot(spray.t, spray.insect, spray.robot[:2], tuple(o[:2] for o in spray.others))
+    )
+    if not p.others:
+        obs = Observation(p.t, p.insect, p.robot[:2], start, p.robot[2])
+        return ObservationMsg(obs, (ROBOT_ID,))
+    others = tuple(o[:2] for o in p.others)
+    headings = tuple(o[2] for o in p.others)
+    obs = Observation(p.t, p.insect, p.robot[:2], start, p.robot[2], others, headings)
+    return ObservationMsg(obs, robot_ids(1 + len(p.others)))
 
 
 def _checked(reply: Any) -> dict[str, Any]:
@@ -129,13 +154,51 @@ def _checked(reply: Any) -> dict[str, Any]:
     return reply
 
 
+def _action(action: Any) -> tuple[tuple[float, float], bool]:
+    x, y = float(action["target"]["x"]), float(action["target"]["y"])
+    return (x, y), bool(action.get("spray", True))
+
+
 def _target(reply: dict[str, Any]) -> tuple[tuple[float, float], bool]:
     try:
-        action = reply["actions"][0]
-        x, y = float(action["target"]["x"]), float(action["target"]["y"])
-        return (x, y), bool(action.get("spray", True))
+        return _action(reply["actions"][0])
     except (KeyError, IndexError, TypeError, ValueError) as exc:
         raise LoopError(f"controller's actions reply has no usable target ({exc!r})") from None
+
+
+def _targets(
+    reply: dict[str, Any], ids: Sequence[str]
+) -> tuple[tuple[tuple[float, float], ...], tuple[bool, ...]]:
+    """Each robot's (target, spray) from an ``actions`` reply, in the order of ``ids``.
+
+    One robot takes the reply's first action, whatever its id (chapter 4, as
+    before); several need exactly one action per id.
+    """
+    if len(ids) == 1:
+        target, spray = _target(reply)
+        return (target,), (spray,)
+    actions = reply.get("actions")
+    if not isinstance(actions, list):
+        raise LoopError(f"controller's actions reply has no actions list, got {show(actions)}")
+    by_id: dict[str, tuple[tuple[float, float], bool]] = {}
+    for i, action in enumerate(actions):
+        rid = action.get("robot") if isinstance(action, dict) else None
+        if not isinstance(rid, str) or rid not in ids:
+            raise LoopError(
+                f"controller's actions[{i}] is for robot {show(rid)}, not one of {', '.join(ids)}"
+            )
+        if rid in by_id:
+            raise LoopError(f"controller's actions reply has two actions for robot {rid!r}")
+        try:
+            by_id[rid] = _action(action)
+        except (KeyError, IndexError, TypeError, ValueError) as exc:
+            raise LoopError(
+                f"controller's action for robot {rid!r} has no usable target ({exc!r})"
+            ) from None
+    missing = [r for r in ids if r not in by_id]
+    if missing:
+        raise LoopError(f"controller's actions reply has no action for robot {', '.join(missing)}")
+    return tuple(by_id[r][0] for r in ids), tuple(by_id[r][1] for r in ids)
 
 
 def _path(path: tuple[tuple[float, float], ...]) -> list[list[float]]:
@@ -155,7 +218,8 @@ def run_episode(
 ) -> tuple[EpisodeRecord, S, Campaign]:
     """One episode of the closed loop; ``on_record`` gets one dict per message exchanged."""
     campaign, k, react = enter_episode(campaign, episode, params, rng)
-    world = start_world(arena, react, campaign.habituation, t0)
+    world = start_world(arena, react, campaign.habituation, t0, params=params)
+    ids = robot_ids(params.n_robots)
     spray: Pose | None = None
     path: tuple[tuple[float, float], ...] = ((world.insect.x, world.insect.y),)
     iterations = 0
@@ -173,9 +237,12 @@ def run_episode(
         state, reply = agent.respond(state, observation_message(p, spray))
         reply = _checked(reply)
         if on_record is not None:
-            on_record({"type": "step", "episode": episode, "insect_no": k, "t": p.t,
-                       "insect": list(p.insect), "robot": list(p.robot), "path": _path(path),
-                       "reply": reply})  # fmt: skip
+            step = {"type": "step", "episode": episode, "insect_no": k, "t": p.t,
+                    "insect": list(p.insect), "robot": list(p.robot), "path": _path(path),
+                    "reply": reply}  # fmt: skip
+            if p.others:
+                step["others"] = [list(o) for o in p.others]
+            on_record(step)
         if reply.get("type") == "episode_end":
             result, reason = str(reply.get("result")), str(reply.get("reason"))
             break
@@ -185,8 +252,8 @@ def run_episode(
             reason = stop or f"unexpected reply type {reply.get('type')!r}"
             end_it(result, reason, {})
             break
-        target, do_spray = _target(reply)
-        it = run_action(world, target, arena, params, rng, spray=do_spray)
+        targets, sprays = _targets(reply, ids)
+        it = run_actions(world, targets, arena, params, rng, sprays=sprays)
         iterations += 1
         world, spray, path = it.world, it.spray_start, it.path
         if it.stop in ("collision", "time-out"):

@@ -49,8 +49,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
-from typing import Any, NamedTuple
+from dataclasses import dataclass, fields, replace
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 
@@ -86,6 +86,9 @@ DT_RANGE_S = (1e-3, 10.0)
 """``insect.dt_s``, the insect model's time step, lies in this range (seconds)."""
 MAX_COUNT = 1000
 """``n_insects`` and ``episodes_per_day`` are integers in [1, MAX_COUNT]."""
+MAX_ROBOTS = 8
+"""``n_robots`` is an integer in [1, MAX_ROBOTS] (chapter 5 uses two)."""
+_INT_KEYS = ("episodes_per_day", "n_insects", "n_robots")
 
 
 class SimError(ValueError):
@@ -158,6 +161,7 @@ class SimParams:
     max_episode_s: float = 1500.0  # the thesis' 25-minute limit per episode
     episodes_per_day: int = 4  # Table 4.3 runs each insect in blocks of about four
     n_insects: int = 3  # BI 1-3 of Tables 4.2-4.4
+    n_robots: int = 1  # chapter 5 drives two around the one insect (ch5_sim_params)
     swap_unreactive: bool = True  # chapter 4: an unreactive insect-day is swapped for another
     rest_between_s: float = 600.0  # habituation recovers between a day's episodes
 
@@ -196,6 +200,9 @@ class SimParams:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_COUNT:
                 p.append(f"{name} must be an integer in [1, {MAX_COUNT}], got {show(v)}")
+        v = self.n_robots
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_ROBOTS:
+            p.append(f"n_robots must be an integer in [1, {MAX_ROBOTS}], got {show(v)}")
         if not isinstance(self.swap_unreactive, bool):
             p.append(f"swap_unreactive must be true or false, got {self.swap_unreactive!r}")
         return p
@@ -244,7 +251,7 @@ def sim_params_from_dict(d: Any, base: SimParams | None = None) -> SimParams:
             else:
                 top[key] = value
         elif key in top_names:
-            want_int = key in ("episodes_per_day", "n_insects")
+            want_int = key in _INT_KEYS
             if not is_finite_number(value) or (want_int and not isinstance(value, int)):
                 problems.append(
                     f"{key}: expected {'an integer' if want_int else 'a finite number'}, got {show(value)}"
@@ -280,6 +287,26 @@ def sim_params_to_dict(p: SimParams) -> dict[str, Any]:
             else v
         )
     return out
+
+
+def ch5_sim_params(base: SimParams | None = None) -> SimParams:
+    """Chapter 5's simulator preset: two robots, four insects, 15-minute episodes (§5.3.2).
+
+    The thesis' (§5.3.2): two robots entice one insect; "both experiments have been
+    performed 30 times with 4 bio-insects"; "the maximum number of repetitions is 4
+    and the maximum duration per episode is 15 minutes"; insects "are swapped out
+    when they become exhausted or demonstrate incompliant reactions" (so
+    ``swap_unreactive`` stays as in ``base``, true by default). Ours: reading "repetitions"
+    as at most 4 episodes per insect in a row (``episodes_per_day`` = 4); every other
+    parameter (the insect, odor and robot models) is ``base``'s, chapter 4's calibration
+    by default, as the thesis reports no other insect for chapter 5.
+
+    >>> p = ch5_sim_params()
+    >>> p.n_robots, p.n_insects, p.episodes_per_day, p.max_episode_s
+    (2, 4, 4, 900.0)
+    """
+    base = SimParams() if base is None else base
+    return replace(base, n_robots=2, n_insects=4, episodes_per_day=4, max_episode_s=900.0)
 
 
 # ----------------------------------------------------------------------------- state
@@ -421,7 +448,7 @@ def insect_step(
     params: SimParams,
     rng: np.random.Generator,
     walls: tuple[Wall, ...] | None = None,
-    robot: tuple[float, float] | None = None,
+    robot: tuple[float, float] | Sequence[tuple[float, float]] | None = None,
 ) -> Insect:
     """One time step of ``params.insect.dt_s``: sense, decide, turn, walk (module docstring).
 
@@ -430,8 +457,8 @@ def insect_step(
     a wall; odor behind a wall does not reach it. Once it meets a wall or the edge it
     follows the wall and answers no odor until it leaves (the thesis, ch. 4: "it only
     tries following the wall without any reactions"). It does not walk into the
-    ``robot`` (the robot's centre, if given): a step that would make the bodies
-    overlap is not taken.
+    ``robot``: a robot's centre (x, y), or every robot's centres as a sequence of
+    pairs (chapter 5); a step that would make its body overlap one of theirs is not taken.
     """
     ip = params.insect
     dt = ip.dt_s
@@ -521,9 +548,21 @@ def insect_step(
             heading = _along(heading, hit)
             if mode != WALL:
                 mode, left = WALL, float(rng.exponential(ip.wall_mean_s))
-        elif robot is None or math.hypot(nx - robot[0], ny - robot[1]) >= contact_mm(params):
+        elif robot is None or _clear_of_robots(nx, ny, robot, contact_mm(params)):
             x, y = nx, ny
     return Insect(x, y, heading, mode, left, react, hab, t + dt)
+
+
+def _clear_of_robots(
+    x: float, y: float, robot: tuple[float, float] | Sequence[tuple[float, float]], contact: float
+) -> bool:
+    """Whether (x, y) is at least ``contact`` from the robot's centre (or from every robot's)."""
+    centres: Sequence[tuple[float, float]]
+    if isinstance(robot[0], int | float):  # one robot's (x, y)
+        centres = (cast(tuple[float, float], robot),)
+    else:
+        centres = cast(Sequence[tuple[float, float]], robot)
+    return all(math.hypot(x - bx, y - by) >= contact for bx, by in centres)
 
 
 # ----------------------------------------------------------------------------- the robot
@@ -550,13 +589,23 @@ def _may_move(
     bounds: tuple[float, float, float, float],
     walls: tuple[Wall, ...],
     params: SimParams,
+    obstacles: Sequence[tuple[float, float]] = (),
 ) -> bool:
-    """Whether the robot may go straight to (x, y): on the platform, clear of walls and insect."""
+    """Whether the robot may go straight to (x, y): on the platform, clear of walls and insect.
+
+    ``obstacles`` are the other robots' centres (chapter 5): (x, y) must be at least two
+    robot radii from each.
+    """
     x0, y0, x1, y1 = bounds
     if not (x0 <= x <= x1 and y0 <= y <= y1):
         return False
     if math.hypot(x - insect.x, y - insect.y) < contact_mm(params):
         return False
+    if obstacles:
+        apart = 2.0 * params.robot.radius_mm
+        for ox, oy in obstacles:
+            if math.hypot(x - ox, y - oy) < apart:
+                return False
     return clear_of(robot.x, robot.y, x, y, walls, params.robot.radius_mm * (1.0 - 1e-9))
 
 
@@ -598,13 +647,15 @@ def robot_toward(
     params: SimParams,
     walls: tuple[Wall, ...],
     dt: float,
+    obstacles: Sequence[tuple[float, float]] = (),
 ) -> Robot:
     """One step of the drive to ``target``: round the walls, round the insect, on the platform.
 
     The way is :func:`briq.geometry.segments.shortest_way` around the walls; the
     step toward its first point circles the insect (:func:`_circling`) or, if that
-    is blocked, goes straight; a step that would leave the platform, touch a wall or
-    the insect is not taken (the robot waits for the insect to move on).
+    is blocked, goes straight; a step that would leave the platform, touch a wall,
+    the insect or one of ``obstacles`` (the other robots' centres, chapter 5: two
+    robot radii from each) is not taken (the robot waits for the way to clear).
     """
     rp = params.robot
     bounds = robot_bounds(arena, rp)
@@ -619,12 +670,12 @@ def robot_toward(
         return robot
     heading = math.degrees(math.atan2(dy, dx)) % 360.0
     if dist <= budget:
-        if _may_move(robot, ax, ay, insect, bounds, walls, params):
+        if _may_move(robot, ax, ay, insect, bounds, walls, params, obstacles):
             return Robot(ax, ay, heading)
         return robot
     for ux, uy in (_circling(robot, (ax, ay), insect, budget), (dx / dist, dy / dist)):
         nx, ny = robot.x + budget * ux, robot.y + budget * uy
-        if _may_move(robot, nx, ny, insect, bounds, walls, params):
+        if _may_move(robot, nx, ny, insect, bounds, walls, params, obstacles):
             return Robot(nx, ny, math.degrees(math.atan2(uy, ux)) % 360.0)
     return robot
 
@@ -636,8 +687,13 @@ def robot_retreat(
     params: SimParams,
     walls: tuple[Wall, ...],
     dt: float,
+    obstacles: Sequence[tuple[float, float]] = (),
 ) -> Robot:
-    """Back away from an insect nearer than ``retreat_mm`` (on the platform, clear of walls)."""
+    """Back away from an insect nearer than ``retreat_mm`` (on the platform, clear of walls).
+
+    ``obstacles`` are the other robots' centres (chapter 5): the robot does not back
+    into one (two robot radii from each).
+    """
     rp = params.robot
     rx, ry = robot.x - insect.x, robot.y - insect.y
     r = math.hypot(rx, ry)
@@ -649,7 +705,7 @@ def robot_retreat(
     for vx, vy in ((ux, uy), (ux - uy, uy + ux), (ux + uy, uy - ux)):  # away, or away and aside
         n = math.hypot(vx, vy)
         nx, ny = robot.x + step * vx / n, robot.y + step * vy / n
-        if _may_move(robot, nx, ny, insect, bounds, walls, params):
+        if _may_move(robot, nx, ny, insect, bounds, walls, params, obstacles):
             return Robot(nx, ny, robot.heading)
     return robot
 

@@ -11,11 +11,18 @@ The iteration stops early, and says why, if the robot touches the insect (a
 collision ends the episode as a failure, as in the thesis), if the insect enters a
 goal or restricted cell (the host computer of the thesis stopped at once), or at
 the episode's time limit (25 minutes).
+
+With several robots (chapter 5, :func:`run_actions`) each drives to its own action
+point, the other robots and the insect being obstacles; they all spray at the same
+moment, once every one has arrived (or at the travel timeout), and the next
+observation is ``react_s`` later (our reading: the thesis gives one action per
+robot per iteration, and eq. 5.3 measures each robot's Δe over the same window).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -26,6 +33,7 @@ from briq.sim.model import (
     Insect,
     Puff,
     Robot,
+    SimError,
     SimParams,
     contact_mm,
     insect_step,
@@ -38,20 +46,39 @@ from briq.sim.model import (
 
 
 class World(NamedTuple):
-    """The simulator's state during an episode."""
+    """The simulator's state during an episode.
+
+    ``robot`` is the first robot, ``others`` the rest (chapter 5); :attr:`robots` gives
+    them all.
+    """
 
     insect: Insect
     robot: Robot
     puffs: tuple[Puff, ...] = ()
     t0: float = 0.0  # when the episode began (insect.t is the clock)
+    others: tuple[Robot, ...] = ()
+
+    @property
+    def robots(self) -> tuple[Robot, ...]:
+        """Every robot, the first robot first."""
+        return (self.robot, *self.others)
 
 
 class Pose(NamedTuple):
-    """What the camera sees at one instant (the protocol's observation fields)."""
+    """What the camera sees at one instant (the protocol's observation fields).
+
+    ``robot`` is the first robot's (x, y, heading), ``others`` the rest's (chapter 5).
+    """
 
     t: float
     insect: tuple[float, float, float]
     robot: tuple[float, float, float]
+    others: tuple[tuple[float, float, float], ...] = ()
+
+    @property
+    def robots(self) -> tuple[tuple[float, float, float], ...]:
+        """Every robot's (x, y, heading), the first robot first."""
+        return (self.robot, *self.others)
 
 
 class Iteration(NamedTuple):
@@ -64,19 +91,51 @@ class Iteration(NamedTuple):
 
 
 def start_world(
-    arena: Arena, reactivity: float, habituation: float = 0.0, t0: float = 0.0
+    arena: Arena,
+    reactivity: float,
+    habituation: float = 0.0,
+    t0: float = 0.0,
+    *,
+    params: SimParams | None = None,
 ) -> World:
-    """The insect and robot at the arena's start poses, the insect resting."""
+    """The insect and robots at the arena's start poses, the insect resting.
+
+    One robot, at ``arena.robot_start``, unless ``params`` asks for ``n_robots``: then
+    the first ``n_robots`` of ``arena.robot_starts``, which must be that many, their
+    bodies apart (two robot radii) and off the insect's (:func:`contact_mm`).
+    """
     x, y, h = arena.insect_start
-    rx, ry, rh = arena.robot_start
-    return World(
-        Insect(x, y, h % 360.0, REST, 0.0, reactivity, habituation, t0), Robot(rx, ry, rh), (), t0
-    )
+    n = 1 if params is None else params.n_robots
+    starts = arena.robot_starts
+    if len(starts) < n:
+        raise SimError(
+            f"n_robots is {n} but the arena gives {len(starts)} robot start pose(s) "
+            f"(robot_start and other_robot_starts)"
+        )
+    robots = tuple(Robot(rx, ry, rh) for rx, ry, rh in starts[:n])
+    if params is not None and n > 1:
+        apart, contact = 2.0 * params.robot.radius_mm, contact_mm(params)
+        for i, a in enumerate(robots):
+            if math.hypot(a.x - x, a.y - y) < contact:
+                raise SimError(
+                    f"robot {i + 1} starts at ({a.x!r}, {a.y!r}), nearer the insect's start "
+                    f"({x!r}, {y!r}) than {contact!r} mm"
+                )
+            for j in range(i):
+                b = robots[j]
+                if math.hypot(a.x - b.x, a.y - b.y) < apart:
+                    raise SimError(
+                        f"robots {j + 1} and {i + 1} start {math.hypot(a.x - b.x, a.y - b.y)!r} mm "
+                        f"apart, less than two robot radii ({apart!r} mm)"
+                    )
+    insect = Insect(x, y, h % 360.0, REST, 0.0, reactivity, habituation, t0)
+    return World(insect, robots[0], (), t0, robots[1:])
 
 
 def pose(world: World) -> Pose:
     i, r = world.insect, world.robot
-    return Pose(i.t, (i.x, i.y, i.heading), (r.x, r.y, r.heading))
+    others = tuple((o.x, o.y, o.heading) for o in world.others)
+    return Pose(i.t, (i.x, i.y, i.heading), (r.x, r.y, r.heading), others)
 
 
 def cell_stop(insect: Insect, arena: Arena) -> str | None:
@@ -104,13 +163,55 @@ def run_action(
     ``target`` is the action point as the controller computed it from the last
     observation; the robot tracks that point *relative to the insect* (the thesis'
     action points are around the insect), so an insect that walks on while the
-    robot drives does not walk into a robot heading for where it was.
+    robot drives does not walk into a robot heading for where it was. The
+    one-robot case of :func:`run_actions`.
+    """
+    return run_actions(world, (target,), arena, params, rng, sprays=(spray,), record_s=record_s)
+
+
+def _centres(robots: list[Robot], skip: int) -> tuple[tuple[float, float], ...]:
+    return tuple((r.x, r.y) for k, r in enumerate(robots) if k != skip)
+
+
+def run_actions(
+    world: World,
+    targets: Sequence[tuple[float, float]],
+    arena: Arena,
+    params: SimParams,
+    rng: np.random.Generator,
+    *,
+    sprays: Sequence[bool] | None = None,
+    record_s: float = 1.0,
+) -> Iteration:
+    """Every robot drives to its target, they spray together, wait ``react_s``: one iteration.
+
+    ``targets`` holds one action point per robot of ``world.robots`` (in that order),
+    each tracked relative to the insect (:func:`run_action`); ``sprays`` says which
+    robots spray (all, if None). Each time step moves the robots in order, each
+    around the walls, the insect and the other robots (their centres two robot
+    radii apart at least, :func:`briq.sim.model.robot_toward`), then the insect,
+    which walks into none of them. A robot that has arrived waits, backing away
+    from an insect that comes nearer than ``retreat_mm``. Once every robot has
+    arrived, or at ``travel_timeout_s``, all spray at that same moment (each its
+    own puff from its own :func:`briq.sim.model.spray_point`; ``spray_start`` is
+    the poses then) and the next observation is ``react_s`` later (our reading of
+    chapter 5: one action per robot per iteration, eq. 5.3 measuring each robot's
+    Δe over the same window). Any robot touching the insect is a "collision".
     """
     ip, rp = params.insect, params.robot
     dt = ip.dt_s
     walls = interior_walls(arena)
-    insect, robot, puffs = world.insect, world.robot, world.puffs
-    ox, oy = target[0] - insect.x, target[1] - insect.y  # the action point moves with the insect
+    insect, puffs = world.insect, world.puffs
+    robots = list(world.robots)
+    n_robots = len(robots)
+    if len(targets) != n_robots:
+        raise SimError(f"expected one target per robot ({n_robots}), got {len(targets)}")
+    do_spray = (True,) * n_robots if sprays is None else tuple(sprays)
+    if len(do_spray) != n_robots:
+        raise SimError(f"expected one spray flag per robot ({n_robots}), got {len(do_spray)}")
+    # the action points move with the insect
+    offsets = [(tx - insect.x, ty - insect.y) for tx, ty in targets]
+    arrived = [False] * n_robots
     t_end_episode = world.t0 + params.max_episode_s
     horizon = params.odor.horizon_s
     every = max(1, round(record_s / dt))
@@ -120,26 +221,42 @@ def run_action(
     spray_at = None
     travel_until = insect.t + rp.travel_timeout_s
     contact = contact_mm(params)
+    alone: tuple[tuple[float, float], ...] = ()
     while True:
-        if spray_at is None:  # driving
+        for k in range(n_robots):
+            robot = robots[k]
+            others = alone if n_robots == 1 else _centres(robots, k)
+            if arrived[k]:  # waiting: for the spray or the next observation
+                robots[k] = robot_retreat(robot, insect, arena, params, walls, dt, others)
+                continue
+            ox, oy = offsets[k]
             tx, ty = reachable_target(insect, (insect.x + ox, insect.y + oy), arena, params, walls)
-            robot = robot_toward(robot, (tx, ty), insect, arena, params, walls, dt)
-            if (robot.x == tx and robot.y == ty) or insect.t >= travel_until:
-                spray_at = insect.t
-                spray_start = Pose(insect.t, (insect.x, insect.y, insect.heading), robot)
-                if spray:
+            robot = robot_toward(robot, (tx, ty), insect, arena, params, walls, dt, others)
+            robots[k] = robot
+            arrived[k] = robot.x == tx and robot.y == ty
+        if spray_at is None and (all(arrived) or insect.t >= travel_until):
+            spray_at = insect.t
+            arrived = [True] * n_robots
+            ipose = (insect.x, insect.y, insect.heading)
+            spray_start = Pose(insect.t, ipose, robots[0], tuple(robots[1:]))
+            for robot, flag in zip(robots, do_spray, strict=True):
+                if flag:
                     px, py = spray_point(robot, insect, params, walls)
                     puffs = (*puffs, Puff(px, py, insect.t, params.odor.amount))
-        else:
-            robot = robot_retreat(robot, insect, arena, params, walls, dt)
         if puffs and insect.t - puffs[0].t0 > horizon:
             puffs = tuple(p for p in puffs if insect.t - p.t0 <= horizon)
-        insect = insect_step(insect, puffs, arena, params, rng, walls, (robot.x, robot.y))
+        centres = tuple((r.x, r.y) for r in robots)
+        insect = insect_step(insect, puffs, arena, params, rng, walls, centres)
         n += 1
         if n % every == 0:
             path.append((insect.x, insect.y))
-        dx, dy = robot.x - insect.x, robot.y - insect.y
-        stop = "collision" if math.hypot(dx, dy) < contact else cell_stop(insect, arena)
+        stop = None
+        for r in robots:
+            if math.hypot(r.x - insect.x, r.y - insect.y) < contact:
+                stop = "collision"
+                break
+        if stop is None:
+            stop = cell_stop(insect, arena)
         if stop is None and insect.t >= t_end_episode:
             stop = "time-out"
         if stop is None and spray_at is not None and insect.t >= spray_at + rp.react_s - 1e-9:
@@ -148,4 +265,5 @@ def run_action(
             break
     if path[-1] != (insect.x, insect.y):
         path.append((insect.x, insect.y))
-    return Iteration(World(insect, robot, puffs, world.t0), spray_start, stop, tuple(path))
+    new = World(insect, robots[0], puffs, world.t0, tuple(robots[1:]))
+    return Iteration(new, spray_start, stop, tuple(path))
