@@ -656,6 +656,9 @@ def robot_toward(
     is blocked, goes straight; a step that would leave the platform, touch a wall,
     the insect or one of ``obstacles`` (the other robots' centres, chapter 5: two
     robot radii from each) is not taken (the robot waits for the way to clear).
+    When only another robot blocks the way, it steps round it instead, turned 45°
+    left, 45° right, 90° left or 90° right, the first that is free (every robot
+    turning the same way first, two that meet head-on pass each other).
     """
     rp = params.robot
     bounds = robot_bounds(arena, rp)
@@ -673,11 +676,26 @@ def robot_toward(
         if _may_move(robot, ax, ay, insect, bounds, walls, params, obstacles):
             return Robot(ax, ay, heading)
         return robot
-    for ux, uy in (_circling(robot, (ax, ay), insect, budget), (dx / dist, dy / dist)):
+    cx, cy = _circling(robot, (ax, ay), insect, budget)
+    for ux, uy in ((cx, cy), (dx / dist, dy / dist)):
         nx, ny = robot.x + budget * ux, robot.y + budget * uy
         if _may_move(robot, nx, ny, insect, bounds, walls, params, obstacles):
             return Robot(nx, ny, math.degrees(math.atan2(uy, ux)) % 360.0)
+    if obstacles and _may_move(
+        robot, robot.x + budget * cx, robot.y + budget * cy, insect, bounds, walls, params
+    ):  # another robot is in the way: step round it (every robot turns left first)
+        for c, s in _DETOURS:
+            ux, uy = c * cx - s * cy, s * cx + c * cy
+            nx, ny = robot.x + budget * ux, robot.y + budget * uy
+            if _may_move(robot, nx, ny, insect, bounds, walls, params, obstacles):
+                return Robot(nx, ny, math.degrees(math.atan2(uy, ux)) % 360.0)
     return robot
+
+
+_DETOURS = tuple(
+    (math.cos(math.radians(a)), math.sin(math.radians(a))) for a in (45.0, -45.0, 90.0, -90.0)
+)
+"""The turns (cos, sin) a robot tries, in order, to step round another robot in its way."""
 
 
 def robot_retreat(
