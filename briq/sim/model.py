@@ -39,7 +39,9 @@ the distance it had so as not to run into it, its whole path on the platform; it
 sprays on arrival; while it waits it backs away from an insect that comes nearer
 than ``retreat_mm`` (an e-puck's proximity reflex). Bodies nearer than
 ``radius_mm + body_radius_mm`` would be a collision, which neither the robot's nor
-the insect's steps allow.
+the insect's steps allow. With several robots (``n_robots``, chapter 5) each is the
+others' obstacle: no step brings two centres nearer than two robot radii, a robot
+steps round another in its way, and the insect walks into none of them.
 
 Every value, its source or "assumption", and which ones were tuned, is listed in
 docs/simulator.md. The one-step functions take and return immutable named tuples.
