@@ -226,13 +226,13 @@ def team_step(
         )
     actions = targets = explored = order = new_pending = None
     if end is None:
-        order = tuple(int(k) for k in rng.permutation(n))
+        order = random_order(n, rng)
         eps = _value(config, "epsilon", team)
         chosen: dict[int, tuple[int, bool]] = {}
         taken: tuple[int, ...] = ()
         for k in order:
-            free = task.allowed_actions(taken)
-            if not free:
+            free = task.allowed_actions(taken) if taken else None  # None: every point
+            if free is not None and not free:
                 raise LearnerError(
                     f"no action point is left for robot {k} after {list(taken)}: "
                     f"separation_mm {task.separation_mm!r} is too large for {n} robots"
@@ -246,15 +246,20 @@ def team_step(
         targets = tuple(task.action_target(xy, a) for a in actions)
         new_pending = TeamPending(now, seen.state, fld, actions, seen.goal)
     acted = int(actions is not None)
-    new = replace(
-        team,
+    new = Team(  # not dataclasses.replace: this is the hot path, and replace costs 20 us
         q=q,
         rewards=rewards,
+        episode=team.episode,
         iteration=team.iteration + acted,
         area=seen.area,
         episode_start_t=start_t,
         pending=new_pending,
         outcome=None if end is None else end[0],
+        scores=team.scores,
+        shared=team.shared,
+        successes=team.successes,
+        failures=team.failures,
+        aborted=team.aborted,
         total_iterations=team.total_iterations + acted,
     )
     decision = TeamDecision(
@@ -277,6 +282,16 @@ def team_step(
         iteration=new.iteration,
     )
     return new, decision
+
+
+def random_order(n: int, rng: np.random.Generator) -> tuple[int, ...]:
+    """A uniformly random order of robots 0…n−1 (Fisher–Yates on ``rng.random()`` draws:
+    n − 1 of them, a quarter of ``rng.permutation``'s cost for two robots)."""
+    order = list(range(n))
+    for i in range(n - 1, 0, -1):
+        j = min(int(rng.random() * (i + 1)), i)
+        order[i], order[j] = order[j], order[i]
+    return tuple(order)
 
 
 def team_episode_in_progress(team: Team) -> bool:

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cache
 
 from briq import geometry
 from briq.fuzzy.inference import evaluate
@@ -155,10 +156,23 @@ class Ch5Task:
         """
         if not taken:
             return list(range(self.n_actions))
-        pts = [self.action_target((0.0, 0.0), a) for a in range(self.n_actions)]
-        sep = self.separation_mm
-        return [
-            a
-            for a in range(self.n_actions)
-            if a not in taken and all(math.dist(pts[a], pts[b]) >= sep for b in taken)
-        ]
+        near = masked_by(self.distances_mm, self.separation_mm)
+        out: set[int] = set()
+        for b in taken:
+            out.update(near[b])
+        return [a for a in range(self.n_actions) if a not in out]
+
+
+@cache  # a pure function of two tuples of floats: the mask of every action point
+def masked_by(distances_mm: tuple[float, ...], separation_mm: float) -> tuple[frozenset[int], ...]:
+    """For each action a, the points a robot may not take once a is taken: a itself and
+    every point nearer than ``separation_mm`` to it (:meth:`Ch5Task.allowed_actions`)."""
+    pts = [
+        action_point((0.0, 0.0), k, distances_mm[j])
+        for j in range(len(distances_mm))
+        for k in range(8)
+    ]
+    return tuple(
+        frozenset(b for b, q in enumerate(pts) if b == a or math.dist(p, q) < separation_mm)
+        for a, p in enumerate(pts)
+    )
