@@ -331,3 +331,74 @@ def test_plot_of_a_ch6_log_writes_paths_by_block_and_values(tmp_path):
     assert r.output.splitlines() == [str(tmp_path / "p-paths.png"), str(tmp_path / "p-values.png")]
     for name in ("p-paths.png", "p-values.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_run_ch5_prints_table_5_3_beside_the_thesis_and_resumes(tmp_path):
+    state = tmp_path / "team.json"
+    a = invoke("run", "--mode", "ch5", "--episodes", "3", "--seed", "1", "--quiet",
+               "--state", str(state))  # fmt: skip
+    assert a.exit_code == 0, a.output
+    assert a.output.splitlines()[0] == "briq run: mode ch5, arena arena_ch5, seed 1, episodes 1-3"
+    rows = table(a.output)
+    assert rows[0].split()[-2:] == ["3", "30"] and "16 (53.33%)" in rows[1]  # thesis Exp. B
+    assert [r.split()[:5] for r in rows[5:9]] == [
+        ["Success", "rate", "of", "bio-insect", str(i)] for i in (1, 2, 3, 4)
+    ]
+    saved = load_state(state)
+    assert saved["mode"] == "ch5" and saved["learner"]["episode"] == 3
+    assert saved["learner"]["scores"] is not None and saved["learner"]["shared"] is True
+    b = invoke("run", "--mode", "ch5", "--episodes", "1", "--quiet", "--state", str(state))
+    assert b.output.splitlines()[0].endswith("episodes 4-4"), b.output
+    c = invoke("run", "--mode", "ch5-noshare", "--episodes", "3", "--seed", "1", "--quiet")
+    assert "9 (30%)" in table(c.output)[1]  # thesis Exp. A
+
+
+def test_sim_over_pipes_equals_run_in_process_for_two_robots():
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    piped = subprocess.run(
+        [sys.executable, "-m", "briq.cli", "sim", "--episodes", "2", "--seed", "5", "--compare", "ch5",
+         "--", sys.executable, "-m", "briq.cli", "step", "--mode", "ch5", "--seed", "5"],
+        capture_output=True, text=True, env=env, timeout=120,
+    )  # fmt: skip
+    assert piped.returncode == 0, piped.stderr
+    assert "arena arena_ch5" in piped.stdout.splitlines()[0]
+    local = invoke("run", "--mode", "ch5", "--episodes", "2", "--seed", "5", "--quiet")
+    assert table(piped.stdout) == table(local.output)
+
+
+def test_experiment_ch5_pairs_a_and_b_beside_table_5_3(tmp_path):
+    out = tmp_path / "ch5.jsonl"
+    r = invoke("experiment", "ch5", "--seeds", "2", "--episodes", "2", "--jobs", "1",
+               "--json", str(out))  # fmt: skip
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert (
+        lines[0]
+        == "briq experiment ch5: 2 seeds x 2 episodes per mode, root seed 0, arena arena_ch5"
+    )
+    assert lines[1].split("  ")[0] == "" and "briq Exp. A (no sharing)" in lines[1]
+    assert "30.00% (9/30)" in lines[2] and "53.33% (16/30)" in lines[2]
+    assert sum(x.startswith("success of bio-insect") for x in lines) == 4
+    assert lines[-2].startswith("Exp. B - Exp. A: ") and "Fisher exact p = 0.115" in lines[-2]
+    recs = [json.loads(x) for x in out.read_text().splitlines()]
+    assert {x["mode"] for x in recs} == {"ch5", "ch5-noshare"} and len(recs) == 8
+    assert set(recs[0]) == RECORD_KEYS
+    # Paired seeds: both modes meet the same insects in the same order.
+    by = {(x["mode"], x["seed"], x["episode"]): x["insect"] for x in recs}
+    assert all(by[("ch5", s, e)] == by[("ch5-noshare", s, e)] for s in (0, 1) for e in (0, 1))
+
+
+def test_run_ch5_log_plots_figure_5_7_style_curves(tmp_path):
+    if not os.environ.get("CI"):
+        pytest.importorskip("matplotlib")
+    log = tmp_path / "ch5.jsonl"
+    r = invoke(
+        "run", "--mode", "ch5", "--episodes", "2", "--seed", "3", "--quiet", "--log", str(log)
+    )
+    assert r.exit_code == 0, r.output
+    steps = [json.loads(x) for x in log.read_text().splitlines()]
+    step = next(x for x in steps if x["type"] == "step")
+    assert len(step["reply"]["actions"]) == 2 and len(step["others"]) == 1
+    p = invoke("plot", str(log), "-o", str(tmp_path / "p"))
+    assert p.exit_code == 0, p.output
+    assert (tmp_path / "p-curves.png").read_bytes()[:4] == b"\x89PNG"
