@@ -450,7 +450,7 @@ def insect_step(
     params: SimParams,
     rng: np.random.Generator,
     walls: tuple[Wall, ...] | None = None,
-    robot: tuple[float, float] | Sequence[tuple[float, float]] | None = None,
+    robot: tuple[float, float] | Sequence[tuple[float, ...]] | None = None,
 ) -> Insect:
     """One time step of ``params.insect.dt_s``: sense, decide, turn, walk (module docstring).
 
@@ -459,8 +459,9 @@ def insect_step(
     a wall; odor behind a wall does not reach it. Once it meets a wall or the edge it
     follows the wall and answers no odor until it leaves (the thesis, ch. 4: "it only
     tries following the wall without any reactions"). It does not walk into the
-    ``robot``: a robot's centre (x, y), or every robot's centres as a sequence of
-    pairs (chapter 5); a step that would make its body overlap one of theirs is not taken.
+    ``robot``: a robot's centre (x, y), or every robot's as a sequence of (x, y) or
+    :class:`Robot` (chapter 5); a step that would make its body overlap one of theirs
+    is not taken.
     """
     ip = params.insect
     dt = ip.dt_s
@@ -556,15 +557,16 @@ def insect_step(
 
 
 def _clear_of_robots(
-    x: float, y: float, robot: tuple[float, float] | Sequence[tuple[float, float]], contact: float
+    x: float, y: float, robot: tuple[float, float] | Sequence[tuple[float, ...]], contact: float
 ) -> bool:
     """Whether (x, y) is at least ``contact`` from the robot's centre (or from every robot's)."""
-    centres: Sequence[tuple[float, float]]
-    if isinstance(robot[0], int | float):  # one robot's (x, y)
-        centres = (cast(tuple[float, float], robot),)
-    else:
-        centres = cast(Sequence[tuple[float, float]], robot)
-    return all(math.hypot(x - bx, y - by) >= contact for bx, by in centres)
+    first = robot[0]
+    if isinstance(first, tuple):  # every robot's (x, y) or Robot
+        for b in cast(Sequence[tuple[float, ...]], robot):  # noqa: SIM110 (faster than all())
+            if math.hypot(x - b[0], y - b[1]) < contact:
+                return False
+        return True
+    return math.hypot(x - first, y - cast(float, robot[1])) >= contact  # one robot's (x, y)
 
 
 # ----------------------------------------------------------------------------- the robot

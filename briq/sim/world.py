@@ -212,6 +212,7 @@ def run_actions(
     # the action points move with the insect
     offsets = [(tx - insect.x, ty - insect.y) for tx, ty in targets]
     arrived = [False] * n_robots
+    driving = n_robots  # how many have not arrived yet
     t_end_episode = world.t0 + params.max_episode_s
     horizon = params.odor.horizon_s
     every = max(1, round(record_s / dt))
@@ -222,10 +223,10 @@ def run_actions(
     travel_until = insect.t + rp.travel_timeout_s
     contact = contact_mm(params)
     alone: tuple[tuple[float, float], ...] = ()
+    single = n_robots == 1
     while True:
-        for k in range(n_robots):
-            robot = robots[k]
-            others = alone if n_robots == 1 else _centres(robots, k)
+        for k, robot in enumerate(robots):
+            others = alone if single else _centres(robots, k)
             if arrived[k]:  # waiting: for the spray or the next observation
                 robots[k] = robot_retreat(robot, insect, arena, params, walls, dt, others)
                 continue
@@ -233,8 +234,10 @@ def run_actions(
             tx, ty = reachable_target(insect, (insect.x + ox, insect.y + oy), arena, params, walls)
             robot = robot_toward(robot, (tx, ty), insect, arena, params, walls, dt, others)
             robots[k] = robot
-            arrived[k] = robot.x == tx and robot.y == ty
-        if spray_at is None and (all(arrived) or insect.t >= travel_until):
+            if robot.x == tx and robot.y == ty:
+                arrived[k] = True
+                driving -= 1
+        if spray_at is None and (driving == 0 or insect.t >= travel_until):
             spray_at = insect.t
             arrived = [True] * n_robots
             ipose = (insect.x, insect.y, insect.heading)
@@ -245,17 +248,15 @@ def run_actions(
                     puffs = (*puffs, Puff(px, py, insect.t, params.odor.amount))
         if puffs and insect.t - puffs[0].t0 > horizon:
             puffs = tuple(p for p in puffs if insect.t - p.t0 <= horizon)
-        centres = tuple((r.x, r.y) for r in robots)
-        insect = insect_step(insect, puffs, arena, params, rng, walls, centres)
+        insect = insect_step(insect, puffs, arena, params, rng, walls, robots)
         n += 1
         if n % every == 0:
             path.append((insect.x, insect.y))
-        stop = None
         for r in robots:
             if math.hypot(r.x - insect.x, r.y - insect.y) < contact:
-                stop = "collision"
+                stop: str | None = "collision"
                 break
-        if stop is None:
+        else:
             stop = cell_stop(insect, arena)
         if stop is None and insect.t >= t_end_episode:
             stop = "time-out"
