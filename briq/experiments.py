@@ -79,6 +79,31 @@ def learn_on_sim(
     )  # fmt: skip
 
 
+def robots_problems(
+    config: LearnerConfig | TeamConfig | None, params: SimParams, arena: Arena
+) -> list[str]:
+    """Why the simulator cannot play these robots (empty when it can).
+
+    The controller's robots (a team's ``n_robots``, else 1; ``config=None`` skips
+    this check, for a controller over a pipe) must be the simulator's
+    ``n_robots``, and the arena must give every one a start pose.
+    """
+    p = []
+    if config is not None:
+        mine = config.n_robots if isinstance(config, TeamConfig) else 1
+        if mine != params.n_robots:
+            p.append(
+                f"the controller drives {mine} robot(s), the simulator's n_robots is {params.n_robots}"
+            )
+    starts = len(arena.robot_starts)
+    if starts < params.n_robots:
+        p.append(
+            f"arena {arena.name!r} gives {starts} robot start pose(s), the simulator's "
+            f"n_robots is {params.n_robots} (add other_robot_starts to the arena)"
+        )
+    return p
+
+
 @dataclass(frozen=True, slots=True)
 class SeedJob:
     """One seed of :func:`experiment` (picklable, for a process pool)."""
@@ -192,6 +217,8 @@ def _mode_column(
         else "-",
         f"{np.mean([sum(e.iterations for e in run) for run in runs]):.0f}",
         f"{np.mean([sum(e.lap_s for e in run) for run in runs]):.0f}",
+        f"{np.mean([e.iterations for run in runs for e in run]):.1f}, "
+        f"{np.mean([e.lap_s for run in runs for e in run]):.0f} s",
         f"{np.median([e.lap_s for e in wins]):.0f}" if wins else "-",
         f"{np.mean([e.iterations for e in wins]):.1f}" if wins else "-",
     ]
@@ -212,6 +239,7 @@ def _thesis_column(t: dict[str, Any]) -> list[str]:
         "-",
         str(t["iterations"]),
         str(t["time_s"]),
+        f"{t['iterations'] / t['episodes']:.1f}, {t['time_s'] / t['episodes']:.0f} s",
         "-",
         "-",
         *(f"{100 * r:.2f}%" for r in t["per_insect"]),
@@ -263,6 +291,7 @@ def experiment_rows(
         "iterations/episode, 1st / 2nd half",
         f"iterations per {episodes} ep.",
         f"learning time per {episodes} ep. (s)",
+        "iterations, lap time per episode",
         "median lap, successes (s)",
         "iterations per success",
         f"success of bio-insect 1 ({comparison.insect_table})",

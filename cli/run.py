@@ -145,6 +145,7 @@ def run_command(
     def body(stack: contextlib.ExitStack[Any]) -> int:
         config = build_config(mode, arena, rulebase, config_file)
         params = load_sim_params(sim_config, mode_sim_params(mode))
+        check_robots(config, params, config.task.arena)
         # Saved at the end of the run, not after every update.
         session, lock = start_session(
             ControllerParams(mode, config, seed), state, 10**9, force_config
@@ -207,6 +208,7 @@ def sim_command(
             )
         team = their_mode in TEAM_MODES  # chapter 5: two robots, 24 action points
         params = load_sim_params(sim_config, mode_sim_params(their_mode if team else "ch4"))
+        check_robots(None, params, the_arena)
         pipe.size_mm, pipe.n_actions = the_arena.size_mm, 24 if team else 8
         record = _log_writer(stack, log, append)
         _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name,
@@ -225,6 +227,15 @@ def sim_command(
         return 0 if code == 0 else EX_DATAERR  # the controller's failure, not briq's
 
     return reported("sim", body)
+
+
+def check_robots(
+    config: briq.LearnerConfig | briq.TeamConfig | None, params: sim.SimParams, arena: briq.Arena
+) -> None:
+    """Refuse (exit 2) robots the simulator cannot play (:func:`briq.experiments.robots_problems`)."""
+    problems = experiments.robots_problems(config, params, arena)
+    if problems:
+        raise SetupError("; ".join(problems))
 
 
 def mode_sim_params(mode: str) -> sim.SimParams:
@@ -280,6 +291,8 @@ def experiment_command(
             n = episodes or experiments.THESIS[treatment]["episodes"]
             params = load_sim_params(sim_config, mode_sim_params(treatment))
             configs = {m: build_config(m, name, rulebase, config_file) for m in comparison.modes}
+            for c in configs.values():
+                check_robots(c, params, c.task.arena)
             results = experiments.experiment(
                 configs, params, seeds=seeds, episodes=n, seed=seed, mapper=pool_map
             )

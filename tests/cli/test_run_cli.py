@@ -402,3 +402,25 @@ def test_run_ch5_log_plots_figure_5_7_style_curves(tmp_path):
     p = invoke("plot", str(log), "-o", str(tmp_path / "p"))
     assert p.exit_code == 0, p.output
     assert (tmp_path / "p-curves.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "--episodes", "1"], "the controller drives 1 robot(s), the simulator's n_robots is 2"),
+        (["run", "--mode", "ch5", "--episodes", "1", "--arena", "maze_ch4"],
+         "arena 'maze_ch4' gives 1 robot start pose(s), the simulator's n_robots is 2"),
+        (["experiment", "ch4", "--seeds", "1", "--episodes", "1", "--jobs", "1"],
+         "the controller drives 1 robot(s), the simulator's n_robots is 2"),
+        (["sim", "--episodes", "1", "--", sys.executable, "-m", "briq.cli", "step"],
+         "arena 'maze_ch4' gives 1 robot start pose(s), the simulator's n_robots is 2"),
+    ],
+)  # fmt: skip
+def test_robots_the_simulator_cannot_play_are_refused_up_front(tmp_path, args, message):
+    # Found by the team-sim helper: this was an internal error (exit 1).
+    cfg = tmp_path / "two.toml"
+    cfg.write_text("n_robots = 2\n")
+    where = args.index("--") if "--" in args else len(args)
+    r = CliRunner().invoke(cli, [*args[:where], "--sim-config", str(cfg), *args[where:]])
+    assert r.exit_code == 2, r.output
+    assert message in r.output
