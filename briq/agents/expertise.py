@@ -486,11 +486,21 @@ def sharing_round(
             are not q's.
     """
     qf = _check_q(q)
-    avg, cnt, pst = measures_of(rewards_lists, delta)
-    if avg.shape != qf.shape[:2]:
+    scores = scores_of(rewards_lists, delta, rulebase)
+    if scores.shape != qf.shape[:2]:
         raise ExpertiseError(
-            f"rewards_lists has {avg.shape[0]} robots x {avg.shape[1]} fields but q's "
+            f"rewards_lists has {scores.shape[0]} robots x {scores.shape[1]} fields but q's "
             f"(robots, fields) are {qf.shape[:2]} (q shape {qf.shape})"
         )
-    scores = np.asarray(expertise_score(avg, cnt, pst, rulebase), dtype=np.float64)
     return share_knowledge(qf, scores), scores
+
+
+def scores_of(
+    rewards_lists: Sequence[Sequence[Sequence[float]]],
+    delta: float = 0.0,
+    rulebase: RuleBase | CompiledRuleBase | None = None,
+) -> FloatArray:
+    """Every robot's score per field from its rewards: :func:`measures_of` (eq. 5.10–5.14)
+    then :func:`expertise_score` (eq. 5.19–5.21), shaped (robots, fields)."""
+    avg, cnt, pst = measures_of(rewards_lists, delta)
+    return np.asarray(expertise_score(avg, cnt, pst, rulebase), dtype=np.float64)

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.expertise import expertise_score, measures_of, share_knowledge
+from briq.agents.expertise import scores_of, share_knowledge
 from briq.agents.tabular import (
     LearnerError,
     _count,
@@ -304,8 +304,7 @@ def team_scores(config: TeamConfig, team: Team) -> FloatArray:
 
     Shaped (robots, fields); a (k, l) with no reward has measures 0 (Algorithm 5).
     """
-    avg, cnt, pst = measures_of(team.rewards, config.delta)
-    return np.asarray(expertise_score(avg, cnt, pst, config.expertise), dtype=np.float64)
+    return scores_of(team.rewards, config.delta, config.expertise)
 
 
 def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
