@@ -15,7 +15,7 @@ EX_DATAERR = 65
 
 
 def check_command(
-    *, task: str, examples: int, arena: str, timeout: float | None, seed: int, shim: bool,
+    *, task: str, examples: int, arena: str | None, timeout: float | None, seed: int, shim: bool,
     command: Sequence[str],
 ) -> int:  # fmt: skip
     """Check ``command``; print one line saying what held, or which promise broke and where."""
@@ -34,7 +34,7 @@ def check_command(
 
 
 def _check(
-    task: str, examples: int, arena: str, timeout: float | None, seed: int, shim: bool,
+    task: str, examples: int, arena: str | None, timeout: float | None, seed: int, shim: bool,
     command: Sequence[str],
 ) -> int:  # fmt: skip
     try:

@@ -341,9 +341,18 @@ def sim(**kwargs: Any) -> None:
     context_settings={"ignore_unknown_options": True},
     short_help="Check that a controller (or, with --shim, a shim) keeps the protocol's promises.",
 )
-@click.option("--task", default="ch4", show_default=True, help="The task whose lines to send.")
+@click.option(
+    "--task",
+    default="ch4",
+    show_default=True,
+    help="The task whose lines to send: ch4 (one robot) or ch5 (two, briq step --mode ch5).",
+)
 @click.option("--examples", type=click.IntRange(min=1), default=200, show_default=True)
-@options.arena
+@click.option(
+    "--arena",
+    default=None,
+    help="Shipped arena name or .toml/.json file (default: the task's, maze_ch4 or arena_ch5).",
+)
 @click.option(
     "--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
     help="Seconds: the longest wait for one reply, write or exit (default 10); with --shim,"
@@ -362,6 +371,7 @@ def check(**kwargs: Any) -> None:
     \b
     Examples:
       briq check -- briq step --mode ch4
+      briq check --task ch5 -- briq step --mode ch5
       briq check --shim -- python examples/shim.py --
     """
     from briq.cli.check import check_command

@@ -37,7 +37,7 @@ from briq.geometry.arena import Arena, load_arena
 from briq.tasks.observation import RESULTS
 from briq.testing import _schema
 from briq.testing._pipes import Child
-from briq.testing.strategies import _next_observation, check_task, protocol_lines
+from briq.testing.strategies import ARENAS, ROBOTS, _next_observation, check_task, protocol_lines
 
 ONE_REPLY = "one reply per line"
 LOCK_STEP = "lock-step"
@@ -245,10 +245,10 @@ def _shift(msg: dict[str, Any], t0: float | None) -> dict[str, Any]:
     return out
 
 
-def _arena(arena: Arena | str | Path | None) -> Arena:
+def _arena(arena: Arena | str | Path | None, task: str = "ch4") -> Arena:
     if isinstance(arena, Arena):
         return arena
-    return load_arena("maze_ch4" if arena is None else arena)
+    return load_arena(ARENAS[task] if arena is None else arena)
 
 
 def check_controller(
@@ -264,10 +264,12 @@ def check_controller(
 
     Args:
         command: the controller's command line (a list, or a string split like a shell).
-        task: the task whose observations to send (``"ch4"``: one robot).
+        task: the task whose observations to send (``"ch4"``: one robot; ``"ch5"``:
+            two, for ``briq step --mode ch5``).
         examples: how many lines to send (some bad: 14 to 58 of 200 over seeds 0 to 3).
         arena: the arena the controller runs on (a name, a file or an
-            :class:`~briq.Arena`; default ``maze_ch4``): observations stay on its platform.
+            :class:`~briq.Arena`; default the task's: ``maze_ch4``, ``arena_ch5``):
+            observations stay on its platform.
         timeout_s: the longest wait for any one reply, write or exit.
         seed: the seed of the lines generated (the same seed, the same lines).
 
@@ -283,7 +285,8 @@ def check_controller(
         raise ValueError(f"examples: expected a positive integer, got {examples!r}")
     if not timeout_s > 0:
         raise ValueError(f"timeout_s: expected a positive number of seconds, got {timeout_s!r}")
-    where = _arena(arena)
+    where = _arena(arena, task)
+    ids = ("r1", "r2")[: ROBOTS[task]]
     argv = as_argv(command)
     bad_lines = protocol_lines(valid=False, arena=where, task=task)
     kinds = st.sampled_from(["observation"] * 6 + ["bad"] * 3 + ["hello", "episode_end"])
@@ -316,7 +319,7 @@ def check_controller(
         if kind == "bad":
             raw = data.draw(bad_lines)
         elif kind == "observation":
-            msg = _shift(data.draw(_next_observation(where, 0.0, "r1")), session.last_t)
+            msg = _shift(data.draw(_next_observation(where, 0.0, ids)), session.last_t)
             raw = codec.dumps(msg).encode("utf-8")
         else:
             raw = codec.dumps(data.draw(others[kind])).encode("utf-8")

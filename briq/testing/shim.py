@@ -164,7 +164,8 @@ def check_shim(
         ValueError: an unknown task, an empty command, ``error_at`` not before
             ``exit_after``.
     """
-    check_task(task)
+    if check_task(task) != "ch4":
+        raise ValueError(f"task: check_shim's stand-in controller runs ch4 only, got {task!r}")
     if isinstance(arena, Arena):
         raise ValueError("arena: check_shim runs a process: pass a shipped name or a file path")
     if not (1 <= error_at < exit_after):

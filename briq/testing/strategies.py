@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -35,8 +36,12 @@ from briq.geometry.arena import Arena, Transition, load_arena, location_cell, va
 from briq.protocol.messages import MAX_LINE_BYTES
 from briq.tasks.observation import RESULTS, Snapshot
 
-TASKS = ("ch4",)
-"""The tasks whose observations, lines and learner states these strategies know."""
+TASKS = ("ch4", "ch5")
+"""The tasks whose observations and lines these strategies know (learner states: ch4)."""
+ROBOTS = {"ch4": 1, "ch5": 2}
+"""How many robots each task's observations carry."""
+ARENAS = {"ch4": "maze_ch4", "ch5": "arena_ch5"}
+"""Each task's default arena."""
 
 
 def check_task(task: str) -> str:
@@ -260,34 +265,49 @@ def _pose_dict(xy: tuple[float, float], heading: float) -> dict[str, float]:
     return {"x": xy[0], "y": xy[1], "heading": heading}
 
 
+def _robot_dicts(draw: st.DrawFn, ids: Sequence[Any], w: float, h: float) -> list[dict[str, Any]]:
+    return [{"id": rid, **dict(zip("xy", draw(_point(w, h)), strict=True))} for rid in ids]
+
+
 @st.composite
 def _next_observation(
-    draw: st.DrawFn, arena: Arena, last_t: float | None, robot_id: Any
+    draw: st.DrawFn, arena: Arena, last_t: float | None, robot_ids: Sequence[Any]
 ) -> dict[str, Any]:
-    """One valid observation message after time ``last_t``, for a robot called ``robot_id``."""
+    """One valid observation message after time ``last_t``, for robots called ``robot_ids``."""
     w, h = arena.size_mm
     t0 = last_t if last_t is not None else draw(st.sampled_from([0.0, 12.5, 1e6]))
     t_spray = t0 + draw(_dt)
     t = t_spray + draw(_dt)
-    robot: dict[str, Any] = {"id": robot_id, **dict(zip("xy", draw(_point(w, h)), strict=True))}
-    if draw(st.booleans()):
-        robot["heading"] = draw(headings)
+    robots = _robot_dicts(draw, robot_ids, w, h)
+    for robot in robots:
+        if draw(st.booleans()):
+            robot["heading"] = draw(headings)
     msg: dict[str, Any] = {
         "type": "observation",
         "t": t,
         "insect": _pose_dict(draw(_point(w, h)), draw(headings)),
-        "robots": [robot],
+        "robots": robots,
     }
     if draw(st.booleans()):
-        at = {"id": robot_id, **dict(zip("xy", draw(_point(w, h)), strict=True))}
         msg["spray_start"] = {
             "t": t_spray,
             "insect": _pose_dict(draw(_point(w, h)), draw(headings)),
-            "robots": [at],
+            "robots": _robot_dicts(draw, robot_ids, w, h),
         }
     if draw(st.integers(0, 3)) == 0:
         msg["id"] = draw(st.one_of(st.integers(0, 10**6), st.text(max_size=6)))
     return msg
+
+
+def robot_ids(task: str) -> st.SearchStrategy[tuple[Any, ...]]:
+    """Distinct robot ids, as many as ``task``'s observations carry (ids equal as JSON
+    numbers, such as 1 and 1.0, count as one)."""
+    n = ROBOTS[check_task(task)]
+    return st.lists(_robot_ids, min_size=n, max_size=n, unique_by=_id_key).map(tuple)
+
+
+def _id_key(v: Any) -> tuple[str, Any]:
+    return ("s", v) if isinstance(v, str) else ("n", float(v))
 
 
 @st.composite
@@ -296,19 +316,19 @@ def observations(
 ) -> list[dict[str, Any]]:
     """A valid stream of observation messages (JSON-ready dicts, in the protocol's form).
 
-    One robot with one id throughout; every position on ``arena``'s platform (its
+    The task's robots (one for ch4, two for ch5) with the same ids throughout; every
+    position on ``arena``'s platform (its
     edges and corners often); headings on the 22.5° boundaries often; ``t`` never
     decreasing, repeats included; ``spray_start`` (when present) between the
     previous observation and this one; an ``id`` sometimes. Each message passes
     ``briq.protocol.parse_message`` and then ``briq.check_observation`` after the
     one before it.
     """
-    check_task(task)
-    rid = draw(_robot_ids)
+    ids = draw(robot_ids(task))
     out: list[dict[str, Any]] = []
     last_t = None
     for _ in range(draw(st.integers(min_size, max_size))):
-        out.append(draw(_next_observation(arena, last_t, rid)))
+        out.append(draw(_next_observation(arena, last_t, ids)))
         last_t = out[-1]["t"]
     return out
 
@@ -332,7 +352,7 @@ def _valid_lines(arena: Arena, task: str) -> st.SearchStrategy[bytes]:
             st.just({}), st.builds(lambda s: {"reason": s}, st.none() | st.text(max_size=20))
         ),
     )
-    obs = _robot_ids.flatmap(lambda rid: _next_observation(arena, None, rid))
+    obs = robot_ids(task).flatmap(lambda ids: _next_observation(arena, None, ids))
     return st.one_of(obs, obs, hello, end).map(_line)
 
 
@@ -364,8 +384,9 @@ _OVER_LONG = b'{"type":"hello","pad":"' + b"x" * MAX_LINE_BYTES + b'"}'
 
 def _bad_lines(arena: Arena, task: str) -> st.SearchStrategy[bytes]:
     w, h = arena.size_mm
-    good = _robot_ids.flatmap(lambda rid: _next_observation(arena, None, rid))
-    field = st.sampled_from(_NUMBER_FIELDS)
+    good = robot_ids(task).flatmap(lambda ids: _next_observation(arena, None, ids))
+    n = ROBOTS[task]
+    field = st.sampled_from(_NUMBER_FIELDS + tuple(f"robots.{n - 1}.{c}" for c in "xy"))
     wrong_types = st.one_of(
         st.text(max_size=5), st.booleans(), st.none(), st.just([1.0]), st.just({"v": 1})
     )
@@ -419,6 +440,14 @@ def _bad_lines(arena: Arena, task: str) -> st.SearchStrategy[bytes]:
         st.builds(
             lambda m, v: _line({**m, "robots": v}), good, st.sampled_from([[], {}, "r1", [1]])
         ),
+        # one robot too many or too few, two robots with one id
+        st.builds(lambda m: _line({**_drop(m, "spray_start"), "robots": m["robots"][:-1]}), good)
+        if n > 1
+        else st.nothing(),
+        st.builds(
+            lambda m: _line({**_drop(m, "spray_start"), "robots": [*m["robots"], m["robots"][0]]}),
+            good,
+        ),
         st.builds(lambda m, v: _line({**m, "id": v}), good, st.sampled_from([True, None, [1], {}])),
         # episode_end with a result briq does not know
         st.builds(
@@ -452,18 +481,19 @@ def protocol_lines(
 
     ``valid=True``: lines any conforming controller must answer without an error
     when it is the first line of a session: ``hello``, ``episode_end``, and
-    observations on ``arena``'s platform (default: ``maze_ch4``).
+    observations on ``arena``'s platform (default: the task's, ``maze_ch4``).
 
     ``valid=False``: lines every conforming controller must answer with an error
     reply, whatever came before: not JSON, not UTF-8, blank, not an object, a
     wrong, missing or unknown type, a number that is NaN, ±Infinity, too big for a
     float (``1e400``, 400 digits) or of the wrong type, a position off the platform,
-    a missing field, an empty robot list, a bad ``id``, duplicate keys, nesting
-    deeper than 100 levels, a line over the 1 MiB limit.
+    a missing field, an empty robot list, a robot too many or too few, two robots with
+    one id, a bad ``id``, duplicate keys, nesting deeper than 100 levels, a line over
+    the 1 MiB limit. ``task`` ``"ch5"`` draws two robots (default arena ``arena_ch5``).
     """
     check_task(task)
     if arena is None:
-        arena = load_arena("maze_ch4")
+        arena = load_arena(ARENAS[task])
     return _valid_lines(arena, task) if valid else _bad_lines(arena, task)
 
 

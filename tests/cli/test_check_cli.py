@@ -50,6 +50,18 @@ def test_briq_step_keeps_every_promise(mode):
     assert report.exit_code == 65
 
 
+@pytest.mark.parametrize("mode", ["ch5", "ch5-noshare"])
+def test_briq_step_keeps_every_promise_with_two_robots(mode):
+    report = check_controller([*STEP, "--mode", mode], task="ch5", examples=80)
+    assert report.lines == 80 and 0 < report.bad_lines < report.lines
+    assert report.exit_code == 65
+
+
+def test_a_one_robot_controller_fails_the_two_robot_check():
+    with pytest.raises(CheckError, match=re.escape("this mode drives 1 robot(s), got 2")):
+        check_controller([*STEP, "--mode", "ch4"], task="ch5", examples=40, arena="maze_ch4")
+
+
 def test_a_small_controller_of_ones_own_keeps_every_promise():
     report = check_controller([*FAKE_CONTROLLER, "good"], examples=120)
     assert (report.lines, report.exit_code) == (120, 65)
@@ -139,7 +151,7 @@ def test_a_command_that_cannot_start_is_named():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"task": "ch6"}, "task: unknown task 'ch6' (briq.testing knows: ch4)"),
+        ({"task": "ch6"}, "task: unknown task 'ch6' (briq.testing knows: ch4, ch5)"),
         ({"examples": 0}, "examples: expected a positive integer, got 0"),
         ({"timeout_s": 0}, "timeout_s: expected a positive number of seconds, got 0"),
     ],
@@ -217,7 +229,7 @@ def test_a_broken_shim_fails_naming_the_promise(mode, promise, where, detail):
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"task": "ch6"}, "task: unknown task 'ch6' (briq.testing knows: ch4)"),
+        ({"task": "ch6"}, "task: unknown task 'ch6' (briq.testing knows: ch4, ch5)"),
         (
             {"error_at": 5, "exit_after": 5},
             "error_at, exit_after: expected 1 <= error_at < exit_after, got 5, 5",
@@ -226,6 +238,7 @@ def test_a_broken_shim_fails_naming_the_promise(mode, promise, where, detail):
             {"arena": briq.load_arena("maze_ch4")},
             "arena: check_shim runs a process: pass a shipped name or a file path",
         ),
+        ({"task": "ch5"}, "task: check_shim's stand-in controller runs ch4 only, got 'ch5'"),
     ],
 )
 def test_check_shim_refuses_bad_arguments_by_name(kwargs, message):
@@ -271,7 +284,7 @@ def test_briq_check_shim_passes_the_example_shim():
             ("--", "no-such-controller-x"),
             "start: cannot run no-such-controller-x: No such file or directory",
         ),
-        (("--task", "ch6", "--", *STEP), "task: unknown task 'ch6' (briq.testing knows: ch4)"),
+        (("--task", "ch6", "--", *STEP), "task: unknown task 'ch6' (briq.testing knows: ch4, ch5)"),
     ],
 )
 def test_briq_check_usage_errors_exit_2_without_a_traceback(args, message):

@@ -271,7 +271,7 @@ def test_bad_protocol_lines_reach_every_kind(kind, seen):
 )
 def test_an_unknown_task_is_refused_by_name(make):
     with pytest.raises(
-        ValueError, match=re.escape("task: unknown task 'ch6' (briq.testing knows: ch4)")
+        ValueError, match=re.escape("task: unknown task 'ch6' (briq.testing knows: ch4, ch5)")
     ):
         find(make(), lambda v: True)
 
@@ -289,3 +289,51 @@ def test_headings_cover_every_sector_boundary():
         seen.add(find(bst.headings, lambda h, b=b: h == b, settings=FIND))
     assert seen == boundaries
     assert all(math.isfinite(h) for h in seen)
+
+
+# ----------------------------------------------------------------------------- chapter 5 (#13)
+
+CH5 = briq.load_arena("arena_ch5")
+
+
+def team_controller(arena):
+    cfg = protocol.mode_config("ch5", arena, briq.load_rulebase("reward_ch5"))
+    params = protocol.ControllerParams("ch5", cfg, seed=1)
+    return params, protocol.ControllerState(briq.init_team(cfg))
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck))
+@given(data=st.data())
+def test_ch5_observations_carry_two_distinct_robots_briqs_team_takes(data):
+    stream = data.draw(bst.observations(CH5, task="ch5"))
+    params, state = team_controller(CH5)
+    for msg in stream:
+        assert len(msg["robots"]) == 2
+        state, reply = answer(params, state, briq.codec.dumps(msg).encode())
+        assert reply["type"] in ("actions", "episode_end")
+        if reply["type"] == "actions":
+            assert len(reply["actions"]) == 2
+    assert len({tuple(r["id"] for r in m["robots"]) for m in stream}) == 1
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+@given(
+    raw=bst.protocol_lines(valid=False, task="ch5"),
+    prior=bst.observations(CH5, task="ch5", max_size=2),
+)
+def test_bad_ch5_lines_are_refused_by_briqs_team(raw, prior):
+    params, state = team_controller(CH5)
+    for msg in prior:
+        state, _ = answer(params, state, briq.codec.dumps(msg).encode())
+    with pytest.raises(protocol.BAD_MESSAGE):
+        answer(params, state, raw)
+
+
+def test_ch5_bad_lines_include_a_missing_robot_and_a_twin():
+    def count(n):
+        return lambda raw: (
+            b'"robots":[' in raw and raw.count(b'"id":') == n and b"spray_start" not in raw
+        )
+
+    assert find(bst.protocol_lines(valid=False, task="ch5"), count(1), settings=FIND)
+    assert find(bst.protocol_lines(valid=False, task="ch5"), count(3), settings=FIND)
