@@ -46,6 +46,7 @@ from briq.protocol.controller import (
 from briq.sim.episode import EpisodeRecord, Record, run_episodes
 from briq.sim.model import SimParams
 from briq.sim.policies import POLICIES, PolicyAgent
+from briq.sim.world import start_problems
 
 THESIS: dict[str, dict[str, Any]] = tomllib.loads(
     resources.files("briq.data").joinpath("thesis.toml").read_text("utf-8")
@@ -86,7 +87,7 @@ def robots_problems(
 
     The controller's robots (a team's ``n_robots``, else 1; ``config=None`` skips
     this check, for a controller over a pipe) must be the simulator's
-    ``n_robots``, and the arena must give every one a start pose.
+    ``n_robots``, and the arena must let them start (:func:`briq.sim.world.start_problems`).
     """
     p = []
     if config is not None:
@@ -95,13 +96,7 @@ def robots_problems(
             p.append(
                 f"the controller drives {mine} robot(s), the simulator's n_robots is {params.n_robots}"
             )
-    starts = len(arena.robot_starts)
-    if starts < params.n_robots:
-        p.append(
-            f"arena {arena.name!r} gives {starts} robot start pose(s), the simulator's "
-            f"n_robots is {params.n_robots} (add other_robot_starts to the arena)"
-        )
-    return p
+    return p + start_problems(arena, params)
 
 
 @dataclass(frozen=True, slots=True)

@@ -105,31 +105,44 @@ def start_world(
     bodies apart (two robot radii) and off the insect's (:func:`contact_mm`).
     """
     x, y, h = arena.insect_start
+    problems = start_problems(arena, params)
+    if problems:
+        raise SimError("; ".join(problems))
+    n = 1 if params is None else params.n_robots
+    robots = tuple(Robot(rx, ry, rh) for rx, ry, rh in arena.robot_starts[:n])
+    insect = Insect(x, y, h % 360.0, REST, 0.0, reactivity, habituation, t0)
+    return World(insect, robots[0], (), t0, robots[1:])
+
+
+def start_problems(arena: Arena, params: SimParams | None) -> list[str]:
+    """Why the robots cannot start on ``arena`` (empty when they can): too few start
+    poses for ``params.n_robots``, or, with several robots, two bodies overlapping or a
+    robot on the insect (:func:`start_world`; ``params=None`` is one robot)."""
+    x, y, _ = arena.insect_start
     n = 1 if params is None else params.n_robots
     starts = arena.robot_starts
     if len(starts) < n:
-        raise SimError(
-            f"n_robots is {n} but the arena gives {len(starts)} robot start pose(s) "
-            f"(robot_start and other_robot_starts)"
-        )
-    robots = tuple(Robot(rx, ry, rh) for rx, ry, rh in starts[:n])
+        return [
+            f"arena {arena.name!r} gives {len(starts)} robot start pose(s), the simulator's "
+            f"n_robots is {n} (add other_robot_starts to the arena)"
+        ]
+    p = []
     if params is not None and n > 1:
         apart, contact = 2.0 * params.robot.radius_mm, contact_mm(params)
-        for i, a in enumerate(robots):
-            if math.hypot(a.x - x, a.y - y) < contact:
-                raise SimError(
-                    f"robot {i + 1} starts at ({a.x!r}, {a.y!r}), nearer the insect's start "
+        for i, (ax, ay, _) in enumerate(starts[:n]):
+            if math.hypot(ax - x, ay - y) < contact:
+                p.append(
+                    f"robot {i + 1} starts at ({ax!r}, {ay!r}), nearer the insect's start "
                     f"({x!r}, {y!r}) than {contact!r} mm"
                 )
             for j in range(i):
-                b = robots[j]
-                if math.hypot(a.x - b.x, a.y - b.y) < apart:
-                    raise SimError(
-                        f"robots {j + 1} and {i + 1} start {math.hypot(a.x - b.x, a.y - b.y)!r} mm "
+                bx, by, _ = starts[j]
+                if math.hypot(ax - bx, ay - by) < apart:
+                    p.append(
+                        f"robots {j + 1} and {i + 1} start {math.hypot(ax - bx, ay - by)!r} mm "
                         f"apart, less than two robot radii ({apart!r} mm)"
                     )
-    insect = Insect(x, y, h % 360.0, REST, 0.0, reactivity, habituation, t0)
-    return World(insect, robots[0], (), t0, robots[1:])
+    return p
 
 
 def pose(world: World) -> Pose:

@@ -424,3 +424,13 @@ def test_robots_the_simulator_cannot_play_are_refused_up_front(tmp_path, args, m
     r = CliRunner().invoke(cli, [*args[:where], "--sim-config", str(cfg), *args[where:]])
     assert r.exit_code == 2, r.output
     assert message in r.output
+
+
+def test_robot_starts_too_close_together_are_refused_up_front(tmp_path):
+    # Found in review: robot 2 50 mm from robot 1 was an internal error (exit 1).
+    src = (ROOT / "briq" / "data" / "arenas" / "arena_ch5.toml").read_text()
+    arena = tmp_path / "close.toml"
+    arena.write_text(src.replace("[[850.0, 1650.0, 0.0]]", "[[1400.0, 1650.0, 0.0]]"))
+    r = CliRunner().invoke(cli, ["run", "--mode", "ch5", "--episodes", "1", "--arena", str(arena)])
+    assert r.exit_code == 2, r.output
+    assert "robots 1 and 2 start 50.0 mm apart, less than two robot radii (74.0 mm)" in r.output

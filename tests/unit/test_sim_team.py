@@ -122,10 +122,12 @@ def test_start_world_places_every_robot_and_one_by_default():
 
 def test_start_world_with_too_few_start_poses_names_both_numbers():
     with pytest.raises(
-        sim.SimError, match=re.escape("n_robots is 2 but the arena gives 1 robot start pose(s)")
+        sim.SimError, match=re.escape("gives 1 robot start pose(s), the simulator's n_robots is 2")
     ):
         sim.start_world(MAZE, 1.0, params=P2)
-    with pytest.raises(sim.SimError, match=re.escape("n_robots is 3 but the arena gives 2")):
+    with pytest.raises(
+        sim.SimError, match=re.escape("gives 2 robot start pose(s), the simulator's n_robots is 3")
+    ):
         sim.start_world(TWO, 1.0, params=replace(P, n_robots=3))
 
 
@@ -377,5 +379,7 @@ def test_an_action_without_a_target_names_its_robot():
 
 
 def test_a_two_robot_episode_on_an_arena_with_one_start_is_refused():
-    with pytest.raises(sim.SimError, match=re.escape("n_robots is 2 but the arena gives 1")):
+    with pytest.raises(
+        sim.SimError, match=re.escape("gives 1 robot start pose(s), the simulator's n_robots is 2")
+    ):
         _episodes(TwoRobots(), arena=MAZE)
