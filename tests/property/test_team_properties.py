@@ -70,3 +70,21 @@ def test_after_sharing_every_table_lies_between_the_robots_tables(seed, r0, r1):
     np.testing.assert_array_equal(out.q[0], out.q[1])
     # Fields with no reward for either robot: equal scores, so the plain mean.
     np.testing.assert_allclose(out.q[0, 1:], q[:, 1:].mean(axis=0), rtol=1e-12, atol=1e-15)
+
+
+@given(seeds, st.lists(st.floats(0.3, 1.0), min_size=1, max_size=6),
+       st.lists(st.floats(-1.0, 0.0), min_size=1, max_size=6))  # fmt: skip
+def test_the_better_robots_table_weighs_more_in_the_shared_one(seed, good, bad):
+    # A plain mean would pass the convexity test above: this one it cannot.
+    rng = np.random.default_rng(seed)
+    q = rng.normal(size=(2, 3, 64, 24))
+    q.setflags(write=False)
+    cfg = TeamConfig()
+    team = replace(init_team(cfg), q=q, rewards=((tuple(good), (), ()), (tuple(bad), (), ())),
+                   episode_start_t=0.0)  # fmt: skip
+    out = end_team_episode(cfg, team, "failure")
+    s = out.scores
+    assert s[0][0] > s[1][0]
+    w0 = s[0][0] / (s[0][0] + s[1][0])
+    np.testing.assert_allclose(out.q[0, 0], w0 * q[0, 0] + (1 - w0) * q[1, 0], rtol=1e-9, atol=1e-12)
+    assert np.all(np.abs(out.q[0, 0] - q[0, 0]) <= np.abs(out.q[0, 0] - q[1, 0]) + 1e-12)

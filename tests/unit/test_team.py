@@ -279,3 +279,58 @@ def test_team_config_files_take_the_team_keys_and_refuse_the_others():
         briq.team_config_from_dict({"standoff_mm": 230}, TeamConfig())
     with pytest.raises(LearnerError, match=re.escape("measures_over must be one of episode, run")):
         briq.team_config_from_dict({"measures_over": "day"}, TeamConfig())
+
+
+def _random_team(cfg, seed):
+    q = np.random.default_rng(seed).uniform(-1, 1, (2, 3, 64, 24))
+    q.setflags(write=False)
+    return replace(init_team(cfg), q=q)
+
+
+def test_eq_5_1_updates_the_table_of_the_field_the_action_was_chosen_in():
+    # Review: pin which table is updated, and that the next state's value is read from
+    # that same field's table (eq. 5.1 prints l on both sides), even when the insect
+    # crossed into another area meanwhile.
+    cfg = _no_explore()
+    team = _random_team(cfg, 7)
+    q = team.q
+    team, d0 = team_step(cfg, team, _obs(0.0, START, (R1, R2)), np.random.default_rng(0))
+    into_area_2 = (600.0, 700.0, 180.0)  # cell (6, 6): x < 8, so Algorithm 1 says area 2
+    spray = Snapshot(4.0, START, d0.targets[0], (d0.targets[1],))
+    new, d1 = team_step(
+        cfg, team, _obs(10.0, into_area_2, d0.targets, spray), np.random.default_rng(0)
+    )
+    assert (d0.field, d1.field, d1.area) == (0, 1, 2)
+    for k in range(2):
+        s, a, s1 = d0.state, d0.actions[k], d1.state
+        want = 0.15 * q[k, 0, s, a] + 0.85 * (d1.rewards[k] + 0.95 * q[k, 0, s1].max())
+        assert new.q[k, 0, s, a] == pytest.approx(want, rel=1e-12)
+        changed = np.argwhere(new.q != q)
+        assert [tuple(c) for c in changed if c[0] == k] == [(k, 0, s, a)]
+    assert new.rewards == ((d1.rewards[:1], (), ()), (d1.rewards[1:], (), ()))
+
+
+def test_a_terminal_update_adds_no_future_value():
+    cfg = _no_explore()
+    team = _random_team(cfg, 8)
+    team, d0 = team_step(cfg, team, _obs(0.0, START, (R1, R2)), np.random.default_rng(0))
+    q = team.q
+    team = replace(team, area=3)
+    goal = (*briq.subgoal(3, ARENA), 0.0)
+    new, d = team_step(cfg, team, _obs(9.0, goal, d0.targets), np.random.default_rng(0))
+    assert d.outcome == "success"
+    for k in range(2):
+        s, a = d0.state, d0.actions[k]
+        assert new.q[k, 0, s, a] == pytest.approx(0.15 * q[k, 0, s, a] + 0.85 * d.rewards[k])
+
+
+def test_a_team_whose_episode_ended_refuses_the_next_observation():
+    cfg = TeamConfig()
+    team, d0 = team_step(cfg, init_team(cfg), _obs(0.0, START, (R1, R2)), np.random.default_rng(0))
+    team = replace(team, area=3)
+    goal = (*briq.subgoal(3, ARENA), 0.0)
+    ended, _ = team_step(cfg, team, _obs(9.0, goal, d0.targets), np.random.default_rng(0))
+    with pytest.raises(
+        LearnerError, match=re.escape("episode 0 is over (success): call end_team_episode")
+    ):
+        team_step(cfg, ended, _obs(10.0, goal, d0.targets), np.random.default_rng(0))
