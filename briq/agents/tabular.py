@@ -33,24 +33,31 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from briq.agents.common import LearnerError as LearnerError  # re-exported: its old home
+from briq.agents.common import (
+    index,
+    progress_from,
+    q_from,
+    reals,
+    schedule_problems,
+    schedules_from,
+    snapshot_dict,
+    snapshot_from,
+    tallied,
+    tallies_dict,
+)
 from briq.codec import show
 from briq.rl.qtable import epsilon_greedy, q_update, zero_table
-from briq.rl.schedules import PRESETS, Schedule, Schedules
+from briq.rl.schedules import PRESETS, Schedules
 from briq.tasks.ch4 import TASK_KEYS, Ch4Task, task_changes
 from briq.tasks.observation import (
-    RESULTS,
     Observation,
     Snapshot,
     check_observation,
-    is_finite_number,
 )
 
 FloatArray = npt.NDArray[np.float64]
 SCHEMA = "briq.learner/1"
-
-
-class LearnerError(ValueError):
-    """A config, a saved state or a call the learner cannot take; says what and why."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,12 +69,7 @@ class LearnerConfig:
 
     def problems(self) -> list[str]:
         """Every reason this config cannot run (empty when it can)."""
-        p = self.task.problems()
-        for name in ("alpha", "gamma", "epsilon"):
-            s: Schedule = getattr(self.schedules, name)
-            if not (0.0 <= s.floor <= s.start <= 1.0):
-                p.append(f"schedule {name} must stay within [0, 1], got {s!r}")
-        return p
+        return self.task.problems() + schedule_problems(self.schedules)
 
 
 @dataclass(frozen=True, slots=True)
@@ -221,8 +223,7 @@ def end_episode(config: LearnerConfig, learner: Learner, result: str) -> Learner
     Raises :class:`LearnerError` when no episode is in progress (no observation since
     the last end): there is nothing to tally.
     """
-    if result not in RESULTS:
-        raise LearnerError(f"result must be one of {', '.join(RESULTS)}, got {result!r}")
+    counts = tallied(learner, result)
     if not episode_in_progress(learner):
         raise LearnerError(
             f"no episode in progress (episode {learner.episode} has had no observation): "
@@ -236,17 +237,13 @@ def end_episode(config: LearnerConfig, learner: Learner, result: str) -> Learner
         episode_start_t=None,
         pending=None,
         outcome=None,
-        successes=learner.successes + (result == "success"),
-        failures=learner.failures + (result == "failure"),
-        aborted=learner.aborted + (result == "aborted"),
+        successes=counts["successes"],
+        failures=counts["failures"],
+        aborted=counts["aborted"],
     )
 
 
 # ----------------------------------------------------------------------------- persistence
-
-
-def _snap_dict(s: Snapshot) -> dict[str, Any]:
-    return {"t": s.t, "insect": list(s.insect), "robot": list(s.robot)}
 
 
 def learner_to_dict(learner: Learner, config: LearnerConfig) -> dict[str, Any]:
@@ -269,76 +266,23 @@ def learner_to_dict(learner: Learner, config: LearnerConfig) -> dict[str, Any]:
         "episode_start_t": learner.episode_start_t,
         "pending": None
         if p is None
-        else {"at": _snap_dict(p.at), "state": p.state, "action": p.action, "goal": list(p.goal)},
-        "outcome": learner.outcome,
-        "tallies": {
-            "successes": learner.successes,
-            "failures": learner.failures,
-            "aborted": learner.aborted,
-            "total_iterations": learner.total_iterations,
+        else {
+            "at": snapshot_dict(p.at),
+            "state": p.state,
+            "action": p.action,
+            "goal": list(p.goal),
         },
+        "outcome": learner.outcome,
+        "tallies": tallies_dict(learner),
     }
-
-
-def _count(d: dict[str, Any], key: str, problems: list[str]) -> int:
-    v = d.get(key)
-    if not (type(v) is int and 0 <= v <= 2**53):
-        problems.append(f"{key} must be a non-negative integer, got {show(v)}")
-        return 0
-    return v
-
-
-def _q_from(raw: Any, shape: tuple[int, int], problems: list[str]) -> FloatArray:
-    q = zero_table(*shape)
-    rows = raw if isinstance(raw, list) else []
-    if not all(isinstance(r, list) for r in rows) or not rows:
-        problems.append(f"q must be a {shape[0]} x {shape[1]} array of numbers")
-        return q
-    for i, r in enumerate(rows):  # numpy would take "1.5" and true as numbers
-        for j, v in enumerate(r):
-            if not is_finite_number(v):
-                problems.append(f"q[{i}][{j}] must be finite, got {show(v)}")
-                return q
-    arr = np.array(raw, dtype=np.float64) if len({len(r) for r in rows}) == 1 else np.zeros(0)
-    if arr.shape != shape:
-        problems.append(f"q must be {shape[0]} x {shape[1]}, got shape {arr.shape}")
-    elif not np.isfinite(arr).all():
-        i, j = np.argwhere(~np.isfinite(arr))[0]
-        problems.append(f"q[{i}][{j}] must be finite, got {float(arr[i, j])!r}")
-    else:
-        arr.setflags(write=False)
-        return arr
-    return q
-
-
-def _real(v: Any) -> float:
-    """A JSON number as a float; anything else (a string, a bool, 1e400) is a TypeError."""
-    if not is_finite_number(v):
-        raise TypeError(v)
-    return float(v)
-
-
-def _index(v: Any) -> int:
-    """A JSON integer; 5.9, "5" or true is a TypeError (never truncated)."""
-    if type(v) is not int:
-        raise TypeError(v)
-    return v
-
-
-def _reals(v: Any, n: int) -> tuple[float, ...]:
-    if not isinstance(v, list) or len(v) != n:
-        raise TypeError(v)
-    return tuple(_real(x) for x in v)
 
 
 def _pending_from(p: Any, shape: tuple[int, int], problems: list[str]) -> Pending | None:
     if p is None:
         return None
     try:
-        at = p["at"]
-        ins, rob, goal = _reals(at["insect"], 3), _reals(at["robot"], 2), _reals(p["goal"], 2)
-        snap = Snapshot(_real(at["t"]), (ins[0], ins[1], ins[2]), (rob[0], rob[1]))
-        pending = Pending(snap, _index(p["state"]), _index(p["action"]), (goal[0], goal[1]))
+        snap, goal = snapshot_from(p["at"]), reals(p["goal"], 2)
+        pending = Pending(snap, index(p["state"]), index(p["action"]), (goal[0], goal[1]))
     except (KeyError, TypeError, ValueError, IndexError):
         problems.append(
             f"pending must be null or {{at: {{t, insect, robot}}, state, action, goal}} of "
@@ -370,72 +314,17 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
     if d.get("arena") != task.arena.name:
         problems.append(f"state was written for arena {d.get('arena')!r}, not {task.arena.name!r}")
     shape = (task.n_states, task.n_actions)
-    q = _q_from(d.get("q"), shape, problems)
-    episode = _count(d, "episode", problems)
-    iteration = _count(d, "iteration", problems)
-    area = d.get("area")
-    if type(area) is not int or area not in task.arena.areas():
-        problems.append(f"area must be one of {task.arena.areas()}, got {show(area)}")
-        area = task.arena.start_area
-    est = d.get("episode_start_t")
-    if est is not None and not is_finite_number(est):
-        problems.append(f"episode_start_t must be a finite number or null, got {show(est)}")
-    outcome = d.get("outcome")
-    if outcome not in (None, "success", "failure"):
-        problems.append(f"outcome must be null, success or failure, got {show(outcome)}")
-    raw_tallies = d.get("tallies")
-    tallies: dict[str, Any] = raw_tallies if isinstance(raw_tallies, dict) else {}
-    if not tallies:
-        problems.append("tallies must be an object")
-    counts = {
-        k: _count(tallies, k, problems)
-        for k in ("successes", "failures", "aborted", "total_iterations")
-    }
+    q = q_from(d.get("q"), shape, problems)
+    progress = progress_from(d, task.arena, problems)
     pending = _pending_from(d.get("pending"), shape, problems)
     if problems:
         raise LearnerError("; ".join(problems))
-    return Learner(
-        q=q,
-        episode=episode,
-        iteration=iteration,
-        area=area,
-        episode_start_t=None if est is None else float(est),
-        pending=pending,
-        outcome=outcome,
-        **counts,
-    )
+    return Learner(q=q, pending=pending, **progress)
 
 
 # ----------------------------------------------------------------------------- config files
 
 CONFIG_KEYS = ("alpha", "gamma", "epsilon", *TASK_KEYS)
-
-
-def _schedule_from(where: str, v: Any, problems: list[str]) -> Schedule | None:
-    if is_finite_number(v):
-        return Schedule.constant(float(v))
-    if isinstance(v, dict):
-        unknown = set(v) - {"start", "delta", "floor"}
-        if unknown:
-            problems.append(
-                f"{where}: unknown field(s) {', '.join(sorted(unknown))} (expected start, delta, floor)"
-            )
-            return None
-        if "start" not in v or not all(is_finite_number(x) for x in v.values()):
-            problems.append(f"{where}: expected {{start, delta, floor}} numbers, got {v!r}")
-            return None
-        start = float(v["start"])
-        try:
-            return Schedule(
-                start,
-                float(v.get("delta", 0.0)),
-                float(v.get("floor", start if not v.get("delta") else 0.0)),
-            )
-        except ValueError as exc:
-            problems.append(f"{where}: {exc}")
-            return None
-    problems.append(f"{where}: expected a number or {{start, delta, floor}}, got {v!r}")
-    return None
 
 
 def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
@@ -454,15 +343,9 @@ def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
         for k in d
         if k not in CONFIG_KEYS
     ]
-    sch = {}
-    for name in ("alpha", "gamma", "epsilon"):
-        sch[name] = getattr(base.schedules, name)
-        if name in d:
-            s = _schedule_from(name, d[name], problems)
-            if s is not None:
-                sch[name] = s
+    schedules = schedules_from(d, base.schedules, problems)
     task = replace(base.task, **task_changes(d, problems))
-    cfg = LearnerConfig(task, Schedules(sch["alpha"], sch["gamma"], sch["epsilon"]))
+    cfg = LearnerConfig(task, schedules)
     problems += cfg.problems()
     if problems:
         raise LearnerError("; ".join(problems))

@@ -41,16 +41,21 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.expertise import scores_of, share_knowledge
-from briq.agents.tabular import (
+from briq.agents.common import (
     LearnerError,
-    _count,
-    _index,
-    _real,
-    _reals,
-    _schedule_from,
-    _snap_dict,
+    index,
+    progress_from,
+    q_from,
+    real,
+    reals,
+    schedule_problems,
+    schedules_from,
+    snapshot_dict,
+    snapshot_from,
+    tallied,
+    tallies_dict,
 )
+from briq.agents.expertise import scores_of, share_knowledge
 from briq.codec import is_finite_number, show
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
@@ -58,7 +63,7 @@ from briq.rl.qtable import epsilon_greedy, q_update
 from briq.rl.schedules import PRESETS, Schedule, Schedules
 from briq.tasks.ch4 import task_changes
 from briq.tasks.ch5 import Ch5Task
-from briq.tasks.observation import RESULTS, Observation, Snapshot, check_observation
+from briq.tasks.observation import Observation, Snapshot, check_observation
 
 FloatArray = npt.NDArray[np.float64]
 SCHEMA = "briq.team/1"
@@ -80,11 +85,7 @@ class TeamConfig:
 
     def problems(self) -> list[str]:
         """Every reason this config cannot run (empty when it can)."""
-        p = self.task.problems()
-        for name in ("alpha", "gamma", "epsilon"):
-            s: Schedule = getattr(self.schedules, name)
-            if not (0.0 <= s.floor <= s.start <= 1.0):
-                p.append(f"schedule {name} must stay within [0, 1], got {s!r}")
+        p = self.task.problems() + schedule_problems(self.schedules)
         n = self.n_robots
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_ROBOTS:
             p.append(f"n_robots must be an integer in [1, {MAX_ROBOTS}], got {show(n)}")
@@ -310,11 +311,10 @@ def team_scores(config: TeamConfig, team: Team) -> FloatArray:
 def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
     """Close the episode: tally, score every robot per field, share if ``config.share``.
 
-    Raises :class:`~briq.agents.tabular.LearnerError` when no episode is in progress.
+    Raises :class:`~briq.agents.common.LearnerError` when no episode is in progress.
     An action still pending (an aborted episode) is dropped unrewarded.
     """
-    if result not in RESULTS:
-        raise LearnerError(f"result must be one of {', '.join(RESULTS)}, got {result!r}")
+    counts = tallied(team, result)
     if not team_episode_in_progress(team):
         raise LearnerError(
             f"no episode in progress (episode {team.episode} has had no observation): nothing to end"
@@ -334,9 +334,9 @@ def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
         outcome=None,
         scores=tuple(tuple(float(v) for v in row) for row in scores),
         shared=config.share,
-        successes=team.successes + (result == "success"),
-        failures=team.failures + (result == "failure"),
-        aborted=team.aborted + (result == "aborted"),
+        successes=counts["successes"],
+        failures=counts["failures"],
+        aborted=counts["aborted"],
     )
 
 
@@ -368,42 +368,15 @@ def team_to_dict(team: Team, config: TeamConfig) -> dict[str, Any]:
         "pending": None
         if p is None
         else {
-            "at": _snap_dict(p.at) | {"others": [list(xy) for xy in p.at.others]},
+            "at": snapshot_dict(p.at),
             "state": p.state,
             "field": p.field,
             "actions": list(p.actions),
             "goal": list(p.goal),
         },
         "outcome": team.outcome,
-        "tallies": {
-            "successes": team.successes,
-            "failures": team.failures,
-            "aborted": team.aborted,
-            "total_iterations": team.total_iterations,
-        },
+        "tallies": tallies_dict(team),
     }
-
-
-def _q_from(raw: Any, shape: tuple[int, ...], problems: list[str]) -> FloatArray:
-    zero = np.zeros(shape)
-    zero.setflags(write=False)
-
-    def numbers(v: Any, depth: int) -> bool:
-        if depth == len(shape):
-            return is_finite_number(v)
-        return (
-            isinstance(v, list) and len(v) == shape[depth] and all(numbers(x, depth + 1) for x in v)
-        )
-
-    if not numbers(raw, 0):
-        problems.append(
-            f"q must be a {' x '.join(map(str, shape))} array of finite numbers "
-            "(robots x fields x states x actions)"
-        )
-        return zero
-    arr = np.array(raw, dtype=np.float64)
-    arr.setflags(write=False)
-    return arr
 
 
 def _rewards_from(raw: Any, config: TeamConfig, problems: list[str]) -> Rewards:
@@ -419,7 +392,7 @@ def _rewards_from(raw: Any, config: TeamConfig, problems: list[str]) -> Rewards:
             for r in rk:
                 if not isinstance(r, list):
                     raise TypeError
-                vals = tuple(_real(v) for v in r)
+                vals = tuple(real(v) for v in r)
                 if any(not -1.0 <= v <= 1.0 for v in vals):
                     raise ValueError
                 rows.append(vals)
@@ -441,7 +414,7 @@ def _scores_from(
     try:
         if not (isinstance(raw, list) and len(raw) == n):
             raise TypeError
-        out = tuple(_reals(r, f) for r in raw)
+        out = tuple(reals(r, f) for r in raw)
         if any(v < 0 for r in out for v in r):
             raise ValueError
         return out
@@ -455,21 +428,12 @@ def _pending_from(p: Any, config: TeamConfig, problems: list[str]) -> TeamPendin
         return None
     task, n = config.task, config.n_robots
     try:
-        at = p["at"]
-        ins, rob, goal = _reals(at["insect"], 3), _reals(at["robot"], 2), _reals(p["goal"], 2)
-        others = at.get("others", [])
-        if not isinstance(others, list):
-            raise TypeError
-        oth = tuple(_reals(xy, 2) for xy in others)
-        snap = Snapshot(
-            _real(at["t"]), (ins[0], ins[1], ins[2]), (rob[0], rob[1]),
-            tuple((xy[0], xy[1]) for xy in oth),
-        )  # fmt: skip
+        snap, goal = snapshot_from(p["at"]), reals(p["goal"], 2)
         acts = p["actions"]
         if not isinstance(acts, list):
             raise TypeError
         pending = TeamPending(
-            snap, _index(p["state"]), _index(p["field"]), tuple(_index(a) for a in acts),
+            snap, index(p["state"]), index(p["field"]), tuple(index(a) for a in acts),
             (goal[0], goal[1]),
         )  # fmt: skip
     except (KeyError, TypeError, ValueError, IndexError, AttributeError):
@@ -517,49 +481,18 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
     if problems:
         raise LearnerError("; ".join(problems))
     shape = (config.n_robots, task.n_fields, task.n_states, task.n_actions)
-    q = _q_from(d.get("q"), shape, problems)
+    q = q_from(d.get("q"), shape, problems)
     rewards = _rewards_from(d.get("rewards"), config, problems)
     scores = _scores_from(d.get("scores"), config, problems)
     shared = d.get("shared")
     if not isinstance(shared, bool):
         problems.append(f"shared must be true or false, got {show(shared)}")
         shared = False
-    episode = _count(d, "episode", problems)
-    iteration = _count(d, "iteration", problems)
-    area = d.get("area")
-    if type(area) is not int or area not in task.arena.areas():
-        problems.append(f"area must be one of {task.arena.areas()}, got {show(area)}")
-        area = task.arena.start_area
-    est = d.get("episode_start_t")
-    if est is not None and not is_finite_number(est):
-        problems.append(f"episode_start_t must be a finite number or null, got {show(est)}")
-    outcome = d.get("outcome")
-    if outcome not in (None, "success", "failure"):
-        problems.append(f"outcome must be null, success or failure, got {show(outcome)}")
-    raw_tallies = d.get("tallies")
-    tallies: dict[str, Any] = raw_tallies if isinstance(raw_tallies, dict) else {}
-    if not tallies:
-        problems.append("tallies must be an object")
-    counts = {
-        k: _count(tallies, k, problems)
-        for k in ("successes", "failures", "aborted", "total_iterations")
-    }
+    progress = progress_from(d, task.arena, problems)
     pending = _pending_from(d.get("pending"), config, problems)
     if problems:
         raise LearnerError("; ".join(problems))
-    return Team(
-        q=q,
-        rewards=rewards,
-        episode=episode,
-        iteration=iteration,
-        area=area,
-        episode_start_t=None if est is None else float(est),
-        pending=pending,
-        outcome=outcome,
-        scores=scores,
-        shared=shared,
-        **counts,
-    )
+    return Team(q=q, rewards=rewards, pending=pending, scores=scores, shared=shared, **progress)
 
 
 # ----------------------------------------------------------------------------- config files
@@ -581,13 +514,7 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
         for k in d
         if k not in TEAM_KEYS
     ]
-    sch = {}
-    for name in ("alpha", "gamma", "epsilon"):
-        sch[name] = getattr(base.schedules, name)
-        if name in d:
-            s = _schedule_from(name, d[name], problems)
-            if s is not None:
-                sch[name] = s
+    schedules = schedules_from(d, base.schedules, problems)
     budget = {k: d[k] for k in ("max_iterations", "max_seconds") if k in d}
     task = replace(base.task, **task_changes(budget, problems))
     changes: dict[str, Any] = {}
@@ -601,7 +528,7 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
     cfg = replace(
         base,
         task=task,
-        schedules=Schedules(sch["alpha"], sch["gamma"], sch["epsilon"]),
+        schedules=schedules,
         **changes,
     )
     problems += cfg.problems()

@@ -262,7 +262,7 @@ def test_a_corrupt_team_state_names_every_problem():
     with pytest.raises(LearnerError) as err:
         briq.team_from_dict(d, TeamConfig())
     msg = str(err.value)
-    assert "q must be a 2 x 3 x 64 x 24 array of finite numbers" in msg
+    assert "q must be 2 x 3 x 64 x 24, got shape (1, 1, 1, 1)" in msg
     assert "rewards must be 2 x 3 lists of rewards in [-1, 1]" in msg
     assert "episode must be a non-negative integer, got -1" in msg
 
@@ -334,3 +334,10 @@ def test_a_team_whose_episode_ended_refuses_the_next_observation():
         LearnerError, match=re.escape("episode 0 is over (success): call end_team_episode")
     ):
         team_step(cfg, ended, _obs(10.0, goal, d0.targets), np.random.default_rng(0))
+
+
+def test_a_team_states_bad_q_entry_is_named_by_its_index():
+    d = briq.team_to_dict(init_team(), TeamConfig())
+    d["q"][1][2][63][23] = "0.5"
+    with pytest.raises(LearnerError, match=re.escape('q[1][2][63][23] must be finite, got "0.5"')):
+        briq.team_from_dict(d, TeamConfig())
