@@ -44,7 +44,7 @@ from briq.protocol.controller import (
     init_brain,
 )
 from briq.sim.episode import EpisodeRecord, Record, run_episodes
-from briq.sim.model import SimParams
+from briq.sim.model import SimParams, ch5_sim_params
 from briq.sim.policies import POLICIES, PolicyAgent
 from briq.sim.world import start_problems
 
@@ -78,6 +78,14 @@ def learn_on_sim(
         agent, start, config.task.arena, params, episodes, sim_rng,
         start.learner.episode, on_record, on_episode,
     )  # fmt: skip
+
+
+def mode_sim_params(mode: str, base: SimParams | None = None) -> SimParams:
+    """The simulator's defaults for a controller mode: chapter 5's two robots, four insects
+    and 15-minute episodes (:func:`briq.sim.ch5_sim_params`) for a team's mode, else ``base``
+    (chapter 4's calibration)."""
+    base = SimParams() if base is None else base
+    return ch5_sim_params(base) if mode in TEAM_MODES else base
 
 
 def robots_problems(

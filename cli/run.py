@@ -50,7 +50,8 @@ EX_SOFTWARE, EX_DATAERR, EX_IOERR = 1, 65, 74
 
 
 def summary_lines(mode: str, episodes: Sequence[EpisodeRecord], n_insects: int) -> list[str]:
-    """Table 4.2 for this run beside the thesis' column for ``mode`` (if it has one)."""
+    """Table 4.2's rows (Table 5.3's for a chapter-5 mode) for this run beside the thesis'
+    column for ``mode`` (if it has one)."""
     rows = experiments.summary_rows(mode, episodes, n_insects)
     th = experiments.THESIS.get(mode)
     head = ("", "briq (simulated)", th["label"] if th else "")
@@ -144,7 +145,7 @@ def run_command(
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
         config = build_config(mode, arena, rulebase, config_file)
-        params = load_sim_params(sim_config, mode_sim_params(mode))
+        params = load_sim_params(sim_config, experiments.mode_sim_params(mode))
         check_robots(config, params, config.task.arena)
         # Saved at the end of the run, not after every update.
         session, lock = start_session(
@@ -207,9 +208,12 @@ def sim_command(
                 f"the controller runs arena {their!r}, the simulator {the_arena.name!r}"
             )
         team = their_mode in TEAM_MODES  # chapter 5: two robots, 24 action points
-        params = load_sim_params(sim_config, mode_sim_params(their_mode if team else "ch4"))
+        params = load_sim_params(
+            sim_config, experiments.mode_sim_params(their_mode if team else "ch4")
+        )
         check_robots(None, params, the_arena)
-        pipe.size_mm, pipe.n_actions = the_arena.size_mm, 24 if team else 8
+        task = briq.TeamConfig().task if team else briq.LearnerConfig().task
+        pipe.size_mm, pipe.n_actions = the_arena.size_mm, task.n_actions
         record = _log_writer(stack, log, append)
         _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name,
                     seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params))  # fmt: skip
@@ -236,12 +240,6 @@ def check_robots(
     problems = experiments.robots_problems(config, params, arena)
     if problems:
         raise SetupError("; ".join(problems))
-
-
-def mode_sim_params(mode: str) -> sim.SimParams:
-    """The simulator's defaults for a mode: chapter 5's two robots, four insects and
-    15-minute episodes (:func:`briq.sim.ch5_sim_params`), else chapter 4's."""
-    return sim.ch5_sim_params() if mode in TEAM_MODES else sim.SimParams()
 
 
 def _write_records(path: str, rows: list[dict[str, Any]]) -> None:
@@ -289,7 +287,7 @@ def experiment_command(
             treatment = comparison.treatment
             name = arena or DEFAULTS[treatment][0]
             n = episodes or experiments.THESIS[treatment]["episodes"]
-            params = load_sim_params(sim_config, mode_sim_params(treatment))
+            params = load_sim_params(sim_config, experiments.mode_sim_params(treatment))
             configs = {m: build_config(m, name, rulebase, config_file) for m in comparison.modes}
             for c in configs.values():
                 check_robots(c, params, c.task.arena)

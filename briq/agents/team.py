@@ -18,11 +18,13 @@ shaped (robots, fields, states, actions). One observation, in stages:
    the action moved the insect into another area); the reward is also recorded for
    the expertise measures of (k, l) (eq. 5.10–5.14);
 3. unless the episode ended, choose each robot's next action ε-greedily in turn, in
-   an order drawn at random each iteration (one ``rng.permutation``), each robot
+   an order drawn at random each iteration (:func:`random_order`), each robot
    among the action points the robots before it left free
    (:meth:`~briq.tasks.ch5.Ch5Task.allowed_actions`: masked, never retried).
 
-:func:`end_team_episode` is the end of Algorithm 4: it tallies the result, computes
+:func:`end_team_episode` is the end of Algorithm 4, whatever ended the episode (a
+success, a failure, or a shim's ``aborted``, whose rewards were earned too): it
+tallies the result, computes
 every robot's expertise score per field from the rewards recorded (eq. 5.10–5.21) and,
 with ``share`` (Experiment B), gives every robot the score-weighted mean of the
 robots' tables per field (Algorithm 5, eq. 5.22–5.23); without it (Experiment A, the
@@ -63,12 +65,11 @@ from briq.rl.qtable import epsilon_greedy, q_update
 from briq.rl.schedules import PRESETS, Schedule, Schedules
 from briq.tasks.ch4 import task_changes
 from briq.tasks.ch5 import Ch5Task
-from briq.tasks.observation import Observation, Snapshot, check_observation
+from briq.tasks.observation import MAX_ROBOTS, Observation, Snapshot, check_observation
 
 FloatArray = npt.NDArray[np.float64]
 SCHEMA = "briq.team/1"
 MEASURES_OVER = ("episode", "run")
-MAX_ROBOTS = 8
 
 
 @dataclass(frozen=True, slots=True)

@@ -67,6 +67,7 @@ from briq.geometry.segments import (
     segments_cross,
     shortest_way,
 )
+from briq.tasks.observation import MAX_ROBOTS
 
 MODES = ("rest", "walk", "follow", "wall", "ignore")
 REST, WALK, FOLLOW, WALL, IGNORE = range(5)
@@ -88,8 +89,6 @@ DT_RANGE_S = (1e-3, 10.0)
 """``insect.dt_s``, the insect model's time step, lies in this range (seconds)."""
 MAX_COUNT = 1000
 """``n_insects`` and ``episodes_per_day`` are integers in [1, MAX_COUNT]."""
-MAX_ROBOTS = 8
-"""``n_robots`` is an integer in [1, MAX_ROBOTS] (chapter 5 uses two)."""
 _INT_KEYS = ("episodes_per_day", "n_insects", "n_robots")
 
 

@@ -2,8 +2,10 @@
 
 A task is a frozen spec with methods ``perceive``, ``reward``, ``terminal``,
 ``allowed_actions`` and ``action_target`` and the sizes ``n_states`` and
-``n_actions`` of its spaces; an agent (:mod:`briq.agents`) learns on any of them.
-Chapter 4's is :class:`briq.tasks.ch4.Ch4Task`, chapter 5's (two robots, 24 action
+``n_actions`` of its spaces, from which its agent (:mod:`briq.agents`) sizes its
+tables. Chapter 5's ``reward`` and ``allowed_actions`` also take the robot and the
+points already taken, so a team (:mod:`briq.agents.team`), not the one-robot
+learner, learns on it. Chapter 4's is :class:`briq.tasks.ch4.Ch4Task`, chapter 5's (two robots, 24 action
 points, a field per area) :class:`briq.tasks.ch5.Ch5Task`. Chapter 6's two levels, its
 observations and decisions are the functions and types of :mod:`briq.tasks.ch6`.
 """

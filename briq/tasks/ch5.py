@@ -39,13 +39,10 @@ from briq import geometry
 from briq.fuzzy.inference import evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
-from briq.rl.spaces import Product
-from briq.tasks.ch4 import Percept, budget_problems, perceive, terminal
+from briq.tasks.ch4 import STATES, Percept, budget_problems, perceive, terminal
 from briq.tasks.observation import Snapshot
 from briq.tasks.reaction import ReactionError, action_point, distance_changes
 
-STATES = Product((8, 8))
-"""(heading sector − 1, goal sector − 1): 64 states, as in chapter 4."""
 DISTANCES_MM = (230.0, 260.0, 290.0)
 """d1, d2, d3 of §5.3.2 (23, 26, 29 cm)."""
 MAX_SECONDS = 900.0

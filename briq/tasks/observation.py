@@ -13,6 +13,8 @@ from briq.codec import is_finite_number as is_finite_number  # re-exported
 
 RESULTS = ("success", "failure", "aborted")
 """How an episode can end."""
+MAX_ROBOTS = 8
+"""Most robots around one insect, for a team and the simulator (chapter 5 uses two)."""
 
 
 class ObservationError(ValueError):

@@ -25,6 +25,7 @@ from briq.fuzzy.loading import load_rulebase
 from briq.geometry.arena import load_arena
 from briq.protocol import (
     BAD_MESSAGE,
+    MODES,
     ControllerParams,
     ControllerState,
     decode_line,
@@ -78,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--crash", action="store_true")
     ap.add_argument("--delay", type=float, default=0.02)
     args = ap.parse_args(argv)
+    if args.mode not in MODES:  # a scripted chapter-4 controller: one robot, reward_ch4
+        ap.error(f"--mode: the stand-in runs {', '.join(MODES)}, got {args.mode!r}")
     arena = load_arena(args.arena)
     params = ControllerParams(
         args.mode, mode_config(args.mode, arena, load_rulebase("reward_ch4")), args.seed

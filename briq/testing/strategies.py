@@ -31,17 +31,19 @@ from hypothesis import strategies as st
 
 from briq import codec
 from briq.agents.tabular import Learner, LearnerConfig, Pending
+from briq.agents.team import TeamConfig
 from briq.fuzzy.rulebase import Rule, RuleBase, Term, Variable, validate
 from briq.geometry.arena import Arena, Transition, load_arena, location_cell, validate_arena
+from briq.protocol.controller import DEFAULTS
 from briq.protocol.messages import MAX_LINE_BYTES
 from briq.tasks.observation import RESULTS, Snapshot
 
 TASKS = ("ch4", "ch5")
 """The tasks whose observations and lines these strategies know (learner states: ch4)."""
-ROBOTS = {"ch4": 1, "ch5": 2}
+ROBOTS = {"ch4": 1, "ch5": TeamConfig().n_robots}
 """How many robots each task's observations carry."""
-ARENAS = {"ch4": "maze_ch4", "ch5": "arena_ch5"}
-"""Each task's default arena."""
+ARENAS = {task: DEFAULTS[task][0] for task in TASKS}
+"""Each task's default arena (the mode's own: ``briq.protocol.DEFAULTS``)."""
 
 
 def check_task(task: str) -> str:

@@ -86,5 +86,7 @@ def test_the_better_robots_table_weighs_more_in_the_shared_one(seed, good, bad):
     s = out.scores
     assert s[0][0] > s[1][0]
     w0 = s[0][0] / (s[0][0] + s[1][0])
-    np.testing.assert_allclose(out.q[0, 0], w0 * q[0, 0] + (1 - w0) * q[1, 0], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        out.q[0, 0], w0 * q[0, 0] + (1 - w0) * q[1, 0], rtol=1e-9, atol=1e-12
+    )
     assert np.all(np.abs(out.q[0, 0] - q[0, 0]) <= np.abs(out.q[0, 0] - q[1, 0]) + 1e-12)

@@ -12,6 +12,7 @@ from briq.agents.expertise import (
     expertise_measures,
     expertise_score,
     measures_of,
+    scores_of,
     share_knowledge,
     sharing_round,
     sharing_weights,
@@ -448,9 +449,17 @@ def test_public_names_are_exported():
         "expertise_measures",
         "expertise_score",
         "measures_of",
+        "scores_of",
         "share_knowledge",
         "sharing_round",
         "sharing_weights",
     ):
         assert getattr(briq, name) is getattr(briq.agents, name) is globals()[name]
         assert name in briq.__all__
+
+
+def test_scores_of_is_measures_then_scores():
+    lists = [[[0.5, -0.2, 0.0, 0.9], []], [[1.0], [0.2, -0.4]]]
+    avg, cnt, pst = measures_of(lists)
+    np.testing.assert_array_equal(scores_of(lists), expertise_score(avg, cnt, pst))
+    assert scores_of(lists).shape == (2, 2) and scores_of(lists)[0, 1] == pytest.approx(1 / 12)
