@@ -94,3 +94,27 @@ def test_ch5_transcript(mode):
     ends = [x for x in replies if x["type"] == "episode_end"]
     assert [e["ended_by"] for e in ends] == ["briq", "shim"]
     assert all(e["sharing"]["shared"] is (mode == "ch5") for e in ends)
+
+
+def one_robot_records() -> bytes:
+    import numpy as np
+
+    import briq
+    from briq import experiments, sim
+
+    out: list[dict] = []
+    for mode, seed in (("ch4", 3), ("ch4-simple", 4)):
+        arena, rb = briq.load_arena("maze_ch4"), briq.load_rulebase("reward_ch4")
+        cfg = briq.protocol.mode_config(mode, arena, rb)
+        experiments.learn_on_sim(mode, cfg, sim.SimParams(), 2, np.random.default_rng(seed),
+                                 sim.sim_rng(seed, 0), seed=seed, on_record=out.append)  # fmt: skip
+    return "".join(codec.dumps(r) + "\n" for r in out).encode("utf-8")
+
+
+def test_the_one_robot_simulator_is_byte_for_byte_the_one_before_several_robots():
+    """Two episodes of each chapter-4 mode, every record of the closed loop (steps, paths,
+    replies, ends): the committed file was written by briq at 867293e, before the
+    simulator learned to drive several robots (#13); one robot must still give its bytes."""
+    expected = (HERE / "sim-ch4-one-robot.jsonl").read_bytes()
+    assert one_robot_records() == expected
+    assert expected.count(b'"type":"episode"') == 4

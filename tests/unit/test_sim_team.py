@@ -8,8 +8,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
 
 import briq
 from briq import sim
@@ -285,25 +283,8 @@ def test_a_second_robot_touching_the_insect_is_a_collision():
     assert it.stop == "collision"
 
 
-@given(
-    seed=st.integers(0, 2**32 - 1),
-    target=st.tuples(st.floats(-300.0, 2500.0), st.floats(-300.0, 2100.0)),
-    spray=st.booleans(),
-    walking=st.booleans(),
-)
-def test_one_robot_through_run_actions_is_run_action_exactly(seed, target, spray, walking):
-    w = sim.start_world(MAZE, 1.3, 0.1, 7.0)
-    if walking:
-        w = w._replace(insect=w.insect._replace(mode=sim.MODES.index("walk")))
-    a, b = np.random.default_rng(seed), np.random.default_rng(seed)
-    for _ in range(3):
-        one = sim.run_action(w, target, MAZE, P, a, spray=spray)
-        many = sim.run_actions(w, (target,), MAZE, P, b, sprays=(spray,))
-        assert one == many and one.world.others == () and one.spray_start.others == ()
-        assert a.bit_generator.state == b.bit_generator.state
-        if one.stop is not None:
-            break
-        w = one.world
+# run_action is run_actions with one target (one loop, not two); that one robot still
+# gives the bytes it gave before several robots is tests/golden/test_transcripts.py's.
 
 
 # ----------------------------------------------------------------------------- episodes
