@@ -44,45 +44,60 @@ def explanation_to_dict(e: Explanation, rb: RuleBase) -> dict[str, Any]:
     }
 
 
+def _reaction(
+    reward: float | None, dd: float | None, de: float | None, explain_with: RuleBase | None
+) -> dict[str, Any]:
+    """A reward and the reaction it was computed from (with ``--explain``, its firing table)."""
+    out: dict[str, Any] = {"reward": reward, "dd": dd, "de": de}
+    if explain_with is not None and dd is not None and de is not None:
+        out["explain"] = explanation_to_dict(explain(explain_with, dd, de), explain_with)
+    return out
+
+
+def _action(
+    robot_id: Any, action: int, target: tuple[float, float], state: int, explored: bool
+) -> dict[str, Any]:
+    """One robot's entry of an ``actions`` reply (its reaction is added by the caller)."""
+    return {
+        "robot": robot_id,
+        "action": action,
+        "target": {"x": target[0], "y": target[1]},
+        "spray": True,
+        "state": state,
+        "explored": explored,
+    }
+
+
+def _briq_ended(
+    outcome: str | None, reason: str | None, episode: int, iterations: int, **extra: Any
+) -> dict[str, Any]:
+    """The ``episode_end`` reply to an observation that ended the episode."""
+    return {
+        "type": "episode_end",
+        "result": outcome,
+        "reason": reason,
+        "episode": episode,
+        "iterations": iterations,
+        "ended_by": "briq",
+        **extra,
+    }
+
+
 def decision_reply(
     d: Decision, robot_id: Any, msg_id: Any, explain_with: RuleBase | None = None
 ) -> dict[str, Any]:
     """The reply to an observation: ``actions``, or ``episode_end`` when briq ended the episode."""
-    common: dict[str, Any] = {"reward": d.reward, "dd": d.dd, "de": d.de}
-    if explain_with is not None and d.dd is not None and d.de is not None:
-        common["explain"] = explanation_to_dict(explain(explain_with, d.dd, d.de), explain_with)
-    if d.outcome is not None or d.target is None:
+    reaction = _reaction(d.reward, d.dd, d.de, explain_with)
+    if d.outcome is not None or d.target is None or d.action is None:
         return _with_id(
-            {
-                "type": "episode_end",
-                "result": d.outcome,
-                "reason": d.reason,
-                "episode": d.episode,
-                "iterations": d.iteration,
-                "ended_by": "briq",
-                **common,
-            },
-            msg_id,
+            _briq_ended(d.outcome, d.reason, d.episode, d.iteration, **reaction), msg_id
         )
-    entry = {
-        "robot": robot_id,
-        "action": d.action,
-        "target": {"x": d.target[0], "y": d.target[1]},
-        "spray": True,
-        "state": d.state,
-        "explored": d.explored,
-        **common,
-    }
+    entry = {**_action(robot_id, d.action, d.target, d.state, d.explored), **reaction}
     return _with_id(
-        {
-            "type": "actions",
-            "episode": d.episode,
-            "iteration": d.iteration,
-            "area": d.area,
-            "actions": [entry],
-        },
+        {"type": "actions", "episode": d.episode, "iteration": d.iteration, "area": d.area,
+         "actions": [entry]},
         msg_id,
-    )
+    )  # fmt: skip
 
 
 def team_decision_reply(
@@ -95,54 +110,25 @@ def team_decision_reply(
     """
     n = len(robot_ids)
 
-    def per_robot(k: int) -> dict[str, Any]:
-        out: dict[str, Any] = {
-            "robot": robot_ids[k],
-            "reward": None if d.rewards is None else d.rewards[k],
-            "dd": None if d.dd is None else d.dd[k],
-            "de": None if d.de is None else d.de[k],
-        }
-        if explain_with is not None and d.dd is not None and d.de is not None:
-            e = explain(explain_with, d.dd[k], d.de[k])
-            out["explain"] = explanation_to_dict(e, explain_with)
-        return out
+    def reaction(k: int) -> dict[str, Any]:
+        if d.rewards is None or d.dd is None or d.de is None:
+            return _reaction(None, None, None, None)
+        return _reaction(d.rewards[k], d.dd[k], d.de[k], explain_with)
 
     if d.outcome is not None or d.targets is None or d.actions is None or d.explored is None:
+        robots = [{"robot": robot_ids[k], **reaction(k)} for k in range(n)]
         return _with_id(
-            {
-                "type": "episode_end",
-                "result": d.outcome,
-                "reason": d.reason,
-                "episode": d.episode,
-                "iterations": d.iteration,
-                "ended_by": "briq",
-                "robots": [per_robot(k) for k in range(n)],
-            },
-            msg_id,
+            _briq_ended(d.outcome, d.reason, d.episode, d.iteration, robots=robots), msg_id
         )
-    actions: list[dict[str, Any]] = []
-    for k in range(n):
-        entry = per_robot(k)
-        reaction: dict[str, Any] = {
-            key: entry.pop(key) for key in ("reward", "dd", "de", "explain") if key in entry
-        }
-        tx, ty = d.targets[k]
-        actions.append({
-            **entry, "action": d.actions[k], "target": {"x": tx, "y": ty}, "spray": True,
-            "state": d.state, "explored": d.explored[k], **reaction,
-        })  # fmt: skip
+    actions = [
+        {**_action(robot_ids[k], d.actions[k], d.targets[k], d.state, d.explored[k]), **reaction(k)}
+        for k in range(n)
+    ]
     return _with_id(
-        {
-            "type": "actions",
-            "episode": d.episode,
-            "iteration": d.iteration,
-            "area": d.area,
-            "field": d.field,
-            "order": [robot_ids[k] for k in d.order or ()],
-            "actions": actions,
-        },
+        {"type": "actions", "episode": d.episode, "iteration": d.iteration, "area": d.area,
+         "field": d.field, "order": [robot_ids[k] for k in d.order or ()], "actions": actions},
         msg_id,
-    )
+    )  # fmt: skip
 
 
 def sharing_dict(
