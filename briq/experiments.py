@@ -88,22 +88,23 @@ def mode_sim_params(mode: str, base: SimParams | None = None) -> SimParams:
     return ch5_sim_params(base) if mode in TEAM_MODES else base
 
 
-def robots_problems(
-    config: LearnerConfig | TeamConfig | None, params: SimParams, arena: Arena
-) -> list[str]:
-    """Why the simulator cannot play these robots (empty when it can).
+def controller_robots(config: LearnerConfig | TeamConfig | str) -> int:
+    """How many robots a controller drives: a team's ``n_robots``, else 1 (a config, or a
+    mode as a controller's hello names it)."""
+    if isinstance(config, str):
+        return TeamConfig().n_robots if config in TEAM_MODES else 1
+    return config.n_robots if isinstance(config, TeamConfig) else 1
 
-    The controller's robots (a team's ``n_robots``, else 1; ``config=None`` skips
-    this check, for a controller over a pipe) must be the simulator's
-    ``n_robots``, and the arena must let them start (:func:`briq.sim.world.start_problems`).
-    """
+
+def robots_problems(robots: int, params: SimParams, arena: Arena) -> list[str]:
+    """Why the simulator cannot play a controller's ``robots`` (empty when it can): they
+    must be the simulator's ``n_robots``, and the arena must let them start
+    (:func:`briq.sim.world.start_problems`)."""
     p = []
-    if config is not None:
-        mine = config.n_robots if isinstance(config, TeamConfig) else 1
-        if mine != params.n_robots:
-            p.append(
-                f"the controller drives {mine} robot(s), the simulator's n_robots is {params.n_robots}"
-            )
+    if robots != params.n_robots:
+        p.append(
+            f"the controller drives {robots} robot(s), the simulator's n_robots is {params.n_robots}"
+        )
     return p + start_problems(arena, params)
 
 

@@ -123,9 +123,19 @@ def jsonl_writer(fh: IO[str]) -> Record:
 
 
 def require_folder(path: str | None, what: str) -> None:
-    """Refuse an output file in no folder before a run, not after it (a run may take minutes)."""
-    if path is not None and not Path(path).resolve().parent.is_dir():
+    """Refuse an output file before a run, not after it (a run may take minutes): one in
+    no folder, or a name that is there but no regular file (a device such as /dev/full,
+    a FIFO, a folder, /dev/stdout), which an atomic replace would turn into a file."""
+    if path is None:
+        return
+    given = Path(path)
+    if not given.resolve().parent.is_dir():
         raise SetupError(f"{what} {path}: cannot write: no such folder")
+    if given.exists() and not given.is_file():  # follows links: /dev/stdout is a pipe or a tty
+        raise SetupError(
+            f"{what} {path}: cannot write: not a regular file (the records are written "
+            "atomically, by replacing a file)"
+        )
 
 
 class LogError(click.ClickException):

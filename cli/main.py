@@ -271,6 +271,13 @@ def run(**kwargs: Any) -> None:
       briq run --mode ch6 --seed 1
     """
     iterations = kwargs.pop("iterations")
+    if iterations is not None and kwargs["mode"] != "ch6":  # said, not silently ignored
+        click.echo(
+            f"briq run --mode {kwargs['mode']}: --iterations: an option of ch6 only "
+            "(the other modes run --episodes)",
+            err=True,
+        )
+        sys.exit(2)
     if kwargs["mode"] == "ch6":
         from briq.cli.run_ch6 import run_ch6_command
 

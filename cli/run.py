@@ -146,7 +146,7 @@ def run_command(
     def body(stack: contextlib.ExitStack[Any]) -> int:
         config = build_config(mode, arena, rulebase, config_file)
         params = load_sim_params(sim_config, experiments.mode_sim_params(mode))
-        check_robots(config, params, config.task.arena)
+        check_robots(experiments.controller_robots(config), params, config.task.arena)
         # Saved at the end of the run, not after every update.
         session, lock = start_session(
             ControllerParams(mode, config, seed), state, 10**9, force_config
@@ -211,17 +211,20 @@ def sim_command(
         params = load_sim_params(
             sim_config, experiments.mode_sim_params(their_mode if team else "ch4")
         )
-        check_robots(None, params, the_arena)
+        check_robots(experiments.controller_robots(str(their_mode)), params, the_arena)
         task = briq.TeamConfig().task if team else briq.LearnerConfig().task
         pipe.size_mm, pipe.n_actions = the_arena.size_mm, task.n_actions
         record = _log_writer(stack, log, append)
         _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name,
                     seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet=False) as tick:
-            done, _ = sim.run_episodes(
-                pipe, None, the_arena, params, episodes, sim.sim_rng(seed, 0),
-                on_record=record, on_episode=tick,
-            )  # fmt: skip
+            try:
+                done, _ = sim.run_episodes(
+                    pipe, None, the_arena, params, episodes, sim.sim_rng(seed, 0),
+                    on_record=record, on_episode=tick,
+                )  # fmt: skip
+            except LoopError as exc:  # over a pipe, a reply the loop cannot use is the controller's
+                raise ControllerError(str(exc)) from None
         code = pipe.close()
         click.echo(f"briq sim: arena {the_arena.name}, seed {seed}, controller {' '.join(controller)} "
                    f"(exit {code})")  # fmt: skip
@@ -233,11 +236,9 @@ def sim_command(
     return reported("sim", body)
 
 
-def check_robots(
-    config: briq.LearnerConfig | briq.TeamConfig | None, params: sim.SimParams, arena: briq.Arena
-) -> None:
+def check_robots(robots: int, params: sim.SimParams, arena: briq.Arena) -> None:
     """Refuse (exit 2) robots the simulator cannot play (:func:`briq.experiments.robots_problems`)."""
-    problems = experiments.robots_problems(config, params, arena)
+    problems = experiments.robots_problems(robots, params, arena)
     if problems:
         raise SetupError("; ".join(problems))
 
@@ -274,8 +275,10 @@ def experiment_command(
             name = arena or "open_ch3"
             params = load_sim_params(sim_config, experiments.ch3_params(sim.SimParams()))
             n = episodes or experiments.THESIS["ch3"]["episodes"]
+            the_arena = load_arena(name)
+            check_robots(1, params, the_arena)  # the scripted policies drive one robot
             results = experiments.policy_experiment(
-                ("operator", "random"), load_arena(name), params,
+                ("operator", "random"), the_arena, params,
                 seeds=seeds, episodes=n, seed=seed, mapper=pool_map,
             )  # fmt: skip
             click.echo(f"briq experiment ch3: {seeds} seeds x {n} episodes per policy, "
@@ -290,7 +293,7 @@ def experiment_command(
             params = load_sim_params(sim_config, experiments.mode_sim_params(treatment))
             configs = {m: build_config(m, name, rulebase, config_file) for m in comparison.modes}
             for c in configs.values():
-                check_robots(c, params, c.task.arena)
+                check_robots(experiments.controller_robots(c), params, c.task.arena)
             results = experiments.experiment(
                 configs, params, seeds=seeds, episodes=n, seed=seed, mapper=pool_map
             )

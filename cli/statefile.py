@@ -17,6 +17,7 @@ keeps the file's permission bits.
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import os
 import stat
@@ -105,13 +106,19 @@ def glob_escape(s: str) -> str:
 
 
 def check_links(path: Path) -> None:
-    """Refuse a state file that has more than one hard link (a save would split them)."""
+    """Refuse a state file that is no regular file, or has more than one hard link (a save
+    would replace the device, or split the names)."""
     try:
         st = os.stat(path)
     except FileNotFoundError:
         return
     except OSError as exc:
         raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise StateFileError(
+            f"state file {path} is not a regular file (a device, a FIFO, a folder): a save "
+            "replaces the file, which would destroy it"
+        )
     if st.st_nlink > 1:
         raise StateFileError(
             f"state file {path} has {st.st_nlink} hard links: a save replaces the file, which "
@@ -169,9 +176,17 @@ def write_atomic(path: Path, data: bytes) -> None:
     real = real_path(path)
     folder = real.parent
     try:
-        mode: int | None = stat.S_IMODE(os.stat(real).st_mode)
+        st = os.stat(real)
     except FileNotFoundError:
-        mode = None
+        mode: int | None = None
+    else:
+        if not stat.S_ISREG(st.st_mode):  # a device or a FIFO would be replaced by a file
+            raise (
+                IsADirectoryError(errno.EISDIR, "not a regular file", str(path))
+                if stat.S_ISDIR(st.st_mode)
+                else OSError(errno.EINVAL, "not a regular file", str(path))
+            )
+        mode = stat.S_IMODE(st.st_mode)
     fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(real), suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "wb") as fh:

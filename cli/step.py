@@ -36,11 +36,12 @@ from briq.cli.statefile import (
     load_state,
     save_state,
 )
-from briq.codec import is_finite_number, show
+from briq.codec import show
 from briq.protocol import (
     BAD_MESSAGE,
     ControllerParams,
     ControllerState,
+    ProtocolError,
     brain_from_dict,
     brain_to_dict,
     decode_line,
@@ -224,15 +225,25 @@ def open_session(
                 f"state file {state}: rng: not a PCG64 state ({show(exc)}); it was left untouched"
             ) from None
     ids = saved.get("robot_ids")
-    if ids is not None and not (
-        isinstance(ids, list)
-        and ids
-        and all(isinstance(i, str) or is_finite_number(i) for i in ids)
-    ):
-        raise StateFileError(
-            f"state file {state}: robot_ids must be a list of strings or numbers, or null, "
-            f"got {show(ids)}"
-        )
+    if ids is not None:
+        n = params.n_robots
+        try:
+            ok = (
+                isinstance(ids, list)
+                and len(ids) == n
+                and parse_message(
+                    {"type": "observation", "t": 0.0, "insect": {"x": 0, "y": 0, "heading": 0},
+                     "robots": [{"id": i, "x": 0, "y": 0} for i in ids]}, n,
+                ) is not None
+            )  # fmt: skip
+        except ProtocolError:  # the ids an observation could not carry (a twin, beyond 2^53)
+            ok = False
+        if not ok:
+            raise StateFileError(
+                f"state file {state}: robot_ids must be null or {n} distinct ids (strings, or "
+                f"numbers within ±2^53) for mode {params.mode}, got {show(ids)}; "
+                "it was left untouched"
+            )
     session = Session(
         replace(params, seed=seed),
         ControllerState(learner, None if ids is None else tuple(ids), updates),
@@ -246,9 +257,11 @@ def open_session(
 
 
 def lock_state(path: Path) -> StateLock:
-    """Take the state file's lock: held by another process is exit 75, unusable exit 2."""
+    """Take the state file's lock: held by another process is exit 75, unusable exit 2
+    (a state that is no regular file is refused before a lock file is made beside it)."""
     lock = StateLock(path)
     try:
+        check_links(path)
         lock.acquire()
     except StateLocked as exc:
         raise SetupError(str(exc), EX_TEMPFAIL) from None

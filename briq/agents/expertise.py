@@ -370,7 +370,8 @@ def _weights(raw: npt.NDArray[np.generic]) -> FloatArray:
             f"scores[{int(k)}, {int(ell)}] must be a finite number >= 0, got {float(s[k, ell])!r}"
         )
     if hi > _FLOAT_MAX / n_r:
-        s = s / s.max(axis=0)  # S^l would overflow: scale each field by its largest score
+        top = s.max(axis=0)  # S^l would overflow: scale each field by its largest score
+        s = s / np.where(top > 0.0, top, 1.0)  # (a field of zeros stays zeros: equal weights)
     total = s.sum(axis=0)
     if total.min() > 0.0:
         fast: FloatArray = s / total

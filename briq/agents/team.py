@@ -98,7 +98,9 @@ class TeamConfig:
             p.append(
                 f"measures_over must be one of {', '.join(MEASURES_OVER)}, got {self.measures_over!r}"
             )
-        if len(self.expertise.inputs) != 3:
+        if not isinstance(self.expertise, RuleBase):
+            p.append(f"expertise must be a rule base, got {type(self.expertise).__name__}")
+        elif len(self.expertise.inputs) != 3:
             p.append(
                 f"expertise rule base must take three inputs (avg, cnt, pst), got {len(self.expertise.inputs)}"
             )
@@ -196,6 +198,11 @@ def team_step(
             f"episode {team.episode} is over ({team.outcome}): call end_team_episode before the next observation"
         )
     task, pend, n = config.task, team.pending, config.n_robots
+    if team.q.shape[:2] != (n, task.n_fields):
+        raise LearnerError(
+            f"the team's tables are for {team.q.shape[0]} robot(s) x {team.q.shape[1]} field(s), "
+            f"the config has {n} x {task.n_fields}"
+        )
     if len(observation.robots) != n:
         raise LearnerError(
             f"the team drives {n} robot(s), the observation has {len(observation.robots)}"

@@ -192,9 +192,14 @@ def _answer(
     if known is not None and message.robot_ids != known:
         unknown = [i for i in message.robot_ids if i not in known]
         shown = ", ".join(codec.dumps(i) for i in known)
+        if not unknown:  # the same robots in another order: robot k is the k-th, always
+            raise ProtocolError(
+                f"observation.robots: the robots must come in the order of the first "
+                f"observation ({shown}), got {', '.join(codec.dumps(i) for i in message.robot_ids)}"
+            )
         raise ProtocolError(
-            f"observation.robots: robot id {codec.dumps(unknown[0] if unknown else message.robot_ids[0])} "
-            f"was not there before (known: {shown})"
+            f"observation.robots: robot id {codec.dumps(unknown[0])} was not there before "
+            f"(known: {shown})"
         )
     if isinstance(cfg, TeamConfig) and isinstance(lr, Team):
         team, td = team_step(cfg, lr, message.observation, rng)

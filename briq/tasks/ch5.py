@@ -40,7 +40,7 @@ from briq.fuzzy.inference import evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
 from briq.tasks.ch4 import STATES, Percept, budget_problems, perceive, terminal
-from briq.tasks.observation import Snapshot
+from briq.tasks.observation import Snapshot, is_finite_number
 from briq.tasks.reaction import ReactionError, action_point, distance_changes
 
 DISTANCES_MM = (230.0, 260.0, 290.0)
@@ -83,10 +83,11 @@ class Ch5Task:
         """Every reason this task cannot run (empty when it can)."""
         p = budget_problems(self.max_iterations, self.max_seconds)
         d = self.distances_mm
-        if not d or not all(math.isfinite(v) and v > 0 for v in d):
-            p.append(f"distances_mm must be one or more positive numbers, got {d!r}")
-        if not (math.isfinite(self.separation_mm) and self.separation_mm >= 0):
-            p.append(f"separation_mm must be >= 0, got {self.separation_mm!r}")
+        if not (isinstance(d, tuple) and d and all(is_finite_number(v) and v > 0 for v in d)):
+            p.append(f"distances_mm must be a tuple of one or more positive numbers, got {d!r}")
+        sep = self.separation_mm
+        if not (is_finite_number(sep) and sep >= 0):
+            p.append(f"separation_mm must be >= 0, got {sep!r}")
         if len(self.rulebase.inputs) != 2:
             p.append(f"rulebase must take two inputs (dd, de), got {len(self.rulebase.inputs)}")
         return p

@@ -94,11 +94,17 @@ def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[flo
         )
     for prefix, snap in (("", obs), ("spray_start.", s)):
         for i, xy in enumerate(() if snap is None else snap.others, start=1):
+            if not (isinstance(xy, tuple | list) and len(xy) == 2):
+                raise ObservationError(f"{prefix}robots[{i}] must be an (x, y) pair, got {xy!r}")
             for name, v in zip(("x", "y"), xy, strict=True):
                 if not is_finite_number(v):
                     raise ObservationError(
                         f"{prefix}robots[{i}].{name} must be a finite number, got {v!r}"
                     )
+    if len(obs.other_headings) > len(obs.others):
+        raise ObservationError(
+            f"other_headings: {len(obs.other_headings)} heading(s) for {len(obs.others)} other robot(s)"
+        )
     for i, hd in enumerate((obs.robot_heading, *obs.other_headings)):
         if hd is not None and not is_finite_number(hd):
             where = "robot.heading" if i == 0 else f"robots[{i}].heading"

@@ -463,3 +463,9 @@ def test_scores_of_is_measures_then_scores():
     avg, cnt, pst = measures_of(lists)
     np.testing.assert_array_equal(scores_of(lists), expertise_score(avg, cnt, pst))
     assert scores_of(lists).shape == (2, 2) and scores_of(lists)[0, 1] == pytest.approx(1 / 12)
+
+
+def test_huge_scores_beside_a_field_of_zeros_give_equal_weights_not_nan():
+    # Found by the hostile probe: 1e308 in one field made 0/0 in another.
+    w = sharing_weights([[1e308, 0.0, 1.0], [1e308, 0.0, 1.0]])
+    assert w.tolist() == [[0.5, 0.5, 0.5], [0.5, 0.5, 0.5]]

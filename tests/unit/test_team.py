@@ -94,7 +94,7 @@ def test_task_problems_name_the_field():
     bad = replace(TASK, distances_mm=(230.0, -1.0), separation_mm=-2.0, max_seconds=0.0)
     assert bad.problems() == [
         "max_seconds must be positive or None, got 0.0",
-        "distances_mm must be one or more positive numbers, got (230.0, -1.0)",
+        "distances_mm must be a tuple of one or more positive numbers, got (230.0, -1.0)",
         "separation_mm must be >= 0, got -2.0",
     ]
 
