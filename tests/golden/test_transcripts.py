@@ -12,10 +12,9 @@ from briq.cli.main import cli
 HERE = Path(__file__).parent / "transcripts"
 
 
-@pytest.mark.parametrize("mode", ["ch4", "ch4-simple"])
-def test_transcript(mode):
+def answered(mode: str) -> tuple[bytes, bytes]:
+    """(what `briq step --mode MODE --seed 7` answers the committed input, the committed output)."""
     inp = (HERE / f"{mode}.in.jsonl").read_bytes()
-    expected = (HERE / f"{mode}.out.jsonl").read_bytes()
     r = CliRunner().invoke(
         cli,
         ["step", "--mode", mode, "--seed", "7", "--config", str(HERE / "config.toml")],
@@ -24,10 +23,29 @@ def test_transcript(mode):
     )
     assert r.exit_code == 0, r.stderr
     assert r.stderr == ""
-    assert r.stdout_bytes == expected
+    expected = (HERE / f"{mode}.out.jsonl").read_bytes()
+    assert len(expected.splitlines()) == len(inp.splitlines())
+    return r.stdout_bytes, expected
+
+
+@pytest.mark.parametrize("mode", ["ch4", "ch4-simple"])
+def test_transcript(mode):
+    got, expected = answered(mode)
+    assert got == expected
     lines = expected.splitlines()
-    assert len(lines) == len(inp.splitlines())
     assert b'"reason":"max_iterations"' in lines[13] and b'"ended_by":"shim"' in lines[-1]
+
+
+@pytest.mark.parametrize("mode", ["ch5", "ch5-noshare"])
+def test_ch5_transcript(mode):
+    """Two robots (#13): one action per robot, the sharing reported at each episode's end."""
+    got, expected = answered(mode)
+    assert got == expected
+    replies = [json.loads(x) for x in expected.splitlines()]
+    assert all(len(x["actions"]) == 2 for x in replies if x["type"] == "actions")
+    ends = [x for x in replies if x["type"] == "episode_end"]
+    assert [e["ended_by"] for e in ends] == ["briq", "shim"]
+    assert all(e["sharing"]["shared"] is (mode == "ch5") for e in ends)
 
 
 STATES = Path(__file__).parent / "states"
@@ -72,28 +90,6 @@ def test_ch6_transcript():
     assert len(lines) == len(inp.splitlines())
     assert sum(b'"type":"actions"' in ln for ln in lines) == 14
     assert b'"type":"search"' in expected and b'"ended_by":"shim"' in lines[-1]
-
-
-@pytest.mark.parametrize("mode", ["ch5", "ch5-noshare"])
-def test_ch5_transcript(mode):
-    """Two robots (#13): one action per robot, the sharing reported at each episode's end."""
-    inp = (HERE / f"{mode}.in.jsonl").read_bytes()
-    expected = (HERE / f"{mode}.out.jsonl").read_bytes()
-    r = CliRunner().invoke(
-        cli,
-        ["step", "--mode", mode, "--seed", "7", "--config", str(HERE / "config.toml")],
-        input=inp,
-        catch_exceptions=False,
-    )
-    assert r.exit_code == 0, r.stderr
-    assert r.stderr == ""
-    assert r.stdout_bytes == expected
-    replies = [json.loads(x) for x in expected.splitlines()]
-    assert len(replies) == len(inp.splitlines())
-    assert all(len(x["actions"]) == 2 for x in replies if x["type"] == "actions")
-    ends = [x for x in replies if x["type"] == "episode_end"]
-    assert [e["ended_by"] for e in ends] == ["briq", "shim"]
-    assert all(e["sharing"]["shared"] is (mode == "ch5") for e in ends)
 
 
 def one_robot_records() -> bytes:
