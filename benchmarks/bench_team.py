@@ -66,27 +66,32 @@ def main() -> None:
     solo = [replace(o, others=(), other_headings=(),
                     spray_start=None if o.spray_start is None else replace(o.spray_start, others=()))
             for o in obs]  # fmt: skip
-    results = {}
+    solo_cfg = briq.TeamConfig(n_robots=1)
+    results: dict[str, float] = {}
     for _ in range(3):  # passes apart: a shared machine changes speed from second to second
         t_team = time_calls(
             lambda s, o, r: briq.team_step(team_cfg, s, o, r), briq.init_team(team_cfg),
             lambda s: briq.end_team_episode(team_cfg, s, "aborted"), obs,
         )  # fmt: skip
+        t_solo = time_calls(
+            lambda s, o, r: briq.team_step(solo_cfg, s, o, r), briq.init_team(solo_cfg),
+            lambda s: briq.end_team_episode(solo_cfg, s, "aborted"), solo,
+        )  # fmt: skip
         t_one = time_calls(
             lambda s, o, r: briq.step(one_cfg, s, o, r), briq.init_learner(one_cfg),
             lambda s: briq.end_episode(one_cfg, s, "aborted"), solo,
         )  # fmt: skip
-        for name, ts in (("team", t_team), ("one", t_one)):
+        for name, ts in (("team", t_team), ("solo", t_solo), ("one", t_one)):
             results[name] = min(results.get(name, 1e18), statistics.median(ts))
-    ratio = results["team"] / results["one"]
-    print(
-        f"{len(obs)} observations recorded from a ch5 run (10 episodes, seed 1); best median of 3 passes"
-    )
-    print(f"{'what':<40} {'median':>10}")
-    print(f"{'team_step, 2 robots (ch5)':<40} {results['team'] / 1e3:>8.1f}us")
-    print(f"{'step, 1 robot (ch4 learner, same arena)':<40} {results['one'] / 1e3:>8.1f}us")
-    verdict = "met" if ratio <= 2.0 else "MISSED"
-    print(f"ratio team / one robot: {ratio:.2f}  (target <= 2.00: {verdict})")
+    print(f"{len(obs)} observations from a ch5 run (10 episodes, seed 1); best median of 3 passes")
+    print(f"{'what':<44} {'median':>10}")
+    print(f"{'team_step, 2 robots (ch5)':<44} {results['team'] / 1e3:>8.1f}us")
+    print(f"{'team_step, 1 robot (the same task and code)':<44} {results['solo'] / 1e3:>8.1f}us")
+    print(f"{'step, 1 robot (ch4 learner, same arena)':<44} {results['one'] / 1e3:>8.1f}us")
+    for name, label in (("solo", "a one-robot team"), ("one", "the ch4 learner")):
+        ratio = results["team"] / results[name]
+        verdict = "met" if ratio <= 2.0 else "MISSED"
+        print(f"ratio two robots / {label}: {ratio:.2f}  (target <= 2.00: {verdict})")
 
 
 if __name__ == "__main__":
