@@ -258,7 +258,8 @@ def run(**kwargs: Any) -> None:
     """The closed loop on the embedded simulator: the learner entices a simulated beetle.
 
     Runs EPISODES episodes through the same step function and protocol messages as
-    briq step, shows progress on stderr and prints a summary laid out like Table 4.2.
+    briq step, shows progress on stderr and prints a summary laid out like Table 4.2
+    (Table 5.3 for ch5 and ch5-noshare).
 
     With --mode ch6 (chapter 6's camera and trajectory, on track_ch6) it runs
     ITERATIONS actions instead and prints the insect's mean distance to the

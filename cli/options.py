@@ -44,7 +44,8 @@ config = click.option(
     "config_file",
     type=click.Path(dir_okay=False),
     default=None,
-    help="TOML/JSON file with alpha, gamma, epsilon, max_iterations, max_seconds, standoff_mm, ...",
+    help="TOML/JSON file: alpha, gamma, epsilon, max_iterations, max_seconds; ch4 also "
+    "standoff_mm, simple_threshold; ch5 also delta, measures_over (docs/protocol.md).",
 )
 sim_config = click.option(
     "--sim-config",

@@ -62,7 +62,8 @@ def state_summary(path: Path) -> dict[str, Any]:
         "states_visited": int(visited.sum()),
         "best_action": _nulls(best_action),
     }
-    if isinstance(lr, briq.Team):
+    if isinstance(lr, briq.Team) and isinstance(config, briq.TeamConfig):
+        out["fields"] = list(config.task.fields)  # best_action[k][l] is area fields[l]'s
         out["scores"] = None if lr.scores is None else [list(r) for r in lr.scores]
         out["shared"] = lr.shared
     return out
@@ -93,7 +94,7 @@ def summary_lines(s: dict[str, Any]) -> list[str]:
         )
         for k, per_field in enumerate(acts):
             for f, row_acts in enumerate(per_field):
-                lines.append(f" robot {k + 1}, field {f + 1}:")
+                lines.append(f" robot {k + 1}, field {f} (area {s['fields'][f]}):")
                 lines += _rows(row_acts)
         if s.get("scores") is not None:
             lines.append(

@@ -170,7 +170,8 @@ def parse_message(obj: Any, n_robots: int = 1) -> Message:
             spray, sids, _ = _poses("observation.spray_start", s, n_robots)
             if sids != ids:
                 raise ProtocolError(
-                    f"observation.spray_start.robots: ids {list(sids)} differ from {list(ids)}"
+                    f"observation.spray_start.robots: ids {codec.dumps(list(sids))} differ "
+                    f"from {codec.dumps(list(ids))}"
                 )
         obs = Observation(
             now.t, now.insect, now.robot, spray, headings[0], now.others, headings[1:]

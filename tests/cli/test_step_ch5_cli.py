@@ -80,10 +80,8 @@ def test_state_show_summarises_a_team(tmp_path):
     assert len(s["best_action"]) == 2 and len(s["best_action"][0]) == 3
     assert s["epsilon"] == 0.3 - 0.02 and s["gamma"] == 0.95 - 0.008 and s["alpha"] == 0.85
     text = CliRunner().invoke(cli, ["state", "show", str(state)], catch_exceptions=False).stdout
-    assert (
-        " robot 2, field 3:" in text
-        and "expertise scores at the last episode end (not shared)" in text
-    )
+    assert " robot 2, field 2 (area 3):" in text and s["fields"] == [1, 2, 3]
+    assert "expertise scores at the last episode end (not shared)" in text
 
 
 def test_a_config_key_of_chapter_4_is_refused_for_a_team(tmp_path):
