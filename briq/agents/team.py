@@ -31,7 +31,9 @@ robots' tables per field (Algorithm 5, eq. 5.22–5.23); without it (Experiment 
 control group) the scores are computed and reported but the tables stay apart.
 The measures cover the episode just ended (``measures_over = "episode"``: "During
 each episode, the expertise measurement part stores every robot's specific
-criteria", §5.2.1) or, with ``"run"``, every reward since the team was created.
+criteria", §5.2.1) or, with ``"run"``, every reward since the team was created
+(which the state file then keeps too: it grows by one float per robot and iteration,
+and so does every save).
 α, Γ, ε follow chapter 5's schedules by episode (eq. 5.24, 5.25; SPEC.md §2).
 """
 
