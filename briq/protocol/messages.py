@@ -132,12 +132,12 @@ def _poses(
         ids.append(_id(f"{rw}.id", r["id"]))
         xy.append((_num(rw, r, "x"), _num(rw, r, "y")))
         headings.append(_num(rw, r, "heading") if "heading" in r else None)
-    if len(set(map(_id_key, ids))) != len(ids):
+    if len(set(map(id_key, ids))) != len(ids):
         raise ProtocolError(f"{where}.robots: two robots have the same id in {_show(ids)}")
     return Snapshot(t, pose, xy[0], tuple(xy[1:])), tuple(ids), tuple(headings)
 
 
-def _id_key(v: Any) -> tuple[str, Any]:
+def id_key(v: Any) -> tuple[str, Any]:
     """An id compared as JSON compares it: 1 and 1.0 are one id, "1" another."""
     return ("s", v) if isinstance(v, str) else ("n", float(v))
 

@@ -35,7 +35,7 @@ from briq.agents.team import TeamConfig
 from briq.fuzzy.rulebase import Rule, RuleBase, Term, Variable, validate
 from briq.geometry.arena import Arena, Transition, load_arena, location_cell, validate_arena
 from briq.protocol.controller import DEFAULTS
-from briq.protocol.messages import MAX_LINE_BYTES
+from briq.protocol.messages import MAX_LINE_BYTES, id_key
 from briq.tasks.observation import RESULTS, Snapshot
 
 TASKS = ("ch4", "ch5")
@@ -305,11 +305,7 @@ def robot_ids(task: str) -> st.SearchStrategy[tuple[Any, ...]]:
     """Distinct robot ids, as many as ``task``'s observations carry (ids equal as JSON
     numbers, such as 1 and 1.0, count as one)."""
     n = ROBOTS[check_task(task)]
-    return st.lists(_robot_ids, min_size=n, max_size=n, unique_by=_id_key).map(tuple)
-
-
-def _id_key(v: Any) -> tuple[str, Any]:
-    return ("s", v) if isinstance(v, str) else ("n", float(v))
+    return st.lists(_robot_ids, min_size=n, max_size=n, unique_by=id_key).map(tuple)
 
 
 @st.composite

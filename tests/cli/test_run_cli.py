@@ -104,16 +104,19 @@ def test_run_bad_sim_config_names_the_field(tmp_path):
     assert f"briq run: sim-config {cfg}: insect.walk_speed: unknown parameter" in r.output
 
 
-def test_sim_over_pipes_equals_run_in_process():
-    """The same seeds through a real `briq step` child give the same episodes as `briq run`."""
+@pytest.mark.parametrize(("mode", "arena"), [("ch4", "maze_ch4"), ("ch5", "arena_ch5")])
+def test_sim_over_pipes_equals_run_in_process(mode, arena):
+    """The same seeds through a real `briq step` child give the same episodes as `briq run`
+    (chapter 5: two robots, on the controller's own arena)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     piped = subprocess.run(
-        [sys.executable, "-m", "briq.cli", "sim", "--episodes", "3", "--seed", "5", "--compare", "ch4",
-         "--", sys.executable, "-m", "briq.cli", "step", "--mode", "ch4", "--seed", "5"],
+        [sys.executable, "-m", "briq.cli", "sim", "--episodes", "3", "--seed", "5", "--compare", mode,
+         "--", sys.executable, "-m", "briq.cli", "step", "--mode", mode, "--seed", "5"],
         capture_output=True, text=True, env=env, timeout=120,
     )  # fmt: skip
     assert piped.returncode == 0, piped.stderr
-    local = invoke("run", "--episodes", "3", "--seed", "5", "--quiet")
+    assert f"arena {arena}" in piped.stdout.splitlines()[0]
+    local = invoke("run", "--mode", mode, "--episodes", "3", "--seed", "5", "--quiet")
     assert table(piped.stdout) == table(local.output)
 
 
@@ -351,19 +354,6 @@ def test_run_ch5_prints_table_5_3_beside_the_thesis_and_resumes(tmp_path):
     assert b.output.splitlines()[0].endswith("episodes 4-4"), b.output
     c = invoke("run", "--mode", "ch5-noshare", "--episodes", "3", "--seed", "1", "--quiet")
     assert "9 (30%)" in table(c.output)[1]  # thesis Exp. A
-
-
-def test_sim_over_pipes_equals_run_in_process_for_two_robots():
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
-    piped = subprocess.run(
-        [sys.executable, "-m", "briq.cli", "sim", "--episodes", "2", "--seed", "5", "--compare", "ch5",
-         "--", sys.executable, "-m", "briq.cli", "step", "--mode", "ch5", "--seed", "5"],
-        capture_output=True, text=True, env=env, timeout=120,
-    )  # fmt: skip
-    assert piped.returncode == 0, piped.stderr
-    assert "arena arena_ch5" in piped.stdout.splitlines()[0]
-    local = invoke("run", "--mode", "ch5", "--episodes", "2", "--seed", "5", "--quiet")
-    assert table(piped.stdout) == table(local.output)
 
 
 def test_experiment_ch5_pairs_a_and_b_beside_table_5_3(tmp_path):

@@ -330,10 +330,21 @@ def test_bad_ch5_lines_are_refused_by_briqs_team(raw, prior):
 
 
 def test_ch5_bad_lines_include_a_missing_robot_and_a_twin():
-    def count(n):
-        return lambda raw: (
-            b'"robots":[' in raw and raw.count(b'"id":') == n and b"spray_start" not in raw
-        )
+    def robots(raw):
+        try:
+            msg = briq.codec.loads(raw)
+        except (briq.codec.JsonError, UnicodeDecodeError):
+            return None
+        r = msg.get("robots") if isinstance(msg, dict) else None
+        return r if isinstance(r, list) and all(isinstance(x, dict) for x in r) else None
 
-    assert find(bst.protocol_lines(valid=False, task="ch5"), count(1), settings=FIND)
-    assert find(bst.protocol_lines(valid=False, task="ch5"), count(3), settings=FIND)
+    def one(raw):
+        r = robots(raw)
+        return r is not None and len(r) == 1
+
+    def twin(raw):
+        r = robots(raw)
+        return r is not None and len(r) == 3 and r[2].get("id") == r[0].get("id")
+
+    assert find(bst.protocol_lines(valid=False, task="ch5"), one, settings=FIND)
+    assert find(bst.protocol_lines(valid=False, task="ch5"), twin, settings=FIND)
