@@ -18,6 +18,11 @@ With ``params.n_robots`` > 1 (chapter 5) the observations carry every robot (ids
 hold one action per robot, matched by its ``robot`` id; the robots spray together
 (:func:`briq.sim.world.run_actions`).
 
+The loop's pieces are functions of their own, so that :mod:`briq.envs` steps the
+same episode one action at a time: :func:`begin_episode` (the day's insect at its
+start), :func:`advance` (one iteration), :func:`close_episode` (the record and the
+pool for the next episode) and :func:`next_start` (the clock after the rest).
+
 The insect pool follows Tables 4.2–4.4: ``n_insects`` individuals, each with its
 own reactivity, used in blocks of ``episodes_per_day`` episodes that form one
 "day" with its own reactivity factor; habituation carries over within a day
@@ -37,7 +42,7 @@ from briq.codec import show
 from briq.geometry.arena import Arena
 from briq.protocol.messages import EpisodeEnd, Message, ObservationMsg
 from briq.sim.model import SimParams, day_factor, draw_reactivity
-from briq.sim.world import Pose, pose, run_actions, start_world
+from briq.sim.world import Pose, World, pose, run_actions, start_world
 from briq.tasks.observation import Observation, Snapshot
 
 ROBOT_ID = "epuck1"
@@ -205,6 +210,83 @@ def _path(path: tuple[tuple[float, float], ...]) -> list[list[float]]:
     return [list(q) for q in path]
 
 
+ENDS_AT_ONCE = ("collision", "time-out")
+"""What ends an episode inside an iteration, before the agent sees another observation."""
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeRun:
+    """The simulator's side of one episode under way: what :func:`run_episode` carries
+    from one iteration to the next (and :mod:`briq.envs` between two ``step`` calls).
+
+    ``spray`` is the poses when the last action's spray began (t_s, None before the
+    first action or when the iteration stopped before the spray); ``path`` the insect's
+    positions over the last action; ``stop`` why the last iteration stopped early.
+    """
+
+    episode: int
+    insect_no: int
+    reactivity: float
+    campaign: Campaign
+    world: World
+    t0: float
+    path: tuple[tuple[float, float], ...]
+    spray: Pose | None = None
+    iterations: int = 0
+    stop: str | None = None
+
+
+def begin_episode(
+    arena: Arena,
+    params: SimParams,
+    campaign: Campaign,
+    episode: int,
+    t0: float,
+    rng: np.random.Generator,
+) -> EpisodeRun:
+    """Episode ``episode`` (0-based) of the pool at time ``t0``: the day's insect at its start."""
+    campaign, k, react = enter_episode(campaign, episode, params, rng)
+    world = start_world(arena, react, campaign.habituation, t0, params=params)
+    return EpisodeRun(episode, k, react, campaign, world, t0, ((world.insect.x, world.insect.y),))
+
+
+def advance(
+    run: EpisodeRun,
+    targets: Sequence[tuple[float, float]],
+    sprays: Sequence[bool],
+    arena: Arena,
+    params: SimParams,
+    rng: np.random.Generator,
+) -> EpisodeRun:
+    """One iteration: every robot to its target, spray, wait (:func:`briq.sim.world.run_actions`)."""
+    it = run_actions(run.world, targets, arena, params, rng, sprays=sprays)
+    return replace(
+        run,
+        world=it.world,
+        spray=it.spray_start,
+        path=it.path,
+        iterations=run.iterations + 1,
+        stop=it.stop,
+    )
+
+
+def close_episode(
+    run: EpisodeRun, result: str, reason: str, params: SimParams
+) -> tuple[EpisodeRecord, Campaign]:
+    """The episode's record, and the pool as the day's next episode finds it."""
+    t_end = run.world.insect.t
+    rec = EpisodeRecord(
+        run.episode, result, reason, run.iterations, t_end - run.t0, run.insect_no, t_end,
+        run.reactivity,
+    )  # fmt: skip
+    return rec, leave_episode(run.campaign, run.world.insect.habituation, params)
+
+
+def next_start(rec: EpisodeRecord, params: SimParams) -> float:
+    """When the next episode begins: ``rest_between_s`` after this one ended."""
+    return rec.t_end + params.rest_between_s
+
+
 def run_episode(
     agent: Agent[S],
     state: S,
@@ -217,13 +299,8 @@ def run_episode(
     on_record: Record | None = None,
 ) -> tuple[EpisodeRecord, S, Campaign]:
     """One episode of the closed loop; ``on_record`` gets one dict per message exchanged."""
-    campaign, k, react = enter_episode(campaign, episode, params, rng)
-    world = start_world(arena, react, campaign.habituation, t0, params=params)
+    run = begin_episode(arena, params, campaign, episode, t0, rng)
     ids = robot_ids(params.n_robots)
-    spray: Pose | None = None
-    path: tuple[tuple[float, float], ...] = ((world.insect.x, world.insect.y),)
-    iterations = 0
-    stop: str | None = None
 
     def end_it(result: str, reason: str, extra: dict[str, Any]) -> None:
         nonlocal state
@@ -233,12 +310,12 @@ def run_episode(
             on_record({"type": "sim_end", "episode": episode, "reply": end, **extra})
 
     while True:
-        p = pose(world)
-        state, reply = agent.respond(state, observation_message(p, spray))
+        p = pose(run.world)
+        state, reply = agent.respond(state, observation_message(p, run.spray))
         reply = _checked(reply)
         if on_record is not None:
-            step = {"type": "step", "episode": episode, "insect_no": k, "t": p.t,
-                    "insect": list(p.insect), "robot": list(p.robot), "path": _path(path),
+            step = {"type": "step", "episode": episode, "insect_no": run.insect_no, "t": p.t,
+                    "insect": list(p.insect), "robot": list(p.robot), "path": _path(run.path),
                     "reply": reply}  # fmt: skip
             if p.others:
                 step["others"] = [list(o) for o in p.others]
@@ -246,6 +323,7 @@ def run_episode(
         if reply.get("type") == "episode_end":
             result, reason = str(reply.get("result")), str(reply.get("reason"))
             break
+        stop = run.stop
         if stop is not None or reply.get("type") != "actions":
             # The simulator saw the end (or the agent went on past it): it ends the episode.
             result = "success" if stop == "goal" else "failure"
@@ -253,19 +331,16 @@ def run_episode(
             end_it(result, reason, {})
             break
         targets, sprays = _targets(reply, ids)
-        it = run_actions(world, targets, arena, params, rng, sprays=sprays)
-        iterations += 1
-        world, spray, path = it.world, it.spray_start, it.path
-        if it.stop in ("collision", "time-out"):
-            result, reason = "failure", it.stop
-            end_it(result, reason, {"path": _path(path)})
+        run = advance(run, targets, sprays, arena, params, rng)
+        if run.stop in ENDS_AT_ONCE:
+            result, reason = "failure", run.stop
+            end_it(result, reason, {"path": _path(run.path)})
             break
-        stop = it.stop  # goal/restricted: the next observation lets the agent see it
-    t_end = world.insect.t
-    rec = EpisodeRecord(episode, result, reason, iterations, t_end - t0, k, t_end, react)
+        # goal/restricted: the next observation lets the agent see it
+    rec, campaign = close_episode(run, result, reason, params)
     if on_record is not None:
         on_record({"type": "episode", **rec.to_dict()})
-    return rec, state, leave_episode(campaign, world.insect.habituation, params)
+    return rec, state, campaign
 
 
 def run_episodes(
@@ -292,7 +367,7 @@ def run_episodes(
             agent, state, arena, params, campaign, e, t, rng, on_record
         )
         out.append(rec)
-        t = rec.t_end + params.rest_between_s
+        t = next_start(rec, params)
         if on_episode is not None:
             on_episode(rec)
     return out, state
