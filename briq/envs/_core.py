@@ -1,0 +1,291 @@
+"""What both environments share: their settings, observations, rewards and episode ends.
+
+Pure functions over briq's own types (no Gymnasium here): the environments in
+:mod:`briq.envs.beetle` and :mod:`briq.envs.parallel` are thin shells holding one
+:class:`EnvState` between calls. Everything an iteration does is a call to the
+simulator's loop pieces (:func:`briq.sim.episode.begin_episode`,
+:func:`~briq.sim.episode.advance`, :func:`~briq.sim.episode.close_episode`) and to the
+task's pure functions (``perceive``, ``reward``, ``terminal``, ``allowed_actions``,
+``action_target``): no second copy of the dynamics or of the reward.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from briq.fuzzy.loading import load_rulebase
+from briq.fuzzy.rulebase import RuleBase
+from briq.geometry.arena import Arena, load_arena, location_cell
+from briq.sim.episode import (
+    ENDS_AT_ONCE,
+    Campaign,
+    EpisodeRecord,
+    EpisodeRun,
+    begin_episode,
+    close_episode,
+    next_start,
+    observation_message,
+    start_campaign,
+)
+from briq.sim.model import SimParams, ch5_sim_params
+from briq.sim.world import Pose, pose
+from briq.tasks.ch4 import Ch4Task, Percept
+from briq.tasks.ch5 import Ch5Task
+from briq.tasks.observation import Observation
+
+FloatArray = npt.NDArray[np.float64]
+Task = Ch4Task | Ch5Task
+
+TASKS = ("ch4", "ch5")
+REWARDS = ("fuzzy", "simple", "none")
+OBSERVATIONS = ("pose", "state")
+TRUNCATIONS = ("time-out", "max_seconds", "max_iterations")
+"""End reasons that are a truncation (a time or iteration budget), not a termination."""
+
+
+class EnvError(ValueError):
+    """An environment asked for something it cannot be or do; says which field and value."""
+
+
+@dataclass(frozen=True, slots=True)
+class Setting:
+    """What an environment was made with, resolved: the task, the simulator, the choices."""
+
+    task_name: str
+    task: Task
+    params: SimParams
+    reward: str
+    observation: str
+
+    @property
+    def arena(self) -> Arena:
+        return self.task.arena
+
+    @property
+    def n_actions(self) -> int:
+        return self.task.n_actions
+
+    @property
+    def n_robots(self) -> int:
+        return self.params.n_robots
+
+
+def make_setting(
+    task: str,
+    reward: str,
+    observation: str,
+    arena: Arena | str | None,
+    sim_params: SimParams | None,
+    rulebase: RuleBase | str | None,
+    n_robots: int,
+) -> Setting:
+    """Resolve an environment's arguments; every bad one is named in one :class:`EnvError`.
+
+    ``task="ch4"``: chapter 4's maze, 8 action points, Table 4.1 (``reward="fuzzy"``)
+    or Algorithm 3 (``"simple"``), 25 minutes. ``task="ch5"``: chapter 5's arena, 24
+    action points, Table 5.1 (``"fuzzy"`` only: the thesis pairs Algorithm 3 with
+    chapter 4), 15 minutes (:func:`briq.sim.ch5_sim_params`, with ``n_robots`` robots).
+    ``sim_params`` replaces the simulator's defaults; its ``n_robots`` must be
+    ``n_robots``. ``"none"`` rewards 0 and still reports Δd and Δe.
+    """
+    problems = []
+    if task not in TASKS:
+        problems.append(f"task must be one of {', '.join(TASKS)}, got {task!r}")
+    if reward not in REWARDS:
+        problems.append(f"reward must be one of {', '.join(REWARDS)}, got {reward!r}")
+    elif task == "ch5" and reward == "simple":
+        problems.append(
+            "reward 'simple' (Algorithm 3) is chapter 4's; task ch5 takes 'fuzzy' or 'none'"
+        )
+    if observation not in OBSERVATIONS:
+        problems.append(
+            f"observation must be one of {', '.join(OBSERVATIONS)}, got {observation!r}"
+        )
+    if problems:
+        raise EnvError("; ".join(problems))
+    the_arena = load_arena(arena) if isinstance(arena, str) else arena
+    the_rb = load_rulebase(rulebase) if isinstance(rulebase, str) else rulebase
+    t: Task
+    if task == "ch4":
+        t = Ch4Task(reward_mode="simple" if reward == "simple" else "fuzzy")
+        default = SimParams()
+    else:
+        t = Ch5Task()
+        default = replace(ch5_sim_params(), n_robots=n_robots)
+    if the_arena is not None:
+        t = replace(t, arena=the_arena)
+    if the_rb is not None:
+        t = replace(t, rulebase=the_rb)
+    params = default if sim_params is None else sim_params
+    problems = t.problems() + params.problems()
+    if params.n_robots != n_robots:
+        problems.append(
+            f"sim_params.n_robots must be {n_robots} for this environment, got {params.n_robots!r}"
+        )
+    if problems:
+        raise EnvError("; ".join(problems))
+    return Setting(task, t, params, reward, observation)
+
+
+@dataclass(frozen=True, slots=True)
+class EnvState:
+    """Everything an environment holds between calls (frozen; the env swaps it whole).
+
+    ``campaign``, ``next_episode`` and ``next_t0`` are the insect pool for the next
+    reset (days, habituation, the clock); ``run`` the episode under way, ``percept``
+    its last observation encoded by the task, ``end`` (result, reason) once it ended.
+    """
+
+    campaign: Campaign
+    next_episode: int
+    next_t0: float
+    run: EpisodeRun | None = None
+    observation: Observation | None = None
+    percept: Percept | None = None
+    end: tuple[str, str] | None = None
+    record: EpisodeRecord | None = None
+
+
+def fresh_pool(setting: Setting, rng: np.random.Generator) -> EnvState:
+    """A new insect pool (each insect's reactivity drawn from ``rng``), episode 0 at t = 0."""
+    return EnvState(start_campaign(setting.params, rng), 0, 0.0)
+
+
+def pool_after(state: EnvState, setting: Setting) -> EnvState:
+    """The pool for the next episode: the one under way closed (as ``aborted`` if it had
+    not ended), its insect's habituation carried over, the clock past the rest."""
+    if state.run is None:
+        return state
+    result, reason = state.end or ("aborted", "reset")
+    rec, campaign = close_episode(state.run, result, reason, setting.params)
+    return EnvState(campaign, state.run.episode + 1, next_start(rec, setting.params))
+
+
+def start(state: EnvState, setting: Setting, rng: np.random.Generator) -> EnvState:
+    """Begin the pool's next episode: the day's insect and the robots at their start poses."""
+    run = begin_episode(
+        setting.arena, setting.params, state.campaign, state.next_episode, state.next_t0, rng
+    )
+    obs = observation_message(pose(run.world), None).observation
+    percept = setting.task.perceive(setting.arena.start_area, obs.insect)
+    return replace(state, run=run, observation=obs, percept=percept, end=None, record=None)
+
+
+def observe(
+    state: EnvState, run: EpisodeRun, setting: Setting
+) -> tuple[EnvState, tuple[tuple[float, float, float], ...]]:
+    """The state after ``run``'s last iteration: its observation, percept and end, and the
+    (τ, Δd, Δe) of the action for each robot (eq. 4.1–4.2 / 5.2–5.3, the task's reward).
+
+    t_s is the poses when the spray began, or the previous observation when the
+    iteration stopped before the spray (as :func:`briq.agents.tabular.step` reads it);
+    Δd is measured toward the sub-goal the action was chosen for.
+    """
+    if state.observation is None or state.percept is None:
+        raise EnvError("no episode under way: call reset() first")
+    obs = observation_message(pose(run.world), run.spray).observation
+    t_s = obs.spray_start or state.observation.snapshot()
+    now = obs.snapshot()
+    goal = state.percept.goal
+    task = setting.task
+    rewards = tuple(
+        task.reward(t_s, now, goal) if isinstance(task, Ch4Task) else task.reward(t_s, now, goal, k)
+        for k in range(setting.n_robots)
+    )
+    percept = task.perceive(state.percept.area, obs.insect)
+    budget = task.terminal(percept, run.iterations, obs.t - run.t0)
+    end = episode_end(run.stop, budget)
+    return replace(state, run=run, observation=obs, percept=percept, end=end), rewards
+
+
+def episode_end(stop: str | None, task_end: tuple[str, str] | None) -> tuple[str, str] | None:
+    """(result, reason) if the episode ended, as :func:`briq.sim.run_episode` would end it.
+
+    A collision or the simulator's time-out first (they end the iteration at once);
+    then the task's own end at this observation (goal, restricted cell, budget); then
+    a goal or restricted stop of the simulator the task did not see (none, with the
+    task's own cells).
+    """
+    if stop in ENDS_AT_ONCE:
+        return "failure", str(stop)
+    if task_end is not None:
+        return task_end
+    if stop is not None:
+        return ("success" if stop == "goal" else "failure"), stop
+    return None
+
+
+def heading_rad(deg: float) -> float:
+    """A heading in degrees as radians in [−π, π] (briq's angles are degrees in [0, 360)).
+
+    >>> heading_rad(90.0), heading_rad(270.0) == -math.pi / 2
+    (1.5707963267948966, True)
+    """
+    return math.remainder(math.radians(deg), math.tau)
+
+
+def pose_bounds(arena: Arena, n_robots: int) -> tuple[FloatArray, FloatArray]:
+    """(low, high) of the pose observation: the platform for positions, [−π, π] for headings.
+
+    Layout: insect (x, y, heading), the robot (x, y, heading), each other robot
+    (x, y, heading), the sub-goal (x, y): ``3 (1 + n_robots) + 2`` numbers.
+    """
+    w, h = arena.size_mm
+    low = [0.0, 0.0, -math.pi] * (1 + n_robots) + [0.0, 0.0]
+    high = [w, h, math.pi] * (1 + n_robots) + [w, h]
+    return np.array(low, dtype=np.float64), np.array(high, dtype=np.float64)
+
+
+def pose_vector(p: Pose, robot: int, goal: tuple[float, float]) -> FloatArray:
+    """The pose observation of robot ``robot`` (0-based): :func:`pose_bounds`' layout, the
+    other robots in id order."""
+    robots = p.robots
+    mine = [robots[robot], *(r for k, r in enumerate(robots) if k != robot)]
+    values = [p.insect[0], p.insect[1], heading_rad(p.insect[2])]
+    for x, y, hd in mine:
+        values += [x, y, heading_rad(hd)]
+    return np.array([*values, goal[0], goal[1]], dtype=np.float64)
+
+
+def check_action(action: object, n_actions: int, who: str = "action") -> int:
+    """``action`` as an int in 0…n_actions − 1 (a Python or numpy integer), else EnvError."""
+    if isinstance(action, int | np.integer) and not isinstance(action, bool | np.bool_):
+        a = int(action)
+        if 0 <= a < n_actions:
+            return a
+    raise EnvError(f"{who} must be an integer in 0..{n_actions - 1}, got {action!r}")
+
+
+def render_text(setting: Setting, state: EnvState) -> str:
+    """The arena's grid as text, top row first: ``#`` restricted, ``G`` goal, ``s`` the
+    sub-goal, ``B`` the beetle, ``1``, ``2``, … the robots; a status line below."""
+    arena = setting.arena
+    nx, ny = arena.grid
+    rows = [["." for _ in range(nx)] for _ in range(ny)]
+    for i, j in arena.restricted:
+        rows[j][i] = "#"
+    for i, j in arena.goal:
+        rows[j][i] = "G"
+    run = state.run
+    if run is None:
+        raise EnvError("no episode under way: call reset() first")
+    p = pose(run.world)
+    marks: list[tuple[tuple[float, float], str]] = []
+    if state.percept is not None:
+        marks.append((state.percept.goal, "s"))
+    marks += [((x, y), str(k + 1)) for k, (x, y, _) in enumerate(p.robots)]
+    marks.append(((p.insect[0], p.insect[1]), "B"))
+    for (x, y), ch in marks:
+        cx, cy = location_cell(min(max(x, 0.0), arena.size_mm[0]),
+                               min(max(y, 0.0), arena.size_mm[1]), arena)  # fmt: skip
+        rows[cy][cx] = ch
+    status = f"episode {run.episode} t={p.t:.1f}s iterations={run.iterations}"
+    if state.percept is not None:
+        status += f" area={state.percept.area} state={state.percept.state}"
+    if state.end is not None:
+        status += f" end={state.end[0]} ({state.end[1]})"
+    return "\n".join("".join(r) for r in reversed(rows)) + "\n" + status + "\n"
