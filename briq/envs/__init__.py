@@ -23,7 +23,7 @@ import gymnasium  # noqa: E402
 
 from briq.envs._core import EnvError, EnvState  # noqa: E402
 from briq.envs.beetle import BeetleEnv  # noqa: E402
-from briq.envs.drive import DrivenEpisode, learner_episode  # noqa: E402
+from briq.envs.drive import DrivenEpisode, learner_episode, team_episode  # noqa: E402
 
 ENV_ID = "briq/Beetle-v0"
 """The Gymnasium id of :class:`BeetleEnv`."""
@@ -59,4 +59,5 @@ __all__ = [
     "EnvState",
     "learner_episode",
     "register_envs",
+    "team_episode",
 ]

@@ -1,33 +1,39 @@
-"""briq's own chapter-4 learner driven through a :class:`~briq.envs.BeetleEnv`.
+"""briq's own learners driven through the environments: a robot's, or chapter 5's team.
 
 The learner takes the protocol observation the env puts in ``info["observation"]``
-and computes its reward itself (:func:`briq.agents.tabular.step`, the same task
-functions the env calls), exactly as it does behind ``briq run``: each observation
-gets one ``step``; an episode the learner ends itself (goal, restricted cell,
-budget) is closed with :func:`~briq.agents.tabular.end_episode`; one the simulator
-ends inside an iteration (a collision, the 25-minute time-out) is closed as a
-failure without a last observation, as :func:`briq.sim.run_episode` sends the
-learner an ``episode_end`` then. So the same seeds give ``briq run``'s trajectory.
+and computes its reward itself (:func:`briq.agents.tabular.step` or
+:func:`briq.agents.team.team_step`: the task functions the env calls too), exactly
+as behind ``briq run``: each observation gets one step; an episode the learner ends
+itself (goal, restricted cell, budget) is closed with its ``end_episode``; one the
+simulator ends inside an iteration (a collision, the time-out) is closed as a
+failure without a last observation, as :func:`briq.sim.run_episode` sends an
+``episode_end`` then. So the same seeds give ``briq run``'s trajectory.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from briq.agents.tabular import Learner, LearnerConfig, end_episode, step
-from briq.sim.episode import ENDS_AT_ONCE
+from briq.agents.team import Team, TeamConfig, end_team_episode, team_step
+from briq.sim.episode import ENDS_AT_ONCE, robot_ids
+from briq.tasks.observation import Observation
+
+B = TypeVar("B")
 
 
 @dataclass(frozen=True, slots=True)
 class DrivenEpisode:
-    """How one episode driven by :func:`learner_episode` went.
+    """How one driven episode went.
 
-    ``env_return`` sums the env's rewards; ``learner_rewards`` are the rewards the
-    learner gave itself (one per action it was rewarded for: none for the action a
-    collision or time-out cut off).
+    ``env_return`` sums the env's rewards (every robot's, for a team);
+    ``learner_rewards`` are the rewards the learner gave itself, one per rewarded
+    action (a team's: each robot's, summed), none for the action a collision or
+    time-out cut off.
     """
 
     result: str
@@ -35,6 +41,38 @@ class DrivenEpisode:
     iterations: int
     env_return: float
     learner_rewards: tuple[float, ...]
+
+
+# (brain, observation) -> (brain, reward or None, (outcome, reason) or None, action(s))
+Decide = Callable[[B, Observation], tuple[B, float | None, tuple[str, str] | None, Any]]
+# action(s) -> (reward, ended, info of the first robot)
+Act = Callable[[Any], tuple[float, bool, dict[str, Any]]]
+
+
+def _play(
+    brain: B, info: dict[str, Any], decide: Decide[B], act: Act
+) -> tuple[B, DrivenEpisode, str]:
+    env_return = 0.0
+    rewards: list[float] = []
+    iterations = 0
+    ended = False
+    while True:
+        if ended and info["end"] in ENDS_AT_ONCE:
+            result, reason = str(info["result"]), str(info["end"])
+            break
+        brain, reward, end, action = decide(brain, info["observation"])
+        if reward is not None:
+            rewards.append(reward)
+        if end is not None:
+            result, reason = end
+            break
+        if ended:  # the simulator saw an end the learner did not: it ends the episode
+            result, reason = str(info["result"]), str(info["end"])
+            break
+        r, ended, info = act(action)
+        env_return += r
+        iterations += 1
+    return brain, DrivenEpisode(result, reason, iterations, env_return, tuple(rewards)), result
 
 
 def learner_episode(
@@ -45,33 +83,52 @@ def learner_episode(
     *,
     seed: int | None = None,
 ) -> tuple[Learner, DrivenEpisode]:
-    """Reset ``env`` (with ``seed``) and play one episode with briq's learner.
+    """Reset ``env`` (with ``seed``) and play one episode with briq's chapter-4 learner.
 
     ``env`` is a :class:`~briq.envs.BeetleEnv` or one made by ``gymnasium.make``;
     ``rng`` is the learner's generator (``briq run --seed S`` uses
     ``numpy.random.default_rng(S)``). Returns the learner after :func:`end_episode`.
     """
     _, info = env.reset(seed=seed)
-    env_return = 0.0
-    rewards: list[float] = []
-    iterations = 0
-    ended = False
-    while True:
-        if ended and info["end"] in ENDS_AT_ONCE:
-            result, reason = str(info["result"]), str(info["end"])
-            break
-        learner, decision = step(config, learner, info["observation"], rng)
-        if decision.reward is not None:
-            rewards.append(decision.reward)
-        if decision.outcome is not None:
-            result, reason = decision.outcome, str(decision.reason)
-            break
-        if ended:  # the simulator saw an end the learner did not: it ends the episode
-            result, reason = str(info["result"]), str(info["end"])
-            break
-        _, r, terminated, truncated, info = env.step(decision.action)
-        env_return += float(r)
-        iterations += 1
-        ended = bool(terminated or truncated)
-    learner = end_episode(config, learner, result)
-    return learner, DrivenEpisode(result, reason, iterations, env_return, tuple(rewards))
+
+    def decide(lr: Learner, obs: Observation) -> tuple[Learner, float | None, Any, Any]:
+        lr, d = step(config, lr, obs, rng)
+        end = None if d.outcome is None else (d.outcome, str(d.reason))
+        return lr, d.reward, end, d.action
+
+    def act(action: Any) -> tuple[float, bool, dict[str, Any]]:
+        _, r, terminated, truncated, info = env.step(action)
+        return float(r), bool(terminated or truncated), info
+
+    learner, episode, result = _play(learner, info, decide, act)
+    return end_episode(config, learner, result), episode
+
+
+def team_episode(
+    env: Any,
+    config: TeamConfig,
+    team: Team,
+    rng: np.random.Generator,
+    *,
+    seed: int | None = None,
+) -> tuple[Team, DrivenEpisode]:
+    """Reset a :class:`~briq.envs.BeetleParallelEnv` (with ``seed``) and play one episode
+    with briq's chapter-5 team (:func:`briq.agents.team.team_step`; its masked choice
+    never clashes, so the env draws nothing to settle points). Returns the team after
+    :func:`~briq.agents.team.end_team_episode` (scores, sharing)."""
+    _, infos = env.reset(seed=seed)
+    ids = robot_ids(config.n_robots)
+
+    def decide(tm: Team, obs: Observation) -> tuple[Team, float | None, Any, Any]:
+        tm, d = team_step(config, tm, obs, rng)
+        end = None if d.outcome is None else (d.outcome, str(d.reason))
+        reward = None if d.rewards is None else float(sum(d.rewards))
+        return tm, reward, end, d.actions
+
+    def act(actions: Any) -> tuple[float, bool, dict[str, Any]]:
+        _, rew, term, trunc, infos = env.step(dict(zip(ids, actions, strict=True)))
+        ended = any(term.values()) or any(trunc.values())
+        return float(sum(rew.values())), ended, infos[ids[0]]
+
+    team, episode, result = _play(team, infos[ids[0]], decide, act)
+    return end_team_episode(config, team, result), episode
