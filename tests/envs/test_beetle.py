@@ -15,11 +15,11 @@ from hypothesis import strategies as st
 
 pytest.importorskip("gymnasium")
 
-from briq.envs import BeetleEnv, EnvError  # noqa: E402
-from briq.envs._core import episode_end, heading_rad  # noqa: E402
-from briq.geometry import in_goal, is_restricted, load_arena  # noqa: E402
-from briq.sim import SimParams, enter_episode, insect_of, sim_rng, start_campaign  # noqa: E402
-from briq.tasks import Ch4Task, Ch5Task, simple_reward  # noqa: E402
+from briq.envs import BeetleEnv, EnvError
+from briq.envs._core import episode_end, heading_rad
+from briq.geometry import in_goal, is_restricted, load_arena
+from briq.sim import SimParams, enter_episode, insect_of, sim_rng, start_campaign
+from briq.tasks import Ch4Task, Ch5Task, simple_reward
 
 PI = math.pi
 
@@ -104,7 +104,7 @@ def test_observations_rewards_and_changes_are_the_tasks(seed, actions, mode):
     task = Ch4Task(reward_mode=mode)
     (obs, info), steps = _play(env, seed, actions)
     prev, area = info, info["area"]
-    for obs, r, terminated, truncated, info in steps:
+    for obs, r, terminated, _truncated, info in steps:
         assert obs in env.observation_space
         o = info["observation"]
         assert obs.tolist() == [o.insect[0], o.insect[1], heading_rad(o.insect[2]),
@@ -169,7 +169,7 @@ def _until_end(env, seed, policy=lambda k: k % 8):
     _, info = env.reset(seed=seed)
     t0 = info["t"]
     for k in range(10_000):
-        _, r, terminated, truncated, info = env.step(policy(k))
+        _, _r, terminated, truncated, info = env.step(policy(k))
         if terminated or truncated:
             return terminated, truncated, info, t0
     raise AssertionError("no end in 10 000 steps")
@@ -179,7 +179,12 @@ def test_the_time_limit_is_simulated_seconds_and_a_truncation():
     params = replace(SimParams(), max_episode_s=30.0)
     env = BeetleEnv(sim_params=params)
     terminated, truncated, info, t0 = _until_end(env, 3)
-    assert (terminated, truncated, info["end"], info["result"]) == (False, True, "time-out", "failure")
+    assert (terminated, truncated, info["end"], info["result"]) == (
+        False,
+        True,
+        "time-out",
+        "failure",
+    )
     assert info["t"] - t0 == pytest.approx(30.0, abs=0.2)  # the simulator's dt
     assert info["iterations"] <= 4  # 8-10 s per iteration: steps are no budget
 
@@ -216,8 +221,10 @@ def test_step_after_the_end_and_before_reset_are_refused():
     env = BeetleEnv()
     with pytest.raises(EnvError, match=re.escape("step() before reset(): call reset() first")):
         env.step(0)
-    _, _, info, _ = _until_end(env, 0)
-    with pytest.raises(EnvError, match=r"episode 0 has ended \(failure, restricted\): call reset\(\)"):
+    _, _, _info, _ = _until_end(env, 0)
+    with pytest.raises(
+        EnvError, match=r"episode 0 has ended \(failure, restricted\): call reset\(\)"
+    ):
         env.step(0)
 
 
@@ -225,7 +232,9 @@ def test_step_after_the_end_and_before_reset_are_refused():
 def test_bad_actions_are_named(bad):
     env = BeetleEnv()
     env.reset(seed=0)
-    with pytest.raises(EnvError, match=re.escape(f"action must be an integer in 0..7, got {bad!r}")):
+    with pytest.raises(
+        EnvError, match=re.escape(f"action must be an integer in 0..7, got {bad!r}")
+    ):
         env.step(bad)
 
 
@@ -253,7 +262,7 @@ def test_bad_arguments_are_named(kwargs, message):
 
 
 def test_several_bad_arguments_are_named_at_once():
-    with pytest.raises(EnvError, match="task must be .*; reward must be .*; observation must be"):
+    with pytest.raises(EnvError, match=r"task must be .*; reward must be .*; observation must be"):
         BeetleEnv(task="x", reward="y", observation="z")
 
 

@@ -55,7 +55,7 @@ def test_gym_make_wraps_the_env_and_steps_through_the_wrappers():
     assert env.spec.max_episode_steps is None  # the limit is simulated time, in the env
     obs, _ = env.reset(seed=0)
     assert obs in env.observation_space
-    obs, r, terminated, truncated, info = env.step(0)
+    obs, r, _terminated, _truncated, info = env.step(0)
     assert obs in env.observation_space and isinstance(r, float)
     assert info["iterations"] == 1
 
