@@ -32,7 +32,7 @@ from briq.sim.episode import (
     start_campaign,
 )
 from briq.sim.model import SimParams, ch5_sim_params
-from briq.sim.world import Pose, pose
+from briq.sim.world import Pose, pose, start_problems
 from briq.tasks.ch4 import Ch4Task, Percept
 from briq.tasks.ch5 import Ch5Task
 from briq.tasks.observation import Observation
@@ -126,6 +126,8 @@ def make_setting(
         problems.append(
             f"sim_params.n_robots must be {n_robots} for this environment, got {params.n_robots!r}"
         )
+    if not problems:
+        problems += start_problems(t.arena, params)
     if problems:
         raise EnvError("; ".join(problems))
     return Setting(task, t, params, reward, observation)

@@ -25,6 +25,7 @@ from briq.envs._core import (  # noqa: E402
     EnvError,
     EnvState,
     Setting,
+    Task,
     check_action,
     fresh_pool,
     make_setting,
@@ -98,7 +99,7 @@ class BeetleEnv(gym.Env[Obs, Act]):
         self._state: EnvState | None = None
 
     @property
-    def task(self) -> Any:
+    def task(self) -> Task:
         """The task the env computes with (:class:`~briq.tasks.Ch4Task` or ``Ch5Task``)."""
         return self.setting.task
 

@@ -96,6 +96,16 @@ def test_missing_unknown_and_bad_actions_are_named():
         env.observation_space("x")
 
 
+def test_more_robots_than_the_arena_starts_are_refused():
+    with pytest.raises(
+        EnvError,
+        match=re.escape(
+            "arena 'arena_ch5' gives 2 robot start pose(s), the simulator's n_robots is 3"
+        ),
+    ):
+        BeetleParallelEnv(n_robots=3)
+
+
 # ----------------------------------------------------------------------------- clashes
 
 
