@@ -477,6 +477,101 @@ def experiment(**kwargs: Any) -> None:
     sys.exit(experiment_command(**kwargs))
 
 
+@cli.command(short_help="A parameter sweep: the simulator's and the learner's values crossed.")
+@click.argument("chapter", type=click.Choice(["ch3", "ch4", "ch5"]))
+@click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    required=True,
+    metavar="NAME=V1,V2,...",
+    help="A parameter and its values (numbers, true/false); repeat for more. insect.*, odor.*, "
+    "robot.* and the simulator's top-level keys go to the simulator, any other name to the "
+    "learner (a --config key such as standoff_mm or alpha).",
+)
+@click.option(
+    "--design",
+    type=click.Choice(["grid", "one-at-a-time"]),
+    default="grid",
+    show_default=True,
+    help="grid: every combination of the values; one-at-a-time: the base, then each value "
+    "alone with the others at the base.",
+)
+@click.option(
+    "--mode",
+    "modes",
+    multiple=True,
+    help="The chapter's mode(s) to run in every cell (default ch4 / ch5 / operator); repeat "
+    "for more, on the same seeds.",
+)
+@click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
+@click.option(
+    "--episodes",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4, 30 for ch5).",
+)
+@options.seed("Root seed; seed i is its i-th SeedSequence child in every cell.", default=0)
+@click.option(
+    "--executor",
+    type=click.Choice(["process", "dask"]),
+    default="process",
+    show_default=True,
+    help="process: --jobs worker processes here; dask: dask.distributed at --scheduler "
+    "(the dask extra). The results do not depend on it.",
+)
+@click.option(
+    "--jobs",
+    type=click.IntRange(min=1),
+    default=None,
+    help="--executor process: worker processes (default: the number of CPUs).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="local:N|ADDRESS",
+    help="--executor dask: local:N starts a LocalCluster of N workers here; any other value "
+    "is a running scheduler's address, such as tcp://host:8786.",
+)
+@options.config
+@options.sim_config
+@click.option(
+    "--arena",
+    default=None,
+    help="Shipped arena name or file (default: open_ch3 / the mode's own).",
+)
+@options.rulebase
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="One JSON record per cell, mode, seed and episode; appended as tasks finish, then "
+    "rewritten atomically in a fixed order. An existing file is replaced.",
+)
+@click.option(
+    "--resume",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Go on with the records FILE of an interrupted run of the same sweep: its finished "
+    "(cell, seed) pairs are kept, the rest run, and FILE is the output.",
+)
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def sweep(chapter: str, **kwargs: Any) -> None:
+    """A sweep of the simulator's (and the learner's) parameters on paired seeds.
+
+    \b
+    briq sweep ch4 --set insect.follow_speed_mm_s=15,30,60 --set standoff_mm=200,230,260 \\
+        --seeds 20 --episodes 32 --json out.jsonl
+    runs chapter 4's learner (Exp. 1) in the 9 cells of the grid, 20 seeds each (seed i
+    the same in every cell), and prints success with its 95% intervals per cell.
+    Work is cut per (cell, seed); see docs/scaling.md for Dask.
+    """
+    from briq.cli.sweep import sweep_command
+
+    sys.exit(sweep_command(chapter, **kwargs))
+
+
 @cli.command(short_help="Learning curves and paths from a run log or experiment records, as PNG.")
 @click.argument("log", type=click.Path(exists=True, dir_okay=False))
 @click.option(

@@ -1,0 +1,653 @@
+"""Parameter sweeps: the simulator's and the learner's values crossed, on paired seeds.
+
+A sweep runs one chapter's experiment (``ch3``: scripted policies; ``ch4``: one
+robot's learner; ``ch5``: the two-robot team) in every *cell* of a design over
+named parameters, each over ``seeds`` seeds:
+
+- :class:`Axis`: a parameter and its values. A name under ``insect.``, ``odor.``,
+  ``robot.`` or a top-level simulator key (``n_insects``, ``max_episode_s``, …)
+  goes to the simulator (:func:`briq.sim.sim_params_from_dict`); any other name is
+  a learner's config key (``standoff_mm``, ``alpha``, …: the keys of a ``--config``
+  file, :func:`briq.config_from_dict`), which chapter 3's policies do not have.
+- The design: ``"grid"`` is the Cartesian product of the axes' values (the first
+  axis varies slowest); ``"one-at-a-time"`` is the base (every axis at its base
+  value) and then each value of each axis alone, the others at the base.
+- **Paired seeds.** Seed i is the i-th ``SeedSequence`` child of the root seed in
+  every cell (:func:`briq.experiments.run_seed`), so cell against cell differs by
+  the parameters alone, and seeds 0…n−1 of a longer sweep are those of a shorter
+  one (a sweep extended with ``--seeds`` re-runs nothing).
+- **Tasks.** The work is cut per (cell, seed): :func:`run_task` runs every mode of
+  one seed in one cell and returns its records. :func:`run_sweep` hands the tasks
+  to any :class:`concurrent.futures.Executor` (a process pool, dask.distributed's
+  ``Client.get_executor()``) or runs them in turn; the results do not depend on
+  it, nor on the order in which tasks finish.
+- **Records.** One plain dict per cell, mode, seed and episode (:func:`task_records`),
+  with the cell's parameter values as columns, so a list of them loads into pandas
+  as it is (:meth:`SweepResult.to_pandas`). :func:`finished` reads the records of an
+  interrupted sweep back, checks that they are this sweep's, and keeps the
+  (cell, seed) pairs that are complete, so a resumed sweep re-runs only the rest.
+- :meth:`SweepResult.rows`: success per cell and mode with its Wilson and bootstrap
+  95 % intervals, the halves, iterations per episode, and the first four episodes'
+  length (the untrained learner of calibration target 2).
+
+Nothing here does I/O: the executor is the caller's, and the records are values.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import Executor, Future, as_completed
+from dataclasses import dataclass, fields
+from typing import Any, TypeAlias
+
+import numpy as np
+
+from briq import stats
+from briq.agents.tabular import LearnerConfig, LearnerError, config_from_dict
+from briq.agents.team import TeamConfig, team_config_from_dict
+from briq.codec import show
+from briq.experiments import (
+    PolicyJob,
+    SeedJob,
+    SeedRun,
+    ch3_params,
+    controller_robots,
+    mode_sim_params,
+    records,
+    robots_problems,
+    run_policy_seed,
+    run_seed,
+)
+from briq.geometry.arena import Arena, load_arena
+from briq.protocol.controller import DEFAULTS, mode_config
+from briq.sim.model import SimError, SimParams, sim_params_from_dict
+from briq.sim.policies import POLICIES
+
+Scalar: TypeAlias = bool | int | float
+Config: TypeAlias = LearnerConfig | TeamConfig
+
+CHAPTERS: dict[str, tuple[str, ...]] = {
+    "ch3": tuple(POLICIES),
+    "ch4": ("ch4", "ch4-simple"),
+    "ch5": ("ch5", "ch5-noshare"),
+}
+"""Each chapter's modes (policies for ch3); the first is the default one."""
+DESIGNS = ("grid", "one-at-a-time")
+SIM_GROUPS = ("insect", "odor", "robot")
+SIM_TOP = tuple(sorted({f.name for f in fields(SimParams)} - set(SIM_GROUPS)))
+"""The simulator's top-level keys (``n_insects``, ``max_episode_s``, …)."""
+THESIS_EPISODES = {"ch3": 10, "ch4": 32, "ch5": 30}
+MAX_TASKS = 1_000_000
+UNTRAINED = 4
+"""The first episodes of a seed's run that count as the untrained learner (target 2)."""
+RECORD_KEYS = ("mode", "seed", "episode", "insect", "outcome", "reason", "iterations",
+               "lap_s", "reactivity")  # fmt: skip
+"""An experiment record's keys (:func:`briq.experiments.records`); a sweep's adds the cell's."""
+
+
+class SweepError(ValueError):
+    """A sweep that cannot run as asked, or records that are not this sweep's; says which."""
+
+
+# ----------------------------------------------------------------------------- the design
+
+
+def side_of(name: str) -> str:
+    """``"sim"`` for a simulator parameter (a group's key or a top-level key), else ``"learner"``.
+
+    >>> side_of("insect.follow_speed_mm_s"), side_of("max_episode_s"), side_of("standoff_mm")
+    ('sim', 'sim', 'learner')
+    """
+    return "sim" if name.split(".")[0] in SIM_GROUPS or name in SIM_TOP else "learner"
+
+
+@dataclass(frozen=True, slots=True)
+class Axis:
+    """One parameter of a sweep and the values it takes (numbers or true/false)."""
+
+    name: str
+    values: tuple[Scalar, ...]
+
+    @property
+    def side(self) -> str:
+        return side_of(self.name)
+
+    def problems(self) -> list[str]:
+        p = []
+        if not self.name or any(not part for part in self.name.split(".")):
+            p.append(f"parameter name must be a dotted name, got {self.name!r}")
+        if not self.values:
+            p.append(f"{self.name}: give at least one value")
+        for v in self.values:
+            if not isinstance(v, (bool, int, float)) or (
+                isinstance(v, float) and not math.isfinite(v)
+            ):
+                p.append(f"{self.name}: value {show(v)} is not a finite number or true/false")
+        keys = [(type(v), v) for v in self.values]
+        if len(set(keys)) != len(keys):
+            p.append(f"{self.name}: a value is given twice in {show(list(self.values))}")
+        return p
+
+
+def parse_axis(text: str) -> Axis:
+    """``"name=v1,v2,…"`` (the CLI's ``--set``) as an :class:`Axis`; values are JSON numbers
+    or ``true``/``false``, kept as typed (``15`` an int, ``15.0`` a float).
+
+    >>> parse_axis("insect.follow_speed_mm_s=15,30,60")
+    Axis(name='insect.follow_speed_mm_s', values=(15, 30, 60))
+    """
+    name, eq, rest = text.partition("=")
+    name = name.strip()
+    if not eq or not name:
+        raise SweepError(f"--set must be NAME=V1,V2,..., got {text!r}")
+    values: list[Scalar] = []
+    for raw in rest.split(","):
+        word = raw.strip()
+        if word in ("true", "false"):
+            values.append(word == "true")
+            continue
+        try:
+            v: Scalar = int(word) if word.lstrip("+-").isdigit() else float(word)
+        except ValueError:
+            raise SweepError(
+                f"--set {name}: value {word!r} is not a number or true/false"
+            ) from None
+        values.append(v)
+    axis = Axis(name, tuple(values))
+    problems = axis.problems()
+    if problems:
+        raise SweepError("; ".join(problems))
+    return axis
+
+
+@dataclass(frozen=True, slots=True)
+class Cell:
+    """One cell of a design: the values it sets (one per axis in a grid; one or none in the
+    one-at-a-time design, the rest at the base)."""
+
+    index: int
+    values: tuple[tuple[str, Scalar], ...]
+
+    def columns(self, axes: Sequence[Axis]) -> dict[str, Scalar | None]:
+        """Every axis' value in this cell, ``None`` where the cell leaves it at the base."""
+        mine = dict(self.values)
+        return {a.name: mine.get(a.name) for a in axes}
+
+    @property
+    def label(self) -> str:
+        return ", ".join(f"{k}={_text(v)}" for k, v in self.values) or "(base)"
+
+
+def _text(v: Scalar) -> str:
+    return ("true" if v else "false") if isinstance(v, bool) else repr(v)
+
+
+def design_cells(axes: Sequence[Axis], design: str = "grid") -> tuple[Cell, ...]:
+    """The cells of ``design`` over ``axes`` (module docstring), numbered from 0.
+
+    >>> [c.label for c in design_cells([Axis("a", (1, 2)), Axis("b", (3,))])]
+    ['a=1, b=3', 'a=2, b=3']
+    >>> [c.label for c in design_cells([Axis("a", (1, 2)), Axis("b", (3,))], "one-at-a-time")]
+    ['(base)', 'a=1', 'a=2', 'b=3']
+    """
+    if design == "grid":
+        combos = itertools.product(*(tuple((a.name, v) for v in a.values) for a in axes))
+        return tuple(Cell(i, tuple(c)) for i, c in enumerate(combos))
+    if design == "one-at-a-time":
+        singles = [((a.name, v),) for a in axes for v in a.values]
+        return tuple(Cell(i, c) for i, c in enumerate([(), *singles]))
+    raise SweepError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
+
+
+def _nested(values: Iterable[tuple[str, Scalar]]) -> dict[str, Any]:
+    """Dotted names as nested tables: ``insect.c_half=0.3`` → ``{"insect": {"c_half": 0.3}}``."""
+    out: dict[str, Any] = {}
+    for name, v in values:
+        *groups, key = name.split(".")
+        table = out
+        for g in groups:
+            table = table.setdefault(g, {})
+            if not isinstance(table, dict):
+                raise SweepError(f"{name}: {g} is a value, not a table")
+        table[key] = v
+    return out
+
+
+def cell_params(cell: Cell, base: SimParams) -> SimParams:
+    """The simulator's parameters of ``cell``: ``base`` with the cell's simulator values."""
+    mine = [(k, v) for k, v in cell.values if side_of(k) == "sim"]
+    try:
+        return sim_params_from_dict(_nested(mine), base) if mine else base
+    except SimError as exc:
+        raise SweepError(f"cell {cell.label}: {exc}") from None
+
+
+def cell_config(cell: Cell, base: Config) -> Config:
+    """A mode's learner config in ``cell``: ``base`` with the cell's learner values applied as
+    a ``--config`` file's keys (``alpha=0.5`` is a constant α)."""
+    mine = {k: v for k, v in cell.values if side_of(k) == "learner"}
+    if not mine:
+        return base
+    dotted = [k for k in mine if "." in k]
+    if dotted:
+        raise SweepError(
+            f"{dotted[0]}: not a simulator parameter (insect., odor., robot. or "
+            f"{', '.join(SIM_TOP)}), and a learner's key has no dots"
+        )
+    try:
+        if isinstance(base, TeamConfig):
+            return team_config_from_dict(mine, base)
+        return config_from_dict(mine, base)
+    except LearnerError as exc:
+        raise SweepError(f"cell {cell.label}: {exc}") from None
+
+
+# ----------------------------------------------------------------------------- the plan
+
+
+@dataclass(frozen=True, slots=True)
+class SweepPlan:
+    """Everything a sweep runs, checked: its cells with their parameters, modes and seeds."""
+
+    chapter: str
+    axes: tuple[Axis, ...]
+    design: str
+    modes: tuple[str, ...]
+    seeds: int
+    episodes: int
+    root_seed: int
+    cells: tuple[Cell, ...]
+    params: tuple[SimParams, ...]  # per cell
+    configs: tuple[tuple[tuple[str, Config], ...], ...]  # per cell: (mode, config), ch4/ch5
+    arena: Arena | None  # ch3: the policies' arena
+
+    @property
+    def n_tasks(self) -> int:
+        return len(self.cells) * self.seeds
+
+
+def _base_config(mode: str) -> Config:
+    arena, rulebase = DEFAULTS[mode]
+    from briq.fuzzy.loading import load_rulebase
+
+    return mode_config(mode, load_arena(arena), load_rulebase(rulebase))
+
+
+def plan_sweep(
+    chapter: str,
+    axes: Sequence[Axis] | Mapping[str, Sequence[Scalar]],
+    *,
+    design: str = "grid",
+    modes: Sequence[str] | None = None,
+    seeds: int = 20,
+    episodes: int | None = None,
+    seed: int = 0,
+    params: SimParams | None = None,
+    configs: Mapping[str, Config] | None = None,
+    arena: Arena | None = None,
+) -> SweepPlan:
+    """Check a sweep and build every cell's parameters before anything runs.
+
+    Args:
+        chapter: ``"ch3"``, ``"ch4"`` or ``"ch5"``.
+        axes: :class:`Axis` values, or a mapping ``{name: values}``.
+        design: ``"grid"`` or ``"one-at-a-time"``.
+        modes: the chapter's modes (policies for ch3) to run in each cell; default the
+            first of :data:`CHAPTERS` (``ch4``: Exp. 1; ``ch5``: Exp. B; ``ch3``: the
+            operator).
+        seeds: seeds per cell; episodes: per seed and mode (default: the thesis' count).
+        seed: the root seed.
+        params: the simulator's base (default: the chapter's own, as ``briq experiment``).
+        configs: a base learner config per mode (default: each mode's shipped arena and
+            rule base).
+        arena: ch3 only, the policies' arena (default ``open_ch3``).
+
+    Raises:
+        SweepError: naming the axis, cell or value that cannot run.
+    """
+    if chapter not in CHAPTERS:
+        raise SweepError(f"chapter must be one of {', '.join(CHAPTERS)}, got {chapter!r}")
+    axes = (
+        tuple(Axis(k, tuple(v)) for k, v in axes.items())
+        if isinstance(axes, Mapping)
+        else tuple(axes)
+    )
+    problems = [p for a in axes for p in a.problems()]
+    names = [a.name for a in axes]
+    problems += [
+        f"{n}: the axis is given twice" for n in sorted({n for n in names if names.count(n) > 1})
+    ]
+    modes = tuple(modes) if modes else (CHAPTERS[chapter][0],)
+    problems += [
+        f"mode {m!r} is not one of chapter {chapter}'s ({', '.join(CHAPTERS[chapter])})"
+        for m in modes
+        if m not in CHAPTERS[chapter]
+    ]
+    if len(set(modes)) != len(modes):
+        problems.append(f"a mode is given twice in {', '.join(modes)}")
+    for what, v in (("seeds", seeds), ("episodes", episodes), ("seed", seed)):
+        low = 0 if what == "seed" else 1
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < low):
+            problems.append(f"{what} must be an integer >= {low}, got {show(v)}")
+    if chapter == "ch3":
+        problems += [
+            f"{a.name}: chapter 3 runs scripted policies, which have no learner's keys"
+            for a in axes
+            if a.side == "learner"
+        ]
+    if configs is not None and chapter == "ch3":
+        problems.append("configs are a learner's: chapter 3 runs scripted policies")
+    if arena is not None and chapter != "ch3":
+        problems.append("arena is for ch3's policies; a learner's arena is in its config")
+    if problems:
+        raise SweepError("; ".join(problems))
+    cells = design_cells(axes, design)
+    if len(cells) * seeds > MAX_TASKS:
+        raise SweepError(f"{len(cells)} cells x {seeds} seeds is more than {MAX_TASKS} tasks")
+    if chapter == "ch3":
+        base_params = ch3_params(SimParams()) if params is None else params
+    else:
+        base_params = mode_sim_params(modes[0]) if params is None else params
+    by_cell_params = tuple(cell_params(c, base_params) for c in cells)
+    by_cell_configs: list[tuple[tuple[str, Config], ...]] = []
+    if chapter == "ch3":
+        arena = load_arena("open_ch3") if arena is None else arena
+        for c, p in zip(cells, by_cell_params, strict=True):
+            _robots_ok(c, 1, p, arena)
+        by_cell_configs = [()] * len(cells)
+    else:
+        missing = [m for m in modes if configs is not None and m not in configs]
+        if missing:
+            raise SweepError(f"configs has no config for mode {', '.join(missing)}")
+        base = {m: (configs[m] if configs is not None else _base_config(m)) for m in modes}
+        for c, p in zip(cells, by_cell_params, strict=True):
+            mine = tuple((m, cell_config(c, base[m])) for m in modes)
+            for _, cfg in mine:
+                _robots_ok(c, controller_robots(cfg), p, cfg.task.arena)
+            by_cell_configs.append(mine)
+    n = THESIS_EPISODES[chapter] if episodes is None else episodes
+    return SweepPlan(chapter, axes, design, modes, seeds, n, seed, cells, by_cell_params,
+                     tuple(by_cell_configs), arena)  # fmt: skip
+
+
+def _robots_ok(cell: Cell, robots: int, params: SimParams, arena: Arena) -> None:
+    problems = robots_problems(robots, params, arena)
+    if problems:
+        raise SweepError(f"cell {cell.label}: {'; '.join(problems)}")
+
+
+# ----------------------------------------------------------------------------- tasks
+
+
+@dataclass(frozen=True, slots=True)
+class SweepTask:
+    """One (cell, seed) of a sweep, picklable: what a worker needs and nothing more."""
+
+    cell: int
+    columns: tuple[tuple[str, Scalar | None], ...]
+    root_seed: int
+    job: SeedJob | PolicyJob
+
+    @property
+    def key(self) -> tuple[int, int]:
+        return (self.cell, self.job.index)
+
+
+@dataclass(frozen=True, slots=True)
+class TaskDone:
+    """A finished task: its (cell, seed) and its records, in canonical order."""
+
+    cell: int
+    seed: int
+    records: tuple[dict[str, Any], ...]
+
+    @property
+    def key(self) -> tuple[int, int]:
+        return (self.cell, self.seed)
+
+
+def sweep_tasks(plan: SweepPlan) -> list[SweepTask]:
+    """Every (cell, seed) task of ``plan``, cell by cell; seed i is the same child in each."""
+    children = np.random.SeedSequence(plan.root_seed).spawn(plan.seeds)
+    out = []
+    for cell, params, configs in zip(plan.cells, plan.params, plan.configs, strict=True):
+        columns = tuple(cell.columns(plan.axes).items())
+        for i, child in enumerate(children):
+            job: SeedJob | PolicyJob
+            if plan.arena is not None:  # ch3: scripted policies (plan_sweep sets the arena)
+                job = PolicyJob(i, child, plan.episodes, params, plan.arena, plan.modes)
+            else:
+                job = SeedJob(i, child, plan.episodes, params, configs)
+            out.append(SweepTask(cell.index, columns, plan.root_seed, job))
+    return out
+
+
+def task_records(task: SweepTask, run: SeedRun) -> tuple[dict[str, Any], ...]:
+    """The task's records: ``cell``, the axes' values, ``root_seed``, then an experiment's
+    record (:func:`briq.experiments.records`), mode by mode, episode by episode."""
+    head = {"cell": task.cell, **dict(task.columns), "root_seed": task.root_seed}
+    return tuple({**head, **r} for r in records([run]))
+
+
+def run_task(task: SweepTask) -> TaskDone:
+    """Run one (cell, seed): every mode on the seed's simulator stream (the paired design)."""
+    job = task.job
+    run = run_policy_seed(job) if isinstance(job, PolicyJob) else run_seed(job)
+    return TaskDone(task.cell, job.index, task_records(task, run))
+
+
+# ----------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True, slots=True)
+class SweepResult:
+    """A sweep's records by (cell, seed), and the plan they answer."""
+
+    plan: SweepPlan
+    by_task: Mapping[tuple[int, int], tuple[dict[str, Any], ...]]
+
+    @property
+    def records(self) -> list[dict[str, Any]]:
+        """Every record, by cell, seed, mode and episode: the same list whatever ran the
+        tasks and in whatever order they finished."""
+        return [r for key in sorted(self.by_task) for r in self.by_task[key]]
+
+    def to_pandas(self) -> Any:
+        """The records as a ``pandas.DataFrame`` (needs pandas: ``pip install "briq[pandas]"``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError(
+                'SweepResult.to_pandas needs pandas: pip install "briq[pandas]" '
+                "(SweepResult.records is a list of plain dicts without it)"
+            ) from None
+        return pd.DataFrame.from_records(self.records)
+
+    def rows(self) -> list[list[str]]:
+        """The summary: a header and one row per cell and mode, as strings."""
+        return summary_rows(self.plan, self.records)
+
+
+def summary_rows(plan: SweepPlan, recs: Sequence[Mapping[str, Any]]) -> list[list[str]]:
+    """Per cell and mode: success with its 95 % intervals (Wilson over episodes, bootstrap
+    over seeds), the first and second halves, iterations per episode, and the first
+    :data:`UNTRAINED` episodes' length (calibration target 2's untrained learner).
+
+    The bootstrap of cell c, mode m draws from ``default_rng([root_seed, c, m])``, so each
+    row is the same whatever else the sweep holds.
+    """
+    grid = plan.design == "grid"
+    head = [*(a.name for a in plan.axes)] if grid else ["cell"]
+    header = ["#", *head, "mode", "success", "95% CI (Wilson)", "95% CI (bootstrap, seeds)",
+              "1st / 2nd half", "it./episode", f"it., first {UNTRAINED} ep."]  # fmt: skip
+    by: dict[tuple[int, str], dict[int, list[Mapping[str, Any]]]] = {}
+    for r in recs:
+        by.setdefault((r["cell"], r["mode"]), {}).setdefault(r["seed"], []).append(r)
+    rows = [header]
+    for cell in plan.cells:
+        cols = cell.columns(plan.axes)
+        label = (
+            [_text(v) if v is not None else "-" for v in cols.values()] if grid else [cell.label]
+        )
+        for m_i, mode in enumerate(plan.modes):
+            runs = [sorted(eps, key=lambda r: r["episode"]) for _, eps in
+                    sorted(by.get((cell.index, mode), {}).items())]  # fmt: skip
+            rows.append([str(cell.index), *label, mode,
+                         *_summary(runs, np.random.default_rng([plan.root_seed, cell.index, m_i]))])  # fmt: skip
+    return rows
+
+
+def _summary(runs: list[list[Mapping[str, Any]]], rng: np.random.Generator) -> list[str]:
+    eps = [e for run in runs for e in run]
+    if not eps:
+        return ["-"] * 6
+    k, n = sum(e["outcome"] == "success" for e in eps), len(eps)
+    lo, hi = stats.wilson_interval(k, n)
+    per_seed = [sum(e["outcome"] == "success" for e in run) / len(run) for run in runs]
+    blo, bhi = stats.bootstrap_mean_interval(per_seed, rng)
+    h = len(runs[0]) // 2
+    if h:
+        first = sum(e["outcome"] == "success" for run in runs for e in run[:h])
+        second = sum(e["outcome"] == "success" for run in runs for e in run[len(run) - h :])
+        half = f"{100 * first / (h * len(runs)):.1f}% / {100 * second / (h * len(runs)):.1f}%"
+    else:
+        half = "-"
+    untrained = [e["iterations"] for run in runs for e in run[:UNTRAINED]]
+    return [
+        f"{100 * k / n:.1f}% ({k}/{n})",
+        f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
+        f"[{100 * blo:.1f}, {100 * bhi:.1f}]%",
+        half,
+        f"{np.mean([e['iterations'] for e in eps]):.1f}",
+        f"{np.mean(untrained):.1f}",
+    ]
+
+
+# ----------------------------------------------------------------------------- resuming
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal and of the same JSON type (``15`` is not ``15.0``: the bytes would differ)."""
+    return type(a) is type(b) and a == b
+
+
+def finished(
+    plan: SweepPlan, recs: Iterable[Mapping[str, Any]]
+) -> dict[tuple[int, int], tuple[dict[str, Any], ...]]:
+    """The complete (cell, seed) pairs among the records of an earlier run of ``plan``.
+
+    Every record must be this sweep's: its cell's values, one of its modes, a seed and
+    an episode in range, the same root seed, no record twice. A pair is complete with
+    every mode's every episode. Only the last pair in the file may be incomplete (a
+    write cut short); its records are dropped, and the pair runs again. Anything else
+    raises :class:`SweepError` naming the record (1-based), so no one's data is
+    silently dropped or mixed with another sweep's.
+    """
+    keys = ("cell", *(a.name for a in plan.axes), "root_seed", *RECORD_KEYS)
+    pairs: dict[tuple[int, int], dict[tuple[int, int], dict[str, Any]]] = {}
+    order: list[tuple[int, int]] = []
+    for n, r in enumerate(recs, 1):
+        where = f"record {n}"
+        if not isinstance(r, Mapping) or tuple(r) != keys:
+            got = list(r) if isinstance(r, Mapping) else type(r).__name__
+            raise SweepError(f"{where}: not a record of this sweep (keys {show(got)}, "
+                             f"expected {show(list(keys))})")  # fmt: skip
+        c = r["cell"]
+        if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c < len(plan.cells):
+            raise SweepError(
+                f"{where}: cell {show(c)} is not one of this sweep's 0-{len(plan.cells) - 1}"
+            )
+        for name, v in plan.cells[c].columns(plan.axes).items():
+            if not _same(r[name], v):
+                raise SweepError(f"{where}: cell {c} has {name}={show(v)} in this sweep, "
+                                 f"the record {show(r[name])}")  # fmt: skip
+        if not _same(r["root_seed"], plan.root_seed):
+            raise SweepError(
+                f"{where}: root seed {show(r['root_seed'])}, this sweep's is {plan.root_seed}"
+            )
+        if r["mode"] not in plan.modes:
+            raise SweepError(
+                f"{where}: mode {show(r['mode'])} is not one of {', '.join(plan.modes)}"
+            )
+        s, e = r["seed"], r["episode"]
+        for what, v, top in (("seed", s, plan.seeds), ("episode", e, plan.episodes)):
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < top:
+                raise SweepError(f"{where}: {what} {show(v)} is not in this sweep's 0-{top - 1}")
+        pair, slot = (c, s), (plan.modes.index(r["mode"]), e)
+        if pair not in pairs:
+            pairs[pair] = {}
+            order.append(pair)
+        if slot in pairs[pair]:
+            raise SweepError(f"{where}: cell {c}, seed {s}, mode {r['mode']}, episode {e} twice")
+        pairs[pair][slot] = dict(r)
+    full = len(plan.modes) * plan.episodes
+    out = {}
+    for pair in order:
+        have = pairs[pair]
+        if len(have) == full:
+            out[pair] = tuple(have[k] for k in sorted(have))
+        elif pair != order[-1]:
+            raise SweepError(
+                f"cell {pair[0]}, seed {pair[1]} has {len(have)} of {full} records and is not "
+                "the last in the file: not an interrupted run of this sweep "
+                "(other --episodes or --mode?)"
+            )
+    return out
+
+
+# ----------------------------------------------------------------------------- running
+
+
+def run_sweep(
+    plan: SweepPlan,
+    *,
+    executor: Executor | None = None,
+    done: Mapping[tuple[int, int], tuple[dict[str, Any], ...]] | None = None,
+    on_task: Callable[[TaskDone], None] | None = None,
+) -> SweepResult:
+    """Run the tasks of ``plan`` not in ``done`` (:func:`finished`).
+
+    ``executor`` runs them (``None``: one after another, here); ``on_task`` hears of each
+    as it finishes (in the order they finish: a journal, a progress bar). If a task
+    fails, the tasks not yet started are cancelled and the error is raised; what
+    ``on_task`` heard of is the work to keep.
+    """
+    by_task: dict[tuple[int, int], tuple[dict[str, Any], ...]] = dict(done or {})
+    todo = [t for t in sweep_tasks(plan) if t.key not in by_task]
+
+    def keep(d: TaskDone) -> None:
+        by_task[d.key] = d.records
+        if on_task is not None:
+            on_task(d)
+
+    if executor is None:
+        for t in todo:
+            keep(run_task(t))
+    else:
+        futures: list[Future[TaskDone]] = [executor.submit(run_task, t) for t in todo]
+        try:
+            for f in as_completed(futures):
+                keep(f.result())
+        finally:
+            for f in futures:
+                f.cancel()
+    return SweepResult(plan, by_task)
+
+
+def sweep(
+    chapter: str,
+    axes: Sequence[Axis] | Mapping[str, Sequence[Scalar]],
+    *,
+    executor: Executor | None = None,
+    on_task: Callable[[TaskDone], None] | None = None,
+    **plan: Any,
+) -> SweepResult:
+    """Plan and run a sweep in one call: :func:`plan_sweep`'s arguments, then :func:`run_sweep`'s.
+
+    >>> r = sweep("ch4", {"insect.follow_speed_mm_s": [15, 30]}, seeds=1, episodes=1)
+    >>> [(x["insect.follow_speed_mm_s"], x["mode"], x["seed"], x["episode"]) for x in r.records]
+    [(15, 'ch4', 0, 0), (30, 'ch4', 0, 0)]
+    """
+    return run_sweep(plan_sweep(chapter, axes, **plan), executor=executor, on_task=on_task)

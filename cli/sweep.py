@@ -1,0 +1,197 @@
+"""`briq sweep`: a parameter sweep (:mod:`briq.sweeps`), its journal, progress and table.
+
+With ``--json FILE`` each finished task's records are appended to FILE at once (one
+write, flushed and synced), so a sweep cut short keeps every finished (cell, seed);
+at the end FILE is rewritten atomically in the canonical order (cell, seed, mode,
+episode), so the finished file is the same bytes whatever ran the tasks.
+``--resume FILE`` reads FILE (a last line cut short is dropped), keeps the complete
+(cell, seed) pairs of this very sweep (:func:`briq.sweeps.finished`; anything else
+is refused, nothing is dropped silently), rewrites FILE with just those, and runs
+the rest, journalling into FILE as before.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import IO, Any
+
+import click
+
+from briq import codec, experiments, sim, sweeps
+from briq.cli.executors import open_executor
+from briq.cli.files import (
+    SetupError,
+    build_config,
+    load_arena,
+    load_sim_params,
+    require_folder,
+)
+from briq.cli.run import reported
+from briq.cli.statefile import write_atomic
+
+EX_TEMPFAIL, EX_INTERRUPTED = 75, 130
+
+
+def _lost_worker(exc: BaseException) -> bool:
+    """A worker died under the task (a process pool broken, Dask out of retries): not briq's
+    bug and not the input's; the finished tasks are kept, and ``--resume`` goes on."""
+    return isinstance(exc, BrokenProcessPool) or type(exc).__name__ == "KilledWorker"
+
+
+def _lines(recs: list[dict[str, Any]]) -> bytes:
+    return "".join(codec.dumps(r) + "\n" for r in recs).encode("utf-8")
+
+
+def read_journal(path: str) -> list[Any]:
+    """The records of an earlier run's FILE (none if it does not exist).
+
+    A last line without its newline that is not JSON is a write cut short and is
+    dropped; any other line that is not JSON is refused, naming it.
+    """
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        return []
+    except OSError as exc:
+        raise SetupError(f"resume {path}: cannot read: {exc.strerror or exc}") from None
+    lines = data.split(b"\n")
+    out = []
+    for n, raw in enumerate(lines, 1):
+        if not raw.strip():
+            continue
+        try:
+            out.append(codec.loads(raw))
+        except codec.JsonError as exc:
+            if n == len(lines):  # the last line, with no newline after it: cut short
+                break
+            raise SetupError(f"resume {path}: line {n} is not JSON ({exc})") from None
+    return out
+
+
+def _write(path: str, data: bytes, what: str) -> None:
+    try:
+        write_atomic(Path(path), data)
+    except OSError as exc:
+        raise SetupError(f"{what} {path}: cannot write: {exc.strerror or exc}") from None
+
+
+def _journal(stack: contextlib.ExitStack[Any], path: str) -> IO[bytes]:
+    try:
+        return stack.enter_context(open(path, "ab"))
+    except OSError as exc:
+        raise SetupError(f"json {path}: cannot open: {exc.strerror or exc}") from None
+
+
+def _plan(chapter: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
+    """The sweep the options ask for, every cell checked (a SetupError otherwise)."""
+    axes = [sweeps.parse_axis(s) for s in kw["sets"]]
+    modes = kw["modes"] or None
+    if chapter == "ch3":
+        for opt, key in (("--config", "config_file"), ("--rulebase", "rulebase")):
+            if kw[key] is not None:
+                raise SetupError(f"{opt} is a learner's: sweep ch3 runs scripted policies")
+        params = load_sim_params(kw["sim_config"], experiments.ch3_params(sim.SimParams()))
+        return sweeps.plan_sweep(
+            chapter, axes, design=kw["design"], modes=modes, seeds=kw["seeds"],
+            episodes=kw["episodes"], seed=kw["seed"], params=params,
+            arena=load_arena(kw["arena"] or "open_ch3"),
+        )  # fmt: skip
+    chosen = tuple(modes or sweeps.CHAPTERS[chapter][:1])
+    wrong = [m for m in chosen if m not in sweeps.CHAPTERS[chapter]]
+    if wrong:
+        raise SetupError(
+            f"--mode {wrong[0]}: not a mode of {chapter} ({', '.join(sweeps.CHAPTERS[chapter])})"
+        )
+    configs = {m: build_config(m, kw["arena"], kw["rulebase"], kw["config_file"]) for m in chosen}
+    params = load_sim_params(kw["sim_config"], experiments.mode_sim_params(chosen[0]))
+    return sweeps.plan_sweep(
+        chapter, axes, design=kw["design"], modes=chosen, seeds=kw["seeds"],
+        episodes=kw["episodes"], seed=kw["seed"], params=params, configs=configs,
+    )  # fmt: skip
+
+
+def _table(rows: list[list[str]]) -> list[str]:
+    widths = [max(len(r[i]) for r in rows) + 2 for i in range(len(rows[0]))]
+    return ["".join(f"{c:<{w}}" for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+
+
+def sweep_command(chapter: str, **kw: Any) -> int:
+    """`briq sweep CHAPTER --set NAME=V1,V2 …`: run, journal, print the summary."""
+
+    def body(stack: contextlib.ExitStack[Any]) -> int:
+        path, resume = kw["json_path"], kw["resume"]
+        if (
+            resume is not None
+            and path is not None
+            and Path(path).resolve() != Path(resume).resolve()
+        ):
+            raise SetupError("--resume FILE writes FILE: give --json the same file or leave it out")
+        path = resume or path
+        require_folder(path, "json")
+        try:
+            plan = _plan(chapter, kw)
+        except sweeps.SweepError as exc:
+            raise SetupError(str(exc)) from None
+        done: dict[tuple[int, int], tuple[dict[str, Any], ...]] = {}
+        if resume is not None:
+            try:
+                done = sweeps.finished(plan, read_journal(resume))
+            except sweeps.SweepError as exc:
+                raise SetupError(f"resume {resume}: {exc}") from None
+        if path is not None:  # the journal starts as the finished pairs (or empty)
+            _write(path, _lines([r for k in sorted(done) for r in done[k]]), "json")
+        executor = stack.enter_context(open_executor(kw["executor"], kw["jobs"], kw["scheduler"]))
+        journal = _journal(stack, path) if path is not None else None
+        todo = plan.n_tasks - len(done)
+        click.echo(
+            f"briq sweep {chapter}: {len(plan.cells)} cells ({plan.design}) x {plan.seeds} seeds "
+            f"x {plan.episodes} episodes, modes {', '.join(plan.modes)}, root seed {plan.root_seed}; "
+            f"{todo} tasks to run" + (f", {len(done)} finished before" if done else "")
+        )
+        out = sys.stderr if not kw["quiet"] else open(os.devnull, "w")  # noqa: SIM115
+        if kw["quiet"]:
+            stack.callback(out.close)
+        bar = stack.enter_context(
+            click.progressbar(length=todo, label="tasks", file=out, show_eta=True, width=20)
+        )
+        wins = [0, 0]
+
+        def on_task(d: sweeps.TaskDone) -> None:
+            if journal is not None:
+                journal.write(_lines(list(d.records)))
+                journal.flush()
+                os.fsync(journal.fileno())
+            wins[0] += sum(r["outcome"] == "success" for r in d.records)
+            wins[1] += len(d.records)
+            bar.label = f"cell {d.cell} seed {d.seed} done, success {wins[0]}/{wins[1]}"
+            bar.update(1)
+
+        try:
+            result = sweeps.run_sweep(plan, executor=executor, done=done, on_task=on_task)
+        except KeyboardInterrupt:
+            where = f"; the finished tasks are in {path}: --resume {path} goes on" if path else ""
+            click.echo(
+                f"\nbriq sweep: interrupted after {bar.pos} of {todo} tasks{where}", err=True
+            )
+            return EX_INTERRUPTED
+        except Exception as exc:
+            if not _lost_worker(exc):
+                raise
+            where = f"; the finished tasks are in {path}: --resume {path} goes on" if path else ""
+            click.echo(f"briq sweep: a worker was lost ({type(exc).__name__}: {exc}) after "
+                       f"{bar.pos} of {todo} tasks{where}", err=True)  # fmt: skip
+            return EX_TEMPFAIL
+        for line in _table(result.rows()):
+            click.echo(line)
+        if path is not None:
+            if journal is not None:
+                journal.close()
+            _write(path, _lines(result.records), "json")
+            click.echo(f"records: {path}")
+        return 0
+
+    return reported("sweep", body)
