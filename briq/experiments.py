@@ -108,6 +108,23 @@ def robots_problems(robots: int, params: SimParams, arena: Arena) -> list[str]:
     return p + start_problems(arena, params)
 
 
+def seed_children(seed: np.random.SeedSequence, n: int) -> list[np.random.SeedSequence]:
+    """The first ``n`` children of ``seed``, the same as its first ``seed.spawn(n)``, without
+    spawning.
+
+    ``SeedSequence.spawn`` counts the children it made, so a job whose seed spawned
+    once gets other streams the second time it runs in the same process (a sweep's
+    cells share their seeds, a serial run does not pickle them): a run must not
+    depend on what ran before it. This reads the children off the seed instead.
+    """
+    return [
+        np.random.SeedSequence(
+            seed.entropy, spawn_key=(*seed.spawn_key, k), pool_size=seed.pool_size
+        )
+        for k in range(n)
+    ]
+
+
 @dataclass(frozen=True, slots=True)
 class SeedJob:
     """One seed of :func:`experiment` (picklable, for a process pool)."""
@@ -129,7 +146,7 @@ class SeedRun:
 
 def run_seed(job: SeedJob) -> SeedRun:
     """Every mode of one seed on the same simulator stream (the paired design)."""
-    learner_ss, sim_ss = job.seed.spawn(2)
+    learner_ss, sim_ss = seed_children(job.seed, 2)
     by_mode = {}
     for mode, config in job.configs:
         records, _ = learn_on_sim(
@@ -351,7 +368,7 @@ class PolicyJob:
 
 def run_policy_seed(job: PolicyJob) -> SeedRun:
     """Every policy of one seed on the same simulator stream; each policy draws its own."""
-    policy_ss, sim_ss = job.seed.spawn(2)
+    policy_ss, sim_ss = seed_children(job.seed, 2)
     by_mode = {}
     for name in job.policies:
         agent = PolicyAgent(POLICIES[name], job.arena, np.random.default_rng(policy_ss))

@@ -30,7 +30,7 @@ from briq.agents.hierarchical import (
     hier_step,
     init_hier,
 )
-from briq.experiments import THESIS
+from briq.experiments import THESIS, seed_children
 from briq.geometry.trajectory import distances
 from briq.sim.ch6 import Ch6Run, Ch6SimParams, Track, run_ch6
 from briq.stats import bootstrap_mean_interval, sign_flip_p
@@ -87,7 +87,7 @@ class Ch6SeedJob:
 
 def run_ch6_seed(job: Ch6SeedJob) -> dict[str, Any]:
     """Both modes of one seed on the same simulator stream: a JSON-ready record."""
-    agent_ss, sim_ss = job.seed.spawn(2)
+    agent_ss, sim_ss = seed_children(job.seed, 2)
     out: dict[str, Any] = {"seed_index": job.index}
     for mode in MODES_CH6:
         arng = np.random.default_rng(agent_ss)

@@ -56,6 +56,7 @@ from briq.experiments import (
     controller_robots,
     mode_sim_params,
     records,
+    seed_children,
     robots_problems,
     run_policy_seed,
     run_seed,
@@ -125,9 +126,11 @@ class Axis:
                 isinstance(v, float) and not math.isfinite(v)
             ):
                 p.append(f"{self.name}: value {show(v)} is not a finite number or true/false")
-        keys = [(type(v), v) for v in self.values]
-        if len(set(keys)) != len(keys):
-            p.append(f"{self.name}: a value is given twice in {show(list(self.values))}")
+        seen: set[tuple[type, Scalar]] = set()
+        for v in self.values:
+            if (type(v), v) in seen:
+                p.append(f"{self.name}: value {show(v)} is given twice")
+            seen.add((type(v), v))
         return p
 
 
@@ -410,7 +413,7 @@ class TaskDone:
 
 def sweep_tasks(plan: SweepPlan) -> list[SweepTask]:
     """Every (cell, seed) task of ``plan``, cell by cell; seed i is the same child in each."""
-    children = np.random.SeedSequence(plan.root_seed).spawn(plan.seeds)
+    children = seed_children(np.random.SeedSequence(plan.root_seed), plan.seeds)
     out = []
     for cell, params, configs in zip(plan.cells, plan.params, plan.configs, strict=True):
         columns = tuple(cell.columns(plan.axes).items())
