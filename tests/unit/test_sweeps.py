@@ -160,9 +160,19 @@ def test_ch5_cells_start_from_chapter_5s_simulator() -> None:
         ("ch4", {"insect.nope": [1]}, {}, "cell insect.nope=1: insect.nope: unknown parameter"),
         ("ch4", {"foo": [1]}, {}, "cell foo=1: unknown config key 'foo'"),
         ("ch4", {"task.standoff_mm": [1]}, {}, "task.standoff_mm: not a simulator parameter"),
-        ("ch4", {"n_robots": [2]}, {}, "cell n_robots=2: the controller drives 1 robot(s), the simulator's n_robots is 2"),
+        (
+            "ch4",
+            {"n_robots": [2]},
+            {},
+            "cell n_robots=2: the controller drives 1 robot(s), the simulator's n_robots is 2",
+        ),
         ("ch3", {"standoff_mm": [200]}, {}, "standoff_mm: chapter 3 runs scripted policies"),
-        ("ch4", {"a": [1]}, {"modes": ["ch5"]}, "mode 'ch5' is not one of chapter ch4's (ch4, ch4-simple)"),
+        (
+            "ch4",
+            {"a": [1]},
+            {"modes": ["ch5"]},
+            "mode 'ch5' is not one of chapter ch4's (ch4, ch4-simple)",
+        ),
         ("ch4", {"a": [1]}, {"seeds": 0}, "seeds must be an integer >= 1, got 0"),
         ("ch4", [Axis("a", (1,)), Axis("a", (2,))], {}, "a: the axis is given twice"),
     ],
@@ -192,9 +202,7 @@ def test_a_cell_is_an_experiment_on_the_same_seeds(small: Any) -> None:
     plan, result = small
     for c in plan.cells:
         configs = dict(plan.configs[c.index])
-        runs = experiments.experiment(
-            configs, plan.params[c.index], seeds=3, episodes=2, seed=5
-        )
+        runs = experiments.experiment(configs, plan.params[c.index], seeds=3, episodes=2, seed=5)
         theirs = experiments.records(runs)
         mine = [r for r in result.records if r["cell"] == c.index]
         cols = {"cell": c.index, **c.columns(plan.axes), "root_seed": 5}
@@ -203,7 +211,9 @@ def test_a_cell_is_an_experiment_on_the_same_seeds(small: Any) -> None:
 
 def test_records_are_ordered_and_complete(small: Any) -> None:
     plan, result = small
-    keys = [(r["cell"], r["seed"], plan.modes.index(r["mode"]), r["episode"]) for r in result.records]
+    keys = [
+        (r["cell"], r["seed"], plan.modes.index(r["mode"]), r["episode"]) for r in result.records
+    ]
     assert keys == sorted(keys)
     assert len(keys) == len(set(keys)) == 2 * 3 * 2 * 2
     assert set(result.by_task) == {(c, s) for c in range(2) for s in range(3)}
@@ -358,7 +368,11 @@ def test_to_pandas(small: Any) -> None:
         lambda s: (s == "success").mean()
     )
     for (speed, mode), v in rate.items():
-        mine = [r for r in result.records if r["insect.follow_speed_mm_s"] == speed and r["mode"] == mode]
+        mine = [
+            r
+            for r in result.records
+            if r["insect.follow_speed_mm_s"] == speed and r["mode"] == mode
+        ]
         assert v == sum(r["outcome"] == "success" for r in mine) / len(mine)
 
 
