@@ -222,7 +222,7 @@ def test_records_are_ordered_and_complete(small: Any) -> None:
 def test_seeds_are_paired_across_cells(small: Any) -> None:
     """Seed i draws the same insect pool in every cell: the first episode's insect
     reactivity (drawn before any parameter of the cells acts) is the same."""
-    plan, result = small
+    _plan, result = small
     first = {(r["cell"], r["seed"]): r["reactivity"] for r in result.records
              if r["episode"] == 0 and r["mode"] == "ch4"}  # fmt: skip
     for s in range(3):
@@ -251,7 +251,7 @@ def test_resume_runs_only_the_rest_and_gives_the_same_records(small: Any) -> Non
 
 def test_a_longer_sweep_extends_a_shorter_one(small: Any) -> None:
     """Seeds 0..2 of a 4-seed sweep are the 3-seed sweep's: --seeds extends, re-runs nothing."""
-    plan, result = small
+    _plan, result = small
     longer = plan_sweep(
         "ch4", {"insect.follow_speed_mm_s": [20, 40]}, modes=["ch4", "ch4-simple"],
         seeds=4, episodes=2, seed=5,
@@ -359,7 +359,7 @@ def test_one_at_a_time_summary_labels_the_cell() -> None:
 
 def test_to_pandas(small: Any) -> None:
     pd = pytest.importorskip("pandas")
-    plan, result = small
+    _plan, result = small
     df = result.to_pandas()
     assert isinstance(df, pd.DataFrame)
     assert list(df.columns) == list(result.records[0])
