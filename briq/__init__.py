@@ -14,7 +14,8 @@ A pure, dependency-light implementation of Son (2015). The rooms (docs/architect
   :mod:`briq.agents.hierarchical`, chapter 6);
 - :mod:`briq.protocol`: ``briq step``'s messages and its controller as a pure ``handle``;
 - :mod:`briq.sim`: the embedded simulator and the one episode loop;
-- :mod:`briq.experiments`: runs, the paired-seed design, the thesis' tables.
+- :mod:`briq.experiments`: runs, the paired-seed design, the thesis' tables;
+- :mod:`briq.sweeps`: parameter sweeps over the simulator and the learner (``briq.sweep``).
 
 The names most users need are re-exported here (chapter 6's lazily; the trajectory's
 ``nearest`` and ``goal`` as ``nearest_point`` and ``trajectory_goal``). SPEC.md's decisions are cited in
@@ -139,7 +140,7 @@ from briq.tasks import (
 
 if TYPE_CHECKING:
     from briq.agents.hierarchical import HierAgent, HierConfig, HierState, hier_step, init_hier
-    from briq.experiments import experiment, learn_on_sim
+    from briq.experiments import experiment, learn_on_sim, records
     from briq.fuzzy.fcl import FclError, from_fcl, to_fcl
     from briq.fuzzy.fll import FllError, from_fll, to_fll
     from briq.geometry.camera import CameraError, aim, insect_position
@@ -148,6 +149,7 @@ if TYPE_CHECKING:
     from briq.geometry.trajectory import goal as trajectory_goal
     from briq.geometry.trajectory import nearest as nearest_point
     from briq.sim.episode import EpisodeRecord, run_episode, run_episodes
+    from briq.sweeps import Axis, SweepError, SweepPlan, SweepResult, plan_sweep, run_sweep, sweep
     from briq.tasks.ch6 import (
         MOTIONS,
         Act,
@@ -180,6 +182,14 @@ _LAZY = {
     "run_episodes": "briq.sim.episode",
     "experiment": "briq.experiments",
     "learn_on_sim": "briq.experiments",
+    "records": "briq.experiments",
+    "Axis": "briq.sweeps",
+    "SweepError": "briq.sweeps",
+    "SweepPlan": "briq.sweeps",
+    "SweepResult": "briq.sweeps",
+    "plan_sweep": "briq.sweeps",
+    "run_sweep": "briq.sweeps",
+    "sweep": "briq.sweeps",
     # chapter 6 (#14): light, but kept out of `briq step`'s start-up for chapter 4
     "CameraError": "briq.geometry.camera",
     "aim": "briq.geometry.camera",
@@ -234,6 +244,7 @@ __all__ = [
     "AngleError",
     "Arena",
     "ArenaError",
+    "Axis",
     "Ch4Task",
     "Ch5Task",
     "CompiledRuleBase",
@@ -263,6 +274,9 @@ __all__ = [
     "Schedules",
     "Snapshot",
     "SpaceError",
+    "SweepError",
+    "SweepPlan",
+    "SweepResult",
     "Team",
     "TeamConfig",
     "TeamDecision",
@@ -304,18 +318,22 @@ __all__ = [
     "location_cell",
     "next_area",
     "parse_rulebase_text",
+    "plan_sweep",
     "q_update",
     "r_shoulder",
+    "records",
     "rulebase_from_dict",
     "rulebase_to_dict",
     "run_episode",
     "run_episodes",
+    "run_sweep",
     "sector8",
     "sector_center_deg",
     "simple_reward",
     "state_index",
     "step",
     "subgoal",
+    "sweep",
     "to_fcl",
     "to_fll",
     "trapezoid",

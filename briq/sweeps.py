@@ -56,10 +56,10 @@ from briq.experiments import (
     controller_robots,
     mode_sim_params,
     records,
-    seed_children,
     robots_problems,
     run_policy_seed,
     run_seed,
+    seed_children,
 )
 from briq.geometry.arena import Arena, load_arena
 from briq.protocol.controller import DEFAULTS, mode_config
@@ -312,11 +312,15 @@ def plan_sweep(
     """
     if chapter not in CHAPTERS:
         raise SweepError(f"chapter must be one of {', '.join(CHAPTERS)}, got {chapter!r}")
-    axes = (
-        tuple(Axis(k, tuple(v)) for k, v in axes.items())
-        if isinstance(axes, Mapping)
-        else tuple(axes)
-    )
+    if isinstance(axes, Mapping):
+        bad = [
+            k for k, v in axes.items() if isinstance(v, (str, bytes)) or not isinstance(v, Sequence)
+        ]
+        if bad:
+            raise SweepError(f"{bad[0]}: the values must be a list, got {show(axes[bad[0]])}")
+        axes = tuple(Axis(k, tuple(v)) for k, v in axes.items())
+    else:
+        axes = tuple(axes)
     problems = [p for a in axes for p in a.problems()]
     names = [a.name for a in axes]
     problems += [

@@ -175,6 +175,8 @@ def test_ch5_cells_start_from_chapter_5s_simulator() -> None:
         ),
         ("ch4", {"a": [1]}, {"seeds": 0}, "seeds must be an integer >= 1, got 0"),
         ("ch4", [Axis("a", (1,)), Axis("a", (2,))], {}, "a: the axis is given twice"),
+        ("ch4", {"standoff_mm": 230}, {}, "standoff_mm: the values must be a list, got 230"),
+        ("ch4", {"standoff_mm": "230"}, {}, 'standoff_mm: the values must be a list, got "230"'),
     ],
 )
 def test_plan_refuses(chapter: str, axes: Any, kw: dict[str, Any], message: str) -> None:
