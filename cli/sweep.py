@@ -13,6 +13,7 @@ the rest, journalling into FILE as before.
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import sys
 from concurrent.futures.process import BrokenProcessPool
@@ -152,9 +153,7 @@ def sweep_command(chapter: str, **kw: Any) -> int:
             f"x {plan.episodes} episodes, modes {', '.join(plan.modes)}, root seed {plan.root_seed}; "
             f"{todo} tasks to run" + (f", {len(done)} finished before" if done else "")
         )
-        out = sys.stderr if not kw["quiet"] else open(os.devnull, "w")  # noqa: SIM115
-        if kw["quiet"]:
-            stack.callback(out.close)
+        out = io.StringIO() if kw["quiet"] else sys.stderr
         bar = stack.enter_context(
             click.progressbar(length=todo, label="tasks", file=out, show_eta=True, width=20)
         )
