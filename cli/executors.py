@@ -5,7 +5,8 @@
 ADDRESS`` runs them on dask.distributed (the ``dask`` extra): ``local:N`` starts a
 ``LocalCluster`` of N single-threaded worker processes here and stops it at the end;
 any other value is a running scheduler's address, such as ``tcp://host:8786``, whose
-workers must have the same briq installed (checked before anything runs).
+workers must have the same briq and numpy installed (checked before anything runs:
+another numpy may round differently, and the records would not be a local run's).
 
 Either way the core sees a :class:`concurrent.futures.Executor`
 (:func:`briq.sweeps.run_sweep`), and the results do not depend on which. On Dask a
@@ -41,8 +42,11 @@ def _local_workers(scheduler: str) -> int:
     return int(text)
 
 
-def _briq_version() -> str:
-    return briq.__version__
+def _versions() -> tuple[str, str]:
+    """briq's and numpy's versions where this runs (on each worker, through ``client.run``)."""
+    import numpy
+
+    return briq.__version__, numpy.__version__
 
 
 @contextlib.contextmanager
@@ -89,13 +93,15 @@ def open_executor(kind: str, jobs: int | None, scheduler: str | None) -> Iterato
                 client = stack.enter_context(Client(scheduler, timeout=f"{CONNECT_S}s"))
             except (OSError, TimeoutError, ValueError) as exc:
                 raise SetupError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
-        versions = client.run(_briq_version)
-        other = {w: v for w, v in versions.items() if v != briq.__version__}
+        here = _versions()
+        versions = client.run(_versions)
+        other = {w: tuple(v) for w, v in versions.items() if tuple(v) != here}
         if other:
-            w, v = next(iter(other.items()))
+            w, (b, n) = next(iter(other.items()))
             raise SetupError(
-                f"--scheduler {scheduler}: worker {w} has briq {v}, this is briq "
-                f"{briq.__version__}: install the same briq on every worker"
+                f"--scheduler {scheduler}: worker {w} has briq {b} and numpy {n}, this is briq "
+                f"{here[0]} and numpy {here[1]}: the same on every worker, or the records "
+                "could differ from a local run's"
             )
         if not versions:
             click.echo(

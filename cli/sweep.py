@@ -143,9 +143,9 @@ def sweep_command(chapter: str, **kw: Any) -> int:
                 done = sweeps.finished(plan, read_journal(resume))
             except sweeps.SweepError as exc:
                 raise SetupError(f"resume {resume}: {exc}") from None
+        executor = stack.enter_context(open_executor(kw["executor"], kw["jobs"], kw["scheduler"]))
         if path is not None:  # the journal starts as the finished pairs (or empty)
             _write(path, _lines([r for k in sorted(done) for r in done[k]]), "json")
-        executor = stack.enter_context(open_executor(kw["executor"], kw["jobs"], kw["scheduler"]))
         journal = _journal(stack, path) if path is not None else None
         todo = plan.n_tasks - len(done)
         click.echo(

@@ -221,3 +221,19 @@ def test_a_worker_lost_mid_sweep_has_its_task_run_again(tmp_path: Path) -> None:
         )
     assert marker.exists()  # a worker did die
     assert result.records == sweeps.run_sweep(plan).records
+
+
+def test_workers_with_another_briq_are_refused(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """The workers' briq and numpy must be this process's, or the records could differ."""
+    need("distributed")
+    import briq as the_package
+
+    monkeypatch.setattr(the_package, "__version__", "0.0.0-other")  # here only, not on the workers
+    out = tmp_path / "x.jsonl"
+    out.write_bytes(b"an earlier sweep's records\n")
+    r = invoke(*SMALL, "--executor", "dask", "--scheduler", "local:1", "--json", str(out))
+    assert r.exit_code == 2, r.output
+    assert "has briq 0.1.0 and numpy" in r.output and "this is briq 0.0.0-other" in r.output
+    assert out.read_bytes() == b"an earlier sweep's records\n"  # refused before it is touched
