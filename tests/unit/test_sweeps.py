@@ -426,3 +426,17 @@ def test_a_job_run_twice_in_one_process_runs_the_same() -> None:
     ss = np.random.SeedSequence(9).spawn(3)[2]
     fresh = [c.generate_state(2).tolist() for c in experiments.seed_children(ss, 2)]
     assert fresh == [c.generate_state(2).tolist() for c in ss.spawn(2)]
+
+
+def test_a_ch5_sweep_runs_the_team() -> None:
+    """Chapter 5's cells run both modes of Table 5.3 on the two-robot simulator; each is
+    `briq.experiment` on the cell's parameters."""
+    plan = plan_sweep("ch5", {"robot.react_s": [6]}, modes=["ch5", "ch5-noshare"], seeds=1,
+                      episodes=2, seed=2)  # fmt: skip
+    got = run_sweep(plan).records
+    runs = experiments.experiment(
+        dict(plan.configs[0]), plan.params[0], seeds=1, episodes=2, seed=2
+    )
+    assert [{k: v for k, v in r.items() if k not in ("cell", "robot.react_s", "root_seed")}
+            for r in got] == experiments.records(runs)  # fmt: skip
+    assert [r["mode"] for r in got] == ["ch5", "ch5", "ch5-noshare", "ch5-noshare"]
