@@ -237,3 +237,35 @@ def test_workers_with_another_briq_are_refused(
     assert r.exit_code == 2, r.output
     assert "has briq 0.1.0 and numpy" in r.output and "this is briq 0.0.0-other" in r.output
     assert out.read_bytes() == b"an earlier sweep's records\n"  # refused before it is touched
+
+
+def test_config_and_sim_config_are_the_base(tmp_path: Path) -> None:
+    """A value in --sim-config (or --config) is the base every cell starts from: the same
+    episodes as giving it with --set."""
+    (tmp_path / "sim.toml").write_text("[insect]\nfollow_speed_mm_s = 15\n")
+    (tmp_path / "learner.toml").write_text("standoff_mm = 200\n")
+    common = ["sweep", "ch4", "--seeds", "2", "--episodes", "2", "--quiet", "--jobs", "1"]
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    r = invoke(*common, "--set", "robot.react_s=6", "--sim-config", str(tmp_path / "sim.toml"),
+               "--config", str(tmp_path / "learner.toml"), "--json", str(a))  # fmt: skip
+    assert r.exit_code == 0, r.output
+    r = invoke(*common, "--set", "insect.follow_speed_mm_s=15", "--set", "standoff_mm=200",
+               "--json", str(b))  # fmt: skip
+    assert r.exit_code == 0, r.output
+    drop = ("robot.react_s", "insect.follow_speed_mm_s", "standoff_mm")
+    ra = [
+        {k: v for k, v in codec.loads(x).items() if k not in drop}
+        for x in a.read_bytes().splitlines()
+    ]
+    rb = [
+        {k: v for k, v in codec.loads(x).items() if k not in drop}
+        for x in b.read_bytes().splitlines()
+    ]
+    assert ra == rb
+    plain = tmp_path / "c.jsonl"
+    assert invoke(*common, "--set", "robot.react_s=6", "--json", str(plain)).exit_code == 0
+    rc = [
+        {k: v for k, v in codec.loads(x).items() if k not in drop}
+        for x in plain.read_bytes().splitlines()
+    ]
+    assert rc != ra  # the base did change the episodes
