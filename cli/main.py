@@ -547,7 +547,7 @@ def experiment(**kwargs: Any) -> None:
     type=click.Path(dir_okay=False),
     default=None,
     help="One JSON record per cell, mode, seed and episode; appended as tasks finish, then "
-    "rewritten atomically in a fixed order. An existing file is replaced.",
+    "rewritten atomically in a fixed order. An existing file is refused: --resume it.",
 )
 @click.option(
     "--resume",

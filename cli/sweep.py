@@ -131,6 +131,11 @@ def sweep_command(chapter: str, **kw: Any) -> int:
             and Path(path).resolve() != Path(resume).resolve()
         ):
             raise SetupError("--resume FILE writes FILE: give --json the same file or leave it out")
+        if resume is None and path is not None and os.path.lexists(path):
+            raise SetupError(
+                f"json {path}: the file exists; give --resume {path} to go on with it (a "
+                "finished sweep runs nothing again), or another name"
+            )
         path = resume or path
         require_folder(path, "json")
         try:

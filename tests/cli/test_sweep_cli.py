@@ -121,6 +121,21 @@ def test_resume_after_a_torn_write(reference: tuple[bytes, str], tmp_path: Path)
     assert journal.read_bytes() == reference[0]
 
 
+def test_json_refuses_an_existing_file_and_resume_of_a_finished_sweep_runs_nothing(
+    reference: tuple[bytes, str], tmp_path: Path
+) -> None:
+    out = tmp_path / "done.jsonl"
+    out.write_bytes(reference[0])
+    r = invoke(*SMALL, "--jobs", "1", "--json", str(out))
+    assert r.exit_code == 2
+    assert f"json {out}: the file exists; give --resume {out} to go on with it" in r.output
+    assert out.read_bytes() == reference[0]
+    r = invoke(*SMALL, "--jobs", "1", "--resume", str(out))
+    assert r.exit_code == 0 and "0 tasks to run, 4 finished before" in r.output
+    assert r.output.splitlines()[1:-1] == reference[1].splitlines()[1:-1]  # the same table
+    assert out.read_bytes() == reference[0]
+
+
 def test_resume_of_a_missing_file_runs_everything(
     reference: tuple[bytes, str], tmp_path: Path
 ) -> None:
@@ -232,11 +247,10 @@ def test_workers_with_another_briq_are_refused(
 
     monkeypatch.setattr(the_package, "__version__", "0.0.0-other")  # here only, not on the workers
     out = tmp_path / "x.jsonl"
-    out.write_bytes(b"an earlier sweep's records\n")
     r = invoke(*SMALL, "--executor", "dask", "--scheduler", "local:1", "--json", str(out))
     assert r.exit_code == 2, r.output
     assert "has briq 0.1.0 and numpy" in r.output and "this is briq 0.0.0-other" in r.output
-    assert out.read_bytes() == b"an earlier sweep's records\n"  # refused before it is touched
+    assert not out.exists()  # refused before the file is made
 
 
 def test_config_and_sim_config_are_the_base(tmp_path: Path) -> None:
