@@ -35,8 +35,10 @@ Nothing here does I/O: the executor is the caller's, and the records are values.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
+import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, Future, as_completed
 from dataclasses import dataclass, fields
@@ -45,9 +47,10 @@ from typing import Any, TypeAlias
 import numpy as np
 
 from briq import stats
+from briq._version import __version__
 from briq.agents.tabular import LearnerConfig, LearnerError, config_from_dict
 from briq.agents.team import TeamConfig, team_config_from_dict
-from briq.codec import show
+from briq.codec import dumps, show
 from briq.experiments import (
     PolicyJob,
     SeedJob,
@@ -65,6 +68,7 @@ from briq.geometry.arena import Arena, load_arena
 from briq.protocol.controller import DEFAULTS, mode_config
 from briq.sim.model import SimError, SimParams, sim_params_from_dict
 from briq.sim.policies import POLICIES
+from briq.tasks.observation import RESULTS
 
 Scalar: TypeAlias = bool | int | float
 Config: TypeAlias = LearnerConfig | TeamConfig
@@ -117,21 +121,51 @@ class Axis:
 
     def problems(self) -> list[str]:
         p = []
+        if not isinstance(self.name, str):
+            return [f"parameter name must be a string, got {show(self.name)}"]
         if not self.name or any(not part for part in self.name.split(".")):
             p.append(f"parameter name must be a dotted name, got {self.name!r}")
         if not self.values:
             p.append(f"{self.name}: give at least one value")
         for v in self.values:
-            if not isinstance(v, (bool, int, float)) or (
-                isinstance(v, float) and not math.isfinite(v)
-            ):
-                p.append(f"{self.name}: value {show(v)} is not a finite number or true/false")
+            if type(v) not in (bool, int, float) or (isinstance(v, float) and not math.isfinite(v)):
+                p.append(
+                    f"{self.name}: value {show(v)} is not a finite number or true/false "
+                    "(a Python bool, int or float)"
+                )
+            elif type(v) is int and abs(v) > MAX_INT:
+                p.append(f"{self.name}: value {show(v)} is beyond ±2^53 (JSON readers lose it)")
         seen: set[tuple[type, Scalar]] = set()
         for v in self.values:
             if (type(v), v) in seen:
                 p.append(f"{self.name}: value {show(v)} is given twice")
             seen.add((type(v), v))
         return p
+
+
+_NUMBER = re.compile(r"-?(?:0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?", re.ASCII)
+MAX_INT = 2**53
+"""Integers of a sweep (values, the root seed) stay within ±2^53: every JSON reader
+(pandas', JavaScript's) reads them exactly."""
+
+
+def _value(name: str, word: str) -> Scalar:
+    """One value of ``--set``: JSON's ``true``/``false`` or a JSON number (an int without a
+    fraction or exponent, else a float), named as typed when refused."""
+    if word in ("true", "false"):
+        return word == "true"
+    m = _NUMBER.fullmatch(word)
+    if m is None:
+        raise SweepError(f"--set {name}: value {word!r} is not a JSON number or true/false")
+    if m.group(1) is None and m.group(2) is None:
+        v = int(word)
+        if abs(v) > MAX_INT:
+            raise SweepError(f"--set {name}: value {word!r} is beyond ±2^53 (JSON readers lose it)")
+        return v
+    f = float(word)
+    if not math.isfinite(f):
+        raise SweepError(f"--set {name}: value {word!r} is beyond a float's range")
+    return f
 
 
 def parse_axis(text: str) -> Axis:
@@ -145,20 +179,7 @@ def parse_axis(text: str) -> Axis:
     name = name.strip()
     if not eq or not name:
         raise SweepError(f"--set must be NAME=V1,V2,..., got {text!r}")
-    values: list[Scalar] = []
-    for raw in rest.split(","):
-        word = raw.strip()
-        if word in ("true", "false"):
-            values.append(word == "true")
-            continue
-        try:
-            v: Scalar = int(word) if word.lstrip("+-").isdigit() else float(word)
-        except ValueError:
-            raise SweepError(
-                f"--set {name}: value {word!r} is not a number or true/false"
-            ) from None
-        values.append(v)
-    axis = Axis(name, tuple(values))
+    axis = Axis(name, tuple(_value(name, raw.strip()) for raw in rest.split(",")))
     problems = axis.problems()
     if problems:
         raise SweepError("; ".join(problems))
@@ -265,6 +286,7 @@ class SweepPlan:
     params: tuple[SimParams, ...]  # per cell
     configs: tuple[tuple[tuple[str, Config], ...], ...]  # per cell: (mode, config), ch4/ch5
     arena: Arena | None  # ch3: the policies' arena
+    fingerprint: str  # of everything but the seed count: briq's version, the axes, the bases
 
     @property
     def n_tasks(self) -> int:
@@ -312,15 +334,9 @@ def plan_sweep(
     """
     if chapter not in CHAPTERS:
         raise SweepError(f"chapter must be one of {', '.join(CHAPTERS)}, got {chapter!r}")
-    if isinstance(axes, Mapping):
-        bad = [
-            k for k, v in axes.items() if isinstance(v, (str, bytes)) or not isinstance(v, Sequence)
-        ]
-        if bad:
-            raise SweepError(f"{bad[0]}: the values must be a list, got {show(axes[bad[0]])}")
-        axes = tuple(Axis(k, tuple(v)) for k, v in axes.items())
-    else:
-        axes = tuple(axes)
+    axes = _axes(axes)
+    if isinstance(modes, str):
+        raise SweepError(f"modes must be a list of mode names, got the string {modes!r}")
     problems = [p for a in axes for p in a.problems()]
     names = [a.name for a in axes]
     problems += [
@@ -336,8 +352,17 @@ def plan_sweep(
         problems.append(f"a mode is given twice in {', '.join(modes)}")
     for what, v in (("seeds", seeds), ("episodes", episodes), ("seed", seed)):
         low = 0 if what == "seed" else 1
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < low):
-            problems.append(f"{what} must be an integer >= {low}, got {show(v)}")
+        if v is not None and (type(v) is not int or not low <= v < MAX_INT):
+            problems.append(f"{what} must be an integer in [{low}, 2^53), got {show(v)}")
+    if params is not None and not isinstance(params, SimParams):
+        problems.append(f"params must be a SimParams, got {type(params).__name__}")
+    if configs is not None and (
+        not isinstance(configs, Mapping)
+        or not all(isinstance(c, (LearnerConfig, TeamConfig)) for c in configs.values())
+    ):
+        problems.append("configs must map modes to LearnerConfig or TeamConfig objects")
+    if arena is not None and not isinstance(arena, Arena):
+        problems.append(f"arena must be an Arena, got {type(arena).__name__}")
     if chapter == "ch3":
         problems += [
             f"{a.name}: chapter 3 runs scripted policies, which have no learner's keys"
@@ -350,15 +375,20 @@ def plan_sweep(
         problems.append("arena is for ch3's policies; a learner's arena is in its config")
     if problems:
         raise SweepError("; ".join(problems))
+    if design not in DESIGNS:
+        raise SweepError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
+    sizes = [len(a.values) for a in axes]
+    n_cells = math.prod(sizes) if design == "grid" else 1 + sum(sizes)
+    if n_cells * seeds > MAX_TASKS:  # before the cells are built: 100^4 of them take minutes
+        raise SweepError(f"{n_cells} cells x {seeds} seeds is more than {MAX_TASKS} tasks")
     cells = design_cells(axes, design)
-    if len(cells) * seeds > MAX_TASKS:
-        raise SweepError(f"{len(cells)} cells x {seeds} seeds is more than {MAX_TASKS} tasks")
     if chapter == "ch3":
         base_params = ch3_params(SimParams()) if params is None else params
     else:
         base_params = mode_sim_params(modes[0]) if params is None else params
     by_cell_params = tuple(cell_params(c, base_params) for c in cells)
     by_cell_configs: list[tuple[tuple[str, Config], ...]] = []
+    base_configs: tuple[tuple[str, Config], ...] = ()
     if chapter == "ch3":
         arena = load_arena("open_ch3") if arena is None else arena
         for c, p in zip(cells, by_cell_params, strict=True):
@@ -369,14 +399,38 @@ def plan_sweep(
         if missing:
             raise SweepError(f"configs has no config for mode {', '.join(missing)}")
         base = {m: (configs[m] if configs is not None else _base_config(m)) for m in modes}
+        base_configs = tuple(base.items())
         for c, p in zip(cells, by_cell_params, strict=True):
             mine = tuple((m, cell_config(c, base[m])) for m in modes)
             for _, cfg in mine:
                 _robots_ok(c, controller_robots(cfg), p, cfg.task.arena)
             by_cell_configs.append(mine)
     n = THESIS_EPISODES[chapter] if episodes is None else episodes
+    identity = (__version__, chapter, axes, design, modes, n, seed, base_params,
+                base_configs if chapter != "ch3" else arena)  # fmt: skip
+    fingerprint = hashlib.sha256(repr(identity).encode("utf-8")).hexdigest()[:16]
     return SweepPlan(chapter, axes, design, modes, seeds, n, seed, cells, by_cell_params,
-                     tuple(by_cell_configs), arena)  # fmt: skip
+                     tuple(by_cell_configs), arena, fingerprint)  # fmt: skip
+
+
+def _axes(axes: Any) -> tuple[Axis, ...]:
+    """A sequence of :class:`Axis`, or a mapping ``{name: values}`` (numpy scalars become
+    Python numbers), as axes; anything else is refused."""
+    if isinstance(axes, Mapping):
+        out = []
+        for k, v in axes.items():
+            if isinstance(v, (str, bytes)) or not isinstance(v, (Sequence, np.ndarray)):
+                name = k if isinstance(k, str) else show(k)
+                raise SweepError(f"{name}: the values must be a list, got {show(v)}")
+            out.append(Axis(k, tuple(x.item() if isinstance(x, np.generic) else x for x in v)))
+        return tuple(out)
+    if isinstance(axes, (str, bytes)) or not isinstance(axes, Sequence):
+        raise SweepError(
+            f"axes must be a mapping {{name: values}} or Axis objects, got {show(axes)}"
+        )
+    if not all(isinstance(a, Axis) for a in axes):
+        raise SweepError("axes must be a mapping {name: values} or a list of Axis objects")
+    return tuple(axes)
 
 
 def _robots_ok(cell: Cell, robots: int, params: SimParams, arena: Arena) -> None:
@@ -394,6 +448,7 @@ class SweepTask:
 
     cell: int
     columns: tuple[tuple[str, Scalar | None], ...]
+    fingerprint: str
     root_seed: int
     job: SeedJob | PolicyJob
 
@@ -427,14 +482,16 @@ def sweep_tasks(plan: SweepPlan) -> list[SweepTask]:
                 job = PolicyJob(i, child, plan.episodes, params, plan.arena, plan.modes)
             else:
                 job = SeedJob(i, child, plan.episodes, params, configs)
-            out.append(SweepTask(cell.index, columns, plan.root_seed, job))
+            out.append(SweepTask(cell.index, columns, plan.fingerprint, plan.root_seed, job))
     return out
 
 
 def task_records(task: SweepTask, run: SeedRun) -> tuple[dict[str, Any], ...]:
-    """The task's records: ``cell``, the axes' values, ``root_seed``, then an experiment's
-    record (:func:`briq.experiments.records`), mode by mode, episode by episode."""
-    head = {"cell": task.cell, **dict(task.columns), "root_seed": task.root_seed}
+    """The task's records: ``cell``, the axes' values, ``sweep`` (the plan's fingerprint),
+    ``root_seed``, then an experiment's record (:func:`briq.experiments.records`), mode
+    by mode, episode by episode."""
+    head = {"cell": task.cell, **dict(task.columns), "sweep": task.fingerprint,
+            "root_seed": task.root_seed}  # fmt: skip
     return tuple({**head, **r} for r in records([run]))
 
 
@@ -536,8 +593,38 @@ def _summary(runs: list[list[Mapping[str, Any]]], rng: np.random.Generator) -> l
 
 
 def _same(a: Any, b: Any) -> bool:
-    """Equal and of the same JSON type (``15`` is not ``15.0``: the bytes would differ)."""
-    return type(a) is type(b) and a == b
+    """The same JSON text (``15`` is not ``15.0``, nor ``0.0`` ``-0.0``: the bytes would differ)."""
+    return dumps(a) == dumps(b)
+
+
+_EPISODE_FIELDS: tuple[tuple[str, type], ...] = (
+    ("insect", int), ("outcome", str), ("reason", str), ("iterations", int), ("lap_s", float),
+    ("reactivity", float),
+)  # fmt: skip
+
+
+def _field_problem(r: Mapping[str, Any]) -> str | None:
+    """What is wrong with a record's own fields (types, ranges), if anything."""
+    for key, kind in _EPISODE_FIELDS:
+        v = r[key]
+        wrong = type(v) is not kind or (isinstance(v, float) and not math.isfinite(v))
+        if wrong:
+            return f"{key} must be {'an' if kind is int else 'a'} {kind.__name__}, got {show(v)}"
+    if r["outcome"] not in RESULTS:
+        return f"outcome must be one of {', '.join(RESULTS)}, got {show(r['outcome'])}"
+    if r["insect"] < 1 or r["iterations"] < 0 or r["lap_s"] < 0:
+        return "insect must be >= 1, iterations and lap_s >= 0"
+    return None
+
+
+def _keys_problem(got: Sequence[str], keys: Sequence[str]) -> str:
+    missing = [k for k in keys if k not in got]
+    extra = [k for k in got if k not in keys]
+    if missing or extra:
+        return ("not a record of this sweep: " + "; ".join(
+            ([f"no {', '.join(missing)}"] if missing else [])
+            + ([f"unknown {', '.join(map(str, extra))}"] if extra else [])))  # fmt: skip
+    return f"not a record of this sweep: its keys are in another order ({', '.join(got)})"
 
 
 def finished(
@@ -545,22 +632,24 @@ def finished(
 ) -> dict[tuple[int, int], tuple[dict[str, Any], ...]]:
     """The complete (cell, seed) pairs among the records of an earlier run of ``plan``.
 
-    Every record must be this sweep's: its cell's values, one of its modes, a seed and
-    an episode in range, the same root seed, no record twice. A pair is complete with
-    every mode's every episode. Only the last pair in the file may be incomplete (a
-    write cut short); its records are dropped, and the pair runs again. Anything else
-    raises :class:`SweepError` naming the record (1-based), so no one's data is
-    silently dropped or mixed with another sweep's.
+    Every record must be this sweep's: its fingerprint (briq's version, the axes, the
+    design, the modes, the episodes, the root seed and the base parameters and configs:
+    everything but the number of seeds), its cell's values, a mode, a seed and an
+    episode in range, no record twice, and fields of the right types. A pair is
+    complete with every mode's every episode. Only the last pair in the file may be
+    incomplete (a write cut short); its records are dropped, and the pair runs again.
+    Anything else raises :class:`SweepError` naming the record (1-based), so no one's
+    data is silently dropped or mixed with another sweep's.
     """
-    keys = ("cell", *(a.name for a in plan.axes), "root_seed", *RECORD_KEYS)
+    keys = ("cell", *(a.name for a in plan.axes), "sweep", "root_seed", *RECORD_KEYS)
     pairs: dict[tuple[int, int], dict[tuple[int, int], dict[str, Any]]] = {}
     order: list[tuple[int, int]] = []
     for n, r in enumerate(recs, 1):
         where = f"record {n}"
-        if not isinstance(r, Mapping) or tuple(r) != keys:
-            got = list(r) if isinstance(r, Mapping) else type(r).__name__
-            raise SweepError(f"{where}: not a record of this sweep (keys {show(got)}, "
-                             f"expected {show(list(keys))})")  # fmt: skip
+        if not isinstance(r, Mapping):
+            raise SweepError(f"{where}: not a record of this sweep, but {show(r, 40)}")
+        if tuple(r) != keys:
+            raise SweepError(f"{where}: {_keys_problem(list(r), keys)}")
         c = r["cell"]
         if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c < len(plan.cells):
             raise SweepError(
@@ -582,6 +671,15 @@ def finished(
         for what, v, top in (("seed", s, plan.seeds), ("episode", e, plan.episodes)):
             if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < top:
                 raise SweepError(f"{where}: {what} {show(v)} is not in this sweep's 0-{top - 1}")
+        problem = _field_problem(r)
+        if problem is not None:
+            raise SweepError(f"{where}: {problem}")
+        if r["sweep"] != plan.fingerprint:
+            raise SweepError(
+                f"{where} was written by another sweep (fingerprint {show(r['sweep'])}, this "
+                f"one's {plan.fingerprint!r}): other --config, --sim-config, --arena, --rulebase, "
+                "--episodes, --mode, --design or values, or another briq"
+            )
         pair, slot = (c, s), (plan.modes.index(r["mode"]), e)
         if pair not in pairs:
             pairs[pair] = {}

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Any
@@ -35,11 +36,65 @@ CONNECT_S = 10
 """How long to wait for a remote scheduler before giving up."""
 
 
+MAX_LOCAL_WORKERS = 256
+"""``local:N`` starts N processes on this machine: more than this is refused, not tried."""
+
+
 def _local_workers(scheduler: str) -> int:
     text = scheduler.removeprefix("local:")
-    if not text.isdigit() or int(text) < 1:
-        raise SetupError(f"--scheduler {scheduler}: local:N needs a whole number N >= 1 of workers")
+    if not (text.isascii() and text.isdigit()) or not 1 <= int(text) <= MAX_LOCAL_WORKERS:
+        raise SetupError(
+            f"--scheduler {scheduler}: local:N needs a whole number N of workers in "
+            f"[1, {MAX_LOCAL_WORKERS}]"
+        )
     return int(text)
+
+
+def check_executor(kind: str, jobs: int | None, scheduler: str | None) -> None:
+    """Refuse options that do not go together, before anything is opened or run."""
+    if kind == "process":
+        if scheduler is not None:
+            raise SetupError("--scheduler is for --executor dask")
+        return
+    if jobs is not None:
+        raise SetupError("--jobs is for --executor process; Dask's workers are --scheduler's")
+    if scheduler is None:
+        raise SetupError(
+            "--executor dask needs --scheduler: local:N for N workers here, or a scheduler's "
+            "address such as tcp://host:8786"
+        )
+    if scheduler.startswith("local:"):
+        _local_workers(scheduler)
+
+
+def _connect(scheduler: str) -> Any:
+    """A Client of the scheduler at ``scheduler``, or a SetupError within about
+    :data:`CONNECT_S` seconds: Dask's own timeout covers the connection, not a peer that
+    accepts and then says nothing, or something that is no Dask scheduler at all."""
+    from distributed import Client
+
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = Client(scheduler, timeout=f"{CONNECT_S}s")
+        except BaseException as exc:
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, name="briq-dask-connect", daemon=True)
+    thread.start()
+    thread.join(CONNECT_S + 5)
+    if thread.is_alive():
+        raise SetupError(
+            f"--scheduler {scheduler}: no Dask scheduler answered within {CONNECT_S + 5} s"
+        )
+    if "error" in box:
+        exc = box["error"]
+        raise SetupError(
+            f"--scheduler {scheduler}: cannot connect to a Dask scheduler: "
+            f"{type(exc).__name__}: {exc}"
+        )
+    return box["client"]
 
 
 def _versions() -> tuple[str, str]:
@@ -55,9 +110,8 @@ def open_executor(kind: str, jobs: int | None, scheduler: str | None) -> Iterato
 
     Yields ``None`` for one local job (the tasks then run in this process).
     """
+    check_executor(kind, jobs, scheduler)
     if kind == "process":
-        if scheduler is not None:
-            raise SetupError("--scheduler is for --executor dask")
         n = jobs or os.cpu_count() or 1
         if n == 1:
             yield None
@@ -65,13 +119,6 @@ def open_executor(kind: str, jobs: int | None, scheduler: str | None) -> Iterato
         with ProcessPoolExecutor(max_workers=n) as pool:
             yield pool
         return
-    if jobs is not None:
-        raise SetupError("--jobs is for --executor process; Dask's workers are --scheduler's")
-    if scheduler is None:
-        raise SetupError(
-            "--executor dask needs --scheduler: local:N for N workers here, or a scheduler's "
-            "address such as tcp://host:8786"
-        )
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -89,10 +136,7 @@ def open_executor(kind: str, jobs: int | None, scheduler: str | None) -> Iterato
             )
             client = stack.enter_context(Client(cluster))
         else:
-            try:
-                client = stack.enter_context(Client(scheduler, timeout=f"{CONNECT_S}s"))
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise SetupError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
+            client = stack.enter_context(_connect(scheduler))
         here = _versions()
         versions = client.run(_versions)
         other = {w: tuple(v) for w, v in versions.items() if tuple(v) != here}

@@ -129,6 +129,12 @@ def require_folder(path: str | None, what: str) -> None:
     if path is None:
         return
     given = Path(path)
+    if given.absolute().parts[1:2] in (("dev",), ("proc",)):
+        # /dev/stdout, /dev/fd/1, /proc/self/fd/1 may resolve to a regular file (a shell's
+        # `> out.txt`), which the atomic replace would unlink and put a new file in its place
+        raise SetupError(
+            f"{what} {path}: cannot write: a device or process file, not a file of records"
+        )
     if not given.resolve().parent.is_dir():
         raise SetupError(f"{what} {path}: cannot write: no such folder")
     if given.exists() and not given.is_file():  # follows links: /dev/stdout is a pipe or a tty

@@ -638,9 +638,9 @@ def main() -> None:
     except click.ClickException as exc:
         exc.show()
         sys.exit(exc.exit_code)
-    except click.exceptions.Abort:
+    except click.exceptions.Abort:  # Ctrl-C (or end of input at a prompt): 128 + SIGINT
         click.echo("Aborted!", err=True)
-        sys.exit(1)
+        sys.exit(130)
     except BrokenPipeError:  # the reader went away (`briq fuzzy ... | head -1`): a normal end
         _quiet_stdout()
         sys.exit(0)

@@ -44,11 +44,22 @@ def real_path(path: Path) -> Path:
 
 
 class StateLock:
-    """An exclusive, non-blocking lock on ``<real state file>.lock``; released when the process ends."""
+    """An exclusive, non-blocking lock on ``<real state file>.lock``; released when the process ends.
 
-    def __init__(self, state_path: Path) -> None:
+    ``what``, ``who`` and ``why`` name the file, the holder and the harm in the messages
+    (a state file of ``briq step`` by default; ``briq sweep``'s records file too).
+    """
+
+    def __init__(
+        self,
+        state_path: Path,
+        what: str = "state file",
+        who: str = "briq step",
+        why: str = "two briq step processes on one state would overwrite each other's learning",
+    ) -> None:
         real = real_path(state_path)
         self.path = real.with_name(real.name + ".lock")
+        self.what, self.who, self.why = what, who, why
         self._fh: IO[str] | None = None
 
     def acquire(self) -> None:
@@ -56,7 +67,7 @@ class StateLock:
             fh = open(self.path, "a+", encoding="utf-8", errors="replace")  # noqa: SIM115 - held
         except OSError as exc:
             raise StateFileError(
-                f"state file {self.path.with_suffix('')}: cannot open its lock {self.path}: "
+                f"{self.what} {self.path.with_suffix('')}: cannot open its lock {self.path}: "
                 f"{exc.strerror or exc}"
             ) from None
         try:
@@ -66,8 +77,7 @@ class StateLock:
             holder = fh.read().strip() or "another process"
             fh.close()
             raise StateLocked(
-                f"state file {self.path.with_suffix('')} is in use by {holder}; "
-                "two briq step processes on one state would overwrite each other's learning"
+                f"{self.what} {self.path.with_suffix('')} is in use by {holder}; {self.why}"
             ) from None
         except OSError as exc:
             fh.close()
@@ -75,7 +85,7 @@ class StateLock:
         with contextlib.suppress(OSError):  # the holder's pid is a courtesy, not the lock
             fh.seek(0)
             fh.truncate()
-            fh.write(f"briq step pid {os.getpid()}\n")
+            fh.write(f"{self.who} pid {os.getpid()}\n")
             fh.flush()
         self._fh = fh
         _remove_stale_temporaries(real_path(self.path.with_suffix("")))

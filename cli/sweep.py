@@ -15,7 +15,10 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import signal
 import sys
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import IO, Any
@@ -23,7 +26,7 @@ from typing import IO, Any
 import click
 
 from briq import codec, experiments, sim, sweeps
-from briq.cli.executors import open_executor
+from briq.cli.executors import check_executor, open_executor
 from briq.cli.files import (
     SetupError,
     build_config,
@@ -32,9 +35,9 @@ from briq.cli.files import (
     require_folder,
 )
 from briq.cli.run import reported
-from briq.cli.statefile import write_atomic
+from briq.cli.statefile import StateFileError, StateLock, StateLocked, write_atomic
 
-EX_TEMPFAIL, EX_INTERRUPTED = 75, 130
+EX_IOERR, EX_TEMPFAIL, EX_INTERRUPTED, EX_TERMINATED = 74, 75, 130, 143
 
 
 def _lost_worker(exc: BaseException) -> bool:
@@ -47,16 +50,17 @@ def _lines(recs: list[dict[str, Any]]) -> bytes:
     return "".join(codec.dumps(r) + "\n" for r in recs).encode("utf-8")
 
 
-def read_journal(path: str) -> list[Any]:
-    """The records of an earlier run's FILE (none if it does not exist).
+def read_journal(path: str) -> list[Any] | None:
+    """The records of an earlier run's FILE, or None if it does not exist.
 
-    A last line without its newline that is not JSON is a write cut short and is
-    dropped; any other line that is not JSON is refused, naming it.
+    A last line without its newline that is not JSON, after at least one record, is a
+    write cut short and is dropped; any other line that is not JSON is refused, naming
+    it (so a file that never was a journal is never taken for one and replaced).
     """
     try:
         data = Path(path).read_bytes()
     except FileNotFoundError:
-        return []
+        return None
     except OSError as exc:
         raise SetupError(f"resume {path}: cannot read: {exc.strerror or exc}") from None
     lines = data.split(b"\n")
@@ -67,9 +71,11 @@ def read_journal(path: str) -> list[Any]:
         try:
             out.append(codec.loads(raw))
         except codec.JsonError as exc:
-            if n == len(lines):  # the last line, with no newline after it: cut short
+            if n == len(lines) and out:  # the last line, no newline after it: cut short
                 break
-            raise SetupError(f"resume {path}: line {n} is not JSON ({exc})") from None
+            raise SetupError(
+                f"resume {path}: line {n} is not JSON ({exc}): not the records of a sweep"
+            ) from None
     return out
 
 
@@ -80,17 +86,53 @@ def _write(path: str, data: bytes, what: str) -> None:
         raise SetupError(f"{what} {path}: cannot write: {exc.strerror or exc}") from None
 
 
-def _journal(stack: contextlib.ExitStack[Any], path: str) -> IO[bytes]:
+def _journal(stack: contextlib.ExitStack[Any], path: str, what: str) -> IO[bytes]:
     try:
         return stack.enter_context(open(path, "ab"))
     except OSError as exc:
-        raise SetupError(f"json {path}: cannot open: {exc.strerror or exc}") from None
+        raise SetupError(f"{what} {path}: cannot open: {exc.strerror or exc}") from None
+
+
+def _lock(stack: contextlib.ExitStack[Any], path: str, what: str) -> None:
+    """Hold ``PATH.lock`` for the run: two sweeps on one file would mix their records."""
+    lock = StateLock(Path(path), f"{what} file", "briq sweep",
+                     "two sweeps on one file would mix or lose each other's records")  # fmt: skip
+    try:
+        lock.acquire()
+    except StateLocked as exc:
+        raise SetupError(str(exc), EX_TEMPFAIL) from None
+    except StateFileError as exc:
+        raise SetupError(str(exc)) from None
+    stack.callback(lock.release)
+
+
+class Terminated(Exception):
+    """SIGTERM arrived: stop as for Ctrl-C, keeping the finished tasks."""
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` in the main thread while the sweep runs."""
+
+    def handler(signum: int, frame: Any) -> None:
+        raise Terminated
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def _plan(chapter: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
     """The sweep the options ask for, every cell checked (a SetupError otherwise)."""
     axes = [sweeps.parse_axis(s) for s in kw["sets"]]
     modes = kw["modes"] or None
+    wrong = [m for m in modes or () if m not in sweeps.CHAPTERS[chapter]]
+    if wrong:
+        raise SetupError(
+            f"--mode {wrong[0]}: not a mode of {chapter} ({', '.join(sweeps.CHAPTERS[chapter])})"
+        )
     if chapter == "ch3":
         for opt, key in (("--config", "config_file"), ("--rulebase", "rulebase")):
             if kw[key] is not None:
@@ -102,11 +144,6 @@ def _plan(chapter: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
             arena=load_arena(kw["arena"] or "open_ch3"),
         )  # fmt: skip
     chosen = tuple(modes or sweeps.CHAPTERS[chapter][:1])
-    wrong = [m for m in chosen if m not in sweeps.CHAPTERS[chapter]]
-    if wrong:
-        raise SetupError(
-            f"--mode {wrong[0]}: not a mode of {chapter} ({', '.join(sweeps.CHAPTERS[chapter])})"
-        )
     configs = {m: build_config(m, kw["arena"], kw["rulebase"], kw["config_file"]) for m in chosen}
     params = load_sim_params(kw["sim_config"], experiments.mode_sim_params(chosen[0]))
     return sweeps.plan_sweep(
@@ -131,32 +168,43 @@ def sweep_command(chapter: str, **kw: Any) -> int:
             and Path(path).resolve() != Path(resume).resolve()
         ):
             raise SetupError("--resume FILE writes FILE: give --json the same file or leave it out")
+        path = resume or path
+        require_folder(path, "json")
         if resume is None and path is not None and os.path.lexists(path):
             raise SetupError(
                 f"json {path}: the file exists; give --resume {path} to go on with it (a "
                 "finished sweep runs nothing again), or another name"
             )
-        path = resume or path
-        require_folder(path, "json")
+        check_executor(kw["executor"], kw["jobs"], kw["scheduler"])
         try:
             plan = _plan(chapter, kw)
         except sweeps.SweepError as exc:
             raise SetupError(str(exc)) from None
+        what = "resume" if resume is not None else "json"
+        if path is not None:
+            _lock(stack, path, what)
         done: dict[tuple[int, int], tuple[dict[str, Any], ...]] = {}
+        earlier = None
         if resume is not None:
+            earlier = read_journal(resume)
             try:
-                done = sweeps.finished(plan, read_journal(resume))
+                done = sweeps.finished(plan, earlier or [])
             except sweeps.SweepError as exc:
                 raise SetupError(f"resume {resume}: {exc}") from None
         executor = stack.enter_context(open_executor(kw["executor"], kw["jobs"], kw["scheduler"]))
         if path is not None:  # the journal starts as the finished pairs (or empty)
-            _write(path, _lines([r for k in sorted(done) for r in done[k]]), "json")
-        journal = _journal(stack, path) if path is not None else None
+            _write(path, _lines([r for k in sorted(done) for r in done[k]]), what)
+        journal = _journal(stack, path, what) if path is not None else None
         todo = plan.n_tasks - len(done)
+        before = (
+            f", {len(done)} finished before" if done
+            else f" ({resume} does not exist yet)" if resume is not None and earlier is None
+            else ""
+        )  # fmt: skip
         click.echo(
             f"briq sweep {chapter}: {len(plan.cells)} cells ({plan.design}) x {plan.seeds} seeds "
             f"x {plan.episodes} episodes, modes {', '.join(plan.modes)}, root seed {plan.root_seed}; "
-            f"{todo} tasks to run" + (f", {len(done)} finished before" if done else "")
+            f"{todo} tasks to run{before}"
         )
         out = io.StringIO() if kw["quiet"] else sys.stderr
         bar = stack.enter_context(
@@ -166,22 +214,31 @@ def sweep_command(chapter: str, **kw: Any) -> int:
 
         def on_task(d: sweeps.TaskDone) -> None:
             if journal is not None:
-                journal.write(_lines(list(d.records)))
-                journal.flush()
-                os.fsync(journal.fileno())
+                try:
+                    journal.write(_lines(list(d.records)))
+                    journal.flush()
+                    os.fsync(journal.fileno())
+                except OSError as exc:
+                    raise SetupError(
+                        f"{what} {path}: cannot append a finished task: {exc.strerror or exc}; "
+                        f"the tasks before it are there: --resume {path} goes on",
+                        EX_IOERR,
+                    ) from None
             wins[0] += sum(r["outcome"] == "success" for r in d.records)
             wins[1] += len(d.records)
             bar.label = f"cell {d.cell} seed {d.seed} done, success {wins[0]}/{wins[1]}"
             bar.update(1)
 
         try:
-            result = sweeps.run_sweep(plan, executor=executor, done=done, on_task=on_task)
-        except KeyboardInterrupt:
+            with _terminate_as_interrupt():
+                result = sweeps.run_sweep(plan, executor=executor, done=done, on_task=on_task)
+        except (KeyboardInterrupt, Terminated) as exc:
             where = f"; the finished tasks are in {path}: --resume {path} goes on" if path else ""
-            click.echo(
-                f"\nbriq sweep: interrupted after {bar.pos} of {todo} tasks{where}", err=True
-            )
-            return EX_INTERRUPTED
+            how = "terminated" if isinstance(exc, Terminated) else "interrupted"
+            click.echo(f"\nbriq sweep: {how} after {bar.pos} of {todo} tasks{where}", err=True)
+            if isinstance(executor, ProcessPoolExecutor):  # no waiting for running tasks
+                executor.shutdown(wait=False, cancel_futures=True)
+            return EX_TERMINATED if isinstance(exc, Terminated) else EX_INTERRUPTED
         except Exception as exc:
             if not _lost_worker(exc):
                 raise
@@ -194,7 +251,14 @@ def sweep_command(chapter: str, **kw: Any) -> int:
         if path is not None:
             if journal is not None:
                 journal.close()
-            _write(path, _lines(result.records), "json")
+            try:
+                write_atomic(Path(path), _lines(result.records))
+            except OSError as exc:
+                raise SetupError(
+                    f"{what} {path}: cannot write the records in order: {exc.strerror or exc}; "
+                    f"the file holds every record, in the order the tasks finished",
+                    EX_IOERR,
+                ) from None
             click.echo(f"records: {path}")
         return 0
 

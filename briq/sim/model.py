@@ -85,6 +85,9 @@ MIN_POSITIVE, MAX_PARAM = 1e-6, 1e9
 """Ranges of the simulator's parameters (docs/simulator.md): one that must be > 0 is at
 least ``MIN_POSITIVE``, every one at most ``MAX_PARAM``. Beyond them a run divides by
 almost nothing or takes days without a word."""
+MAX_LOG_SD = 10.0
+"""The largest log-normal σ of the reactivity factors: 10 already spreads them over e^±90,
+and far beyond it ``exp`` of a draw overflows."""
 DT_RANGE_S = (1e-3, 10.0)
 """``insect.dt_s``, the insect model's time step, lies in this range (seconds)."""
 MAX_COUNT = 1000
@@ -188,6 +191,13 @@ class SimParams:
             v = getattr(self.insect, name)
             if not 0.0 <= v <= 1.0:
                 p.append(f"insect.{name} must be in [0, 1], got {v!r}")
+        for name in ("reactivity_sd_insect", "reactivity_sd_day"):
+            v = getattr(self.insect, name)
+            if not 0.0 <= v <= MAX_LOG_SD:
+                p.append(
+                    f"insect.{name} must be in [0, {MAX_LOG_SD:g}] (a log-normal σ; beyond it "
+                    f"exp() of a draw overflows), got {v!r}"
+                )
         if self.robot.retreat_mm < contact_mm(self):
             p.append(
                 f"robot.retreat_mm must be at least robot.radius_mm + insect.body_radius_mm "

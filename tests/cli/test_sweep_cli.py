@@ -166,7 +166,15 @@ def test_resume_refuses_another_sweeps_records_and_keeps_them(
         (["--scheduler", "local:2"], "--scheduler is for --executor dask"),
         (["--executor", "dask", "--jobs", "2"], "--jobs is for --executor process"),
         (["--executor", "dask"], "--executor dask needs --scheduler"),
-        (["--executor", "dask", "--scheduler", "local:0"], "local:N needs a whole number N >= 1"),
+        (
+            ["--executor", "dask", "--scheduler", "local:0"],
+            "local:N needs a whole number N of workers in [1, 256]",
+        ),
+        (
+            ["--executor", "dask", "--scheduler", "local:99999"],
+            "local:N needs a whole number N of workers in [1, 256]",
+        ),
+        (["--json", "/dev/stdout"], "json /dev/stdout: cannot write: a device or process file"),
         (["--mode", "ch5"], "--mode ch5: not a mode of ch4 (ch4, ch4-simple)"),
         (
             ["--json", "/no/such/folder/x.jsonl"],
@@ -266,7 +274,7 @@ def test_config_and_sim_config_are_the_base(tmp_path: Path) -> None:
     r = invoke(*common, "--set", "insect.follow_speed_mm_s=15", "--set", "standoff_mm=200",
                "--json", str(b))  # fmt: skip
     assert r.exit_code == 0, r.output
-    drop = ("robot.react_s", "insect.follow_speed_mm_s", "standoff_mm")
+    drop = ("robot.react_s", "insect.follow_speed_mm_s", "standoff_mm", "sweep")
     ra = [
         {k: v for k, v in codec.loads(x).items() if k not in drop}
         for x in a.read_bytes().splitlines()

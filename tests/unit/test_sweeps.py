@@ -53,10 +53,18 @@ def test_parse_axis(text: str, name: str, values: tuple[Any, ...]) -> None:
     [
         ("standoff_mm", "--set must be NAME=V1,V2,..., got 'standoff_mm'"),
         ("=1,2", "--set must be NAME=V1,V2,..., got '=1,2'"),
-        ("standoff_mm=abc", "--set standoff_mm: value 'abc' is not a number or true/false"),
-        ("standoff_mm=1,,2", "--set standoff_mm: value '' is not a number or true/false"),
-        ("standoff_mm=nan", "standoff_mm: value nan is not a finite number or true/false"),
-        ("standoff_mm=1e400", "standoff_mm: value inf is not a finite number or true/false"),
+        ("standoff_mm=abc", "--set standoff_mm: value 'abc' is not a JSON number or true/false"),
+        ("standoff_mm=1,,2", "--set standoff_mm: value '' is not a JSON number or true/false"),
+        (
+            "standoff_mm=1_000",
+            "--set standoff_mm: value '1_000' is not a JSON number or true/false",
+        ),
+        ("standoff_mm=+15", "--set standoff_mm: value '+15' is not a JSON number or true/false"),
+        ("standoff_mm=.5", "--set standoff_mm: value '.5' is not a JSON number or true/false"),
+        ("standoff_mm=１５", "--set standoff_mm: value '１５' is not a JSON number or true/false"),
+        ("max_iterations=99999999999999999999", "value '99999999999999999999' is beyond ±2^53"),
+        ("standoff_mm=nan", "--set standoff_mm: value 'nan' is not a JSON number or true/false"),
+        ("standoff_mm=1e400", "--set standoff_mm: value '1e400' is beyond a float's range"),
         ("standoff_mm=200,200", "standoff_mm: value 200 is given twice"),
         ("insect..x=1", "parameter name must be a dotted name, got 'insect..x'"),
     ],
@@ -173,7 +181,7 @@ def test_ch5_cells_start_from_chapter_5s_simulator() -> None:
             {"modes": ["ch5"]},
             "mode 'ch5' is not one of chapter ch4's (ch4, ch4-simple)",
         ),
-        ("ch4", {"a": [1]}, {"seeds": 0}, "seeds must be an integer >= 1, got 0"),
+        ("ch4", {"a": [1]}, {"seeds": 0}, "seeds must be an integer in [1, 2^53), got 0"),
         ("ch4", [Axis("a", (1,)), Axis("a", (2,))], {}, "a: the axis is given twice"),
         ("ch4", {"standoff_mm": 230}, {}, "standoff_mm: the values must be a list, got 230"),
         ("ch4", {"standoff_mm": "230"}, {}, 'standoff_mm: the values must be a list, got "230"'),
@@ -207,7 +215,7 @@ def test_a_cell_is_an_experiment_on_the_same_seeds(small: Any) -> None:
         runs = experiments.experiment(configs, plan.params[c.index], seeds=3, episodes=2, seed=5)
         theirs = experiments.records(runs)
         mine = [r for r in result.records if r["cell"] == c.index]
-        cols = {"cell": c.index, **c.columns(plan.axes), "root_seed": 5}
+        cols = {"cell": c.index, **c.columns(plan.axes), "sweep": plan.fingerprint, "root_seed": 5}
         assert mine == [{**cols, **r} for r in theirs]
 
 
@@ -310,7 +318,7 @@ def test_finished_refuses_records_of_another_sweep(small: Any) -> None:
     _refused(plan, [one, one], "record 2: cell 0, seed 0, mode ch4, episode 0 twice")
     extra = {**one, "note": 1}
     _refused(plan, [extra], "record 1: not a record of this sweep")
-    _refused(plan, [[1, 2]], 'record 1: not a record of this sweep (keys "list"')
+    _refused(plan, [[1, 2]], "record 1: not a record of this sweep, but [1,2]")
 
 
 def test_finished_refuses_an_incomplete_pair_before_the_last(small: Any) -> None:
@@ -388,7 +396,7 @@ def test_sweep_in_one_call_ch3() -> None:
         ("operator", "random"), briq.load_arena("open_ch3"),
         experiments.ch3_params(sim.SimParams()), seeds=2, episodes=2,
     )  # fmt: skip
-    assert [{k: v for k, v in x.items() if k not in ("cell", "robot.react_s", "root_seed")}
+    assert [{k: v for k, v in x.items() if k not in ("cell", "robot.react_s", "sweep", "root_seed")}
             for x in r.records] == experiments.records(policy)  # fmt: skip
 
 
@@ -437,6 +445,6 @@ def test_a_ch5_sweep_runs_the_team() -> None:
     runs = experiments.experiment(
         dict(plan.configs[0]), plan.params[0], seeds=1, episodes=2, seed=2
     )
-    assert [{k: v for k, v in r.items() if k not in ("cell", "robot.react_s", "root_seed")}
+    assert [{k: v for k, v in r.items() if k not in ("cell", "robot.react_s", "sweep", "root_seed")}
             for r in got] == experiments.records(runs)  # fmt: skip
     assert [r["mode"] for r in got] == ["ch5", "ch5", "ch5-noshare", "ch5-noshare"]
