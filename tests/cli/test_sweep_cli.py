@@ -81,29 +81,37 @@ def test_a_dask_local_cluster_gives_the_same_bytes(
     assert out.read_bytes() == reference[0]
 
 
-def test_an_interrupted_sweep_loses_nothing(tmp_path: Path) -> None:
-    """SIGINT after the first task: exit 130, the finished tasks are in the file, and
-    --resume ends with the bytes of a sweep never interrupted."""
+@pytest.mark.parametrize(
+    ("sig", "code", "word", "jobs"),
+    [(signal.SIGINT, 130, "interrupted", "1"), (signal.SIGTERM, 143, "terminated", "2")],
+    ids=["sigint-serial", "sigterm-pool"],
+)
+def test_an_interrupted_sweep_loses_nothing(
+    tmp_path: Path, sig: signal.Signals, code: int, word: str, jobs: str
+) -> None:
+    """A signal after the first task: exit 130 (Ctrl-C) or 143 (SIGTERM; it used to end
+    the sweep with no word and leave pool workers behind), the finished tasks are in the
+    file, and --resume ends with the bytes of a sweep never interrupted."""
     args = ["sweep", "ch4", "--set", "standoff_mm=230", "--seeds", "6", "--episodes", "2",
-            "--seed", "3", "--quiet", "--jobs", "1"]  # fmt: skip
+            "--seed", "3", "--quiet"]  # fmt: skip
     whole = tmp_path / "whole.jsonl"
-    assert briq(*args, "--json", str(whole)).returncode == 0
+    assert briq(*args, "--jobs", "1", "--json", str(whole)).returncode == 0
     cut = tmp_path / "cut.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "briq.cli", *args, "--json", str(cut)],
+    proc = subprocess.Popen([sys.executable, "-m", "briq.cli", *args, "--jobs", jobs, "--json", str(cut)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (not cut.exists() or cut.read_bytes().count(b"\n") < 2):
         time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     if proc.returncode == 0:
         pytest.skip("the sweep finished before the signal arrived")
-    assert proc.returncode == 130, err
-    assert f"--resume {cut} goes on" in err
+    assert proc.returncode == code, err
+    assert f"briq sweep: {word} after" in err and f"--resume {cut} goes on" in err
     kept = cut.read_bytes()
     assert kept and kept.endswith(b"\n")
     assert set(kept.splitlines()) < set(whole.read_bytes().splitlines())
-    r = briq(*args, "--resume", str(cut))
+    r = briq(*args, "--jobs", jobs, "--resume", str(cut))
     assert r.returncode == 0, r.stderr
     n = kept.count(b"\n") // 2
     assert f"{6 - n} tasks to run, {n} finished before" in r.stdout

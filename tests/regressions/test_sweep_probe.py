@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -187,31 +186,7 @@ def test_another_episodes_count_is_refused_even_when_short_is_last(tmp_path: Pat
              one, "was written by another sweep")  # fmt: skip
 
 
-def test_sigterm_stops_like_ctrl_c_and_resume_goes_on(tmp_path: Path) -> None:
-    """M2: SIGTERM ended the sweep with no word (143) and left pool workers behind."""
-    args = ["sweep", "ch4", "--set", "standoff_mm=230", "--seeds", "6", "--episodes", "2",
-            "--seed", "3", "--quiet", "--jobs", "2"]  # fmt: skip
-    cut = tmp_path / "cut.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "briq.cli", *args, "--json", str(cut)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and (not cut.exists() or cut.read_bytes().count(b"\n") < 2):
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the sweep finished before the signal arrived")
-    assert proc.returncode == 143, err
-    assert "briq sweep: terminated after" in err and f"--resume {cut} goes on" in err
-    r = subprocess.run([sys.executable, "-m", "briq.cli", *args, "--resume", str(cut)],
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    whole = tmp_path / "whole.jsonl"
-    assert (
-        invoke(*args[:-1], "1", "--json", str(whole)).exit_code  # --jobs 1
-        == 0
-    )
-    assert cut.read_bytes() == whole.read_bytes()
+# M2 (SIGTERM ended the sweep with no word): tests/cli/test_sweep_cli.py, test_an_interrupted_sweep_loses_nothing[sigterm-pool].
 
 
 def test_two_sweeps_on_one_file_are_refused(tmp_path: Path) -> None:
