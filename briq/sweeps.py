@@ -38,7 +38,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import math
-import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, Future, as_completed
 from dataclasses import dataclass, fields
@@ -50,8 +49,9 @@ from briq import stats
 from briq._version import __version__
 from briq.agents.tabular import LearnerConfig, LearnerError, config_from_dict
 from briq.agents.team import TeamConfig, team_config_from_dict
-from briq.codec import dumps, show
+from briq.codec import JsonError, dumps, loads, show
 from briq.experiments import (
+    THESIS,
     PolicyJob,
     SeedJob,
     SeedRun,
@@ -65,7 +65,7 @@ from briq.experiments import (
     seed_children,
 )
 from briq.geometry.arena import Arena, load_arena
-from briq.protocol.controller import DEFAULTS, mode_config
+from briq.protocol.controller import default_config
 from briq.sim.model import SimError, SimParams, sim_params_from_dict
 from briq.sim.policies import POLICIES
 from briq.tasks.observation import RESULTS
@@ -83,7 +83,10 @@ DESIGNS = ("grid", "one-at-a-time")
 SIM_GROUPS = ("insect", "odor", "robot")
 SIM_TOP = tuple(sorted({f.name for f in fields(SimParams)} - set(SIM_GROUPS)))
 """The simulator's top-level keys (``n_insects``, ``max_episode_s``, …)."""
-THESIS_EPISODES = {"ch3": 10, "ch4": 32, "ch5": 30}
+THESIS_EPISODES = {
+    ch: THESIS[ch if ch == "ch3" else modes[0]]["episodes"] for ch, modes in CHAPTERS.items()
+}
+"""Each chapter's episodes per run in the thesis (``briq/data/thesis.toml``): 10, 32, 30."""
 MAX_TASKS = 1_000_000
 UNTRAINED = 4
 """The first episodes of a seed's run that count as the untrained learner (target 2)."""
@@ -143,29 +146,24 @@ class Axis:
         return p
 
 
-_NUMBER = re.compile(r"-?(?:0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?", re.ASCII)
 MAX_INT = 2**53
 """Integers of a sweep (values, the root seed) stay within ±2^53: every JSON reader
 (pandas', JavaScript's) reads them exactly."""
 
 
 def _value(name: str, word: str) -> Scalar:
-    """One value of ``--set``: JSON's ``true``/``false`` or a JSON number (an int without a
-    fraction or exponent, else a float), named as typed when refused."""
-    if word in ("true", "false"):
-        return word == "true"
-    m = _NUMBER.fullmatch(word)
-    if m is None:
+    """One value of ``--set``: JSON's ``true``/``false`` or a JSON number
+    (:func:`briq.codec.loads`: an int without a fraction or exponent, else a float),
+    named as typed when refused."""
+    try:
+        v = loads(word)
+    except JsonError:
+        v = None
+    if type(v) not in (bool, int, float):
         raise SweepError(f"--set {name}: value {word!r} is not a JSON number or true/false")
-    if m.group(1) is None and m.group(2) is None:
-        v = int(word)
-        if abs(v) > MAX_INT:
-            raise SweepError(f"--set {name}: value {word!r} is beyond ±2^53 (JSON readers lose it)")
-        return v
-    f = float(word)
-    if not math.isfinite(f):
-        raise SweepError(f"--set {name}: value {word!r} is beyond a float's range")
-    return f
+    if type(v) is int and abs(v) > MAX_INT:
+        raise SweepError(f"--set {name}: value {word!r} is beyond ±2^53 (JSON readers lose it)")
+    return v  # type: ignore[no-any-return]
 
 
 def parse_axis(text: str) -> Axis:
@@ -293,13 +291,6 @@ class SweepPlan:
         return len(self.cells) * self.seeds
 
 
-def _base_config(mode: str) -> Config:
-    arena, rulebase = DEFAULTS[mode]
-    from briq.fuzzy.loading import load_rulebase
-
-    return mode_config(mode, load_arena(arena), load_rulebase(rulebase))
-
-
 def plan_sweep(
     chapter: str,
     axes: Sequence[Axis] | Mapping[str, Sequence[Scalar]],
@@ -342,6 +333,11 @@ def plan_sweep(
     problems += [
         f"{n}: the axis is given twice" for n in sorted({n for n in names if names.count(n) > 1})
     ]
+    problems += [
+        f"{a}: a value, and {b}: a table inside it; give one or the other"
+        for a in sorted(set(names)) for b in sorted(set(names))
+        if isinstance(a, str) and isinstance(b, str) and b.startswith(a + ".")
+    ]  # fmt: skip
     modes = tuple(modes) if modes else (CHAPTERS[chapter][0],)
     problems += [
         f"mode {m!r} is not one of chapter {chapter}'s ({', '.join(CHAPTERS[chapter])})"
@@ -398,7 +394,7 @@ def plan_sweep(
         missing = [m for m in modes if configs is not None and m not in configs]
         if missing:
             raise SweepError(f"configs has no config for mode {', '.join(missing)}")
-        base = {m: (configs[m] if configs is not None else _base_config(m)) for m in modes}
+        base = {m: (configs[m] if configs is not None else default_config(m)) for m in modes}
         base_configs = tuple(base.items())
         for c, p in zip(cells, by_cell_params, strict=True):
             mine = tuple((m, cell_config(c, base[m])) for m in modes)
@@ -539,8 +535,10 @@ def summary_rows(plan: SweepPlan, recs: Sequence[Mapping[str, Any]]) -> list[lis
     over seeds), the first and second halves, iterations per episode, and the first
     :data:`UNTRAINED` episodes' length (calibration target 2's untrained learner).
 
-    The bootstrap of cell c, mode m draws from ``default_rng([root_seed, c, m])``, so each
-    row is the same whatever else the sweep holds.
+    The bootstrap of cell c and the m-th mode draws from ``default_rng([root_seed, c, m])``:
+    the same rows for the same sweep, whatever ran it and in whatever order (another
+    design, another order of the axes or of ``--mode`` numbers the cells and modes
+    otherwise, and so draws other bootstrap resamples).
     """
     grid = plan.design == "grid"
     head = [*(a.name for a in plan.axes)] if grid else ["cell"]

@@ -11,8 +11,8 @@ another numpy may round differently, and the records would not be a local run's)
 Either way the core sees a :class:`concurrent.futures.Executor`
 (:func:`briq.sweeps.run_sweep`), and the results do not depend on which. On Dask a
 task whose worker is lost is run again on another worker by the scheduler (up to
-its ``allowed-failures``, 3 by default), and a task that raises is retried
-:data:`RETRIES` times.
+its ``allowed-failures``, 3 by default); a task that raises is not retried
+(:data:`RETRIES`): it is deterministic, and its error is reported.
 """
 
 from __future__ import annotations
@@ -30,8 +30,10 @@ import briq
 from briq.cli.files import SetupError
 
 EXECUTORS = ("process", "dask")
-RETRIES = 2
-"""Times Dask runs a task again after it raised (a lost worker is the scheduler's to handle)."""
+RETRIES = 0
+"""Times Dask runs a task again after it raised: none, since a task is deterministic (it
+would raise again); a lost worker is the scheduler's to handle, which runs its tasks
+again elsewhere."""
 CONNECT_S = 10
 """How long to wait for a remote scheduler before giving up."""
 

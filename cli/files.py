@@ -6,6 +6,7 @@ naming the file and the problem (exit 2 at start-up).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -122,6 +123,20 @@ def jsonl_writer(fh: IO[str]) -> Record:
     return write
 
 
+def _through_dev_or_proc(path: str) -> bool:
+    """Whether ``path``, or a link it goes through on the way to its file, is under ``/dev``
+    or ``/proc`` (``..`` collapsed, each symlink followed: ``../../dev/stdout`` and a link
+    to ``/dev/stdout`` count)."""
+    p = os.path.abspath(path)
+    for _ in range(40):  # the kernel's own limit on links followed
+        if Path(p).parts[1:2] in (("dev",), ("proc",)):
+            return True
+        if not os.path.islink(p):
+            break
+        p = os.path.abspath(os.path.join(os.path.dirname(p), os.readlink(p)))
+    return Path(os.path.realpath(p)).parts[1:2] in (("dev",), ("proc",))
+
+
 def require_folder(path: str | None, what: str) -> None:
     """Refuse an output file before a run, not after it (a run may take minutes): one in
     no folder, or a name that is there but no regular file (a device such as /dev/full,
@@ -129,7 +144,7 @@ def require_folder(path: str | None, what: str) -> None:
     if path is None:
         return
     given = Path(path)
-    if given.absolute().parts[1:2] in (("dev",), ("proc",)):
+    if _through_dev_or_proc(path):
         # /dev/stdout, /dev/fd/1, /proc/self/fd/1 may resolve to a regular file (a shell's
         # `> out.txt`), which the atomic replace would unlink and put a new file in its place
         raise SetupError(

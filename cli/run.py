@@ -243,16 +243,21 @@ def check_robots(robots: int, params: sim.SimParams, arena: briq.Arena) -> None:
         raise SetupError("; ".join(problems))
 
 
+def json_lines_bytes(rows: Sequence[dict[str, Any]]) -> bytes:
+    """Records as JSON lines, one per record, in UTF-8: what ``--json`` files hold."""
+    return "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
+
+
 def _write_records(path: str, rows: list[dict[str, Any]]) -> None:
     """``--json FILE``: one record per line, written atomically (a failure leaves no half file)."""
-    data = "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
+    data = json_lines_bytes(rows)
     try:
         write_atomic(Path(path), data)
     except OSError as exc:
         raise SetupError(f"json {path}: cannot write: {exc.strerror or exc}") from None
 
 
-def _table(rows: list[list[str]]) -> list[str]:
+def table_lines(rows: list[list[str]]) -> list[str]:
     """Rows of strings as left-aligned columns, two spaces apart."""
     widths = [max(len(r[i]) for r in rows) + 2 for i in range(len(rows[0]))]
     return ["".join(f"{c:<{w}}" for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
@@ -283,7 +288,7 @@ def experiment_command(
             )  # fmt: skip
             click.echo(f"briq experiment ch3: {seeds} seeds x {n} episodes per policy, "
                        f"root seed {seed}, arena {name}, chapter 3's protocol")  # fmt: skip
-            for line in _table(experiments.ch3_rows(results)):
+            for line in table_lines(experiments.ch3_rows(results)):
                 click.echo(line)
         else:
             comparison = experiments.CH5 if which == "ch5" else experiments.CH4
@@ -300,7 +305,7 @@ def experiment_command(
             click.echo(f"briq experiment {which}: {seeds} seeds x {n} episodes per mode, "
                        f"root seed {seed}, arena {name}")  # fmt: skip
             rows, verdict = experiments.experiment_rows(results, n, seed, comparison)
-            for line in _table(rows):
+            for line in table_lines(rows):
                 click.echo(line)
             click.echo(verdict)
         if json_path is not None:

@@ -34,7 +34,7 @@ from briq.cli.files import (
     load_sim_params,
     require_folder,
 )
-from briq.cli.run import reported
+from briq.cli.run import json_lines_bytes, reported, table_lines
 from briq.cli.statefile import StateFileError, StateLock, StateLocked, write_atomic
 
 EX_IOERR, EX_TEMPFAIL, EX_INTERRUPTED, EX_TERMINATED = 74, 75, 130, 143
@@ -44,10 +44,6 @@ def _lost_worker(exc: BaseException) -> bool:
     """A worker died under the task (a process pool broken, Dask out of retries): not briq's
     bug and not the input's; the finished tasks are kept, and ``--resume`` goes on."""
     return isinstance(exc, BrokenProcessPool) or type(exc).__name__ == "KilledWorker"
-
-
-def _lines(recs: list[dict[str, Any]]) -> bytes:
-    return "".join(codec.dumps(r) + "\n" for r in recs).encode("utf-8")
 
 
 def read_journal(path: str) -> list[Any] | None:
@@ -152,11 +148,6 @@ def _plan(chapter: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
     )  # fmt: skip
 
 
-def _table(rows: list[list[str]]) -> list[str]:
-    widths = [max(len(r[i]) for r in rows) + 2 for i in range(len(rows[0]))]
-    return ["".join(f"{c:<{w}}" for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
-
-
 def sweep_command(chapter: str, **kw: Any) -> int:
     """`briq sweep CHAPTER --set NAME=V1,V2 …`: run, journal, print the summary."""
 
@@ -169,7 +160,7 @@ def sweep_command(chapter: str, **kw: Any) -> int:
         ):
             raise SetupError("--resume FILE writes FILE: give --json the same file or leave it out")
         path = resume or path
-        require_folder(path, "json")
+        require_folder(path, "resume" if resume is not None else "json")
         if resume is None and path is not None and os.path.lexists(path):
             raise SetupError(
                 f"json {path}: the file exists; give --resume {path} to go on with it (a "
@@ -193,7 +184,7 @@ def sweep_command(chapter: str, **kw: Any) -> int:
                 raise SetupError(f"resume {resume}: {exc}") from None
         executor = stack.enter_context(open_executor(kw["executor"], kw["jobs"], kw["scheduler"]))
         if path is not None:  # the journal starts as the finished pairs (or empty)
-            _write(path, _lines([r for k in sorted(done) for r in done[k]]), what)
+            _write(path, json_lines_bytes([r for k in sorted(done) for r in done[k]]), what)
         journal = _journal(stack, path, what) if path is not None else None
         todo = plan.n_tasks - len(done)
         before = (
@@ -215,7 +206,7 @@ def sweep_command(chapter: str, **kw: Any) -> int:
         def on_task(d: sweeps.TaskDone) -> None:
             if journal is not None:
                 try:
-                    journal.write(_lines(list(d.records)))
+                    journal.write(json_lines_bytes(list(d.records)))
                     journal.flush()
                     os.fsync(journal.fileno())
                 except OSError as exc:
@@ -246,13 +237,13 @@ def sweep_command(chapter: str, **kw: Any) -> int:
             click.echo(f"briq sweep: a worker was lost ({type(exc).__name__}: {exc}) after "
                        f"{bar.pos} of {todo} tasks{where}", err=True)  # fmt: skip
             return EX_TEMPFAIL
-        for line in _table(result.rows()):
+        for line in table_lines(result.rows()):
             click.echo(line)
         if path is not None:
             if journal is not None:
                 journal.close()
             try:
-                write_atomic(Path(path), _lines(result.records))
+                write_atomic(Path(path), json_lines_bytes(result.records))
             except OSError as exc:
                 raise SetupError(
                     f"{what} {path}: cannot write the records in order: {exc.strerror or exc}; "

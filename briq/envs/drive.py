@@ -13,13 +13,15 @@ failure without a last observation, as :func:`briq.sim.run_episode` sends an
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, TypeVar
 
 import numpy as np
 
 from briq.agents.tabular import Learner, LearnerConfig, end_episode, step
 from briq.agents.team import Team, TeamConfig, end_team_episode, team_step
+from briq.codec import show
+from briq.envs._core import EnvError
 from briq.sim.episode import ENDS_AT_ONCE, robot_ids
 from briq.tasks.observation import Observation
 
@@ -75,6 +77,27 @@ def _play(
     return brain, DrivenEpisode(result, reason, iterations, env_return, tuple(rewards)), result
 
 
+def check_same_task(env: Any, task: Any) -> None:
+    """Refuse a learner whose task is not the env's: the env would drive the robot to its
+    own action points while the learner plans for others (another stand-off, arena or
+    reward), and the trajectory would silently not be ``briq run``'s."""
+    mine = getattr(getattr(env, "unwrapped", env), "task", None)
+    if mine is None or mine == task:
+        return
+    if type(mine) is not type(task):
+        raise EnvError(
+            f"the env's task is a {type(mine).__name__}, the learner's a {type(task).__name__}"
+        )
+    differ = [f.name for f in fields(task) if getattr(mine, f.name) != getattr(task, f.name)]
+    raise EnvError(
+        "the env's task is not the learner's config.task: they differ in "
+        + ", ".join(
+            f"{n} ({show(getattr(mine, n), 30)} in the env, {show(getattr(task, n), 30)} in the config)"
+            for n in differ
+        )
+    )
+
+
 def learner_episode(
     env: Any,
     config: LearnerConfig,
@@ -89,6 +112,7 @@ def learner_episode(
     ``rng`` is the learner's generator (``briq run --seed S`` uses
     ``numpy.random.default_rng(S)``). Returns the learner after :func:`end_episode`.
     """
+    check_same_task(env, config.task)
     _, info = env.reset(seed=seed)
 
     def decide(lr: Learner, obs: Observation) -> tuple[Learner, float | None, Any, Any]:
@@ -116,6 +140,7 @@ def team_episode(
     with briq's chapter-5 team (:func:`briq.agents.team.team_step`; its masked choice
     never clashes, so the env draws nothing to settle points). Returns the team after
     :func:`~briq.agents.team.end_team_episode` (scores, sharing)."""
+    check_same_task(env, config.task)
     _, infos = env.reset(seed=seed)
     ids = robot_ids(config.n_robots)
 

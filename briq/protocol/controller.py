@@ -37,9 +37,10 @@ from briq.agents.team import (
     team_step,
     team_to_dict,
 )
+from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
 from briq.geometry.angles import AngleError
-from briq.geometry.arena import Arena, ArenaError
+from briq.geometry.arena import Arena, ArenaError, load_arena
 from briq.protocol.messages import EpisodeEnd, Hello, Message, ProtocolError
 from briq.protocol.replies import (
     decision_reply,
@@ -88,6 +89,12 @@ def mode_config(mode: str, arena: Arena, rulebase: RuleBase) -> Config:
     if mode not in MODES:
         raise LearnerError(f"mode must be one of {', '.join([*MODES, *TEAM_MODES])}, got {mode!r}")
     return LearnerConfig(Ch4Task(arena=arena, reward_mode=MODES[mode], rulebase=rulebase))
+
+
+def default_config(mode: str) -> Config:
+    """A mode's config on its own arena and rule base (:data:`DEFAULTS`)."""
+    arena, rulebase = DEFAULTS[mode]
+    return mode_config(mode, load_arena(arena), load_rulebase(rulebase))
 
 
 def init_brain(config: Config) -> Brain:

@@ -192,10 +192,12 @@ def test_resume_refuses_another_sweeps_records_and_keeps_them(
         (["--set", "standoff_mm=1"], "standoff_mm: the axis is given twice"),
     ],
 )
-def test_refusals(extra: list[str], message: str, tmp_path: Path) -> None:
+def test_refusals(
+    extra: list[str], message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     if "dask" in extra and "--jobs" not in extra and "--scheduler" in extra:
         need("distributed")
-    os.chdir(tmp_path)
+    monkeypatch.chdir(tmp_path)
     r = invoke(*SMALL, *extra)
     assert r.exit_code == 2, r.output
     assert message in r.output
@@ -261,11 +263,12 @@ def test_workers_with_another_briq_are_refused(
     need("distributed")
     import briq as the_package
 
+    real = the_package.__version__
     monkeypatch.setattr(the_package, "__version__", "0.0.0-other")  # here only, not on the workers
     out = tmp_path / "x.jsonl"
     r = invoke(*SMALL, "--executor", "dask", "--scheduler", "local:1", "--json", str(out))
     assert r.exit_code == 2, r.output
-    assert "has briq 0.1.0 and numpy" in r.output and "this is briq 0.0.0-other" in r.output
+    assert f"has briq {real} and numpy" in r.output and "this is briq 0.0.0-other" in r.output
     assert not out.exists()  # refused before the file is made
 
 

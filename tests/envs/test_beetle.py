@@ -190,15 +190,13 @@ def test_the_time_limit_is_simulated_seconds_and_a_truncation():
 
 
 def test_a_restricted_cell_terminates_as_a_failure():
+    """Seed 0 with the cycling policy ends in a restricted cell (measured: so do seeds 1-5)."""
     env = BeetleEnv()
     terminated, truncated, info, _ = _until_end(env, 0)
     arena = load_arena("maze_ch4")
     assert (terminated, truncated) == (True, False)
-    assert info["end"] in ("restricted", "goal", "collision")
-    if info["end"] == "restricted":
-        assert is_restricted(info["cell"], arena) and info["result"] == "failure"
-    if info["end"] == "goal":
-        assert in_goal(info["cell"], arena) and info["result"] == "success"
+    assert (info["end"], info["result"]) == ("restricted", "failure")
+    assert is_restricted(info["cell"], arena) and not in_goal(info["cell"], arena)
 
 
 @pytest.mark.parametrize(

@@ -149,3 +149,22 @@ def test_the_team_through_the_parallel_env_is_briq_run_mode_ch5():
     assert [(d.result, d.reason, d.iterations) for d in done] == [
         (e.result, e.reason, e.iterations) for e in ends
     ]
+
+
+def test_a_learner_of_another_task_is_refused():
+    """The env would drive to its own action points while the learner plans for others:
+    a config whose task differs from the env's is refused, naming the field."""
+    from dataclasses import replace
+
+    from briq.envs import EnvError
+
+    env = gym.make(ENV_ID)
+    config = LearnerConfig()
+    other = replace(config, task=replace(config.task, standoff_mm=200.0))
+    with pytest.raises(
+        EnvError, match=r"differ in standoff_mm \(230\.0 in the env, 200\.0 in the config\)"
+    ):
+        learner_episode(env, other, init_learner(other), np.random.default_rng(1), seed=1)
+    simple = replace(config, task=replace(config.task, reward_mode="simple"))
+    with pytest.raises(EnvError, match="reward_mode"):
+        learner_episode(env, simple, init_learner(simple), np.random.default_rng(1), seed=1)

@@ -82,6 +82,23 @@ def test_json_to_dev_stdout_is_refused_by_experiment_too(tmp_path: Path) -> None
     assert "json /dev/stdout: cannot write: a device or process file" in r.stderr
 
 
+def test_dev_stdout_through_dotdot_or_a_link_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Review of H3's fix: ``../../dev/stdout`` and a link to /dev/stdout got through."""
+    monkeypatch.chdir(tmp_path)
+    link = tmp_path / "out.jsonl"
+    link.symlink_to("/dev/stdout")
+    hop = tmp_path / "hop.jsonl"
+    hop.symlink_to(link)
+    ups = "../" * len(tmp_path.parts) + "dev/stdout"
+    for name in (ups, str(link), str(hop)):
+        r = invoke(*A, "--json", name)
+        assert r.exit_code == 2, (name, r.output)
+        assert "cannot write: a device or process file" in r.output
+    assert link.is_symlink() and hop.is_symlink()
+
+
 @pytest.mark.parametrize("name", ["insect.reactivity_sd_insect", "insect.reactivity_sd_day"])
 def test_huge_reactivity_spread_is_refused_up_front(name: str) -> None:
     """H4: exp() of a draw overflowed in the run (exit 1, internal error)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import random
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -64,7 +65,10 @@ def test_parse_axis(text: str, name: str, values: tuple[Any, ...]) -> None:
         ("standoff_mm=１５", "--set standoff_mm: value '１５' is not a JSON number or true/false"),
         ("max_iterations=99999999999999999999", "value '99999999999999999999' is beyond ±2^53"),
         ("standoff_mm=nan", "--set standoff_mm: value 'nan' is not a JSON number or true/false"),
-        ("standoff_mm=1e400", "--set standoff_mm: value '1e400' is beyond a float's range"),
+        (
+            "standoff_mm=1e400",
+            "--set standoff_mm: value '1e400' is not a JSON number or true/false",
+        ),
         ("standoff_mm=200,200", "standoff_mm: value 200 is given twice"),
         ("insect..x=1", "parameter name must be a dotted name, got 'insect..x'"),
     ],
@@ -184,6 +188,12 @@ def test_ch5_cells_start_from_chapter_5s_simulator() -> None:
         ("ch4", {"a": [1]}, {"seeds": 0}, "seeds must be an integer in [1, 2^53), got 0"),
         ("ch4", [Axis("a", (1,)), Axis("a", (2,))], {}, "a: the axis is given twice"),
         ("ch4", {"standoff_mm": 230}, {}, "standoff_mm: the values must be a list, got 230"),
+        (
+            "ch4",
+            {"insect.c_half.x": [1], "insect.c_half": [0.4]},
+            {},
+            "insect.c_half: a value, and insect.c_half.x: a table inside it",
+        ),
         ("ch4", {"standoff_mm": "230"}, {}, 'standoff_mm: the values must be a list, got "230"'),
     ],
 )
@@ -368,7 +378,10 @@ def test_one_at_a_time_summary_labels_the_cell() -> None:
 
 
 def test_to_pandas(small: Any) -> None:
-    pd = pytest.importorskip("pandas")
+    if not os.environ.get("CI"):  # CI installs the pandas extra: there a missing one fails
+        pytest.importorskip("pandas")
+    import pandas as pd
+
     _plan, result = small
     df = result.to_pandas()
     assert isinstance(df, pd.DataFrame)
