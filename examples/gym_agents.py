@@ -4,7 +4,7 @@
     python examples/gym_agents.py                  # 40 episodes each, seed 0 (~15 s)
     python examples/gym_agents.py --episodes 60 --seed 3
 
-Both agents meet the same insects on the same days: one seed through
+Both agents meet the same insects: one seed through
 ``env.reset(seed=...)`` gives both the same simulator stream (the one ``briq run
 --seed`` gives the simulator). briq's chapter-4 learner is driven with
 :func:`briq.envs.learner_episode`, which hands it the protocol observation in
