@@ -30,6 +30,7 @@ from briq.sim.episode import (
     next_start,
     observation_message,
     start_campaign,
+    stop_result,
 )
 from briq.sim.model import SimParams, ch5_sim_params
 from briq.sim.world import Pose, pose, start_problems
@@ -212,12 +213,12 @@ def episode_end(stop: str | None, task_end: tuple[str, str] | None) -> tuple[str
     a goal or restricted stop of the simulator the task did not see (none, with the
     task's own cells).
     """
-    if stop in ENDS_AT_ONCE:
-        return "failure", str(stop)
+    if stop is not None and stop in ENDS_AT_ONCE:
+        return stop_result(stop), stop
     if task_end is not None:
         return task_end
     if stop is not None:
-        return ("success" if stop == "goal" else "failure"), stop
+        return stop_result(stop), stop
     return None
 
 

@@ -214,6 +214,12 @@ ENDS_AT_ONCE = ("collision", "time-out")
 """What ends an episode inside an iteration, before the agent sees another observation."""
 
 
+def stop_result(stop: str) -> str:
+    """The result of an episode the simulator ends for ``stop``: a success at the goal,
+    a failure otherwise (a collision, the time-out, a restricted cell)."""
+    return "success" if stop == "goal" else "failure"
+
+
 @dataclass(frozen=True, slots=True)
 class EpisodeRun:
     """The simulator's side of one episode under way: what :func:`run_episode` carries
@@ -326,14 +332,14 @@ def run_episode(
         stop = run.stop
         if stop is not None or reply.get("type") != "actions":
             # The simulator saw the end (or the agent went on past it): it ends the episode.
-            result = "success" if stop == "goal" else "failure"
+            result = stop_result(stop) if stop is not None else "failure"
             reason = stop or f"unexpected reply type {reply.get('type')!r}"
             end_it(result, reason, {})
             break
         targets, sprays = _targets(reply, ids)
         run = advance(run, targets, sprays, arena, params, rng)
         if run.stop in ENDS_AT_ONCE:
-            result, reason = "failure", run.stop
+            result, reason = stop_result(run.stop), run.stop
             end_it(result, reason, {"path": _path(run.path)})
             break
         # goal/restricted: the next observation lets the agent see it
