@@ -176,7 +176,7 @@ def experiment(
             raise LearnerError(
                 f"mode must be one of {', '.join([*MODES, *TEAM_MODES])}, got {mode!r}"
             )
-    children = np.random.SeedSequence(seed).spawn(seeds)
+    children = seed_children(np.random.SeedSequence(seed), seeds)
     jobs = [SeedJob(i, c, episodes, params, tuple(configs.items())) for i, c in enumerate(children)]
     return sorted(mapper(run_seed, jobs), key=lambda r: r.index)
 
@@ -216,23 +216,35 @@ def summary_rows(
     return rows
 
 
-def _mode_column(
-    runs: list[list[EpisodeRecord]], rng: np.random.Generator, n_insects: int
-) -> list[str]:
-    k = sum(e.result == "success" for run in runs for e in run)
+def success_cells(runs: Sequence[Sequence[bool]], rng: np.random.Generator) -> list[str]:
+    """Success over runs (one per seed, each a list of episode successes), as the tables
+    print it: the rate, its Wilson interval (pooled episodes), its bootstrap interval
+    (over seeds; one draw from ``rng``) and the first half of each run against the
+    second. The one home of these cells for ``briq experiment`` and ``briq sweep``."""
+    k = sum(sum(run) for run in runs)
     n = sum(len(run) for run in runs)
-    per_seed = [sum(e.result == "success" for e in run) / len(run) for run in runs]
+    per_seed = [sum(run) / len(run) for run in runs]
     lo, hi = stats.wilson_interval(k, n)
     blo, bhi = stats.bootstrap_mean_interval(per_seed, rng)
-    wins = [e for run in runs for e in run if e.result == "success"]
-    hs = [halves(run) for run in runs]
-    h = hs[0].n
-    s1, s2 = sum(x.successes[0] for x in hs), sum(x.successes[1] for x in hs)
-    col = [
+    h = len(runs[0]) // 2
+    s1 = sum(sum(run[:h]) for run in runs)
+    s2 = sum(sum(run[len(run) - h :]) for run in runs)
+    return [
         f"{100 * k / n:.1f}% ({k}/{n})",
         f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
         f"[{100 * blo:.1f}, {100 * bhi:.1f}]%",
         f"{100 * s1 / (h * len(runs)):.1f}% / {100 * s2 / (h * len(runs)):.1f}%" if h else "-",
+    ]
+
+
+def _mode_column(
+    runs: list[list[EpisodeRecord]], rng: np.random.Generator, n_insects: int
+) -> list[str]:
+    wins = [e for run in runs for e in run if e.result == "success"]
+    hs = [halves(run) for run in runs]
+    h = hs[0].n
+    col = [
+        *success_cells([[e.result == "success" for e in run] for run in runs], rng),
         f"{np.mean([x.iterations[0] for x in hs]):.1f} / {np.mean([x.iterations[1] for x in hs]):.1f}"
         if h
         else "-",
@@ -395,7 +407,7 @@ def policy_experiment(
     for name in policies:
         if name not in POLICIES:
             raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {name!r}")
-    children = np.random.SeedSequence(seed).spawn(seeds)
+    children = seed_children(np.random.SeedSequence(seed), seeds)
     jobs = [
         PolicyJob(i, c, episodes, params, arena, tuple(policies)) for i, c in enumerate(children)
     ]

@@ -135,7 +135,7 @@ def experiment_ch6(
     for name, v in (("seeds", seeds), ("iterations", iterations), ("block", block)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
-    children = np.random.SeedSequence(seed).spawn(seeds)
+    children = seed_children(np.random.SeedSequence(seed), seeds)
     jobs = [Ch6SeedJob(i, c, iterations, block, cfg, track, sim) for i, c in enumerate(children)]
     return sorted(mapper(run_ch6_seed, jobs), key=lambda r: int(r["seed_index"]))
 

@@ -45,7 +45,6 @@ from typing import Any, TypeAlias
 
 import numpy as np
 
-from briq import stats
 from briq._version import __version__
 from briq.agents.tabular import LearnerConfig, LearnerError, config_from_dict
 from briq.agents.team import TeamConfig, team_config_from_dict
@@ -63,6 +62,7 @@ from briq.experiments import (
     run_policy_seed,
     run_seed,
     seed_children,
+    success_cells,
 )
 from briq.geometry.arena import Arena, load_arena
 from briq.protocol.controller import default_config
@@ -565,23 +565,9 @@ def _summary(runs: list[list[Mapping[str, Any]]], rng: np.random.Generator) -> l
     eps = [e for run in runs for e in run]
     if not eps:
         return ["-"] * 6
-    k, n = sum(e["outcome"] == "success" for e in eps), len(eps)
-    lo, hi = stats.wilson_interval(k, n)
-    per_seed = [sum(e["outcome"] == "success" for e in run) / len(run) for run in runs]
-    blo, bhi = stats.bootstrap_mean_interval(per_seed, rng)
-    h = len(runs[0]) // 2
-    if h:
-        first = sum(e["outcome"] == "success" for run in runs for e in run[:h])
-        second = sum(e["outcome"] == "success" for run in runs for e in run[len(run) - h :])
-        half = f"{100 * first / (h * len(runs)):.1f}% / {100 * second / (h * len(runs)):.1f}%"
-    else:
-        half = "-"
     untrained = [e["iterations"] for run in runs for e in run[:UNTRAINED]]
     return [
-        f"{100 * k / n:.1f}% ({k}/{n})",
-        f"[{100 * lo:.1f}, {100 * hi:.1f}]%",
-        f"[{100 * blo:.1f}, {100 * bhi:.1f}]%",
-        half,
+        *success_cells([[e["outcome"] == "success" for e in run] for run in runs], rng),
         f"{np.mean([e['iterations'] for e in eps]):.1f}",
         f"{np.mean(untrained):.1f}",
     ]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -176,6 +177,56 @@ def start(state: EnvState, setting: Setting, rng: np.random.Generator) -> EnvSta
     obs = observation_message(pose(run.world), None).observation
     percept = setting.task.perceive(setting.arena.start_area, obs.insect)
     return replace(state, run=run, observation=obs, percept=percept, end=None, record=None)
+
+
+def reset_state(
+    state: EnvState | None, setting: Setting, rng: np.random.Generator, fresh: bool
+) -> EnvState:
+    """The state a ``reset`` begins: a new pool if ``fresh`` (a seed was given) or there is
+    none yet, else the pool after the episode under way (:func:`pool_after`); then its
+    next episode (:func:`start`)."""
+    base = fresh_pool(setting, rng) if fresh or state is None else pool_after(state, setting)
+    return start(base, setting, rng)
+
+
+def _under_way(state: EnvState | None) -> tuple[EpisodeRun, Percept, EnvState]:
+    if state is None or state.run is None or state.percept is None:
+        raise EnvError("no episode under way: call reset() first")
+    return state.run, state.percept, state
+
+
+def observation_of(state: EnvState | None, setting: Setting, robot: int) -> FloatArray | np.int64:
+    """Robot ``robot``'s observation: the thesis' state index, or the pose vector with the
+    robot itself first (:func:`pose_vector`)."""
+    run, pc, _ = _under_way(state)
+    if setting.observation == "state":
+        return np.int64(pc.state)
+    return pose_vector(pose(run.world), robot, pc.goal)
+
+
+def info_of(
+    state: EnvState | None, setting: Setting, changes: tuple[float, float] | None
+) -> dict[str, Any]:
+    """What every robot's ``info`` holds: the protocol observation, the percept, the clock,
+    the episode, the action mask (all ones), the end; Δd and Δe after an action."""
+    run, pc, st = _under_way(state)
+    info: dict[str, Any] = {
+        "observation": st.observation,
+        "state": pc.state,
+        "area": pc.area,
+        "cell": pc.cell,
+        "subgoal": pc.goal,
+        "t": run.world.insect.t,
+        "episode": run.episode,
+        "insect": run.insect_no,
+        "iterations": run.iterations,
+        "action_mask": np.ones(setting.n_actions, dtype=np.int8),
+        "result": None if st.end is None else st.end[0],
+        "end": None if st.end is None else st.end[1],
+    }
+    if changes is not None:
+        info["dd"], info["de"] = changes
+    return info
 
 
 def observe(

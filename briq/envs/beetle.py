@@ -27,20 +27,18 @@ from briq.envs._core import (  # noqa: E402
     Setting,
     Task,
     check_action,
-    fresh_pool,
+    info_of,
     make_setting,
+    observation_of,
     observe,
-    pool_after,
     pose_bounds,
-    pose_vector,
     render_text,
-    start,
+    reset_state,
 )
 from briq.fuzzy.rulebase import RuleBase  # noqa: E402
 from briq.geometry.arena import Arena  # noqa: E402
 from briq.sim.episode import advance, sim_rng  # noqa: E402
 from briq.sim.model import SimParams  # noqa: E402
-from briq.sim.world import pose  # noqa: E402
 from briq.tasks.ch4 import STATES  # noqa: E402
 
 Obs = npt.NDArray[np.float64] | np.int64
@@ -114,11 +112,7 @@ class BeetleEnv(gym.Env[Obs, Act]):
         super().reset(seed=seed)
         if seed is not None:
             self._np_random = sim_rng(seed, 0)
-        if seed is not None or self._state is None:
-            state = fresh_pool(self.setting, self.np_random)
-        else:
-            state = pool_after(self._state, self.setting)
-        self._state = start(state, self.setting, self.np_random)
+        self._state = reset_state(self._state, self.setting, self.np_random, seed is not None)
         return self._obs(), self._info(None)
 
     def step(self, action: Act) -> tuple[Obs, SupportsFloat, bool, bool, dict[str, Any]]:
@@ -164,32 +158,7 @@ class BeetleEnv(gym.Env[Obs, Act]):
     # ------------------------------------------------------------------ helpers
 
     def _obs(self) -> Obs:
-        state = self._state
-        if state is None or state.run is None or state.percept is None:
-            raise EnvError("no episode under way: call reset() first")
-        if self.setting.observation == "state":
-            return np.int64(state.percept.state)
-        return pose_vector(pose(state.run.world), 0, state.percept.goal)
+        return observation_of(self._state, self.setting, 0)
 
     def _info(self, changes: tuple[float, float] | None) -> dict[str, Any]:
-        state = self._state
-        if state is None or state.run is None or state.percept is None:
-            raise EnvError("no episode under way: call reset() first")
-        run, pc = state.run, state.percept
-        info: dict[str, Any] = {
-            "observation": state.observation,
-            "state": pc.state,
-            "area": pc.area,
-            "cell": pc.cell,
-            "subgoal": pc.goal,
-            "t": run.world.insect.t,
-            "episode": run.episode,
-            "insect": run.insect_no,
-            "iterations": run.iterations,
-            "action_mask": np.ones(self.setting.n_actions, dtype=np.int8),
-            "result": None if state.end is None else state.end[0],
-            "end": None if state.end is None else state.end[1],
-        }
-        if changes is not None:
-            info["dd"], info["de"] = changes
-        return info
+        return info_of(self._state, self.setting, changes)

@@ -39,14 +39,14 @@ from briq.envs._core import (  # noqa: E402
     EnvState,
     Setting,
     check_action,
-    fresh_pool,
+    info_of,
     make_setting,
+    observation_of,
     observe,
-    pool_after,
     pose_bounds,
     pose_vector,
     render_text,
-    start,
+    reset_state,
 )
 from briq.fuzzy.rulebase import RuleBase  # noqa: E402
 from briq.geometry.arena import Arena  # noqa: E402
@@ -157,11 +157,7 @@ class BeetleParallelEnv(ParallelEnv):
     ) -> tuple[dict[str, Obs], dict[str, dict[str, Any]]]:
         if seed is not None:
             self.np_random = sim_rng(seed, 0)
-        if seed is not None or self._state is None:
-            state = fresh_pool(self.setting, self.np_random)
-        else:
-            state = pool_after(self._state, self.setting)
-        self._state = start(state, self.setting, self.np_random)
+        self._state = reset_state(self._state, self.setting, self.np_random, seed is not None)
         self.agents = list(self.possible_agents)
         infos = {a: self._info(a, None) for a in self.agents}
         return {a: self._obs(a) for a in self.agents}, infos
@@ -243,34 +239,10 @@ class BeetleParallelEnv(ParallelEnv):
             ) from None
 
     def _obs(self, agent: str) -> Obs:
-        st = self._state
-        if st is None or st.run is None or st.percept is None:
-            raise EnvError("no episode under way: call reset() first")
-        if self.setting.observation == "state":
-            return np.int64(st.percept.state)
-        return pose_vector(pose(st.run.world), self._agent_index(agent), st.percept.goal)
+        return observation_of(self._state, self.setting, self._agent_index(agent))
 
     def _info(self, agent: str, changes: tuple[float, float] | None) -> dict[str, Any]:
-        st = self._state
-        if st is None or st.run is None or st.percept is None:
-            raise EnvError("no episode under way: call reset() first")
-        run, pc = st.run, st.percept
-        info: dict[str, Any] = {
-            "observation": st.observation,
-            "robot": self._agent_index(agent),
-            "state": pc.state,
-            "area": pc.area,
-            "field": self.task.field_of(pc.area),
-            "cell": pc.cell,
-            "subgoal": pc.goal,
-            "t": run.world.insect.t,
-            "episode": run.episode,
-            "insect": run.insect_no,
-            "iterations": run.iterations,
-            "action_mask": np.ones(self.setting.n_actions, dtype=np.int8),
-            "result": None if st.end is None else st.end[0],
-            "end": None if st.end is None else st.end[1],
-        }
-        if changes is not None:
-            info["dd"], info["de"] = changes
+        info = info_of(self._state, self.setting, changes)
+        info["robot"] = self._agent_index(agent)
+        info["field"] = self.task.field_of(info["area"])
         return info
