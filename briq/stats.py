@@ -51,7 +51,16 @@ def sign_flip_p(diffs: Sequence[float], rng: np.random.Generator, n_mc: int = 10
     """Two-sided p of a paired sign-flip permutation test of mean(diffs) = 0.
 
     Exact (all 2^n sign patterns) for n ≤ 20, else Monte Carlo with ``n_mc`` draws
-    (the observed pattern counted, so p > 0).
+    (the observed pattern counted, so p > 0). A pattern counts when its
+    ``|Σ s_i d_i|`` reaches the observed ``|Σ d_i|`` less a tolerance of
+    1e-9 · max(1, Σ|d_i|), so that rounding never decides a tie.
+
+    The exact count meets in the middle: the signed sums of each half of ``diffs``
+    (at most 2^10 each) are combined by sorting one of them, so memory and time
+    grow as 2^(n/2), not 2^n.
+
+    >>> sign_flip_p([1.0, 1.0, 1.0], np.random.default_rng(0))
+    0.25
     """
     d = np.asarray(diffs, dtype=float)
     n = d.size
@@ -60,10 +69,33 @@ def sign_flip_p(diffs: Sequence[float], rng: np.random.Generator, n_mc: int = 10
     obs = abs(d.sum())
     tol = 1e-9 * max(1.0, float(np.abs(d).sum()))
     if n <= 20:
-        signs = np.array(list(itertools.product((1.0, -1.0), repeat=n)))
-        return float(np.mean(np.abs(signs @ d) >= obs - tol))
+        return _exact_sign_flip_count(d, obs - tol) / 2.0**n
     signs = rng.choice((1.0, -1.0), size=(n_mc, n))
     return float((np.sum(np.abs(signs @ d) >= obs - tol) + 1) / (n_mc + 1))
+
+
+def _signed_sums(d: np.ndarray) -> np.ndarray:
+    """``Σ s_i d_i`` for every sign pattern s of ``d`` (2^len(d) values)."""
+    patterns = itertools.product((1.0, -1.0), repeat=d.size)
+    signs = np.array(list(patterns), dtype=float).reshape(2**d.size, d.size)
+    return signs @ d
+
+
+def _exact_sign_flip_count(d: np.ndarray, bound: float) -> int:
+    """How many of the 2^n sign patterns s have ``|Σ s_i d_i| >= bound``.
+
+    With sums a of the first half and b of the second, ``|a + b| >= bound`` is
+    ``b >= bound - a`` or ``b <= -bound - a`` (two disjoint ranges when bound > 0):
+    two binary searches per a in the sorted b.
+    """
+    if bound <= 0.0:
+        return 2**d.size
+    half = d.size // 2
+    a = _signed_sums(d[:half])
+    b = np.sort(_signed_sums(d[half:]))
+    upper = b.size - np.searchsorted(b, bound - a, side="left")
+    lower = np.searchsorted(b, -bound - a, side="right")
+    return int(upper.sum() + lower.sum())
 
 
 def fisher_exact_p(k1: int, n1: int, k2: int, n2: int) -> float:
