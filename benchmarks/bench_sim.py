@@ -10,7 +10,8 @@ imports briq from one source tree (this checkout's, or ``--baseline``'s: the fol
 that holds ``briq/``), runs one workload and reports its CPU time
 (``time.process_time``, so a busy machine adds less noise than to wall time), the
 iterations and insect steps it simulated, and a SHA-256 digest of every record the
-loop produced (each observation, reply and path point, ``codec.dumps``-ed). The
+loop produced (each observation, reply and path point, ``codec.dumps``-ed; its own
+CPU time is taken out of the workload's). The
 rounds interleave the two trees (ABBA order), and the table gives the medians, the
 ratio ``baseline / this`` and whether the digests agree: a pure optimisation must
 print ``same`` in every row.
@@ -46,8 +47,11 @@ import briq
 from briq import codec, sim
 
 h = hashlib.sha256()
+spent = [0.0]  # CPU time in the digest, taken out of the workload's
 def on_record(rec):
+    t = time.process_time()
     h.update(codec.dumps(rec).encode())
+    spent[0] += time.process_time() - t
 
 if workload in ("ch4", "ch5"):
     from briq.experiments import learn_on_sim, mode_sim_params
@@ -70,7 +74,9 @@ else:
     cfg = HierConfig(params, track.points, track.closed)
     sp = Ch6SimParams()
     def on_iteration(rec, state):
+        t = time.process_time()
         h.update(repr(rec).encode())
+        spent[0] += time.process_time() - t
     t0 = time.process_time()
     run = run_ch6(HierAgent(cfg, np.random.default_rng(1)), init_hier(), params, track,
                   sp, size, np.random.default_rng(2), on_iteration=on_iteration)
@@ -79,7 +85,7 @@ else:
     iterations = len(run.iterations)
     sim_s = sum(e.lap_s for e in run.episodes)
     dt = sp.sim.insect.dt_s
-print(json.dumps({"cpu_s": cpu, "iterations": iterations, "steps": round(sim_s / dt),
+print(json.dumps({"cpu_s": cpu - spent[0], "iterations": iterations, "steps": round(sim_s / dt),
                   "digest": h.hexdigest(), "numpy": np.__version__}))
 """
 

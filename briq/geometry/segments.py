@@ -5,6 +5,15 @@ rules of the test bed (SPEC.md §6, docs/simulator.md): nothing walks or drives
 through a wall, odor does not pass through one, and the robot plans its way
 around the walls to its action point (:func:`shortest_way`).
 
+The walls never move, so what depends on them alone is computed once per tuple of
+walls (:func:`wall_grid`): a grid that says, for each of its cells, how near the
+nearest wall can be. A segment that stays farther from every wall than that
+cannot touch one, and the tests below (:func:`crosses_any`, :func:`first_crossed`,
+:func:`clear_of`, :func:`far_from`) answer it without looking at any wall; the
+others are tested one by one, as before. The grid only skips tests whose answer
+it already knows (its bounds are lower bounds, less a margin far above rounding),
+so every answer is the one the wall-by-wall test gives.
+
 >>> segments_cross(0.0, 0.0, 2.0, 2.0, (0.0, 2.0, 2.0, 0.0))
 True
 >>> point_segment_distance(1.0, 1.0, (0.0, 0.0, 2.0, 0.0))
@@ -13,11 +22,108 @@ True
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from briq._memo import IdentityMemo
 
 Wall = tuple[float, float, float, float]
+
+GRID_CELLS = 128
+"""The wall grid's cells along its longer side (:func:`wall_grid`)."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class WallGrid:
+    """A lower bound of the distance to the nearest of some walls, per cell of a grid (mm).
+
+    The grid covers the walls' bounding box, widened by a quarter of its larger side
+    on every side, in square cells of ``cell_mm``; ``lower[j * nx + i]`` bounds the
+    distance from every point of cell (i, j) to every wall from below. Outside the
+    grid the distance to the walls' bounding box is the bound. Every bound is less a
+    ``margin_mm`` that rounding in these sums and in the callers' cannot reach.
+    ``boxes`` holds each wall's own bounding box, in the walls' order.
+    """
+
+    x0: float
+    y0: float
+    cell_mm: float
+    nx: int
+    ny: int
+    lower: tuple[float, ...]
+    box: tuple[float, float, float, float]  # the walls' (x_min, y_min, x_max, y_max)
+    margin_mm: float
+    boxes: tuple[tuple[float, float, float, float], ...]
+
+
+def _find_wall_grid(walls: tuple[Wall, ...]) -> WallGrid:
+    w = np.array(walls, dtype=float).reshape(-1, 4)
+    xs, ys = np.concatenate((w[:, 0], w[:, 2])), np.concatenate((w[:, 1], w[:, 3]))
+    box = (float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max()))
+    side = max(box[2] - box[0], box[3] - box[1], 1e-3)
+    pad = side / 4.0
+    cell = (side + 2.0 * pad) / GRID_CELLS
+    x0, y0 = box[0] - pad, box[1] - pad
+    nx = math.ceil((box[2] - box[0] + 2.0 * pad) / cell)
+    ny = math.ceil((box[3] - box[1] + 2.0 * pad) / cell)
+    cx = x0 + (np.arange(nx) + 0.5) * cell
+    cy = y0 + (np.arange(ny) + 0.5) * cell
+    px, py = np.meshgrid(cx, cy)  # (ny, nx): row j is y
+    nearest = np.full(px.shape, np.inf)
+    for ax, ay, bx, by in w:
+        vx, vy = bx - ax, by - ay
+        n2 = vx * vx + vy * vy
+        u = (
+            np.zeros_like(px)
+            if n2 == 0.0
+            else np.clip(((px - ax) * vx + (py - ay) * vy) / n2, 0, 1)
+        )
+        nearest = np.minimum(nearest, np.hypot(px - (ax + u * vx), py - (ay + u * vy)))
+    # Less half the cell's diagonal (any point of the cell), less the margin.
+    margin = 1e-9 * (1.0 + float(np.abs(w).max()) + side)
+    lower = np.maximum(nearest - cell * math.sqrt(0.5) - margin, 0.0)
+    boxes = tuple((min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)) for ax, ay, bx, by in walls)
+    return WallGrid(
+        x0, y0, cell, nx, ny, tuple(float(v) for v in lower.ravel()), box, margin, boxes
+    )
+
+
+_wall_grids: IdentityMemo[tuple[Wall, ...], WallGrid] = IdentityMemo(_find_wall_grid)
+
+
+def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
+    """The :class:`WallGrid` of ``walls``, None for no walls.
+
+    Computed once per tuple object (a tuple of walls is immutable); another sequence
+    is computed afresh at every call.
+    """
+    if not walls:
+        return None
+    if type(walls) is tuple:
+        return _wall_grids(walls)
+    return _find_wall_grid(tuple(walls))
+
+
+def wall_clearance(grid: WallGrid, x: float, y: float) -> float:
+    """A lower bound of the distance from (x, y) to the nearest of the grid's walls (0 if not finite).
+
+    >>> g = wall_grid(((0.0, 0.0, 100.0, 0.0),))
+    >>> 0.0 < wall_clearance(g, 50.0, 40.0) < 40.0, wall_clearance(g, 50.0, 0.0)  # type: ignore[arg-type]
+    (True, 0.0)
+    """
+    i = (x - grid.x0) / grid.cell_mm
+    j = (y - grid.y0) / grid.cell_mm
+    if 0.0 <= i < grid.nx and 0.0 <= j < grid.ny:
+        return grid.lower[int(j) * grid.nx + int(i)]
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return 0.0
+    bx0, by0, bx1, by1 = grid.box
+    return math.hypot(max(bx0 - x, 0.0, x - bx1), max(by0 - y, 0.0, y - by1)) - grid.margin_mm
 
 
 def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bool:
@@ -45,9 +151,32 @@ def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bo
     return True
 
 
+def first_crossed(ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall]) -> Wall | None:
+    """The first of ``walls`` (in their order) that the segment a→b touches, or None.
+
+    Every point of a→b lies within |b − a| of b: when the walls are all farther than
+    that from b (:func:`wall_clearance`), none is touched and none is tested.
+    """
+    grid = wall_grid(walls)
+    if grid is None or wall_clearance(grid, bx, by) > math.hypot(bx - ax, by - ay):
+        return None
+    for w in walls:
+        if segments_cross(ax, ay, bx, by, w):
+            return w
+    return None
+
+
 def crosses_any(ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall]) -> bool:
     """Whether the segment a→b touches any of ``walls``."""
-    return any(segments_cross(ax, ay, bx, by, w) for w in walls)
+    return first_crossed(ax, ay, bx, by, walls) is not None
+
+
+def far_from(px: float, py: float, walls: Sequence[Wall], distance: float) -> bool:
+    """Whether every one of ``walls`` is at least ``distance`` from the point p."""
+    grid = wall_grid(walls)
+    if grid is None or wall_clearance(grid, px, py) >= distance:
+        return True
+    return all(point_segment_distance(px, py, w) >= distance for w in walls)
 
 
 def point_segment_distance(px: float, py: float, wall: Wall) -> float:
@@ -75,14 +204,22 @@ def segment_distance(ax: float, ay: float, bx: float, by: float, wall: Wall) -> 
 def clear_of(
     ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall], clearance: float
 ) -> bool:
-    """Whether a disc of radius ``clearance`` can move from a to b without touching a wall."""
-    for w in walls:
+    """Whether a disc of radius ``clearance`` can move from a to b without touching a wall.
+
+    Every point of a→b lies within |b − a| of a: walls all farther than that plus the
+    clearance from a (:func:`wall_clearance`) are not tested.
+    """
+    grid = wall_grid(walls)
+    if grid is None or wall_clearance(grid, ax, ay) > math.hypot(bx - ax, by - ay) + clearance:
+        return True
+    lo_x, hi_x, lo_y, hi_y = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+    for w, (wx0, wy0, wx1, wy1) in zip(walls, grid.boxes, strict=True):
         # Bounding boxes farther apart than the clearance: that wall is clear.
         if (
-            max(ax, bx) + clearance < min(w[0], w[2])
-            or min(ax, bx) - clearance > max(w[0], w[2])
-            or max(ay, by) + clearance < min(w[1], w[3])
-            or min(ay, by) - clearance > max(w[1], w[3])
+            hi_x + clearance < wx0
+            or lo_x - clearance > wx1
+            or hi_y + clearance < wy0
+            or lo_y - clearance > wy1
         ):
             continue
         if segment_distance(ax, ay, bx, by, w) < clearance:
@@ -120,20 +257,19 @@ def shortest_way(
     otherwise through :func:`corner_points` (a visibility graph searched by
     Dijkstra's algorithm), which must lie inside ``bounds`` = (x_min, y_min, x_max,
     y_max). Returns the way points after ``start``, ending with ``goal``; an empty
-    tuple when no way is free.
+    tuple when no way is free. The edges between corners depend on the walls alone
+    and are found once (:func:`corner_graph`); only those from ``start`` and to
+    ``goal`` are tested at each call.
 
     >>> shortest_way((0.0, 0.0), (10.0, 0.0), [(5.0, -1.0, 5.0, 20.0)], 1.0, (-50, -50, 50, 50))
     ((3.0, -3.0), (10.0, 0.0))
     """
-    if clear_of(*start, *goal, walls, clearance * (1.0 - 1e-9)):
+    walls = tuple(walls)  # one grid for every test below (wall_grid)
+    passes = clearance * (1.0 - 1e-9)
+    if clear_of(*start, *goal, walls, passes):
         return (goal,)
-    x_min, y_min, x_max, y_max = bounds
-    # Way points 1 mm further out than the clearance, so that the edges through them pass.
-    nodes = [start, goal] + [
-        p
-        for p in corner_points(walls, clearance + 1.0)
-        if x_min <= p[0] <= x_max and y_min <= p[1] <= y_max
-    ]
+    corners, edges = corner_graph(walls, clearance, tuple(bounds))
+    nodes = [start, goal, *corners]
     best = {0: 0.0}
     prev: dict[int, int] = {}
     heap = [(0.0, 0)]
@@ -148,10 +284,16 @@ def shortest_way(
         for j in range(1, len(nodes)):
             if j in done:
                 continue
-            (ax, ay), (bx, by) = nodes[i], nodes[j]
-            if not clear_of(ax, ay, bx, by, walls, clearance * (1.0 - 1e-9)):
-                continue
-            nd = d + math.hypot(bx - ax, by - ay)
+            if i >= 2 and j >= 2:  # corner to corner: known
+                length = edges[i - 2][j - 2]
+                if length is None:
+                    continue
+            else:
+                (ax, ay), (bx, by) = nodes[i], nodes[j]
+                if not clear_of(ax, ay, bx, by, walls, passes):
+                    continue
+                length = math.hypot(bx - ax, by - ay)
+            nd = d + length
             if nd < best.get(j, math.inf):
                 best[j], prev[j] = nd, i
                 heapq.heappush(heap, (nd, j))
@@ -161,3 +303,31 @@ def shortest_way(
     while way[-1] != 0:
         way.append(prev[way[-1]])
     return tuple(nodes[k] for k in reversed(way[:-1]))
+
+
+@functools.lru_cache(maxsize=64)
+def corner_graph(
+    walls: tuple[Wall, ...], clearance: float, bounds: tuple[float, float, float, float]
+) -> tuple[tuple[tuple[float, float], ...], tuple[tuple[float | None, ...], ...]]:
+    """The way points of :func:`shortest_way` and the edges between them, once per walls.
+
+    The points are :func:`corner_points` 1 mm further out than ``clearance`` (so that
+    the edges through them pass) inside ``bounds``; ``edges[i][j]`` is the length of
+    the straight way from point i to point j, or None where a disc of radius
+    ``clearance`` cannot take it (:func:`clear_of`).
+    """
+    x_min, y_min, x_max, y_max = bounds
+    corners = tuple(
+        p
+        for p in corner_points(walls, clearance + 1.0)
+        if x_min <= p[0] <= x_max and y_min <= p[1] <= y_max
+    )
+    passes = clearance * (1.0 - 1e-9)
+    edges = tuple(
+        tuple(
+            math.hypot(bx - ax, by - ay) if clear_of(ax, ay, bx, by, walls, passes) else None
+            for bx, by in corners
+        )
+        for ax, ay in corners
+    )
+    return corners, edges

@@ -63,9 +63,11 @@ from briq.geometry.segments import (
     Wall,
     clear_of,
     crosses_any,
-    point_segment_distance,
-    segments_cross,
+    far_from,
+    first_crossed,
     shortest_way,
+    wall_clearance,
+    wall_grid,
 )
 from briq.tasks.observation import MAX_ROBOTS
 
@@ -374,27 +376,51 @@ def concentration(
     y: float,
     t: float,
     odor: OdorParams,
-    walls: Sequence[Wall] = (),
+    walls: tuple[Wall, ...] = (),
 ) -> float:
     """The odor at (x, y) at time t: the sum of the puffs (module docstring).
 
     A puff behind one of ``walls`` (the segment from it to (x, y) touches the wall)
-    adds nothing: odor does not pass through walls.
+    adds nothing: odor does not pass through walls. The one-point case of
+    :func:`concentrations`.
+    """
+    return concentrations(puffs, ((x, y),), t, odor, walls)[0]
+
+
+def concentrations(
+    puffs: tuple[Puff, ...],
+    points: Sequence[tuple[float, float]],
+    t: float,
+    odor: OdorParams,
+    walls: tuple[Wall, ...] = (),
+) -> list[float]:
+    """The odor at each of ``points`` at time t (the insect's two antennae, at every step).
+
+    At age ``a = t − t0`` a puff adds ``A (σ0² / σ²) exp(−|p − p0|² / 2σ² − k a)`` with
+    ``σ² = σ0² + 2 D a`` (module docstring), unless a wall stands between it and the
+    point. What depends on the puff alone (σ², the factor before ``exp``, the decay) is
+    computed once for all points; a puff nearer a point than every wall is
+    (:func:`briq.geometry.segments.wall_clearance`) is in sight without a test.
     """
     s0 = odor.sigma0_mm * odor.sigma0_mm
-    c = 0.0
+    grid = wall_grid(walls)
+    sights = [
+        (x, y, math.inf if grid is None else wall_clearance(grid, x, y) ** 2) for x, y in points
+    ]
+    out = [0.0] * len(sights)
     for p in puffs:
         age = t - p.t0
-        if age < 0.0 or (walls and crosses_any(p.x, p.y, x, y, walls)):
+        if age < 0.0:
             continue
         s2 = s0 + 2.0 * odor.diffusion_mm2_s * age
-        dx, dy = x - p.x, y - p.y
-        c += (
-            p.amount
-            * (s0 / s2)
-            * math.exp(-(dx * dx + dy * dy) / (2.0 * s2) - odor.decay_per_s * age)
-        )
-    return c
+        scale, spread, decay = p.amount * (s0 / s2), 2.0 * s2, odor.decay_per_s * age
+        for k, (x, y, near2) in enumerate(sights):
+            dx, dy = x - p.x, y - p.y
+            d2 = dx * dx + dy * dy
+            if d2 >= near2 and crosses_any(p.x, p.y, x, y, walls):
+                continue  # a wall nearer than the puff may be in the way: it is
+            out[k] += scale * math.exp(-d2 / spread - decay)
+    return out
 
 
 def antennae(
@@ -479,9 +505,7 @@ def insect_step(
     x, y, heading, mode, left, react, hab = insect[:7]
     # Sense at the antennae (a wall-following insect does not answer odor at all).
     if odor and mode != WALL:
-        (lx, ly), (rx, ry) = antennae(insect, ip)
-        cl = concentration(odor, lx, ly, t, params.odor, walls)
-        cr = concentration(odor, rx, ry, t, params.odor, walls)
+        cl, cr = concentrations(odor, antennae(insect, ip), t, params.odor, walls)
     else:
         cl = cr = 0.0
     c = 0.5 * (cl + cr)
@@ -544,11 +568,10 @@ def insect_step(
     if speed > 0.0:
         h = math.radians(heading)
         nx, ny = x + speed * dt * math.cos(h), y + speed * dt * math.sin(h)
-        hit = None
-        for wseg in walls:
-            if segments_cross(x, y, nx, ny, wseg):
-                hit = math.degrees(math.atan2(wseg[3] - wseg[1], wseg[2] - wseg[0]))
-                break
+        wseg = first_crossed(x, y, nx, ny, walls)
+        hit = (
+            None if wseg is None else math.degrees(math.atan2(wseg[3] - wseg[1], wseg[2] - wseg[0]))
+        )
         w, hgt = arena.size_mm
         m = ip.body_radius_mm
         if hit is None:
@@ -761,9 +784,7 @@ def reachable_target(
     for k in range(20, -1, -1):
         s = k / 20.0
         px, py = insect.x + s * (tx - insect.x), insect.y + s * (ty - insect.y)
-        if all(point_segment_distance(px, py, w) >= r for w in walls) and not crosses_any(
-            insect.x, insect.y, px, py, walls
-        ):
+        if far_from(px, py, walls, r) and not crosses_any(insect.x, insect.y, px, py, walls):
             return px, py
     return tx, ty
 
