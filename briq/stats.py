@@ -77,8 +77,9 @@ def sign_flip_p(diffs: Sequence[float], rng: np.random.Generator, n_mc: int = 10
 def _signed_sums(d: np.ndarray) -> np.ndarray:
     """``Σ s_i d_i`` for every sign pattern s of ``d`` (2^len(d) values)."""
     patterns = itertools.product((1.0, -1.0), repeat=d.size)
-    signs = np.array(list(patterns), dtype=float).reshape(2**d.size, d.size)
-    return signs @ d
+    signs = np.array(list(patterns), dtype=float).reshape(1 << d.size, d.size)
+    sums: np.ndarray = signs @ d
+    return sums
 
 
 def _exact_sign_flip_count(d: np.ndarray, bound: float) -> int:
@@ -89,7 +90,7 @@ def _exact_sign_flip_count(d: np.ndarray, bound: float) -> int:
     two binary searches per a in the sorted b.
     """
     if bound <= 0.0:
-        return 2**d.size
+        return 1 << d.size
     half = d.size // 2
     a = _signed_sums(d[:half])
     b = np.sort(_signed_sums(d[half:]))

@@ -6,13 +6,13 @@ through a wall, odor does not pass through one, and the robot plans its way
 around the walls to its action point (:func:`shortest_way`).
 
 The walls never move, so what depends on them alone is computed once per tuple of
-walls (:func:`wall_grid`): a grid that says, for each of its cells, how near the
-nearest wall can be. A segment that stays farther from every wall than that
-cannot touch one, and the tests below (:func:`crosses_any`, :func:`first_crossed`,
-:func:`clear_of`, :func:`far_from`) answer it without looking at any wall; the
-others are tested one by one, as before. The grid only skips tests whose answer
-it already knows (its bounds are lower bounds, less a margin far above rounding),
-so every answer is the one the wall-by-wall test gives.
+walls (:func:`wall_grid`): a grid that says, for each of its cells, how near each
+wall can be. A segment that stays farther from a wall than that cannot touch it,
+so the tests below (:func:`crosses_any`, :func:`first_crossed`, :func:`clear_of`,
+:func:`far_from`) test only the walls that can matter where the segment is, one by
+one, as before. The grid only skips tests whose answer it already knows (its
+bounds are lower bounds, less a margin far above rounding), so every answer is
+the one the wall-by-wall test gives.
 
 >>> segments_cross(0.0, 0.0, 2.0, 2.0, (0.0, 2.0, 2.0, 0.0))
 True
@@ -34,20 +34,22 @@ from briq._memo import IdentityMemo
 
 Wall = tuple[float, float, float, float]
 
-GRID_CELLS = 128
-"""The wall grid's cells along its longer side (:func:`wall_grid`)."""
+GRID_CELLS = 192
+"""The wall grid's cells along its longer side (:func:`wall_grid`), fewer for many walls."""
+GRID_BOUNDS = 300_000
+"""At most this many bounds (cells × walls) in a wall grid: the cells grow with the walls."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
 class WallGrid:
-    """A lower bound of the distance to the nearest of some walls, per cell of a grid (mm).
+    """Lower bounds of the distance to each of some walls, per cell of a grid (mm).
 
-    The grid covers the walls' bounding box, widened by a quarter of its larger side
-    on every side, in square cells of ``cell_mm``; ``lower[j * nx + i]`` bounds the
-    distance from every point of cell (i, j) to every wall from below. Outside the
-    grid the distance to the walls' bounding box is the bound. Every bound is less a
-    ``margin_mm`` that rounding in these sums and in the callers' cannot reach.
-    ``boxes`` holds each wall's own bounding box, in the walls' order.
+    The grid covers the walls' bounding box, widened by half its larger side on
+    every side, in square cells of ``cell_mm``. For cell (i, j), ``near[j * nx + i]``
+    bounds from below the distance from any of its points to each wall (in the
+    walls' order) and ``nearest[j * nx + i]`` to the nearest one. Outside the grid
+    the distance to each wall's bounding box (``boxes``) is the bound. Every bound is
+    less ``margin_mm``, which rounding in these sums and in the callers' cannot reach.
     """
 
     x0: float
@@ -55,42 +57,38 @@ class WallGrid:
     cell_mm: float
     nx: int
     ny: int
-    lower: tuple[float, ...]
-    box: tuple[float, float, float, float]  # the walls' (x_min, y_min, x_max, y_max)
+    near: tuple[tuple[float, ...], ...]
+    nearest: tuple[float, ...]
+    boxes: tuple[tuple[float, float, float, float], ...]  # each wall's (x_min, y_min, x_max, y_max)
     margin_mm: float
-    boxes: tuple[tuple[float, float, float, float], ...]
 
 
 def _find_wall_grid(walls: tuple[Wall, ...]) -> WallGrid:
     w = np.array(walls, dtype=float).reshape(-1, 4)
-    xs, ys = np.concatenate((w[:, 0], w[:, 2])), np.concatenate((w[:, 1], w[:, 3]))
-    box = (float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max()))
-    side = max(box[2] - box[0], box[3] - box[1], 1e-3)
-    pad = side / 4.0
-    cell = (side + 2.0 * pad) / GRID_CELLS
-    x0, y0 = box[0] - pad, box[1] - pad
-    nx = math.ceil((box[2] - box[0] + 2.0 * pad) / cell)
-    ny = math.ceil((box[3] - box[1] + 2.0 * pad) / cell)
-    cx = x0 + (np.arange(nx) + 0.5) * cell
-    cy = y0 + (np.arange(ny) + 0.5) * cell
-    px, py = np.meshgrid(cx, cy)  # (ny, nx): row j is y
-    nearest = np.full(px.shape, np.inf)
-    for ax, ay, bx, by in w:
-        vx, vy = bx - ax, by - ay
-        n2 = vx * vx + vy * vy
-        u = (
-            np.zeros_like(px)
-            if n2 == 0.0
-            else np.clip(((px - ax) * vx + (py - ay) * vy) / n2, 0, 1)
-        )
-        nearest = np.minimum(nearest, np.hypot(px - (ax + u * vx), py - (ay + u * vy)))
+    lo = np.minimum(w[:, :2], w[:, 2:]).min(axis=0)
+    hi = np.maximum(w[:, :2], w[:, 2:]).max(axis=0)
+    side = max(float(hi[0] - lo[0]), float(hi[1] - lo[1]), 1e-3)
+    pad = side / 2.0
+    per_side = max(16, min(GRID_CELLS, math.isqrt(GRID_BOUNDS // len(walls))))
+    cell = (side + 2.0 * pad) / per_side
+    x0, y0 = float(lo[0]) - pad, float(lo[1]) - pad
+    nx = math.ceil((float(hi[0] - lo[0]) + 2.0 * pad) / cell)
+    ny = math.ceil((float(hi[1] - lo[1]) + 2.0 * pad) / cell)
+    px, py = np.meshgrid(x0 + (np.arange(nx) + 0.5) * cell, y0 + (np.arange(ny) + 0.5) * cell)
+    px, py = px.ravel()[:, None], py.ravel()[:, None]  # (cells, 1), row-major: j * nx + i
+    ax, ay, bx, by = w[:, 0], w[:, 1], w[:, 2], w[:, 3]
+    vx, vy = bx - ax, by - ay
+    n2 = vx * vx + vy * vy
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(n2 > 0.0, ((px - ax) * vx + (py - ay) * vy) / n2, 0.0)
+    u = np.clip(u, 0.0, 1.0)
+    dist = np.hypot(px - (ax + u * vx), py - (ay + u * vy))  # (cells, walls), from the centres
     # Less half the cell's diagonal (any point of the cell), less the margin.
     margin = 1e-9 * (1.0 + float(np.abs(w).max()) + side)
-    lower = np.maximum(nearest - cell * math.sqrt(0.5) - margin, 0.0)
+    bound = np.maximum(dist - cell * math.sqrt(0.5) - margin, 0.0)
     boxes = tuple((min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)) for ax, ay, bx, by in walls)
-    return WallGrid(
-        x0, y0, cell, nx, ny, tuple(float(v) for v in lower.ravel()), box, margin, boxes
-    )
+    near = tuple(map(tuple, bound.tolist()))
+    return WallGrid(x0, y0, cell, nx, ny, near, tuple(bound.min(axis=1).tolist()), boxes, margin)
 
 
 _wall_grids: IdentityMemo[tuple[Wall, ...], WallGrid] = IdentityMemo(_find_wall_grid)
@@ -109,6 +107,34 @@ def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
     return _find_wall_grid(tuple(walls))
 
 
+def _cell(grid: WallGrid, x: float, y: float) -> int:
+    """The index of the grid's cell that holds (x, y), or -1 outside the grid (or not finite)."""
+    i = (x - grid.x0) / grid.cell_mm
+    j = (y - grid.y0) / grid.cell_mm
+    if 0.0 <= i < grid.nx and 0.0 <= j < grid.ny:
+        return int(j) * grid.nx + int(i)
+    return -1
+
+
+def wall_clearances(grid: WallGrid, x: float, y: float) -> tuple[float, ...]:
+    """A lower bound of the distance from (x, y) to each of the grid's walls (0 if not finite).
+
+    >>> g = wall_grid(((0.0, 0.0, 100.0, 0.0), (0.0, 50.0, 100.0, 50.0)))
+    >>> [0.0 < v < 25.0 for v in wall_clearances(g, 50.0, 25.0)]  # type: ignore[arg-type]
+    [True, True]
+    """
+    k = _cell(grid, x, y)
+    if k >= 0:
+        return grid.near[k]
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return (0.0,) * len(grid.boxes)
+    m = grid.margin_mm
+    return tuple(
+        math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) - m
+        for x0, y0, x1, y1 in grid.boxes
+    )
+
+
 def wall_clearance(grid: WallGrid, x: float, y: float) -> float:
     """A lower bound of the distance from (x, y) to the nearest of the grid's walls (0 if not finite).
 
@@ -116,14 +142,8 @@ def wall_clearance(grid: WallGrid, x: float, y: float) -> float:
     >>> 0.0 < wall_clearance(g, 50.0, 40.0) < 40.0, wall_clearance(g, 50.0, 0.0)  # type: ignore[arg-type]
     (True, 0.0)
     """
-    i = (x - grid.x0) / grid.cell_mm
-    j = (y - grid.y0) / grid.cell_mm
-    if 0.0 <= i < grid.nx and 0.0 <= j < grid.ny:
-        return grid.lower[int(j) * grid.nx + int(i)]
-    if not (math.isfinite(x) and math.isfinite(y)):
-        return 0.0
-    bx0, by0, bx1, by1 = grid.box
-    return math.hypot(max(bx0 - x, 0.0, x - bx1), max(by0 - y, 0.0, y - by1)) - grid.margin_mm
+    k = _cell(grid, x, y)
+    return grid.nearest[k] if k >= 0 else min(wall_clearances(grid, x, y))
 
 
 def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bool:
@@ -154,14 +174,20 @@ def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bo
 def first_crossed(ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall]) -> Wall | None:
     """The first of ``walls`` (in their order) that the segment a→b touches, or None.
 
-    Every point of a→b lies within |b − a| of b: when the walls are all farther than
-    that from b (:func:`wall_clearance`), none is touched and none is tested.
+    Every point of a→b lies within |b − a| of b: a wall farther than that from b
+    (:func:`wall_clearances`) is not touched and not tested.
     """
     grid = wall_grid(walls)
-    if grid is None or wall_clearance(grid, bx, by) > math.hypot(bx - ax, by - ay):
+    if grid is None:
         return None
-    for w in walls:
-        if segments_cross(ax, ay, bx, by, w):
+    k = _cell(grid, bx, by)
+    length = math.hypot(bx - ax, by - ay)
+    if k >= 0 and grid.nearest[k] > length:
+        return None
+    for w, near in zip(
+        walls, grid.near[k] if k >= 0 else wall_clearances(grid, bx, by), strict=True
+    ):
+        if near <= length and segments_cross(ax, ay, bx, by, w):
             return w
     return None
 
@@ -174,9 +200,17 @@ def crosses_any(ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall
 def far_from(px: float, py: float, walls: Sequence[Wall], distance: float) -> bool:
     """Whether every one of ``walls`` is at least ``distance`` from the point p."""
     grid = wall_grid(walls)
-    if grid is None or wall_clearance(grid, px, py) >= distance:
+    if grid is None:
         return True
-    return all(point_segment_distance(px, py, w) >= distance for w in walls)
+    k = _cell(grid, px, py)
+    if k >= 0 and grid.nearest[k] >= distance:
+        return True
+    for w, near in zip(
+        walls, grid.near[k] if k >= 0 else wall_clearances(grid, px, py), strict=True
+    ):
+        if near < distance and point_segment_distance(px, py, w) < distance:
+            return False
+    return True
 
 
 def point_segment_distance(px: float, py: float, wall: Wall) -> float:
@@ -206,17 +240,24 @@ def clear_of(
 ) -> bool:
     """Whether a disc of radius ``clearance`` can move from a to b without touching a wall.
 
-    Every point of a→b lies within |b − a| of a: walls all farther than that plus the
-    clearance from a (:func:`wall_clearance`) are not tested.
+    Every point of a→b lies within |b − a| of a: a wall farther than that plus the
+    clearance from a (:func:`wall_clearances`) is not tested.
     """
     grid = wall_grid(walls)
-    if grid is None or wall_clearance(grid, ax, ay) > math.hypot(bx - ax, by - ay) + clearance:
+    if grid is None:
         return True
+    k = _cell(grid, ax, ay)
+    reach = math.hypot(bx - ax, by - ay) + clearance
+    if k >= 0 and grid.nearest[k] > reach:
+        return True
+    nears = grid.near[k] if k >= 0 else wall_clearances(grid, ax, ay)
     lo_x, hi_x, lo_y, hi_y = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-    for w, (wx0, wy0, wx1, wy1) in zip(walls, grid.boxes, strict=True):
-        # Bounding boxes farther apart than the clearance: that wall is clear.
+    for w, near, (wx0, wy0, wx1, wy1) in zip(walls, nears, grid.boxes, strict=True):
+        # Farther from a than the way plus the clearance, or bounding boxes farther
+        # apart than the clearance: that wall is clear.
         if (
-            hi_x + clearance < wx0
+            near > reach
+            or hi_x + clearance < wx0
             or lo_x - clearance > wx1
             or hi_y + clearance < wy0
             or lo_y - clearance > wy1

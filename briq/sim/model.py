@@ -398,28 +398,28 @@ def concentrations(
 
     At age ``a = t − t0`` a puff adds ``A (σ0² / σ²) exp(−|p − p0|² / 2σ² − k a)`` with
     ``σ² = σ0² + 2 D a`` (module docstring), unless a wall stands between it and the
-    point. What depends on the puff alone (σ², the factor before ``exp``, the decay) is
-    computed once for all points; a puff nearer a point than every wall is
+    point. A puff nearer the point than every wall is
     (:func:`briq.geometry.segments.wall_clearance`) is in sight without a test.
     """
     s0 = odor.sigma0_mm * odor.sigma0_mm
+    diffusion, decay = odor.diffusion_mm2_s, odor.decay_per_s
     grid = wall_grid(walls)
-    sights = [
-        (x, y, math.inf if grid is None else wall_clearance(grid, x, y) ** 2) for x, y in points
-    ]
-    out = [0.0] * len(sights)
-    for p in puffs:
-        age = t - p.t0
-        if age < 0.0:
-            continue
-        s2 = s0 + 2.0 * odor.diffusion_mm2_s * age
-        scale, spread, decay = p.amount * (s0 / s2), 2.0 * s2, odor.decay_per_s * age
-        for k, (x, y, near2) in enumerate(sights):
-            dx, dy = x - p.x, y - p.y
+    out = []
+    for x, y in points:
+        near = math.inf if grid is None else wall_clearance(grid, x, y)
+        near2 = near * near
+        c = 0.0
+        for px, py, t0, amount in puffs:
+            age = t - t0
+            if age < 0.0:
+                continue
+            dx, dy = x - px, y - py
             d2 = dx * dx + dy * dy
-            if d2 >= near2 and crosses_any(p.x, p.y, x, y, walls):
+            if d2 >= near2 and crosses_any(px, py, x, y, walls):
                 continue  # a wall nearer than the puff may be in the way: it is
-            out[k] += scale * math.exp(-d2 / spread - decay)
+            s2 = s0 + 2.0 * diffusion * age
+            c += amount * (s0 / s2) * math.exp(-d2 / (2.0 * s2) - decay * age)
+        out.append(c)
     return out
 
 
@@ -707,10 +707,9 @@ def robot_toward(
     dist = math.hypot(dx, dy)
     if dist == 0.0:
         return robot
-    heading = math.degrees(math.atan2(dy, dx)) % 360.0
     if dist <= budget:
         if _may_move(robot, ax, ay, insect, bounds, walls, params, obstacles):
-            return Robot(ax, ay, heading)
+            return Robot(ax, ay, math.degrees(math.atan2(dy, dx)) % 360.0)
         return robot
     cx, cy = _circling(robot, (ax, ay), insect, budget)
     for ux, uy in ((cx, cy), (dx / dist, dy / dist)):
