@@ -45,9 +45,10 @@ class WallGrid:
     """Lower bounds of the distance to each of some walls, per cell of a grid (mm).
 
     The grid covers the walls' bounding box, widened by half its larger side on
-    every side, in square cells of ``cell_mm``. For cell (i, j), ``near[j * nx + i]``
-    bounds from below the distance from any of its points to each wall (in the
-    walls' order) and ``nearest[j * nx + i]`` to the nearest one. Outside the grid
+    every side, in square cells of ``cell_mm``. Cell (i, j) is number
+    ``k = j * nx + i``: ``near[k * n : (k + 1) * n]`` bound from below the distance from
+    any of its points to each of the n walls (in their order), ``nearest[k]`` to the
+    nearest one. Outside the grid
     the distance to each wall's bounding box (``boxes``) is the bound. Every bound is
     less ``margin_mm``, which rounding in these sums and in the callers' cannot reach.
     """
@@ -57,7 +58,7 @@ class WallGrid:
     cell_mm: float
     nx: int
     ny: int
-    near: tuple[tuple[float, ...], ...]
+    near: tuple[float, ...]
     nearest: tuple[float, ...]
     boxes: tuple[tuple[float, float, float, float], ...]  # each wall's (x_min, y_min, x_max, y_max)
     margin_mm: float
@@ -87,8 +88,8 @@ def _find_wall_grid(walls: tuple[Wall, ...]) -> WallGrid:
     margin = 1e-9 * (1.0 + float(np.abs(w).max()) + side)
     bound = np.maximum(dist - cell * math.sqrt(0.5) - margin, 0.0)
     boxes = tuple((min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)) for ax, ay, bx, by in walls)
-    near = tuple(map(tuple, bound.tolist()))
-    return WallGrid(x0, y0, cell, nx, ny, near, tuple(bound.min(axis=1).tolist()), boxes, margin)
+    near, nearest = tuple(bound.ravel().tolist()), tuple(bound.min(axis=1).tolist())
+    return WallGrid(x0, y0, cell, nx, ny, near, nearest, boxes, margin)
 
 
 _wall_grids: IdentityMemo[tuple[Wall, ...], WallGrid] = IdentityMemo(_find_wall_grid)
@@ -124,10 +125,11 @@ def wall_clearances(grid: WallGrid, x: float, y: float) -> tuple[float, ...]:
     [True, True]
     """
     k = _cell(grid, x, y)
+    n = len(grid.boxes)
     if k >= 0:
-        return grid.near[k]
+        return grid.near[k * n : (k + 1) * n]
     if not (math.isfinite(x) and math.isfinite(y)):
-        return (0.0,) * len(grid.boxes)
+        return (0.0,) * n
     m = grid.margin_mm
     return tuple(
         math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) - m
@@ -174,20 +176,19 @@ def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bo
 def first_crossed(ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall]) -> Wall | None:
     """The first of ``walls`` (in their order) that the segment a→b touches, or None.
 
-    Every point of a→b lies within |b − a| of b: a wall farther than that from b
-    (:func:`wall_clearances`) is not touched and not tested.
+    Every point of a→b lies within |b − a| / 2 of its midpoint: a wall farther than
+    that from the midpoint (:func:`wall_clearances`) is not touched and not tested.
     """
     grid = wall_grid(walls)
     if grid is None:
         return None
-    k = _cell(grid, bx, by)
-    length = math.hypot(bx - ax, by - ay)
-    if k >= 0 and grid.nearest[k] > length:
+    mx, my = 0.5 * (ax + bx), 0.5 * (ay + by)
+    k = _cell(grid, mx, my)
+    half = 0.5 * math.hypot(bx - ax, by - ay)
+    if k >= 0 and grid.nearest[k] > half:
         return None
-    for w, near in zip(
-        walls, grid.near[k] if k >= 0 else wall_clearances(grid, bx, by), strict=True
-    ):
-        if near <= length and segments_cross(ax, ay, bx, by, w):
+    for w, near in zip(walls, wall_clearances(grid, mx, my), strict=True):
+        if near <= half and segments_cross(ax, ay, bx, by, w):
             return w
     return None
 
@@ -205,9 +206,7 @@ def far_from(px: float, py: float, walls: Sequence[Wall], distance: float) -> bo
     k = _cell(grid, px, py)
     if k >= 0 and grid.nearest[k] >= distance:
         return True
-    for w, near in zip(
-        walls, grid.near[k] if k >= 0 else wall_clearances(grid, px, py), strict=True
-    ):
+    for w, near in zip(walls, wall_clearances(grid, px, py), strict=True):
         if near < distance and point_segment_distance(px, py, w) < distance:
             return False
     return True
@@ -240,17 +239,18 @@ def clear_of(
 ) -> bool:
     """Whether a disc of radius ``clearance`` can move from a to b without touching a wall.
 
-    Every point of a→b lies within |b − a| of a: a wall farther than that plus the
-    clearance from a (:func:`wall_clearances`) is not tested.
+    Every point of a→b lies within |b − a| / 2 of its midpoint: a wall farther than
+    that plus the clearance from the midpoint (:func:`wall_clearances`) is not tested.
     """
     grid = wall_grid(walls)
     if grid is None:
         return True
-    k = _cell(grid, ax, ay)
-    reach = math.hypot(bx - ax, by - ay) + clearance
+    mx, my = 0.5 * (ax + bx), 0.5 * (ay + by)
+    k = _cell(grid, mx, my)
+    reach = 0.5 * math.hypot(bx - ax, by - ay) + clearance
     if k >= 0 and grid.nearest[k] > reach:
         return True
-    nears = grid.near[k] if k >= 0 else wall_clearances(grid, ax, ay)
+    nears = wall_clearances(grid, mx, my)
     lo_x, hi_x, lo_y, hi_y = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
     for w, near, (wx0, wy0, wx1, wy1) in zip(walls, nears, grid.boxes, strict=True):
         # Farther from a than the way plus the clearance, or bounding boxes farther

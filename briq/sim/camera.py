@@ -121,4 +121,4 @@ def render_contour(
     ang = np.radians(phi + insect[2])
     xy = np.stack([insect[0] + r * np.cos(ang), insect[1] + r * np.sin(ang)], axis=1)
     xy += rng.normal(0.0, cam.contour_sd_mm, xy.shape)
-    return tuple((float(x), float(y)) for x, y in xy)
+    return tuple(map(tuple, xy.tolist()))
