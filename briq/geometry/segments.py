@@ -92,15 +92,36 @@ def _find_wall_grid(walls: tuple[Wall, ...]) -> WallGrid:
     return WallGrid(x0, y0, cell, nx, ny, near, nearest, boxes, margin)
 
 
+class Walls(tuple[Wall, ...]):
+    """A tuple of walls that carries its :class:`WallGrid`, computed once when it is made.
+
+    It is a tuple (equal to the plain tuple of the same walls, and usable wherever one
+    is); :func:`wall_grid` reads its grid instead of looking it up.
+
+    >>> w = Walls([(0.0, 0.0, 100.0, 0.0)])
+    >>> w == ((0.0, 0.0, 100.0, 0.0),), wall_grid(w) is w.grid
+    (True, True)
+    """
+
+    grid: WallGrid | None
+
+    def __new__(cls, walls: Sequence[Wall] = ()) -> Walls:
+        self = super().__new__(cls, walls)
+        self.grid = _find_wall_grid(tuple(self)) if self else None
+        return self
+
+
 _wall_grids: IdentityMemo[tuple[Wall, ...], WallGrid] = IdentityMemo(_find_wall_grid)
 
 
 def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
     """The :class:`WallGrid` of ``walls``, None for no walls.
 
-    Computed once per tuple object (a tuple of walls is immutable); another sequence
-    is computed afresh at every call.
+    A :class:`Walls` carries its own; a plain tuple's is computed once per tuple
+    object (a tuple is immutable); another sequence's afresh at every call.
     """
+    if type(walls) is Walls:
+        return walls.grid
     if not walls:
         return None
     if type(walls) is tuple:
@@ -305,7 +326,8 @@ def shortest_way(
     >>> shortest_way((0.0, 0.0), (10.0, 0.0), [(5.0, -1.0, 5.0, 20.0)], 1.0, (-50, -50, 50, 50))
     ((3.0, -3.0), (10.0, 0.0))
     """
-    walls = tuple(walls)  # one grid for every test below (wall_grid)
+    if not isinstance(walls, tuple):
+        walls = tuple(walls)  # one grid for every test below (wall_grid)
     passes = clearance * (1.0 - 1e-9)
     if clear_of(*start, *goal, walls, passes):
         return (goal,)

@@ -61,6 +61,7 @@ from briq.codec import is_finite_number, show
 from briq.geometry.arena import Arena
 from briq.geometry.segments import (
     Wall,
+    Walls,
     clear_of,
     crosses_any,
     far_from,
@@ -450,26 +451,27 @@ def response_hazard(insect: Insect, c: float, params: InsectParams) -> float:
     )
 
 
-def interior_walls(arena: Arena) -> tuple[Wall, ...]:
+def interior_walls(arena: Arena) -> Walls:
     """The arena's walls that are not on the platform's edge (the edge is a bound).
 
     Memoised on the arena object (a pure function of a frozen spec): the simulator's
-    steps ask for it at every call that is not given its ``walls``.
+    steps ask for it at every call that is not given its ``walls``. They come as
+    :class:`briq.geometry.segments.Walls`, a tuple with its wall grid.
     """
     return _interior_walls(arena)
 
 
-def _find_interior_walls(arena: Arena) -> tuple[Wall, ...]:
+def _find_interior_walls(arena: Arena) -> Walls:
     w, h = arena.size_mm
 
     def on_edge(s: tuple[float, float, float, float]) -> bool:
         x0, y0, x1, y1 = s
         return (x0 == x1 and x0 in (0.0, w)) or (y0 == y1 and y0 in (0.0, h))
 
-    return tuple(s for s in arena.walls if not on_edge(s))
+    return Walls([s for s in arena.walls if not on_edge(s)])
 
 
-_interior_walls: IdentityMemo[Arena, tuple[Wall, ...]] = IdentityMemo(_find_interior_walls)
+_interior_walls: IdentityMemo[Arena, Walls] = IdentityMemo(_find_interior_walls)
 
 
 def _along(heading: float, wall_deg: float) -> float:
