@@ -139,7 +139,7 @@ def _heading(
         if math.hypot(dx, dy) >= params.go_mm:
             return math.degrees(math.atan2(dy, dx)) % 360.0
         return last[2]
-    return (robot[2] + s.azimuth_deg) % 360.0
+    return (math.fmod(robot[2], 360.0) + math.fmod(s.azimuth_deg, 360.0)) % 360.0  # no overflow
 
 
 def _goal_geometry(pose: Pose3, g: tuple[float, float]) -> tuple[float, float]:

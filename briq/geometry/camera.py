@@ -14,6 +14,9 @@ behind itself or up). Raising θ3 looks farther: the ground distance from the pi
 ``r2 + r3``, grows strictly from ``l`` (θ3 → 0) to infinity (θ3 → 90°), so
 :func:`aim` inverts it in closed form: ``D cos θ3 − h1 sin θ3 = l``.
 
+The angles are taken less their whole turns (``math.fmod``, exact and the identity within
+±360°), so that a heading and an azimuth of 1e308 are a direction like any other (#22).
+
 The thesis prints no value of r1, l or h1; briq's reading is in ``briq/data/ch6.toml``
 (:func:`briq.tasks.ch6.load_ch6_params`). Angles in degrees, lengths in mm.
 """
@@ -87,6 +90,7 @@ def insect_xy(
             raise CameraError(f"{name} must be finite, got {v!r}")
     if not 0.0 < t3 < 90.0:
         _refuse_elevation(t3)
+    t1, t2 = math.fmod(t1, 360.0), math.fmod(t2, 360.0)  # exact; θ1 + θ2 cannot overflow (#22)
     e = math.radians(t3)
     reach = l * math.cos(e) + (h1 + l * math.sin(e)) / math.tan(math.radians(90.0 - t3))
     a1, a12 = math.radians(t1), math.radians(t1 + t2)
@@ -129,6 +133,7 @@ def insect_position(
     bad = ~((t3 > 0.0) & (t3 < 90.0))  # NaN is bad too
     if bad.any():
         _refuse_elevation(float(t3[bad].flat[0]))
+    t1, t2 = np.fmod(t1, 360.0), np.fmod(t2, 360.0)  # exact, as in insect_xy
     e = np.radians(t3)
     r2 = l * np.cos(e)
     h2 = l * np.sin(e)

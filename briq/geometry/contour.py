@@ -13,6 +13,12 @@ their order or on where the contour starts; it assumes the points are spread
 along the outline roughly evenly (as an image's contour is). The sums are
 :func:`math.fsum`, exactly rounded, so the result is the same on every numpy version
 and for every order of the points.
+
+Only the shape counts, so any unit and origin will do (#22): a contour whose largest
+coordinate lies outside [2^-300, 2^300] is first scaled by a power of two to about 1
+(exact, so that its squares and sums can neither overflow nor underflow); every other
+contour is taken as it comes. A contour offset so far that its points coincide in
+floating point (y = -1e308 + 686.5 is -1e308) is degenerate, as sent.
 """
 
 from __future__ import annotations
@@ -50,7 +56,7 @@ def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
         raise ContourError("contour points must be finite, got a NaN or an infinity")
     if not 0.0 < top < 1.0:
         raise ContourError(f"top must be in (0, 1), got {top!r}")
-    pts = p.tolist()
+    pts = _in_range(p.tolist())
     cx = math.fsum(q[0] for q in pts) / n
     cy = math.fsum(q[1] for q in pts) / n
     v = [(q[0] - cx, q[1] - cy) for q in pts]
@@ -73,6 +79,21 @@ def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
             "the contour's farthest points have no common direction (no jaws stick out)"
         )
     return math.degrees(math.atan2(sy, sx)) % 360.0
+
+
+SAFE_EXPONENT = 300
+"""Coordinates up to 2^300 in magnitude (and down to 2^-300) are taken as they are."""
+
+
+def _in_range(pts: list[list[float]]) -> list[list[float]]:
+    """The points, scaled by a power of two (exactly) to a largest magnitude of about 1 when
+    it lies outside [2^-300, 2^300]; unchanged otherwise, so that the usual contour gives the
+    very bits it always gave."""
+    big = max(abs(c) for q in pts for c in q)
+    _, e = math.frexp(big)
+    if big == 0.0 or -SAFE_EXPONENT <= e <= SAFE_EXPONENT:
+        return pts
+    return [[math.ldexp(a, -e), math.ldexp(b, -e)] for a, b in pts]
 
 
 def _quantile(ordered: list[float], q: float) -> float:

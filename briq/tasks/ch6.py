@@ -410,7 +410,7 @@ def search_command(k: int, start_heading_deg: float, params: Ch6Params) -> Searc
     per_turn, n_elev = _search_grid(params)
     turn, level = k % per_turn, (k // per_turn) % n_elev
     return SearchCommand(
-        (start_heading_deg + turn * params.turn_step_deg) % 360.0,
+        (math.fmod(start_heading_deg, 360.0) + turn * params.turn_step_deg) % 360.0,  # exact turns
         params.elevation_start_deg + level * params.elevation_step_deg,
     )
 
