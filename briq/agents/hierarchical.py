@@ -142,6 +142,14 @@ def _heading(
     return (math.fmod(robot[2], 360.0) + math.fmod(s.azimuth_deg, 360.0)) % 360.0  # no overflow
 
 
+def sighted_xy(params: Ch6Params, robot: Pose3, s: Sighting) -> tuple[float, float]:
+    """The floor point where the camera of the robot at ``robot`` sees the insect (eq. 6.1–6.2)."""
+    return insect_xy(
+        (robot[0], robot[1]), robot[2], s.azimuth_deg, s.elevation_deg,
+        r1=params.r1_mm, l=params.l_mm, h1=params.h1_mm,
+    )  # fmt: skip
+
+
 def _goal_geometry(pose: Pose3, g: tuple[float, float]) -> tuple[float, float]:
     """(direction in degrees, distance) from the insect to the goal; at the goal itself, its heading."""
     dx, dy = g[0] - pose[0], g[1] - pose[1]
@@ -202,10 +210,7 @@ def hier_step(
             state, pending=None, lost=k + 1, search_heading=heading0, searches=state.searches + 1
         )
         return state, Search(cmd, k)
-    xy = insect_xy(
-        (rx, ry), rh, s.azimuth_deg, s.elevation_deg,
-        r1=params.r1_mm, l=params.l_mm, h1=params.h1_mm,
-    )  # fmt: skip
+    xy = sighted_xy(params, obs.robot, s)
     pose = (xy[0], xy[1], _heading(params, state, obs.robot, s, xy))
     reached = False
     if state.pending is not None:

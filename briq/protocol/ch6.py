@@ -13,8 +13,12 @@ The framing, ``hello``, ``episode_end`` and the error replies are protocol versi
   to ``elevation`` at azimuth 0, do not spray).
 
 :func:`handle_ch6` is pure: ``(params, state, message, rng) -> (state, reply)``; a
-message that cannot be taken raises :class:`~briq.protocol.messages.ProtocolError`
-and changes nothing.
+message that cannot be taken raises one of :data:`briq.protocol.BAD_MESSAGE` and
+changes nothing. Its platform and time checks are chapter 4's
+(:func:`briq.tasks.observation.check_on_platform`, :func:`~briq.tasks.observation.check_time`):
+the robot and the floor point the camera sees must lie on the platform, and ``t``
+must not go back within an episode. A shim's ``episode_end`` with no observation
+since the last one changes nothing (``ended_by: none``), as in chapters 4 and 5.
 """
 
 from __future__ import annotations
@@ -25,7 +29,14 @@ from typing import Any, cast
 import numpy as np
 
 from briq._version import __version__
-from briq.agents.hierarchical import HierAgent, HierConfig, HierState, hier_step, init_hier
+from briq.agents.hierarchical import (
+    HierAgent,
+    HierConfig,
+    HierState,
+    hier_step,
+    init_hier,
+    sighted_xy,
+)
 from briq.geometry.camera import CameraError
 from briq.geometry.contour import ContourError
 from briq.geometry.trajectory import TrajectoryError
@@ -40,7 +51,9 @@ from briq.protocol.messages import (
     _show,
     parse_message,
 )
+from briq.protocol.replies import episode_end_reply
 from briq.tasks.ch6 import MOTIONS, Act, Ch6Error, Ch6Observation, Sighting
+from briq.tasks.observation import ObservationError, check_on_platform, check_time
 
 MODE = "ch6"
 
@@ -67,7 +80,8 @@ class Ch6ControllerParams:
 
 @dataclass(frozen=True, slots=True)
 class Ch6ControllerState:
-    """The learner, the robot's id once seen, the last observation's time."""
+    """The learner, the robot's id once seen, the last observation's time in this episode
+    (None until its first: an episode is in progress once it is not None)."""
 
     hier: HierState
     robot_id: Any = None
@@ -162,25 +176,33 @@ def handle_ch6(
     if isinstance(msg, Hello):
         return state, hello_reply_ch6(params, state, msg.id)
     if isinstance(msg, EpisodeEnd):
+        in_progress = state.t is not None  # an observation was taken since the last end
+        end = episode_end_reply(
+            msg.result if in_progress else None, msg.reason, state.episodes,
+            state.hier.iterations, msg.id, in_progress,
+        )  # fmt: skip
+        if not in_progress:
+            return state, end
         hier = HierAgent(params.config, rng).new_episode(state.hier)
-        new = replace(state, hier=hier, episodes=state.episodes + 1)
-        end: dict[str, Any] = {"type": "episode_end", "result": msg.result, "reason": msg.reason,
-                 "episode": state.episodes, "iterations": hier.iterations, "ended_by": "shim"}  # fmt: skip
-        return new, _with_id(end, msg.id)
+        return replace(state, hier=hier, t=None, episodes=state.episodes + 1), end
     obs = msg.observation
     if state.robot_id is not None and msg.robot_id != state.robot_id:
         raise ProtocolError(
             f"observation.robots[0].id: this controller drives {_show(state.robot_id)}, got {_show(msg.robot_id)}"
         )
-    if state.t is not None and obs.t < state.t:
-        raise ProtocolError(f"observation.t: time went back from {state.t!r} to {obs.t!r}")
-    w, h = params.size_mm
-    x, y, _ = obs.robot
-    if not (0.0 <= x <= w and 0.0 <= y <= h):
-        raise ProtocolError(
-            f"observation.robots[0]: ({x!r}, {y!r}) is outside the platform [0, {w!r}] x [0, {h!r}] mm"
-        )
+    check_on_platform("robot", (obs.robot[0], obs.robot[1]), params.size_mm)
+    check_time(obs.t, state.t)
     try:
+        s = obs.sighting
+        if s is not None:
+            try:
+                check_on_platform(
+                    "insect", sighted_xy(params.config.params, obs.robot, s), params.size_mm
+                )
+            except ObservationError as exc:  # a reading off the track: refused, never "not seen"
+                raise ProtocolError(
+                    f"observation.camera (azimuth {s.azimuth_deg!r}, elevation {s.elevation_deg!r}): {exc}"
+                ) from None
         hier, d = hier_step(params.config, state.hier, obs, rng)
     except (Ch6Error, CameraError, ContourError, TrajectoryError) as exc:
         raise ProtocolError(f"observation: {exc}") from None

@@ -2,7 +2,9 @@
 
 Every task reads these. :func:`check_observation` is the one place that decides
 whether an observation can be used: finite numbers, positions on the platform,
-time going forward (SPEC.md: positions in mm, angles in degrees).
+time going forward (SPEC.md: positions in mm, angles in degrees). Its platform and
+time rules, :func:`check_on_platform` and :func:`check_time`, also judge chapter 6's
+observations (:func:`briq.protocol.ch6.handle_ch6`).
 """
 
 from __future__ import annotations
@@ -76,6 +78,23 @@ def _check_numbers(prefix: str, values: tuple[object, ...]) -> None:
             raise ObservationError(f"{prefix}{name} must be a finite number, got {v!r}")
 
 
+def check_on_platform(name: str, xy: tuple[float, float], size_mm: tuple[float, float]) -> None:
+    """Raise :class:`ObservationError` unless the position ``name`` lies on the platform [0, w] × [0, h]."""
+    (x, y), (w, h) = xy, size_mm
+    if not (0.0 <= x <= w and 0.0 <= y <= h):
+        raise ObservationError(
+            f"{name} position ({x!r}, {y!r}) is outside the platform [0, {w!r}] x [0, {h!r}] mm"
+        )
+
+
+def check_time(t: float, last_t: float | None) -> None:
+    """Raise :class:`ObservationError` if ``t`` goes back from ``last_t``, the previous
+    observation's time in this episode (None at an episode's start: a new episode may
+    start its clock anew)."""
+    if last_t is not None and t < last_t:
+        raise ObservationError(f"t went backwards: {t!r} after {last_t!r}")
+
+
 def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[float, float]) -> None:
     """Raise :class:`ObservationError` unless ``obs`` is usable after time ``last_t``.
 
@@ -109,19 +128,14 @@ def check_observation(obs: Observation, last_t: float | None, size_mm: tuple[flo
         if hd is not None and not is_finite_number(hd):
             where = "robot.heading" if i == 0 else f"robots[{i}].heading"
             raise ObservationError(f"{where} must be a finite number or absent, got {hd!r}")
-    w, h = size_mm
     points = [("insect", obs.insect), ("robot", obs.robot)]
     points += [(f"robots[{i}]", xy) for i, xy in enumerate(obs.others, start=1)]
     if s is not None:
         points += [("spray_start.insect", s.insect), ("spray_start.robot", s.robot)]
         points += [(f"spray_start.robots[{i}]", xy) for i, xy in enumerate(s.others, start=1)]
     for name, p in points:
-        if not (0.0 <= p[0] <= w and 0.0 <= p[1] <= h):
-            raise ObservationError(
-                f"{name} position ({p[0]!r}, {p[1]!r}) is outside the platform [0, {w!r}] x [0, {h!r}] mm"
-            )
-    if last_t is not None and obs.t < last_t:
-        raise ObservationError(f"t went backwards: {obs.t!r} after {last_t!r}")
+        check_on_platform(name, (p[0], p[1]), size_mm)
+    check_time(obs.t, last_t)
     if s is not None and not ((last_t is None or s.t >= last_t) and s.t <= obs.t):
         raise ObservationError(
             f"spray_start.t must lie between the previous observation ({last_t!r}) and t ({obs.t!r}), got {s.t!r}"

@@ -82,3 +82,48 @@ def test_1_d_heading_and_azimuth_of_1e308_are_directions_like_any_other():
     lost = step("--seed", "1", input=unseen(robot={**robot, "heading": 1e308}) * 2)
     headings = [x["actions"][0]["heading"] for x in replies(lost)]
     assert headings == [turns, (turns + 45.0) % 360.0]  # the search turns from 1e308 too
+
+
+# ----------------------------------------------------------------------------- 5. off the track
+
+HELLO = line({"type": "hello"})
+END = line({"type": "episode_end", "result": "aborted"})
+
+
+def test_5_a_camera_reading_whose_floor_point_is_off_the_track_is_refused():
+    r = step("--seed", "1", input=seen(azimuth=1, elevation=89.99999999999999, contour=None) + HELLO)
+    error = (
+        "observation.camera (azimuth 1.0, elevation 89.99999999999999): insect position "
+        "(3.623573434675269e+17, -1.918541385302596e+16) is outside the platform "
+        "[0, 1960.0] x [0, 1470.0] mm"
+    )
+    out = replies(r)
+    assert r.exit_code == 65
+    assert out[0] == {"type": "error", "line": 1, "error": error, "updates": 0}
+    assert (out[1]["type"], out[1]["iterations"]) == ("hello", 0)  # nothing changed
+    assert r.stderr == f"briq step: line 1: {error}\n"
+
+
+# ----------------------------------------------------------------------------- 6. the small ones
+
+
+def test_6_a_a_repeated_episode_end_changes_nothing_as_in_ch4():
+    r = step("--seed", "1", input=unseen() + END + END + END + HELLO)
+    out = replies(r)
+    assert r.exit_code == 0
+    assert [x["ended_by"] for x in out[1:4]] == ["shim", "none", "none"]
+    assert out[2] == {
+        "type": "episode_end", "result": None, "reason": None, "episode": 1, "iterations": 0,
+        "ended_by": "none", "note": "no episode in progress: nothing changed",
+    }  # fmt: skip
+    assert out[4]["episodes"] == 1
+    fresh = replies(step("--seed", "1", input=END))[0]  # nothing observed yet: no episode either
+    assert (fresh["ended_by"], fresh["episode"]) == ("none", 0)
+
+
+def test_6_c_t_may_start_again_in_a_new_episode_but_not_go_back_within_one():
+    r = step("--seed", "1", input=unseen(5.0) + END + unseen(1.0) + unseen(0.5))
+    out = replies(r)
+    assert r.exit_code == 65
+    assert [x["type"] for x in out] == ["search", "episode_end", "search", "error"]
+    assert out[3]["error"] == "t went backwards: 0.5 after 1.0"  # ch4's words

@@ -8,7 +8,7 @@ import pytest
 
 from briq.agents.hierarchical import HierConfig, hier_from_dict, hier_to_dict, init_hier
 from briq.geometry.camera import aim
-from briq.protocol import EpisodeEnd, Hello, ProtocolError
+from briq.protocol import BAD_MESSAGE, EpisodeEnd, Hello, ProtocolError
 from briq.protocol.ch6 import (
     Ch6ControllerParams,
     Ch6ObservationMsg,
@@ -113,7 +113,7 @@ def test_handle_acts_searches_and_ends():
 @pytest.mark.parametrize(
     ("first", "second", "error"),
     [
-        (obs(5.0), obs(4.0), "observation.t: time went back from 5.0 to 4.0"),
+        (obs(5.0), obs(4.0), "t went backwards: 4.0 after 5.0"),  # ch4's words (#22)
         (
             obs(0.0),
             obs(1.0, robot={**ROBOT, "id": "r2"}),
@@ -122,7 +122,7 @@ def test_handle_acts_searches_and_ends():
         (
             obs(0.0),
             obs(1.0, robot={**ROBOT, "x": 5000.0}),
-            "observation.robots[0]: (5000.0, 735.0) is outside the platform",
+            "robot position (5000.0, 735.0) is outside the platform",
         ),
         (
             obs(0.0),
@@ -140,7 +140,7 @@ def test_bad_observations_change_nothing(first, second, error):
     rng = np.random.default_rng(0)
     st, _ = handle_ch6(PARAMS, init_ch6_state(), parse_ch6_message(first), rng)
     before = rng.bit_generator.state
-    with pytest.raises(ProtocolError, match=re.escape(error)):
+    with pytest.raises(BAD_MESSAGE, match=re.escape(error)):
         handle_ch6(PARAMS, st, parse_ch6_message(second), rng)
     assert rng.bit_generator.state == before
 
