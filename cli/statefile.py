@@ -26,8 +26,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from briq import codec
-
-STATE_SCHEMA = "briq.step-state/1"
+from briq.protocol.state import STATE_SCHEMA
 
 
 class StateFileError(Exception):

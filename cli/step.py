@@ -14,21 +14,19 @@ import os
 import signal
 import sys
 import traceback
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import FrameType
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 import numpy as np
 
-import briq
 from briq import codec
 from briq.cli.files import EX_TEMPFAIL, SetupError, build_config, open_log
 from briq.cli.lines import iter_line_batches
 from briq.cli.options import MAX_SEED
 from briq.cli.statefile import (
-    STATE_SCHEMA,
     StateFileError,
     StateLock,
     StateLocked,
@@ -36,12 +34,10 @@ from briq.cli.statefile import (
     load_state,
     save_state,
 )
-from briq.codec import show
 from briq.protocol import (
     BAD_MESSAGE,
     ControllerParams,
     ControllerState,
-    ProtocolError,
     brain_from_dict,
     brain_to_dict,
     decode_line,
@@ -50,8 +46,12 @@ from briq.protocol import (
     init_brain,
     parse_message,
 )
+from briq.protocol.state import StateError, resume, state_dict
 
 EX_OK, EX_SOFTWARE, EX_DATAERR, EX_IOERR = 0, 1, 65, 74
+
+
+S = TypeVar("S", bound="Session")
 
 
 class StateNotSaved(Exception):
@@ -85,17 +85,12 @@ class Session:
         self.saved, self.saved_rng, self.unsaved = self.state, self.rng.bit_generator.state, 0
 
     def snapshot(self) -> dict[str, Any]:
-        ids = self.state.robot_ids
-        return {
-            "schema": STATE_SCHEMA,
-            "briq": briq.__version__,
-            "mode": self.params.mode,
-            "seed": self.params.seed,
-            "robot_ids": None if ids is None else list(ids),
-            "updates": self.state.updates,
-            "rng": self.rng.bit_generator.state,
-            "learner": brain_to_dict(self.state.learner, self.params.config),
-        }
+        """What the state file holds (:func:`briq.protocol.state.state_dict`)."""
+        s = self.state
+        learner = brain_to_dict(s.learner, self.params.config)
+        return state_dict(
+            self.params.mode, self.params.seed, s.robot_ids, s.updates, self.rng, learner
+        )
 
     def save(self, force: bool = False) -> None:
         """Write the state if anything changed: always when forced, else every ``save_every`` updates.
@@ -123,6 +118,12 @@ class Session:
         """The update count the state file holds, or None without ``--state``."""
         return None if self.state_path is None else self.saved.updates
 
+    def forced(self: S, forced: bool) -> S:
+        """With ``--force-config`` the options overrode the file: it takes them at the next save."""
+        if forced:
+            self.unsaved = 1
+        return self
+
     def update(self, state: ControllerState) -> None:
         """Take the controller's new state; it is saved when due."""
         if state is not self.state:
@@ -135,12 +136,16 @@ class Session:
             reply["saved_updates"] = self.saved_updates
         return reply
 
+    def respond(self, obj: Any) -> tuple[Any, dict[str, Any]]:
+        """A decoded line → (the controller's new state, its reply): the mode's pure ``handle``."""
+        msg = parse_message(obj, self.params.n_robots)
+        return handle(self.params, self.state, msg, self.rng)
+
     def answer(self, raw: bytes) -> tuple[dict[str, Any], Any]:
         """One input line → (reply, what to log as input); a bad line raises a BAD_MESSAGE
         error, a failed save :class:`StateNotSaved`."""
         obj = decode_line(raw)
-        msg = parse_message(obj, self.params.n_robots)
-        new, reply = handle(self.params, self.state, msg, self.rng)
+        new, reply = self.respond(obj)
         if reply["type"] == "hello":
             reply["seed"] = _seed_out(reply["seed"])
         self.update(new)
@@ -162,12 +167,12 @@ def _seed_out(seed: int | None) -> int | str | None:
 def open_session(
     params: ControllerParams, state: Path | None, save_every: int, force_config: bool = False
 ) -> Session:
-    """A fresh session, or the one saved in ``state`` (which must match mode and arena).
+    """A fresh session, or the one saved in ``state``, checked by the one state-file rule
+    (:func:`briq.protocol.state.resume`; a rule base other than the saved one is this
+    mode's own conflict).
 
     A fresh session without a seed draws one from fresh entropy; it is reported in
-    ``hello`` and saved, so that a run can be replayed. Resuming, a ``--seed`` or
-    rule base other than the saved one is refused with both values named, unless
-    ``force_config``: then the option wins (a new seed restarts the random stream).
+    ``hello`` and saved, so that a run can be replayed.
     """
     saved = load_state(state) if state is not None else None
     if saved is None:
@@ -179,81 +184,25 @@ def open_session(
             state_path=state,
             save_every=save_every,
         )
-    if saved.get("mode") != params.mode:
-        raise StateFileError(
-            f"state file {state} was written by mode {saved.get('mode')!r}, not "
-            f"{params.mode!r}; it was left untouched"
-        )
     learned = saved.get("learner")
-    conflicts = []
     their_rb = learned.get("rulebase") if isinstance(learned, dict) else None
-    if their_rb != params.config.task.rulebase.name:
-        conflicts.append(
-            f"rule base: the state learned with {their_rb!r}, the option gives "
-            f"{params.config.task.rulebase.name!r}"
-        )
-    seed = saved.get("seed")
-    if params.seed is not None and params.seed != seed:
-        conflicts.append(f"seed: the state has {seed!r}, --seed gives {params.seed}")
-    if conflicts and not force_config:
-        raise StateFileError(
-            f"state file {state} contradicts the options ({'; '.join(conflicts)}); "
-            "drop the options, or give --force-config to resume under them; "
-            "it was left untouched"
-        )
-    try:
-        learner = brain_from_dict(learned, params.config)
-    except briq.LearnerError as exc:
-        raise StateFileError(f"state file {state}: {exc}; it was left untouched") from None
-    updates = saved.get("updates", 0)
-    if type(updates) is not int or updates < 0:
-        raise StateFileError(
-            f"state file {state}: updates must be a non-negative integer, got {show(updates)}"
-        )
-    if seed is not None and (type(seed) is not int or seed < 0):
-        raise StateFileError(
-            f"state file {state}: seed must be a non-negative integer or null, got {show(seed)}"
-        )
-    rng = np.random.default_rng()
-    if params.seed is not None and params.seed != seed:  # --force-config: the option wins
-        seed, rng = params.seed, np.random.default_rng(params.seed)
-    else:
-        try:
-            rng.bit_generator.state = saved["rng"]
-        except (KeyError, TypeError, ValueError, OverflowError) as exc:
-            raise StateFileError(
-                f"state file {state}: rng: not a PCG64 state ({show(exc)}); it was left untouched"
-            ) from None
-    ids = saved.get("robot_ids")
-    if ids is not None:
-        n = params.n_robots
-        try:
-            ok = (
-                isinstance(ids, list)
-                and len(ids) == n
-                and parse_message(
-                    {"type": "observation", "t": 0.0, "insect": {"x": 0, "y": 0, "heading": 0},
-                     "robots": [{"id": i, "x": 0, "y": 0} for i in ids]}, n,
-                ) is not None
-            )  # fmt: skip
-        except ProtocolError:  # the ids an observation could not carry (a twin, beyond 2^53)
-            ok = False
-        if not ok:
-            raise StateFileError(
-                f"state file {state}: robot_ids must be null or {n} distinct ids (strings, or "
-                f"numbers within ±2^53) for mode {params.mode}, got {show(ids)}; "
-                "it was left untouched"
-            )
+    ours = params.config.task.rulebase.name
+    conflicts = [] if their_rb == ours else [
+        f"rule base: the state learned with {their_rb!r}, the option gives {ours!r}"
+    ]  # fmt: skip
+    r = resume(
+        saved, name=f"state file {state}", mode=params.mode, seed=params.seed,
+        n_robots=params.n_robots, learner_from=lambda s: brain_from_dict(s.get("learner"), params.config),
+        conflicts=conflicts, force_config=force_config,
+    )  # fmt: skip
     session = Session(
-        replace(params, seed=seed),
-        ControllerState(learner, None if ids is None else tuple(ids), updates),
-        rng,
+        replace(params, seed=r.seed),
+        ControllerState(r.learner, r.robot_ids, r.updates),
+        r.rng,
         state_path=state,
         save_every=save_every,
     )
-    if conflicts:  # --force-config: the file takes the options at the next save
-        session.unsaved = 1
-    return session
+    return session.forced(r.forced)
 
 
 def lock_state(path: Path) -> StateLock:
@@ -277,10 +226,17 @@ def start_session(
 
     ``--state ''`` is refused: an empty name would silently run without persistence.
     """
+    return open_locked(lambda path: open_session(params, path, save_every, force_config), state)
+
+
+def open_locked(
+    opener: Callable[[Path | None], S], state: str | None
+) -> tuple[S, StateLock | None]:
+    """Lock the state file, open the session (``opener``) and save a new state at once."""
     path = state_path(state)
     lock = lock_state(path) if path is not None else None
     with state_setup(lock, path):
-        session = open_session(params, path, save_every, force_config)
+        session = opener(path)
         if path is not None and not path.exists():
             save_state(path, session.snapshot())
     return session, lock
@@ -300,7 +256,7 @@ def state_setup(lock: StateLock | None, path: Path | None) -> Iterator[None]:
         if path is not None:
             check_links(path)
         yield
-    except StateFileError as exc:
+    except (StateFileError, StateError) as exc:
         if lock is not None:
             lock.release()
         raise SetupError(str(exc)) from None
@@ -448,7 +404,7 @@ def run(
 
             session, lock = start_ch6_session(
                 arena=arena, config_file=config_file, seed=seed, state=state,
-                save_every=save_every, explain=explain, lock_state=lock_state,
+                save_every=save_every, explain=explain, force_config=force_config,
             )  # fmt: skip
         else:
             config = build_config(mode, arena, rulebase, config_file)

@@ -7,6 +7,7 @@ team refuse the same bad value with the same message.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -179,10 +180,14 @@ def q_from(raw: Any, shape: tuple[int, ...], problems: list[str]) -> npt.NDArray
     return arr
 
 
-def count(d: dict[str, Any], key: str, problems: list[str]) -> int:
-    """A saved non-negative integer (within 2^53), or 0 and a problem."""
+MAX_COUNT = 2**53
+"""The largest count a saved state holds: every JSON parser reads it exactly."""
+
+
+def count(d: Mapping[str, Any], key: str, problems: list[str]) -> int:
+    """A saved non-negative integer (within :data:`MAX_COUNT`), or 0 and a problem."""
     v = d.get(key)
-    if not (type(v) is int and 0 <= v <= 2**53):
+    if not (type(v) is int and 0 <= v <= MAX_COUNT):
         problems.append(f"{key} must be a non-negative integer, got {show(v)}")
         return 0
     return v

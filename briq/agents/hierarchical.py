@@ -35,6 +35,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from briq.agents.common import MAX_COUNT, count
+from briq.codec import is_finite_number, show
 from briq.geometry.camera import insect_xy
 from briq.geometry.contour import heading_from_contour
 from briq.geometry.trajectory import as_polyline, goal
@@ -319,9 +321,7 @@ def _table(raw: Any, shape: tuple[int, int], where: str, problems: list[str]) ->
 def _counts(raw: Any, where: str, problems: list[str]) -> tuple[tuple[int, ...], ...]:
     ok = isinstance(raw, list) and len(raw) == len(MOTIONS)
     ok = ok and all(isinstance(r, list) and len(r) == N_CELLS for r in raw)
-    ok = ok and all(
-        isinstance(v, int) and not isinstance(v, bool) and v >= 0 for r in raw for v in r
-    )
+    ok = ok and all(type(v) is int and 0 <= v <= MAX_COUNT for r in raw for v in r)
     if not ok:
         problems.append(f"{where} must be {len(MOTIONS)} lists of {N_CELLS} counts >= 0")
         return init_hier().tries
@@ -332,10 +332,8 @@ def _point(raw: Any, n: int, where: str, problems: list[str]) -> tuple[float, ..
     if raw is None:
         return None
     ok = isinstance(raw, list) and len(raw) == n
-    if not ok or not all(
-        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in raw
-    ):
-        problems.append(f"{where} must be null or {n} finite numbers, got {raw!r}")
+    if not ok or not all(is_finite_number(v) for v in raw):
+        problems.append(f"{where} must be null or {n} finite numbers, got {show(raw)}")
         return None
     return tuple(float(v) for v in raw)
 
@@ -368,27 +366,23 @@ def hier_from_dict(d: Any, config: HierConfig) -> HierState:
     rp = d.get("pending")
     if rp is not None:
         try:
-            s, m, c = int(rp["state"]), int(rp["motion"]), int(rp["cell"])
+            s, m, c = rp["state"], rp["motion"], rp["cell"]
             before = _point(rp["before"], 3, "pending.before", problems)
             g = _point(rp["goal"], 2, "pending.goal", problems)
+            if not all(type(v) is int for v in (s, m, c)):  # "3", 1.9 and true are no index
+                raise ValueError
             if not (1 <= s <= N_BEHAVIOR_STATES and 0 <= m < len(MOTIONS) and 0 <= c < N_CELLS):
                 raise ValueError
             if before is not None and g is not None:
                 pending = Pending(s, m, c, (before[0], before[1], before[2]), (g[0], g[1]))
         except (KeyError, TypeError, ValueError):
-            problems.append(f"pending must be null or a valid pending action, got {rp!r}")
+            problems.append(f"pending must be null or a valid pending action, got {show(rp)}")
     goal_xy = _point(d.get("goal"), 2, "goal", problems)
     insect = _point(d.get("insect"), 3, "insect", problems)
-    ints = {}
-    for key in ("lost", "iterations", "searches"):
-        v = d.get(key)
-        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
-            problems.append(f"{key} must be a non-negative integer, got {v!r}")
-            v = 0
-        ints[key] = v
-    sh = d.get("search_heading")
-    if isinstance(sh, bool) or not isinstance(sh, int | float) or not math.isfinite(sh):
-        problems.append(f"search_heading must be a finite number, got {sh!r}")
+    ints = {key: count(d, key, problems) for key in ("lost", "iterations", "searches")}
+    sh: Any = d.get("search_heading")
+    if not is_finite_number(sh):
+        problems.append(f"search_heading must be a finite number, got {show(sh)}")
         sh = 0.0
     if problems:
         raise HierStateError("; ".join(problems))

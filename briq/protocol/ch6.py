@@ -23,23 +23,29 @@ since the last one changes nothing (``ended_by: none``), as in chapters 4 and 5.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any, cast
 
 import numpy as np
 
 from briq._version import __version__
+from briq.agents.common import MAX_COUNT, count
 from briq.agents.hierarchical import (
     HierAgent,
     HierConfig,
     HierState,
+    HierStateError,
+    hier_from_dict,
     hier_step,
     init_hier,
     sighted_xy,
 )
+from briq.codec import is_finite_number, show
 from briq.geometry.camera import CameraError
 from briq.geometry.contour import ContourError
 from briq.geometry.trajectory import TrajectoryError
+from briq.protocol.controller import counted
 from briq.protocol.messages import (
     PROTOCOL_VERSION,
     EpisodeEnd,
@@ -172,7 +178,17 @@ def handle_ch6(
     msg: Ch6Message,
     rng: np.random.Generator,
 ) -> tuple[Ch6ControllerState, dict[str, Any]]:
-    """One message in, the new state and the reply out (module docstring)."""
+    """One message in, the new state and the reply out (module docstring); every reply
+    carries ``updates``, counted as in every mode (:func:`briq.protocol.controller.counted`)."""
+    return counted(state, *_answer(params, state, msg, rng))
+
+
+def _answer(
+    params: Ch6ControllerParams,
+    state: Ch6ControllerState,
+    msg: Ch6Message,
+    rng: np.random.Generator,
+) -> tuple[Ch6ControllerState, dict[str, Any]]:
     if isinstance(msg, Hello):
         return state, hello_reply_ch6(params, state, msg.id)
     if isinstance(msg, EpisodeEnd):
@@ -225,3 +241,45 @@ def handle_ch6(
                  "camera": {"azimuth": 0.0, "elevation": c.elevation_deg}, "spray": False}  # fmt: skip
         reply = {"type": "search", "k": d.k, "actions": [entry]}
     return new, _with_id(reply, msg.id)
+
+
+# ----------------------------------------------------------------------------- the state file
+
+
+def ch6_state_from(saved: Mapping[str, Any], config: HierConfig) -> Ch6ControllerState:
+    """Mode ch6's part of a state file (its learner, ``t``, ``episodes``), checked; the
+    envelope is :func:`briq.protocol.state.resume`'s. Raises HierStateError naming each problem."""
+    problems: list[str] = []
+    t = saved.get("t")
+    if t is not None and not is_finite_number(t):
+        problems.append(f"t must be null or a finite number, got {show(t)}")
+    episodes = count(saved, "episodes", problems)
+    try:
+        hier = hier_from_dict(saved.get("learner"), config)
+    except HierStateError as exc:
+        problems.insert(0, f"learner: {exc}")
+    if problems:
+        raise HierStateError("; ".join(problems))
+    return Ch6ControllerState(hier, t=None if t is None else float(t), episodes=episodes)
+
+
+def migrate_ch6_state(saved: Mapping[str, Any]) -> dict[str, Any]:
+    """A ch6 state file as this briq writes it. One saved before #22 holds ``robot_id``
+    (now ``robot_ids``, as in every mode) and no ``updates``, which were then exactly its
+    observations and episode ends: ``iterations + searches + episodes``; and it kept the
+    last ``t`` across an episode's end, which its learner shows (no pending action, goal,
+    insect or search since): then ``t`` is null, the episode not begun."""
+    out = dict(saved)
+    if "robot_id" in out and "robot_ids" not in out:
+        rid = out.pop("robot_id")
+        out["robot_ids"] = None if rid is None else [rid]
+    learner = out.get("learner")
+    if "updates" not in out and isinstance(learner, dict):
+        counts = [learner.get("iterations"), learner.get("searches"), out.get("episodes")]
+        if all(type(c) is int and 0 <= c <= MAX_COUNT for c in counts):
+            out["updates"] = sum(counts)
+        if all(learner.get(k) is None for k in ("pending", "goal", "insect")) and (
+            learner.get("lost") == 0
+        ):
+            out["t"] = None
+    return out

@@ -10,8 +10,8 @@ turns it into an error reply. When a message changes nothing (``hello``, an
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import Field, dataclass, replace
+from typing import Any, ClassVar, Protocol, TypeVar
 
 import numpy as np
 
@@ -170,7 +170,25 @@ def handle(
     (one more than before when the message changed the learner, the same otherwise),
     so that a shim can match what the brain holds with what it has seen.
     """
-    new, reply = _answer(params, state, message, rng)
+    return counted(state, *_answer(params, state, message, rng))
+
+
+class Counted(Protocol):
+    """A controller's state: a dataclass that counts its ``updates``."""
+
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]
+
+    @property
+    def updates(self) -> int: ...
+
+
+S = TypeVar("S", bound=Counted)
+
+
+def counted(state: S, new: S, reply: dict[str, Any]) -> tuple[S, dict[str, Any]]:
+    """The update count of every mode (docs/protocol.md, "Replies and state agree"):
+    ``new`` counts one more than ``state`` when the message changed it (it is another
+    object), and the reply says the count."""
     if new is not state:
         new = replace(new, updates=state.updates + 1)
     reply["updates"] = new.updates

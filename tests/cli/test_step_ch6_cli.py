@@ -25,7 +25,10 @@ def test_a_state_file_resumes_where_the_run_stopped(tmp_path):
     assert saved["mode"] == "ch6" and saved["learner"]["schema"] == "briq.hier/1"
     rest = step("--state", str(state), input=b"".join(lines[10:]))
     assert (first.exit_code, rest.exit_code) == (0, 0)
-    assert first.stdout_bytes + rest.stdout_bytes == whole.stdout_bytes
+    resumed = [json.loads(x) for x in (first.stdout_bytes + rest.stdout_bytes).splitlines()]
+    saved_updates = [x.pop("saved_updates") for x in resumed]  # with --state (#22)
+    assert saved_updates == [x["updates"] for x in resumed]  # --save-every 1: every one saved
+    assert resumed == [json.loads(x) for x in whole.stdout_bytes.splitlines()]
 
 
 def test_bad_lines_get_error_replies_and_exit_65():

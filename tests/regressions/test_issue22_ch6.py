@@ -24,7 +24,9 @@ def line(obj) -> str:
 
 def seen(t=0.0, robot=ROBOT, **camera) -> str:
     """An observation of the golden transcript's first sighting, its camera fields replaced."""
-    return line({"type": "observation", "t": t, "robots": [robot], "camera": {**SEEN["camera"], **camera}})
+    return line(
+        {"type": "observation", "t": t, "robots": [robot], "camera": {**SEEN["camera"], **camera}}
+    )
 
 
 def unseen(t=0.0, robot=ROBOT) -> str:
@@ -91,7 +93,9 @@ END = line({"type": "episode_end", "result": "aborted"})
 
 
 def test_5_a_camera_reading_whose_floor_point_is_off_the_track_is_refused():
-    r = step("--seed", "1", input=seen(azimuth=1, elevation=89.99999999999999, contour=None) + HELLO)
+    r = step(
+        "--seed", "1", input=seen(azimuth=1, elevation=89.99999999999999, contour=None) + HELLO
+    )
     error = (
         "observation.camera (azimuth 1.0, elevation 89.99999999999999): insect position "
         "(3.623573434675269e+17, -1.918541385302596e+16) is outside the platform "
@@ -114,9 +118,9 @@ def test_6_a_a_repeated_episode_end_changes_nothing_as_in_ch4():
     assert [x["ended_by"] for x in out[1:4]] == ["shim", "none", "none"]
     assert out[2] == {
         "type": "episode_end", "result": None, "reason": None, "episode": 1, "iterations": 0,
-        "ended_by": "none", "note": "no episode in progress: nothing changed",
+        "ended_by": "none", "note": "no episode in progress: nothing changed", "updates": 2,
     }  # fmt: skip
-    assert out[4]["episodes"] == 1
+    assert (out[4]["episodes"], out[4]["updates"]) == (1, 2)
     fresh = replies(step("--seed", "1", input=END))[0]  # nothing observed yet: no episode either
     assert (fresh["ended_by"], fresh["episode"]) == ("none", 0)
 
@@ -127,3 +131,162 @@ def test_6_c_t_may_start_again_in_a_new_episode_but_not_go_back_within_one():
     assert r.exit_code == 65
     assert [x["type"] for x in out] == ["search", "episode_end", "search", "error"]
     assert out[3]["error"] == "t went backwards: 0.5 after 1.0"  # ch4's words
+
+
+# ----------------------------------------------------------------------------- 2, 3. one state-file rule
+
+
+def saved_state(tmp_path, edit=None, input=None, name="brain.json"):
+    """A ch6 state of seed 1 after one search (or ``input``), edited by ``edit(d)``; its path."""
+    state = tmp_path / name
+    assert step("--seed", "1", "--state", str(state), input=input or unseen()).exit_code == 0
+    d = json.loads(state.read_text())
+    if edit is not None:
+        edit(d)
+    state.write_text(json.dumps(d))
+    return state
+
+
+def refused(state, *args):
+    """Resume ``state``: exit 2, the file untouched; the stderr line."""
+    before = state.read_bytes()
+    r = step("--state", str(state), *args, input=HELLO)
+    assert (r.exit_code, r.stdout) == (2, "")
+    assert state.read_bytes() == before
+    return r.stderr
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "shown"),
+    [("state", -1, "Python integer -1 out of bounds for uint64"),
+     ("has_uint32", 2**53, "value too large to convert to int")],
+)  # fmt: skip
+def test_2_an_edited_rng_is_refused_with_exit_2_as_in_ch4(tmp_path, key, value, shown):
+    def edit(d):
+        if key == "state":
+            d["rng"]["state"]["state"] = value
+        else:
+            d["rng"][key] = value
+
+    state = saved_state(tmp_path, edit)
+    assert refused(state) == (
+        f"briq step: state file {state}: rng: not a PCG64 state (OverflowError('{shown}')); "
+        "it was left untouched\n"
+    )
+    ch4 = tmp_path / "ch4.json"  # the same edit, the same words: one rule
+    assert CliRunner().invoke(cli, ["step", "--state", str(ch4)], input="").exit_code == 0
+    d = json.loads(ch4.read_text())
+    edit(d)
+    ch4.write_text(json.dumps(d))
+    r = CliRunner().invoke(cli, ["step", "--state", str(ch4)], input="")
+    assert (r.exit_code, r.stderr) == (2, refused(state).replace(str(state), str(ch4)))
+
+
+def test_3_a_seed_other_than_the_saved_one_is_refused_unless_force_config(tmp_path):
+    state = saved_state(tmp_path)
+    assert refused(state, "--seed", "5") == (
+        f"briq step: state file {state} contradicts the options (seed: the state has 1, --seed "
+        "gives 5); drop the options, or give --force-config to resume under them; it was left "
+        "untouched\n"
+    )
+    r = step("--state", str(state), "--seed", "5", "--force-config", input=unseen())
+    assert r.exit_code == 0
+    saved = json.loads(state.read_text())
+    assert saved["seed"] == 5  # the option won and is saved
+    new = tmp_path / "new.json"  # a new seed restarts the random stream: as a fresh seed-5 run
+    assert step("--seed", "5", "--state", str(new), input=unseen()).exit_code == 0
+    assert saved["rng"] == json.loads(new.read_text())["rng"]
+
+
+@pytest.mark.parametrize(
+    ("where", "value", "error"),
+    [
+        ("seed", "abc", 'seed must be a non-negative integer or null, got "abc"'),
+        ("seed", -7, "seed must be a non-negative integer or null, got -7"),
+        ("episodes", -5, "episodes must be a non-negative integer, got -5"),
+        ("episodes", True, "episodes must be a non-negative integer, got true"),
+        ("t", "x", 't must be null or a finite number, got "x"'),
+        ("updates", -1, "updates must be a non-negative integer, got -1"),
+        ("learner.iterations", 10**300, "learner: iterations must be a non-negative integer, got 1000"),
+        ("learner.tries", [[2**60] * 21] * 5, "learner: tries must be 5 lists of 21 counts >= 0"),
+        ("robot_ids", [{"a": 1}], 'robot_ids must be null or 1 distinct ids (strings, or numbers '
+                                  'within ±2^53) for mode ch6, got [{"a":1}]'),
+        ("robot_ids", ["r1", "r2"], "robot_ids must be null or 1 distinct ids"),
+    ],
+)  # fmt: skip
+def test_3_b_a_state_that_does_not_hold_what_ch6_writes_is_refused(tmp_path, where, value, error):
+    def edit(d):
+        *up, key = where.split(".")
+        for k in up:
+            d = d[k]
+        d[key] = value
+
+    state = saved_state(tmp_path, edit)
+    msg = refused(state)
+    assert msg.startswith(f"briq step: state file {state}: {error}"), msg
+    assert msg.endswith("; it was left untouched\n")
+
+
+def test_3_c_a_seed_beyond_2_53_is_reported_as_a_string_as_in_ch4(tmp_path):
+    state = saved_state(tmp_path, lambda d: d.update(seed=2**60))
+    r = step("--state", str(state), input=HELLO)
+    assert (r.exit_code, replies(r)[0]["seed"]) == (0, str(2**60))
+
+
+@pytest.mark.parametrize("value", ["3", 1.9, True])
+def test_3_d_a_pending_action_of_no_integers_is_refused_not_coerced(tmp_path, value):
+    robot = {**ROBOT, "x": 780.0, "y": 735.0}
+    state = saved_state(tmp_path, input=seen(robot=robot, elevation=45.0, contour=None))
+    d = json.loads(state.read_text())
+    assert d["learner"]["pending"] is not None
+    d["learner"]["pending"]["state"] = value
+    state.write_text(json.dumps(d))
+    assert "learner: pending must be null or a valid pending action, got " in refused(state)
+
+
+# ----------------------------------------------------------------------------- 4. update counts
+
+
+def test_4_replies_and_hello_carry_the_update_count_and_it_survives_a_restart(tmp_path):
+    state = tmp_path / "brain.json"
+    r = step("--seed", "1", "--state", str(state), input=HELLO + unseen(1.0) * 3)
+    assert [(x["updates"], x["saved_updates"]) for x in replies(r)] == [(0, 0), (1, 1), (2, 2),
+                                                                         (3, 3)]  # fmt: skip
+    assert json.loads(state.read_text())["updates"] == 3
+    r = step("--state", str(state), input=HELLO + "not json\n")
+    hello, error = replies(r)
+    assert (hello["updates"], hello["saved_updates"]) == (3, 3)
+    assert (error["updates"], error["saved_updates"]) == (3, 3)  # it said 0
+    without = replies(step("--seed", "1", input=HELLO + unseen()))  # no --state: no saved_updates
+    assert [(x["updates"], "saved_updates" in x) for x in without] == [(0, False), (1, False)]
+
+
+STATES = Path(__file__).resolve().parents[1] / "golden" / "states"
+
+
+def test_4_a_ch6_state_saved_before_the_count_loads_with_the_count_it_would_have(tmp_path):
+    """tests/golden/states/ch6-v0.1.0.state.json: saved by briq at 7d38153 (no `updates`,
+    `robot_id` for `robot_ids`, the last `t` kept across the episode's end) after the
+    transcript's first 19 observations and an `episode_end`: 20 updates."""
+    old = STATES / "ch6-v0.1.0.state.json"
+    assert "updates" not in json.loads(old.read_text())
+    state = tmp_path / "brain.json"
+    state.write_bytes(old.read_bytes())
+    rest = (TRANSCRIPTS / "ch6.in.jsonl").read_text().splitlines(keepends=True)[20:]
+    r = step("--state", str(state), input=HELLO + unseen(1.0) + "".join(rest))
+    out = replies(r)
+    assert r.exit_code == 0, r.output
+    assert (out[0]["updates"], out[0]["saved_updates"], out[0]["episodes"]) == (20, 20, 1)
+    assert out[1]["type"] == "search" and out[1]["updates"] == 21  # t = 1.0 begins the episode
+    saved = json.loads(state.read_text())
+    assert saved["robot_ids"] == ["r1"] and "robot_id" not in saved
+    assert saved["updates"] == 21 + len(rest)
+
+
+def test_3_e_a_robot_id_of_an_older_ch6_state_is_checked_by_the_same_rule(tmp_path):
+    def legacy(d):  # as briq 0.1.0 wrote it: robot_id, no updates
+        del d["robot_ids"], d["updates"]
+        d["robot_id"] = {"a": 1}
+
+    state = saved_state(tmp_path, legacy)
+    assert "robot_ids must be null or 1 distinct ids" in refused(state)  # it loaded, then refused

@@ -94,6 +94,7 @@ def test_handle_acts_searches_and_ends():
                 "spray": False,
             }
         ],
+        "updates": 2,  # every reply carries the update count (#22)
     }
     st, r = handle_ch6(
         PARAMS, st, parse_ch6_message({"type": "episode_end", "result": "aborted", "id": 9}), rng
@@ -106,6 +107,7 @@ def test_handle_acts_searches_and_ends():
         "iterations": 1,
         "ended_by": "shim",
         "id": 9,
+        "updates": 3,
     }
     assert st.episodes == 1 and st.hier.pending is None
 
