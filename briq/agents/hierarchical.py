@@ -78,12 +78,36 @@ class HierConfig:
     def __post_init__(self) -> None:
         as_polyline(self.trajectory, self.closed)
         problems = self.params.problems()
-        if not problems and not self.params.near_mm < self.params.m_mm:
-            problems.append(
-                f"near_mm must be < m_mm ({self.params.m_mm!r}), got {self.params.near_mm!r}"
-            )
+        if not problems:
+            problems = _track_problems(self.params, self.trajectory)
         if problems:
             raise Ch6Error("; ".join(problems))
+
+
+def _track_problems(p: Ch6Params, trajectory: tuple[tuple[float, float], ...]) -> list[str]:
+    """What makes finite, positive parameters unusable on this trajectory (#22): the goal
+    circle (radius ``m_mm``) must be able to leave some of the trajectory outside it, and
+    the camera's nearest search view (at ``elevation_start_deg``) must land within the
+    trajectory's extent D, the largest distance between two of its points; else every
+    sighting is refused, or none is ever made."""
+    out: list[str] = []
+    if not p.near_mm < p.m_mm:
+        out.append(f"near_mm must be < m_mm ({p.m_mm!r}), got {p.near_mm!r}")
+    extent = max(math.dist(a, b) for a in trajectory for b in trajectory)
+    if not p.m_mm < extent / 2.0:
+        out.append(
+            f"m_mm must be below half the trajectory's extent ({extent / 2.0:.6g} mm: a goal "
+            f"circle as large could hold the whole trajectory), got {p.m_mm!r}"
+        )
+    e = p.elevation_start_deg
+    ahead = insect_xy((0.0, 0.0), 0.0, 0.0, e, r1=p.r1_mm, l=p.l_mm, h1=p.h1_mm)[0]
+    if not ahead <= extent:
+        out.append(
+            f"camera: r1_mm {p.r1_mm!r}, l_mm {p.l_mm!r}, h1_mm {p.h1_mm!r} see the floor "
+            f"{ahead:.6g} mm ahead at elevation_start_deg {e!r}, beyond the trajectory's "
+            f"extent ({extent:.6g} mm): the camera would never see the insect on it"
+        )
+    return out
 
 
 class Pending(NamedTuple):

@@ -290,3 +290,27 @@ def test_3_e_a_robot_id_of_an_older_ch6_state_is_checked_by_the_same_rule(tmp_pa
 
     state = saved_state(tmp_path, legacy)
     assert "robot_ids must be null or 1 distinct ids" in refused(state)  # it loaded, then refused
+
+
+@pytest.mark.parametrize(
+    ("toml", "error"),
+    [
+        ("[camera]\nr1_mm = 1e308\n", "camera: r1_mm 1e+308, l_mm 30.0, h1_mm 60.0 see the floor "
+         "1e+308 mm ahead at elevation_start_deg 20.0, beyond the trajectory's extent (1352.95 mm): "
+         "the camera would never see the insect on it"),
+        ("[camera]\nl_mm = 1e308\n", "camera: r1_mm 20.0, l_mm 1e+308, h1_mm 60.0 see the floor "
+         "1.06418e+308 mm ahead"),
+        ("[camera]\nh1_mm = 1e308\n", "camera: r1_mm 20.0, l_mm 30.0, h1_mm 1e+308 see the floor "
+         "3.6397e+307 mm ahead"),
+        ("[goal]\nm_mm = 1e308\nregoal_mm = 1e308\n", "m_mm must be below half the trajectory's "
+         "extent (676.475 mm: a goal circle as large could hold the whole trajectory), got 1e+308"),
+    ],
+)  # fmt: skip
+def test_6_b_a_config_no_sighting_could_pass_exits_2_at_start_naming_the_field(
+    tmp_path, toml, error
+):
+    cfg = tmp_path / "ch6.toml"
+    cfg.write_text(toml)
+    r = step("--config", str(cfg), input=seen())
+    assert (r.exit_code, r.stdout) == (2, "")
+    assert r.stderr.startswith(f"briq step: config {cfg}: {error}"), r.stderr
