@@ -1,14 +1,16 @@
 """`briq step --mode ch6`: the session of a chapter-6 controller (the framing is cli/step.py's).
 
-:class:`Ch6Session` is cli/step.py's ``Session`` with its own ``snapshot`` and
-``answer``, so the one read-answer-flush loop of ``briq step`` serves both;
+:class:`Ch6Session` is cli/step.py's ``Session`` with its own ``respond`` and
+``snapshot``, so the one read-answer-flush loop of ``briq step`` serves both;
 the learning is :func:`briq.protocol.ch6.handle_ch6`, pure. The state file is the
-same ``briq.step-state/1`` envelope (mode ``ch6``) around a ``briq.hier/1`` learner.
+same ``briq.step-state/1`` envelope (mode ``ch6``) around a ``briq.hier/1`` learner,
+opened by the same lock and rule (``cli/step.open_locked``,
+:func:`briq.protocol.state.resume`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -74,9 +76,8 @@ def start_ch6_session(
             migrate_ch6_state(saved), name=f"state file {path}", mode="ch6", seed=seed, n_robots=1,
             learner_from=lambda d: ch6_state_from(d, cfg), force_config=force_config,
         )  # fmt: skip
-        st = r.learner
-        st = Ch6ControllerState(st.hier, None if r.robot_ids is None else r.robot_ids[0], st.t,
-                                st.episodes, r.updates)  # fmt: skip
+        rid = None if r.robot_ids is None else r.robot_ids[0]
+        st = replace(r.learner, robot_id=rid, updates=r.updates)
         params = Ch6ControllerParams(cfg, track.name, track.size_mm, r.seed)
         return Ch6Session(params, st, r.rng, path, save_every).forced(r.forced)
 
