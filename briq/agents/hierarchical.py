@@ -35,6 +35,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from briq.agents.common import MAX_COUNT, count
+from briq.codec import is_finite_number, show
 from briq.geometry.camera import insect_xy
 from briq.geometry.contour import heading_from_contour
 from briq.geometry.trajectory import as_polyline, goal
@@ -76,12 +78,36 @@ class HierConfig:
     def __post_init__(self) -> None:
         as_polyline(self.trajectory, self.closed)
         problems = self.params.problems()
-        if not problems and not self.params.near_mm < self.params.m_mm:
-            problems.append(
-                f"near_mm must be < m_mm ({self.params.m_mm!r}), got {self.params.near_mm!r}"
-            )
+        if not problems:
+            problems = _track_problems(self.params, self.trajectory)
         if problems:
             raise Ch6Error("; ".join(problems))
+
+
+def _track_problems(p: Ch6Params, trajectory: tuple[tuple[float, float], ...]) -> list[str]:
+    """What makes finite, positive parameters unusable on this trajectory (#22): the goal
+    circle (radius ``m_mm``) must be able to leave some of the trajectory outside it, and
+    the camera's nearest search view (at ``elevation_start_deg``) must land within the
+    trajectory's extent D, the largest distance between two of its points; else every
+    sighting is refused, or none is ever made."""
+    out: list[str] = []
+    if not p.near_mm < p.m_mm:
+        out.append(f"near_mm must be < m_mm ({p.m_mm!r}), got {p.near_mm!r}")
+    extent = max(math.dist(a, b) for a in trajectory for b in trajectory)
+    if not p.m_mm < extent / 2.0:
+        out.append(
+            f"m_mm must be below half the trajectory's extent ({extent / 2.0:.6g} mm: a goal "
+            f"circle as large could hold the whole trajectory), got {p.m_mm!r}"
+        )
+    e = p.elevation_start_deg
+    ahead = insect_xy((0.0, 0.0), 0.0, 0.0, e, r1=p.r1_mm, l=p.l_mm, h1=p.h1_mm)[0]
+    if not ahead <= extent:
+        out.append(
+            f"camera: r1_mm {p.r1_mm!r}, l_mm {p.l_mm!r}, h1_mm {p.h1_mm!r} see the floor "
+            f"{ahead:.6g} mm ahead at elevation_start_deg {e!r}, beyond the trajectory's "
+            f"extent ({extent:.6g} mm): the camera would never see the insect on it"
+        )
+    return out
 
 
 class Pending(NamedTuple):
@@ -139,7 +165,15 @@ def _heading(
         if math.hypot(dx, dy) >= params.go_mm:
             return math.degrees(math.atan2(dy, dx)) % 360.0
         return last[2]
-    return (robot[2] + s.azimuth_deg) % 360.0
+    return (math.fmod(robot[2], 360.0) + math.fmod(s.azimuth_deg, 360.0)) % 360.0  # no overflow
+
+
+def sighted_xy(params: Ch6Params, robot: Pose3, s: Sighting) -> tuple[float, float]:
+    """The floor point where the camera of the robot at ``robot`` sees the insect (eq. 6.1–6.2)."""
+    return insect_xy(
+        (robot[0], robot[1]), robot[2], s.azimuth_deg, s.elevation_deg,
+        r1=params.r1_mm, l=params.l_mm, h1=params.h1_mm,
+    )  # fmt: skip
 
 
 def _goal_geometry(pose: Pose3, g: tuple[float, float]) -> tuple[float, float]:
@@ -202,10 +236,7 @@ def hier_step(
             state, pending=None, lost=k + 1, search_heading=heading0, searches=state.searches + 1
         )
         return state, Search(cmd, k)
-    xy = insect_xy(
-        (rx, ry), rh, s.azimuth_deg, s.elevation_deg,
-        r1=params.r1_mm, l=params.l_mm, h1=params.h1_mm,
-    )  # fmt: skip
+    xy = sighted_xy(params, obs.robot, s)
     pose = (xy[0], xy[1], _heading(params, state, obs.robot, s, xy))
     reached = False
     if state.pending is not None:
@@ -314,9 +345,7 @@ def _table(raw: Any, shape: tuple[int, int], where: str, problems: list[str]) ->
 def _counts(raw: Any, where: str, problems: list[str]) -> tuple[tuple[int, ...], ...]:
     ok = isinstance(raw, list) and len(raw) == len(MOTIONS)
     ok = ok and all(isinstance(r, list) and len(r) == N_CELLS for r in raw)
-    ok = ok and all(
-        isinstance(v, int) and not isinstance(v, bool) and v >= 0 for r in raw for v in r
-    )
+    ok = ok and all(type(v) is int and 0 <= v <= MAX_COUNT for r in raw for v in r)
     if not ok:
         problems.append(f"{where} must be {len(MOTIONS)} lists of {N_CELLS} counts >= 0")
         return init_hier().tries
@@ -327,10 +356,8 @@ def _point(raw: Any, n: int, where: str, problems: list[str]) -> tuple[float, ..
     if raw is None:
         return None
     ok = isinstance(raw, list) and len(raw) == n
-    if not ok or not all(
-        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in raw
-    ):
-        problems.append(f"{where} must be null or {n} finite numbers, got {raw!r}")
+    if not ok or not all(is_finite_number(v) for v in raw):
+        problems.append(f"{where} must be null or {n} finite numbers, got {show(raw)}")
         return None
     return tuple(float(v) for v in raw)
 
@@ -363,27 +390,23 @@ def hier_from_dict(d: Any, config: HierConfig) -> HierState:
     rp = d.get("pending")
     if rp is not None:
         try:
-            s, m, c = int(rp["state"]), int(rp["motion"]), int(rp["cell"])
+            s, m, c = rp["state"], rp["motion"], rp["cell"]
             before = _point(rp["before"], 3, "pending.before", problems)
             g = _point(rp["goal"], 2, "pending.goal", problems)
+            if not all(type(v) is int for v in (s, m, c)):  # "3", 1.9 and true are no index
+                raise ValueError
             if not (1 <= s <= N_BEHAVIOR_STATES and 0 <= m < len(MOTIONS) and 0 <= c < N_CELLS):
                 raise ValueError
             if before is not None and g is not None:
                 pending = Pending(s, m, c, (before[0], before[1], before[2]), (g[0], g[1]))
         except (KeyError, TypeError, ValueError):
-            problems.append(f"pending must be null or a valid pending action, got {rp!r}")
+            problems.append(f"pending must be null or a valid pending action, got {show(rp)}")
     goal_xy = _point(d.get("goal"), 2, "goal", problems)
     insect = _point(d.get("insect"), 3, "insect", problems)
-    ints = {}
-    for key in ("lost", "iterations", "searches"):
-        v = d.get(key)
-        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
-            problems.append(f"{key} must be a non-negative integer, got {v!r}")
-            v = 0
-        ints[key] = v
-    sh = d.get("search_heading")
-    if isinstance(sh, bool) or not isinstance(sh, int | float) or not math.isfinite(sh):
-        problems.append(f"search_heading must be a finite number, got {sh!r}")
+    ints = {key: count(d, key, problems) for key in ("lost", "iterations", "searches")}
+    sh: Any = d.get("search_heading")
+    if not is_finite_number(sh):
+        problems.append(f"search_heading must be a finite number, got {show(sh)}")
         sh = 0.0
     if problems:
         raise HierStateError("; ".join(problems))
