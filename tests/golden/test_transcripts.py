@@ -78,20 +78,17 @@ def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
 
 def test_ch6_transcript():
     """`briq step --mode ch6 --seed 7` answers the simulator's observations as the learner in
-    the simulator's loop did (tests/golden/make_transcripts.py, #14).
-
-    The update count that every reply carries since #22 is checked apart: the committed
-    replies are byte for byte the rest of each reply (the hello counts none, every other
-    line one)."""
+    the simulator's loop did (tests/golden/make_transcripts.py, #14). Regenerated once
+    for #22, when every reply gained ``updates``; the rest of each line is #14's."""
     inp = (HERE / "ch6.in.jsonl").read_bytes()
     expected = (HERE / "ch6.out.jsonl").read_bytes()
     r = CliRunner().invoke(
         cli, ["step", "--mode", "ch6", "--seed", "7"], input=inp, catch_exceptions=False
     )
     assert (r.exit_code, r.stderr) == (0, "")
-    replies = [json.loads(x) for x in r.stdout_bytes.splitlines()]
-    assert [x.pop("updates") for x in replies] == list(range(len(replies)))
-    assert "".join(codec.dumps(x) + "\n" for x in replies).encode() == expected
+    assert r.stdout_bytes == expected
+    replies = [json.loads(x) for x in expected.splitlines()]
+    assert [x["updates"] for x in replies] == list(range(len(replies)))  # hello counts none
     lines = expected.splitlines()
     assert len(lines) == len(inp.splitlines())
     assert sum(b'"type":"actions"' in ln for ln in lines) == 14
