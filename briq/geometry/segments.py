@@ -132,9 +132,10 @@ def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
 def _cell(grid: WallGrid, x: float, y: float) -> int:
     """The index of the grid's cell that holds (x, y), or -1 outside the grid (or not finite)."""
     i = (x - grid.x0) / grid.cell_mm
-    j = (y - grid.y0) / grid.cell_mm
-    if 0.0 <= i < grid.nx and 0.0 <= j < grid.ny:
-        return int(j) * grid.nx + int(i)
+    if 0.0 <= i < grid.nx:
+        j = (y - grid.y0) / grid.cell_mm
+        if 0.0 <= j < grid.ny:
+            return int(j) * grid.nx + int(i)
     return -1
 
 
