@@ -23,10 +23,8 @@ Everything returns plain records and rows of strings; the CLI only prints them.
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
-from importlib import resources
 from typing import Any
 
 import numpy as np
@@ -34,6 +32,7 @@ import numpy as np
 from briq import stats
 from briq.agents.tabular import LearnerConfig, LearnerError
 from briq.agents.team import TeamConfig
+from briq.data import Kind, load
 from briq.geometry.arena import Arena
 from briq.protocol.controller import (
     MODES,
@@ -48,9 +47,27 @@ from briq.sim.model import SimParams, ch5_sim_params
 from briq.sim.policies import POLICIES, PolicyAgent
 from briq.sim.world import start_problems
 
-THESIS: dict[str, dict[str, Any]] = tomllib.loads(
-    resources.files("briq.data").joinpath("thesis.toml").read_text("utf-8")
+
+class ThesisDataError(ValueError):
+    """The thesis' figures file is not a table of tables (one per mode)."""
+
+
+def _thesis_from_data(d: Any, source: str) -> dict[str, dict[str, Any]]:
+    if not isinstance(d, dict) or not all(isinstance(v, dict) for v in d.values()):
+        raise ThesisDataError(f"{source}: expected a table of tables, one per mode")
+    return d
+
+
+def _thesis_error(source: str, problem: str) -> ThesisDataError:
+    return ThesisDataError(f"{source}: {problem}")
+
+
+THESIS_FIGURES: Kind[dict[str, dict[str, Any]]] = Kind(
+    "figures file", "briq.data", ("thesis",), (".toml", ".json"), _thesis_from_data, _thesis_error
 )
+"""The thesis' published figures as shipped-or-file data (:func:`briq.data.load`)."""
+
+THESIS: dict[str, dict[str, Any]] = load(THESIS_FIGURES, "thesis")
 """Table 4.2 of the thesis by mode: episodes, successes, iterations, time, per-insect rates."""
 
 

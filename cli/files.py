@@ -15,6 +15,7 @@ import click
 
 import briq
 from briq import codec
+from briq.data import DataFileError, read_data
 from briq.protocol import DEFAULTS, mode_config
 
 if TYPE_CHECKING:
@@ -33,18 +34,11 @@ class SetupError(Exception):
 
 
 def read_mapping(path: str, what: str) -> Any:
-    """A TOML (by its suffix) or JSON file's content, strictly parsed."""
-    p = Path(path)
+    """A TOML (by its suffix) or JSON file's content, strictly parsed (:func:`briq.data.read_data`)."""
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SetupError(
-            f"{what} {path}: cannot read: {getattr(exc, 'strerror', None) or exc}"
-        ) from None
-    try:
-        return codec.loads_toml(text) if p.suffix.lower() == ".toml" else codec.loads(text)
-    except codec.JsonError as exc:
-        raise SetupError(f"{what} {path}: {exc}") from None
+        return read_data(path)
+    except DataFileError as exc:
+        raise SetupError(f"{what} {path}: {exc.problem}") from None
 
 
 def build_config(

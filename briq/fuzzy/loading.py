@@ -1,4 +1,4 @@
-"""Loading rule bases by name or from a file: the only module of ``briq`` that reads files.
+"""Loading rule bases by name or from a file, through the one loader (:mod:`briq.data`).
 
 ``load_rulebase(name)`` reads a rule base shipped in ``briq/data/rulebases``;
 ``load_rulebase(path)`` reads a user's file, chosen by its suffix: ``.toml`` and
@@ -8,48 +8,53 @@
 
 from __future__ import annotations
 
-from functools import cache
-from importlib import resources
 from pathlib import Path
+from typing import Any
 
-from briq.codec import JsonError, loads, loads_toml
+from briq.data import Kind, from_text, load
 from briq.fuzzy.rulebase import RuleBase, RuleBaseError, rulebase_from_dict
 
 SHIPPED = ("reward_ch4", "reward_ch5", "expertise_ch5")
 """Names of the rule bases that ship with briq."""
 
 
-def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase:
-    """Parse rule-base text in one of the formats ``toml``, ``json``, ``fcl``, ``fll``."""
-    if fmt == "fcl":
-        from briq.fuzzy.fcl import (
-            from_fcl,  # imported on use: `briq step` starts faster without the parsers
-        )
+def _from_fcl(text: str, source: str) -> RuleBase:
+    from briq.fuzzy.fcl import from_fcl  # imported on use: `briq step` starts faster without it
 
-        return from_fcl(text, source=source)
-    if fmt == "fll":
-        from briq.fuzzy.fll import from_fll
+    return from_fcl(text, source=source)
 
-        return from_fll(text, source=source)
-    if fmt == "toml":
-        try:
-            data = loads_toml(text)  # strict: no nan/inf, no int beyond a float (briq.codec)
-        except JsonError as exc:
-            raise RuleBaseError([str(exc)], source) from None
-    elif fmt == "json":
-        try:
-            data = loads(text)  # strict: no NaN/Infinity, no duplicate keys (briq.codec)
-        except JsonError as exc:
-            raise RuleBaseError([str(exc)], source) from None
-    else:
-        raise RuleBaseError([f"unknown format {fmt!r} (expected toml, json, fcl or fll)"], source)
+
+def _from_fll(text: str, source: str) -> RuleBase:
+    from briq.fuzzy.fll import from_fll
+
+    return from_fll(text, source=source)
+
+
+def _from_data(data: Any, source: str) -> RuleBase:
     return rulebase_from_dict(data, source=source)
 
 
-@cache  # read-only package data: parsing it once is safe
-def _shipped(name: str) -> RuleBase:
-    text = resources.files("briq.data.rulebases").joinpath(f"{name}.toml").read_text("utf-8")
-    return parse_rulebase_text(text, "toml", source=f"{name}.toml")
+def _error(source: str, problem: str) -> RuleBaseError:
+    return RuleBaseError([problem], source)
+
+
+RULEBASES: Kind[RuleBase] = Kind(
+    "rule base",
+    "briq.data.rulebases",
+    SHIPPED,
+    (".toml", ".json", ".fcl", ".fll"),
+    _from_data,
+    _error,
+    texts=((".fcl", _from_fcl), (".fll", _from_fll)),
+)
+"""Rule bases as shipped-or-file data (:func:`briq.data.load`)."""
+
+
+def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase:
+    """Parse rule-base text in one of the formats ``toml``, ``json``, ``fcl``, ``fll``."""
+    if f".{fmt}" not in RULEBASES.suffixes:
+        raise RuleBaseError([f"unknown format {fmt!r} (expected toml, json, fcl or fll)"], source)
+    return from_text(RULEBASES, text, f".{fmt}", source)
 
 
 def load_rulebase(name_or_path: str | Path) -> RuleBase:
@@ -58,26 +63,7 @@ def load_rulebase(name_or_path: str | Path) -> RuleBase:
     >>> load_rulebase("reward_ch4").output.name
     'reward'
     """
-    key = str(name_or_path)
-    if key in SHIPPED:
-        return _shipped(key)
-    path = Path(name_or_path)
-    fmt = path.suffix.lower().lstrip(".")
-    if fmt not in ("toml", "json", "fcl", "fll"):
-        raise RuleBaseError(
-            [
-                f"not a shipped rule base ({', '.join(SHIPPED)}) and not a .toml, .json, .fcl "
-                "or .fll file"
-            ],
-            key,
-        )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RuleBaseError([f"cannot read: {exc.strerror or exc}"], key) from None
-    except UnicodeDecodeError as exc:
-        raise RuleBaseError([f"not UTF-8 text: {exc}"], key) from None
-    return parse_rulebase_text(text, fmt, source=key)
+    return load(RULEBASES, name_or_path)
 
 
-__all__ = ["SHIPPED", "load_rulebase", "parse_rulebase_text"]
+__all__ = ["RULEBASES", "SHIPPED", "load_rulebase", "parse_rulebase_text"]

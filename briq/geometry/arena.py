@@ -27,14 +27,13 @@ Transitions are tried in file order for the current area; the first whose
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from briq.codec import JsonError, is_finite_number, loads, loads_toml, show
+from briq.codec import is_finite_number, show
+from briq.data import Kind, load
 
 SHIPPED_ARENAS = ("maze_ch4", "open_ch3", "arena_ch5")
 
@@ -354,33 +353,16 @@ def _pose(where: str, raw: Any, problems: list[str]) -> tuple[float, float, floa
     return v[0], v[1], v[2]
 
 
-@cache  # read-only package data
-def _shipped(name: str) -> Arena:
-    text = resources.files("briq.data.arenas").joinpath(f"{name}.toml").read_text("utf-8")
-    return arena_from_dict(loads_toml(text), f"{name}.toml")
+def _arena_error(source: str, problem: str) -> ArenaError:
+    return ArenaError(f"{source}: {problem}")
+
+
+ARENAS: Kind[Arena] = Kind(
+    "arena", "briq.data.arenas", SHIPPED_ARENAS, (".toml", ".json"), arena_from_dict, _arena_error
+)
+"""Arenas as shipped-or-file data (:func:`briq.data.load`)."""
 
 
 def load_arena(name_or_path: str | Path) -> Arena:
     """A shipped arena by name (:data:`SHIPPED_ARENAS`) or a ``.toml``/``.json`` file."""
-    key = str(name_or_path)
-    if key in SHIPPED_ARENAS:
-        return _shipped(key)
-    path = Path(name_or_path)
-    if path.suffix.lower() not in (".toml", ".json"):
-        raise ArenaError(
-            f"{key}: not a shipped arena ({', '.join(SHIPPED_ARENAS)}) and not a .toml or .json file"
-        )
-    try:
-        text = path.read_text(encoding="utf-8")
-        data: Sequence[Any] | Mapping[str, Any] = (
-            loads_toml(text) if path.suffix.lower() == ".toml" else loads(text)
-        )
-    except OSError as exc:
-        raise ArenaError(f"{key}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise ArenaError(f"{key}: not UTF-8 text: {exc}") from None
-    except JsonError as exc:  # strict: no NaN/Infinity, no duplicate keys (briq.codec)
-        raise ArenaError(f"{key}: {exc}") from None
-    if not isinstance(data, Mapping):
-        raise ArenaError(f"{key}: expected a table/object at the top")
-    return arena_from_dict(data, key)
+    return load(ARENAS, name_or_path)

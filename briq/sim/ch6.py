@@ -24,16 +24,15 @@ Everything is pure: state in, state out, the randomness from one generator.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import Any, Generic, NamedTuple, Protocol, TypeVar
 
 import numpy as np
 
+from briq.codec import is_finite_number
+from briq.data import Kind, load
 from briq.geometry.arena import Arena
 from briq.geometry.trajectory import as_polyline
 from briq.sim.camera import CameraParams, look, render_contour
@@ -90,8 +89,7 @@ SHIPPED_TRACKS = ("track_ch6",)
 
 def _numbers(where: str, raw: Any, n: int, problems: list[str]) -> tuple[float, ...]:
     ok = isinstance(raw, list | tuple) and len(raw) == n
-    ok = ok and all(isinstance(v, int | float) and not isinstance(v, bool) for v in raw)
-    if not ok or not all(math.isfinite(v) for v in raw):
+    if not ok or not all(is_finite_number(v) for v in raw):
         problems.append(f"{where}: expected {n} finite numbers, got {raw!r}")
         return (0.0,) * n
     return tuple(float(v) for v in raw)
@@ -120,11 +118,7 @@ def track_from_dict(d: Mapping[str, Any], source: str = "") -> Track:
     ins = _numbers("insect_start", d["insect_start"], 3, problems)
     rob = _numbers("robot_start", d["robot_start"], 3, problems)
     jitter = d.get("start_jitter_mm", 0.0)
-    if (
-        isinstance(jitter, bool)
-        or not isinstance(jitter, int | float)
-        or not 0 <= jitter < math.inf
-    ):
+    if not is_finite_number(jitter) or jitter < 0:
         problems.append(f"start_jitter_mm: expected a finite number >= 0, got {jitter!r}")
         jitter = 0.0
     if not problems:
@@ -150,29 +144,19 @@ def track_from_dict(d: Mapping[str, Any], source: str = "") -> Track:
                  str(d.get("description", "")))  # fmt: skip
 
 
-@cache  # read-only package data
-def _shipped(name: str) -> Track:
-    text = resources.files("briq.data.arenas").joinpath(f"{name}.toml").read_text("utf-8")
-    return track_from_dict(tomllib.loads(text), f"{name}.toml")
+def _track_error(source: str, problem: str) -> TrackError:
+    return TrackError(f"{source}: {problem}")
+
+
+TRACKS: Kind[Track] = Kind(
+    "track", "briq.data.arenas", SHIPPED_TRACKS, (".toml",), track_from_dict, _track_error
+)
+"""Tracks as shipped-or-file data (:func:`briq.data.load`): TOML, read strictly."""
 
 
 def load_track(name_or_path: str | Path) -> Track:
     """A shipped track by name (:data:`SHIPPED_TRACKS`) or a ``.toml`` file."""
-    key = str(name_or_path)
-    if key in SHIPPED_TRACKS:
-        return _shipped(key)
-    path = Path(name_or_path)
-    if path.suffix.lower() != ".toml":
-        raise TrackError(
-            f"{key}: not a shipped track ({', '.join(SHIPPED_TRACKS)}) and not a .toml file"
-        )
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise TrackError(f"{key}: cannot read: {exc.strerror or exc}") from None
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise TrackError(f"{key}: not valid TOML: {exc}") from None
-    return track_from_dict(data, key)
+    return load(TRACKS, name_or_path)
 
 
 # ----------------------------------------------------------------------------- the run

@@ -23,16 +23,14 @@ Both levels learn with :func:`briq.rl.q_update` and choose with
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from functools import cache
-from importlib import resources
 from itertools import pairwise
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from briq.data import Kind, load
 from briq.rl.qtable import FloatArray, epsilon_greedy, q_update
 
 MOTIONS = ("turn left", "turn left & go", "go ahead", "turn right & go", "turn right")
@@ -185,11 +183,28 @@ def ch6_params_from_dict(d: Mapping[str, Any], base: Ch6Params | None = None) ->
     return out
 
 
-@cache  # read-only package data
+def _ch6_params_from_data(d: Any, source: str) -> Ch6Params:
+    try:
+        return ch6_params_from_dict(d)
+    except Ch6Error as exc:
+        raise Ch6Error(f"{source}: {exc}") from None
+
+
+def _ch6_error(source: str, problem: str) -> Ch6Error:
+    return Ch6Error(f"{source}: {problem}")
+
+
+CH6_PARAMS: Kind[Ch6Params] = Kind(
+    "chapter 6 parameter set", "briq.data", ("ch6",), (".toml", ".json"),
+    _ch6_params_from_data, _ch6_error,
+)  # fmt: skip
+"""Chapter 6's parameters as shipped-or-file data (:func:`briq.data.load`); a file gives
+every field it names over :class:`Ch6Params`' defaults."""
+
+
 def load_ch6_params() -> Ch6Params:
     """The shipped ``briq/data/ch6.toml`` (briq's reading of chapter 6's unprinted numbers)."""
-    text = resources.files("briq.data").joinpath("ch6.toml").read_text("utf-8")
-    return ch6_params_from_dict(tomllib.loads(text))
+    return load(CH6_PARAMS, "ch6")
 
 
 def _rel(angle_deg: float) -> float:

@@ -7,22 +7,30 @@ named ``*_reply``, told apart by their ``type`` constant, so a schema that grows
 
 from __future__ import annotations
 
-import json
 from functools import cache
-from importlib import resources
 from typing import Any
 
 from jsonschema import Draft202012Validator
 
 from briq import codec
+from briq.data import Kind, load
 
 
-@cache  # read-only package data
+def _schema_from_data(d: Any, source: str) -> dict[str, Any]:
+    if not isinstance(d, dict):
+        raise ValueError(f"{source}: expected an object at the top")
+    return d
+
+
+SCHEMAS: Kind[dict[str, Any]] = Kind(
+    "schema", "briq.data", ("protocol.schema",), (".json",), _schema_from_data,
+    lambda source, problem: ValueError(f"{source}: {problem}"),
+)  # fmt: skip
+
+
 def load_schema() -> dict[str, Any]:
-    """The protocol's JSON Schema as shipped with this briq."""
-    text = resources.files("briq.data").joinpath("protocol.schema.json").read_text("utf-8")
-    schema: dict[str, Any] = json.loads(text)
-    return schema
+    """The protocol's JSON Schema as shipped with this briq (parsed once, strictly)."""
+    return load(SCHEMAS, "protocol.schema")
 
 
 def _validator(schema: dict[str, Any], ref: str | None) -> Draft202012Validator:
