@@ -30,8 +30,8 @@ from briq.cli.files import (
     require_folder,
 )
 from briq.cli.pipe import ControllerError, PipeAgent
+from briq.cli.session import Session, StateNotSaved, fresh_seed, start_session
 from briq.cli.statefile import write_atomic
-from briq.cli.step import Session, StateNotSaved, fresh_seed, start_session
 from briq.geometry.arena import SHIPPED_ARENAS
 from briq.protocol import (
     DEFAULTS,

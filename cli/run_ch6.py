@@ -29,8 +29,8 @@ from briq.agents.hierarchical import (
 )
 from briq.cli.files import SetupError, read_mapping, require_folder
 from briq.cli.run import _log_writer, _run_header, reported
+from briq.cli.session import fresh_seed
 from briq.cli.statefile import write_atomic
-from briq.cli.step import fresh_seed
 from briq.experiments_ch6 import (
     BLOCK,
     ITERATIONS,

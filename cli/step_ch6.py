@@ -1,10 +1,10 @@
 """`briq step --mode ch6`: the session of a chapter-6 controller (the framing is cli/step.py's).
 
-:class:`Ch6Session` is cli/step.py's ``Session`` with its own ``respond`` and
+:class:`Ch6Session` is cli/session.py's ``Session`` with its own ``respond`` and
 ``snapshot``, so the one read-answer-flush loop of ``briq step`` serves both;
 the learning is :func:`briq.protocol.ch6.handle_ch6`, pure. The state file is the
 same ``briq.step-state/1`` envelope (mode ``ch6``) around a ``briq.hier/1`` learner,
-opened by the same lock and rule (``cli/step.open_locked``,
+opened by the same lock and rule (``cli/session.open_locked``,
 :func:`briq.protocol.state.resume`).
 """
 
@@ -19,8 +19,8 @@ import numpy as np
 from briq.agents.hierarchical import hier_to_dict
 from briq.cli.files import SetupError
 from briq.cli.run_ch6 import setup
+from briq.cli.session import Session, fresh_seed, open_locked
 from briq.cli.statefile import StateLock, load_state
-from briq.cli.step import Session, fresh_seed, open_locked
 from briq.protocol.ch6 import (
     Ch6ControllerParams,
     Ch6ControllerState,
@@ -35,7 +35,7 @@ from briq.protocol.state import resume, state_dict
 
 @dataclass
 class Ch6Session(Session):
-    """cli/step.py's session around the pure chapter-6 controller: its own respond and snapshot."""
+    """cli/session.py's session around the pure chapter-6 controller: its own respond and snapshot."""
 
     params: Ch6ControllerParams  # type: ignore[assignment]
     state: Ch6ControllerState  # type: ignore[assignment]

@@ -8,7 +8,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from briq.cli import step as step_mod
+from briq.cli import session as session_mod
 from briq.cli.main import cli
 from tests.streams import replaced
 
@@ -79,7 +79,7 @@ def test_extreme_finite_ids_of_hello_and_episode_end_are_echoed(msg, value):
 
 
 def test_an_internal_error_on_line_2_still_writes_line_1s_reply(monkeypatch):
-    real = step_mod.handle
+    real = session_mod.handle
     calls = []
 
     def flaky(*args):
@@ -88,7 +88,7 @@ def test_an_internal_error_on_line_2_still_writes_line_1s_reply(monkeypatch):
             raise RuntimeError("boom")
         return real(*args)
 
-    monkeypatch.setattr(step_mod, "handle", flaky)
+    monkeypatch.setattr(session_mod, "handle", flaky)
     r = _run(_lines(GOOD, LATER, {"type": "hello"}))
     replies = [json.loads(x) for x in r.stdout.splitlines()]
     assert r.exit_code == 1
