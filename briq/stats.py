@@ -53,11 +53,12 @@ def sign_flip_p(diffs: Sequence[float], rng: np.random.Generator, n_mc: int = 10
     Exact (all 2^n sign patterns) for n ≤ 20, else Monte Carlo with ``n_mc`` draws
     (the observed pattern counted, so p > 0). A pattern counts when its
     ``|Σ s_i d_i|`` reaches the observed ``|Σ d_i|`` less a tolerance of
-    1e-9 · max(1, Σ|d_i|), so that rounding never decides a tie.
+    1e-9 · max(1, Σ|d_i|), so that rounding never decides a tie. Differences that
+    are not finite, or whose sum is not, are refused.
 
-    The exact count meets in the middle: the signed sums of each half of ``diffs``
-    (at most 2^10 each) are combined by sorting one of them, so memory and time
-    grow as 2^(n/2), not 2^n.
+    The exact count meets in the middle: the 2^⌊n/2⌋ signed sums of one half of
+    ``diffs`` against the 2^⌈n/2⌉ of the other, a block of rows at a time, so memory
+    grows as 2^(n/2), not 2^n (2^20 patterns at n = 20, a few MB at a time).
 
     >>> sign_flip_p([1.0, 1.0, 1.0], np.random.default_rng(0))
     0.25
@@ -66,8 +67,11 @@ def sign_flip_p(diffs: Sequence[float], rng: np.random.Generator, n_mc: int = 10
     n = d.size
     if n == 0:
         raise ValueError("expected at least one difference")
-    obs = abs(d.sum())
-    tol = 1e-9 * max(1.0, float(np.abs(d).sum()))
+    with np.errstate(over="ignore", invalid="ignore"):
+        obs = abs(d.sum())
+        tol = 1e-9 * max(1.0, float(np.abs(d).sum()))
+    if not (np.all(np.isfinite(d)) and math.isfinite(tol)):
+        raise ValueError(f"diffs: expected finite numbers with a finite sum, got {list(diffs)!r}")
     if n <= 20:
         return _exact_sign_flip_count(d, obs - tol) / 2.0**n
     signs = rng.choice((1.0, -1.0), size=(n_mc, n))
@@ -83,20 +87,15 @@ def _signed_sums(d: np.ndarray) -> np.ndarray:
 
 
 def _exact_sign_flip_count(d: np.ndarray, bound: float) -> int:
-    """How many of the 2^n sign patterns s have ``|Σ s_i d_i| >= bound``.
-
-    With sums a of the first half and b of the second, ``|a + b| >= bound`` is
-    ``b >= bound - a`` or ``b <= -bound - a`` (two disjoint ranges when bound > 0):
-    two binary searches per a in the sorted b.
-    """
-    if bound <= 0.0:
-        return 1 << d.size
+    """How many of the 2^n sign patterns s have ``|Σ s_i d_i| >= bound``: every sum a of the
+    first half's patterns against every sum b of the second's, ``|a + b| >= bound``."""
     half = d.size // 2
-    a = _signed_sums(d[:half])
-    b = np.sort(_signed_sums(d[half:]))
-    upper = b.size - np.searchsorted(b, bound - a, side="left")
-    lower = np.searchsorted(b, -bound - a, side="right")
-    return int(upper.sum() + lower.sum())
+    a, b = _signed_sums(d[:half]), _signed_sums(d[half:])
+    rows = 256  # 256 x 1024 sums at most at a time
+    return sum(
+        int(np.count_nonzero(np.abs(a[i : i + rows, None] + b[None, :]) >= bound))
+        for i in range(0, a.size, rows)
+    )
 
 
 def fisher_exact_p(k1: int, n1: int, k2: int, n2: int) -> float:

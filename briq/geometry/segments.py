@@ -5,14 +5,17 @@ rules of the test bed (SPEC.md §6, docs/simulator.md): nothing walks or drives
 through a wall, odor does not pass through one, and the robot plans its way
 around the walls to its action point (:func:`shortest_way`).
 
-The walls never move, so what depends on them alone is computed once per tuple of
-walls (:func:`wall_grid`): a grid that says, for each of its cells, how near each
-wall can be. A segment that stays farther from a wall than that cannot touch it,
-so the tests below (:func:`crosses_any`, :func:`first_crossed`, :func:`clear_of`,
-:func:`far_from`) test only the walls that can matter where the segment is, one by
-one, as before. The grid only skips tests whose answer it already knows (its
-bounds are lower bounds, less a margin far above rounding), so every answer is
-the one the wall-by-wall test gives.
+The walls never move, so what depends on them alone is computed once, when they
+are made :class:`Walls` (the simulator's :func:`briq.sim.interior_walls` are):
+a grid that says, for each of its cells, how near each wall can be, and the
+corner-to-corner edges of :func:`shortest_way`. A segment that stays farther from
+a wall than that cannot touch it, so the tests below (:func:`crosses_any`,
+:func:`first_crossed`, :func:`clear_of`, :func:`far_from`) test only the walls that
+can matter where the segment is, one by one, as they test every wall of any other
+sequence. The grid only skips tests whose answer it already knows (its bounds are
+lower bounds, less a margin far above rounding, and a segment outside the grid,
+or with a coordinate that is not a number, is tested against every wall), so
+every answer is the one the wall-by-wall test gives.
 
 >>> segments_cross(0.0, 0.0, 2.0, 2.0, (0.0, 2.0, 2.0, 0.0))
 True
@@ -22,22 +25,21 @@ True
 
 from __future__ import annotations
 
-import functools
 import heapq
 import math
+from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from briq._memo import IdentityMemo
-
 Wall = tuple[float, float, float, float]
 
 GRID_CELLS = 192
-"""The wall grid's cells along its longer side (:func:`wall_grid`), fewer for many walls."""
+"""The wall grid's cells along its longer side (:class:`WallGrid`), fewer for many walls."""
 GRID_BOUNDS = 300_000
-"""At most this many bounds (cells × walls) in a wall grid: the cells grow with the walls."""
+"""At most this many bounds (cells × walls) in a wall grid: the cells grow with the walls,
+and walls too many for an 8 × 8 grid get none (every test is then wall by wall)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -48,9 +50,9 @@ class WallGrid:
     every side, in square cells of ``cell_mm``. Cell (i, j) is number
     ``k = j * nx + i``: ``near[k * n : (k + 1) * n]`` bound from below the distance from
     any of its points to each of the n walls (in their order), ``nearest[k]`` to the
-    nearest one. Outside the grid
-    the distance to each wall's bounding box (``boxes``) is the bound. Every bound is
-    less ``margin_mm``, which rounding in these sums and in the callers' cannot reach.
+    nearest one. Each is the distance from the cell's centre less half the cell's
+    diagonal, less a margin (1e-9 of the walls' extent and coordinates) that
+    rounding in these sums and in the callers' cannot reach inside the grid.
     """
 
     x0: float
@@ -58,19 +60,29 @@ class WallGrid:
     cell_mm: float
     nx: int
     ny: int
-    near: tuple[float, ...]
-    nearest: tuple[float, ...]
-    boxes: tuple[tuple[float, float, float, float], ...]  # each wall's (x_min, y_min, x_max, y_max)
-    margin_mm: float
+    near: array[float]
+    nearest: array[float]
 
 
-def _find_wall_grid(walls: tuple[Wall, ...]) -> WallGrid:
-    w = np.array(walls, dtype=float).reshape(-1, 4)
+def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
+    """The :class:`WallGrid` of ``walls``; None for no walls, walls that are not finite
+    numbers, or more than :data:`GRID_BOUNDS` allows.
+
+    :class:`Walls` computes it once; this function computes it afresh.
+    """
+    n = len(walls)
+    per_side = min(GRID_CELLS, math.isqrt(GRID_BOUNDS // n)) if n else 0
+    if per_side < 8:
+        return None
+    w = np.array(walls, dtype=float).reshape(n, 4)
     lo = np.minimum(w[:, :2], w[:, 2:]).min(axis=0)
     hi = np.maximum(w[:, :2], w[:, 2:]).max(axis=0)
-    side = max(float(hi[0] - lo[0]), float(hi[1] - lo[1]), 1e-3)
+    with np.errstate(over="ignore", invalid="ignore"):
+        side = float(np.max(hi - lo))
+    if not (np.all(np.isfinite(w)) and math.isfinite(side)):
+        return None
+    side = max(side, 1e-3)
     pad = side / 2.0
-    per_side = max(16, min(GRID_CELLS, math.isqrt(GRID_BOUNDS // len(walls))))
     cell = (side + 2.0 * pad) / per_side
     x0, y0 = float(lo[0]) - pad, float(lo[1]) - pad
     nx = math.ceil((float(hi[0] - lo[0]) + 2.0 * pad) / cell)
@@ -84,49 +96,41 @@ def _find_wall_grid(walls: tuple[Wall, ...]) -> WallGrid:
         u = np.where(n2 > 0.0, ((px - ax) * vx + (py - ay) * vy) / n2, 0.0)
     u = np.clip(u, 0.0, 1.0)
     dist = np.hypot(px - (ax + u * vx), py - (ay + u * vy))  # (cells, walls), from the centres
-    # Less half the cell's diagonal (any point of the cell), less the margin.
     margin = 1e-9 * (1.0 + float(np.abs(w).max()) + side)
     bound = np.maximum(dist - cell * math.sqrt(0.5) - margin, 0.0)
-    boxes = tuple((min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)) for ax, ay, bx, by in walls)
-    near, nearest = tuple(bound.ravel().tolist()), tuple(bound.min(axis=1).tolist())
-    return WallGrid(x0, y0, cell, nx, ny, near, nearest, boxes, margin)
+    return WallGrid(x0, y0, cell, nx, ny, array("d", bound.ravel()), array("d", bound.min(axis=1)))
 
 
 class Walls(tuple[Wall, ...]):
-    """A tuple of walls that carries its :class:`WallGrid`, computed once when it is made.
+    """A tuple of walls that computes, once, what depends on them alone: its :class:`WallGrid`
+    and the corner graphs of :func:`shortest_way`.
 
     It is a tuple (equal to the plain tuple of the same walls, and usable wherever one
-    is); :func:`wall_grid` reads its grid instead of looking it up.
+    is); the wall tests read its grid, and test every wall of any other sequence.
+    Slicing or adding to it gives a plain tuple.
 
     >>> w = Walls([(0.0, 0.0, 100.0, 0.0)])
-    >>> w == ((0.0, 0.0, 100.0, 0.0),), wall_grid(w) is w.grid
+    >>> w == ((0.0, 0.0, 100.0, 0.0),), w.grid is not None
     (True, True)
     """
 
-    grid: WallGrid | None
+    _grid: WallGrid | None
+    _graphs: dict[tuple[float, tuple[float, float, float, float]], CornerGraph]
 
     def __new__(cls, walls: Sequence[Wall] = ()) -> Walls:
-        self = super().__new__(cls, walls)
-        self.grid = _find_wall_grid(tuple(self)) if self else None
+        as_floats = ((float(a), float(b), float(c), float(d)) for a, b, c, d in walls)
+        self = super().__new__(cls, as_floats)
+        self._grid = wall_grid(self)
+        self._graphs = {}
         return self
 
+    def __reduce__(self) -> tuple[type[Walls], tuple[tuple[Wall, ...]]]:
+        return Walls, (tuple(self),)  # the grid is made anew, not pickled
 
-_wall_grids: IdentityMemo[tuple[Wall, ...], WallGrid] = IdentityMemo(_find_wall_grid)
-
-
-def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
-    """The :class:`WallGrid` of ``walls``, None for no walls.
-
-    A :class:`Walls` carries its own; a plain tuple's is computed once per tuple
-    object (a tuple is immutable); another sequence's afresh at every call.
-    """
-    if type(walls) is Walls:
-        return walls.grid
-    if not walls:
-        return None
-    if type(walls) is tuple:
-        return _wall_grids(walls)
-    return _find_wall_grid(tuple(walls))
+    @property
+    def grid(self) -> WallGrid | None:
+        """The walls' grid (None for none, or walls it cannot serve: :func:`wall_grid`)."""
+        return self._grid
 
 
 def _cell(grid: WallGrid, x: float, y: float) -> int:
@@ -139,35 +143,45 @@ def _cell(grid: WallGrid, x: float, y: float) -> int:
     return -1
 
 
-def wall_clearances(grid: WallGrid, x: float, y: float) -> tuple[float, ...]:
-    """A lower bound of the distance from (x, y) to each of the grid's walls (0 if not finite).
+def walls_within(walls: Sequence[Wall], x: float, y: float, reach: float) -> Sequence[Wall]:
+    """The walls, in their order, that may come within ``reach`` of (x, y).
 
-    >>> g = wall_grid(((0.0, 0.0, 100.0, 0.0), (0.0, 50.0, 100.0, 50.0)))
-    >>> [0.0 < v < 25.0 for v in wall_clearances(g, 50.0, 25.0)]  # type: ignore[arg-type]
-    [True, True]
+    For :class:`Walls` with a grid holding (x, y), those whose bound there is not
+    beyond ``reach``; otherwise every wall (a plain sequence, a point outside the grid,
+    or a coordinate or reach that is not a number).
+
+    >>> w = Walls([(0.0, 0.0, 100.0, 0.0), (0.0, 50.0, 100.0, 50.0)])
+    >>> walls_within(w, 50.0, 10.0, 5.0), len(walls_within(w, 50.0, 10.0, 45.0))
+    ((), 2)
     """
+    grid = walls.grid if type(walls) is Walls else None
+    if grid is None:
+        return walls
     k = _cell(grid, x, y)
-    n = len(grid.boxes)
-    if k >= 0:
-        return grid.near[k * n : (k + 1) * n]
-    if not (math.isfinite(x) and math.isfinite(y)):
-        return (0.0,) * n
-    m = grid.margin_mm
-    return tuple(
-        math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) - m
-        for x0, y0, x1, y1 in grid.boxes
-    )
+    if k < 0:
+        return walls
+    if grid.nearest[k] > reach:
+        return ()
+    n = len(walls)
+    return [
+        w for w, near in zip(walls, grid.near[k * n : (k + 1) * n], strict=True) if not near > reach
+    ]
 
 
-def wall_clearance(grid: WallGrid, x: float, y: float) -> float:
-    """A lower bound of the distance from (x, y) to the nearest of the grid's walls (0 if not finite).
+def wall_clearance(walls: Sequence[Wall], x: float, y: float) -> float:
+    """A lower bound of the distance from (x, y) to the nearest of ``walls``.
 
-    >>> g = wall_grid(((0.0, 0.0, 100.0, 0.0),))
-    >>> 0.0 < wall_clearance(g, 50.0, 40.0) < 40.0, wall_clearance(g, 50.0, 0.0)  # type: ignore[arg-type]
+    From the grid of :class:`Walls` where it holds (x, y); elsewhere 0 (inf for no walls).
+
+    >>> w = Walls([(0.0, 0.0, 100.0, 0.0)])
+    >>> 0.0 < wall_clearance(w, 50.0, 40.0) < 40.0, wall_clearance(w, 50.0, 0.0)
     (True, 0.0)
     """
-    k = _cell(grid, x, y)
-    return grid.nearest[k] if k >= 0 else min(wall_clearances(grid, x, y))
+    if len(walls) == 0:
+        return math.inf
+    grid = walls.grid if type(walls) is Walls else None
+    k = -1 if grid is None else _cell(grid, x, y)
+    return 0.0 if grid is None or k < 0 else grid.nearest[k]
 
 
 def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bool:
@@ -198,19 +212,12 @@ def segments_cross(ax: float, ay: float, bx: float, by: float, wall: Wall) -> bo
 def first_crossed(ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall]) -> Wall | None:
     """The first of ``walls`` (in their order) that the segment a→b touches, or None.
 
-    Every point of a→b lies within |b − a| / 2 of its midpoint: a wall farther than
-    that from the midpoint (:func:`wall_clearances`) is not touched and not tested.
+    Every point of a→b lies within |b − a| / 2 of its midpoint: only the walls that may
+    come that near the midpoint (:func:`walls_within`) are tested.
     """
-    grid = wall_grid(walls)
-    if grid is None:
-        return None
-    mx, my = 0.5 * (ax + bx), 0.5 * (ay + by)
-    k = _cell(grid, mx, my)
     half = 0.5 * math.hypot(bx - ax, by - ay)
-    if k >= 0 and grid.nearest[k] > half:
-        return None
-    for w, near in zip(walls, wall_clearances(grid, mx, my), strict=True):
-        if near <= half and segments_cross(ax, ay, bx, by, w):
+    for w in walls_within(walls, 0.5 * (ax + bx), 0.5 * (ay + by), half):
+        if segments_cross(ax, ay, bx, by, w):
             return w
     return None
 
@@ -222,16 +229,9 @@ def crosses_any(ax: float, ay: float, bx: float, by: float, walls: Sequence[Wall
 
 def far_from(px: float, py: float, walls: Sequence[Wall], distance: float) -> bool:
     """Whether every one of ``walls`` is at least ``distance`` from the point p."""
-    grid = wall_grid(walls)
-    if grid is None:
-        return True
-    k = _cell(grid, px, py)
-    if k >= 0 and grid.nearest[k] >= distance:
-        return True
-    for w, near in zip(walls, wall_clearances(grid, px, py), strict=True):
-        if near < distance and point_segment_distance(px, py, w) < distance:
-            return False
-    return True
+    return all(
+        point_segment_distance(px, py, w) >= distance for w in walls_within(walls, px, py, distance)
+    )
 
 
 def point_segment_distance(px: float, py: float, wall: Wall) -> float:
@@ -261,28 +261,17 @@ def clear_of(
 ) -> bool:
     """Whether a disc of radius ``clearance`` can move from a to b without touching a wall.
 
-    Every point of a→b lies within |b − a| / 2 of its midpoint: a wall farther than
-    that plus the clearance from the midpoint (:func:`wall_clearances`) is not tested.
+    Every point of a→b lies within |b − a| / 2 of its midpoint: only the walls that may
+    come within that plus the clearance of the midpoint (:func:`walls_within`) are tested.
     """
-    grid = wall_grid(walls)
-    if grid is None:
-        return True
-    mx, my = 0.5 * (ax + bx), 0.5 * (ay + by)
-    k = _cell(grid, mx, my)
     reach = 0.5 * math.hypot(bx - ax, by - ay) + clearance
-    if k >= 0 and grid.nearest[k] > reach:
-        return True
-    nears = wall_clearances(grid, mx, my)
-    lo_x, hi_x, lo_y, hi_y = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-    for w, near, (wx0, wy0, wx1, wy1) in zip(walls, nears, grid.boxes, strict=True):
-        # Farther from a than the way plus the clearance, or bounding boxes farther
-        # apart than the clearance: that wall is clear.
+    for w in walls_within(walls, 0.5 * (ax + bx), 0.5 * (ay + by), reach):
+        # Bounding boxes farther apart than the clearance: that wall is clear.
         if (
-            near > reach
-            or hi_x + clearance < wx0
-            or lo_x - clearance > wx1
-            or hi_y + clearance < wy0
-            or lo_y - clearance > wy1
+            max(ax, bx) + clearance < min(w[0], w[2])
+            or min(ax, bx) - clearance > max(w[0], w[2])
+            or max(ay, by) + clearance < min(w[1], w[3])
+            or min(ay, by) - clearance > max(w[1], w[3])
         ):
             continue
         if segment_distance(ax, ay, bx, by, w) < clearance:
@@ -320,20 +309,17 @@ def shortest_way(
     otherwise through :func:`corner_points` (a visibility graph searched by
     Dijkstra's algorithm), which must lie inside ``bounds`` = (x_min, y_min, x_max,
     y_max). Returns the way points after ``start``, ending with ``goal``; an empty
-    tuple when no way is free. The edges between corners depend on the walls alone
-    and are found once (:func:`corner_graph`); only those from ``start`` and to
-    ``goal`` are tested at each call.
+    tuple when no way is free. An edge is tested when the search first reaches it;
+    :class:`Walls` keep those between corners (:class:`CornerGraph`) for the next call.
 
     >>> shortest_way((0.0, 0.0), (10.0, 0.0), [(5.0, -1.0, 5.0, 20.0)], 1.0, (-50, -50, 50, 50))
     ((3.0, -3.0), (10.0, 0.0))
     """
-    if not isinstance(walls, tuple):
-        walls = tuple(walls)  # one grid for every test below (wall_grid)
     passes = clearance * (1.0 - 1e-9)
     if clear_of(*start, *goal, walls, passes):
         return (goal,)
-    corners, edges = corner_graph(walls, clearance, tuple(bounds))
-    nodes = [start, goal, *corners]
+    graph = corner_graph(walls, clearance, bounds)
+    nodes = [start, goal, *graph.corners]
     best = {0: 0.0}
     prev: dict[int, int] = {}
     heap = [(0.0, 0)]
@@ -348,8 +334,8 @@ def shortest_way(
         for j in range(1, len(nodes)):
             if j in done:
                 continue
-            if i >= 2 and j >= 2:  # corner to corner: known
-                length = edges[i - 2][j - 2]
+            if i >= 2 and j >= 2:  # corner to corner: kept by the graph
+                length = graph.edge(i - 2, j - 2)
                 if length is None:
                     continue
             else:
@@ -369,29 +355,54 @@ def shortest_way(
     return tuple(nodes[k] for k in reversed(way[:-1]))
 
 
-@functools.lru_cache(maxsize=64)
-def corner_graph(
-    walls: tuple[Wall, ...], clearance: float, bounds: tuple[float, float, float, float]
-) -> tuple[tuple[tuple[float, float], ...], tuple[tuple[float | None, ...], ...]]:
-    """The way points of :func:`shortest_way` and the edges between them, once per walls.
+@dataclass(frozen=True, slots=True, eq=False)
+class CornerGraph:
+    """The way points of :func:`shortest_way` round some walls, and the edges between them.
 
-    The points are :func:`corner_points` 1 mm further out than ``clearance`` (so that
-    the edges through them pass) inside ``bounds``; ``edges[i][j]`` is the length of
-    the straight way from point i to point j, or None where a disc of radius
-    ``clearance`` cannot take it (:func:`clear_of`).
+    ``corners`` are :func:`corner_points` 1 mm further out than ``clearance`` (so that
+    the edges through them pass) inside ``bounds``; :meth:`edge` is the length of the
+    straight way from corner i to corner j, or None where a disc of radius
+    ``clearance`` cannot take it (:func:`clear_of`), tested once, when first asked.
     """
+
+    walls: Sequence[Wall]
+    clearance: float
+    corners: tuple[tuple[float, float], ...]
+    edges: dict[tuple[int, int], float | None]
+
+    def edge(self, i: int, j: int) -> float | None:
+        """The length of the edge from corner i to corner j, or None if it is blocked."""
+        key = (i, j)
+        if key not in self.edges:
+            (ax, ay), (bx, by) = self.corners[i], self.corners[j]
+            passes = self.clearance * (1.0 - 1e-9)
+            clear = clear_of(ax, ay, bx, by, self.walls, passes)
+            self.edges[key] = math.hypot(bx - ax, by - ay) if clear else None
+        return self.edges[key]
+
+
+MAX_GRAPHS = 16
+"""Corner graphs a :class:`Walls` keeps (one per clearance and bounds asked for)."""
+
+
+def corner_graph(
+    walls: Sequence[Wall], clearance: float, bounds: tuple[float, float, float, float]
+) -> CornerGraph:
+    """The :class:`CornerGraph` of ``walls``: kept by :class:`Walls` (up to
+    :data:`MAX_GRAPHS` of them), made afresh for any other sequence."""
     x_min, y_min, x_max, y_max = bounds
+    key = (clearance, (x_min, y_min, x_max, y_max))
+    graphs = walls._graphs if type(walls) is Walls else None
+    if graphs is not None and key in graphs:
+        return graphs[key]
     corners = tuple(
         p
         for p in corner_points(walls, clearance + 1.0)
         if x_min <= p[0] <= x_max and y_min <= p[1] <= y_max
     )
-    passes = clearance * (1.0 - 1e-9)
-    edges = tuple(
-        tuple(
-            math.hypot(bx - ax, by - ay) if clear_of(ax, ay, bx, by, walls, passes) else None
-            for bx, by in corners
-        )
-        for ax, ay in corners
-    )
-    return corners, edges
+    graph = CornerGraph(walls, clearance, corners, {})
+    if graphs is not None:
+        if len(graphs) >= MAX_GRAPHS:
+            graphs.clear()
+        graphs[key] = graph
+    return graph

@@ -68,7 +68,6 @@ from briq.geometry.segments import (
     first_crossed,
     shortest_way,
     wall_clearance,
-    wall_grid,
 )
 from briq.tasks.observation import MAX_ROBOTS
 
@@ -377,7 +376,7 @@ def concentration(
     y: float,
     t: float,
     odor: OdorParams,
-    walls: tuple[Wall, ...] = (),
+    walls: Sequence[Wall] = (),
 ) -> float:
     """The odor at (x, y) at time t: the sum of the puffs (module docstring).
 
@@ -393,21 +392,22 @@ def concentrations(
     points: Sequence[tuple[float, float]],
     t: float,
     odor: OdorParams,
-    walls: tuple[Wall, ...] = (),
+    walls: Sequence[Wall] = (),
 ) -> list[float]:
     """The odor at each of ``points`` at time t (the insect's two antennae, at every step).
 
     At age ``a = t − t0`` a puff adds ``A (σ0² / σ²) exp(−|p − p0|² / 2σ² − k a)`` with
     ``σ² = σ0² + 2 D a`` (module docstring), unless a wall stands between it and the
-    point. A puff nearer the point than every wall is
-    (:func:`briq.geometry.segments.wall_clearance`) is in sight without a test.
+    point. A puff nearer the point than every wall is in sight without a test: give
+    the walls as :class:`briq.geometry.segments.Walls` (as :func:`interior_walls`
+    does), whose grid knows how near they are
+    (:func:`briq.geometry.segments.wall_clearance`).
     """
     s0 = odor.sigma0_mm * odor.sigma0_mm
     diffusion, decay = odor.diffusion_mm2_s, odor.decay_per_s
-    grid = wall_grid(walls)
     out = []
     for x, y in points:
-        near = math.inf if grid is None else wall_clearance(grid, x, y)
+        near = wall_clearance(walls, x, y)
         near2 = near * near
         c = 0.0
         for px, py, t0, amount in puffs:
@@ -416,8 +416,8 @@ def concentrations(
                 continue
             dx, dy = x - px, y - py
             d2 = dx * dx + dy * dy
-            if d2 >= near2 and crosses_any(px, py, x, y, walls):
-                continue  # a wall nearer than the puff may be in the way: it is
+            if not d2 < near2 and crosses_any(px, py, x, y, walls):
+                continue  # the puff is behind a wall
             s2 = s0 + 2.0 * diffusion * age
             c += amount * (s0 / s2) * math.exp(-d2 / (2.0 * s2) - decay * age)
         out.append(c)

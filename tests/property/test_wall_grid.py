@@ -1,18 +1,22 @@
-"""The wall grid (#23) skips only tests whose answer it knows: every wall test, grid or not,
-gives the wall-by-wall answer, on random walls and on segments made to touch them."""
+"""The wall grid (#23) skips only tests whose answer it knows: every wall test on `Walls`
+gives the wall-by-wall answer, on random walls, on segments made to touch them, and on the
+hostile inputs a review found (NaN, inf, huge segments, lists, mutated walls)."""
 
 from __future__ import annotations
 
 import heapq
 import math
+import pickle
 
-import pytest
+import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
 import briq
 from briq import sim
 from briq.geometry.segments import (
+    GRID_BOUNDS,
+    Walls,
     clear_of,
     corner_graph,
     corner_points,
@@ -24,8 +28,8 @@ from briq.geometry.segments import (
     segments_cross,
     shortest_way,
     wall_clearance,
-    wall_clearances,
     wall_grid,
+    walls_within,
 )
 
 # Coordinates on a half-millimetre lattice make touching, collinear and end-to-end
@@ -53,61 +57,118 @@ def touching(walls, data):
     return a, (x0 + u * (x1 - x0), y0 + u * (y1 - y0))
 
 
-@given(walls=walls_st, a=point, b=point)
-def test_first_crossed_and_crosses_any_are_the_wall_by_wall_answer(walls, a, b):
+@given(walls=walls_st, a=point, b=point, data=st.data())
+def test_first_crossed_and_crosses_any_are_the_wall_by_wall_answer(walls, a, b, data):
+    if data.draw(st.booleans()):
+        a, b = touching(walls, data)
+    compiled = Walls(walls)
     want = naive_first(*a, *b, walls)
-    assert first_crossed(*a, *b, walls) == want
-    assert crosses_any(*a, *b, walls) is (want is not None)
-
-
-@given(walls=walls_st, data=st.data())
-def test_a_segment_that_ends_on_a_wall_is_answered_as_wall_by_wall(walls, data):
-    a, b = touching(walls, data)
-    assert first_crossed(*a, *b, walls) == naive_first(*a, *b, walls)
-    assert first_crossed(*b, *a, walls) == naive_first(*b, *a, walls)
+    for ws in (compiled, walls):
+        assert first_crossed(*a, *b, ws) == want
+        assert crosses_any(*a, *b, ws) is (want is not None)
+    assert first_crossed(*b, *a, compiled) == naive_first(*b, *a, walls)
 
 
 @given(walls=walls_st, a=point, b=point, c=st.floats(0.0, 80.0), data=st.data())
 def test_clear_of_and_far_from_are_the_wall_by_wall_answer(walls, a, b, c, data):
     if data.draw(st.booleans()):
         a, b = touching(walls, data)
-    assert clear_of(*a, *b, walls, c) is naive_clear(*a, *b, walls, c)
-    assert far_from(*b, walls, c) is all(point_segment_distance(*b, w) >= c for w in walls)
+    compiled = Walls(walls)
+    assert clear_of(*a, *b, compiled, c) is naive_clear(*a, *b, walls, c)
+    far = all(point_segment_distance(*b, w) >= c for w in walls)
+    assert far_from(*b, compiled, c) is far
+    assert far_from(*b, walls, c) is far
 
 
-@given(walls=walls_st, p=point)
-def test_the_grid_bounds_every_wall_distance_from_below(walls, p):
-    grid = wall_grid(walls)
-    assert grid is not None
-    bounds = wall_clearances(grid, *p)
-    dist = [point_segment_distance(*p, w) for w in walls]
-    assert len(bounds) == len(walls)
-    assert all(0.0 <= lo <= d or lo < 0.0 for lo, d in zip(bounds, dist, strict=True))
-    assert all(lo <= d for lo, d in zip(bounds, dist, strict=True))
-    assert wall_clearance(grid, *p) <= min(dist)
+@given(walls=walls_st, p=point, reach=st.floats(0.0, 300.0))
+def test_the_grid_keeps_every_wall_that_comes_within_reach(walls, p, reach):
+    compiled = Walls(walls)
+    kept = walls_within(compiled, *p, reach)
+    for w in walls:
+        if point_segment_distance(*p, w) <= reach:
+            assert w in kept
+    assert list(kept) == [w for w in walls if w in kept]  # in the walls' order
+    assert wall_clearance(compiled, *p) <= min(point_segment_distance(*p, w) for w in walls)
 
 
 def test_the_grid_by_hand():
-    g = wall_grid(((0.0, 0.0, 100.0, 0.0),))
+    w = Walls([(0.0, 0.0, 100.0, 0.0)])
+    g = w.grid
     assert g is not None
-    near = wall_clearance(g, 50.0, 60.0)
-    assert 60.0 - g.cell_mm * math.sqrt(0.5) - 1e-6 <= near <= 60.0  # half a cell's diagonal
-    assert wall_clearance(g, 50.0, 0.0) == 0.0  # on the wall
-    far = wall_clearance(g, 50.0, 1e6)  # outside the grid: the wall's bounding box
-    assert far == pytest.approx(1e6, rel=1e-9) and far < 1e6
-    assert wall_clearance(g, math.nan, 0.0) == 0.0 and wall_clearance(g, math.inf, 0.0) == 0.0
-    assert wall_grid(()) is None and wall_grid([]) is None
-    walls = ((0.0, 0.0, 1.0, 1.0),)
-    assert wall_grid(walls) is wall_grid(walls)  # once per tuple
-    assert wall_grid(list(walls)) is not wall_grid(list(walls))  # a list may change: afresh
+    assert (g.x0, g.y0, g.x0 + g.nx * g.cell_mm) == (-50.0, -50.0, 150.0)  # half the side round
+    near = wall_clearance(w, 50.0, 40.0)
+    assert 40.0 - g.cell_mm * math.sqrt(0.5) - 1e-6 <= near <= 40.0  # half a cell's diagonal
+    assert wall_clearance(w, 50.0, 0.0) == 0.0  # on the wall
+    assert wall_clearance(w, 50.0, 1e6) == 0.0  # outside the grid: no bound
+    assert wall_clearance(w, math.nan, 0.0) == wall_clearance(w, math.inf, 0.0) == 0.0
+    assert wall_clearance((), 1.0, 1.0) == math.inf
+    assert wall_clearance(((0.0, 0.0, 1.0, 1.0),), 50.0, 50.0) == 0.0  # a plain tuple: none
+    assert walls_within(w, 50.0, 40.0, 10.0) == ()
+    assert walls_within(w, 50.0, 40.0, math.nan) == [w[0]]  # NaN: every wall is tested
+    assert Walls().grid is None and wall_grid([]) is None
+    assert w == ((0.0, 0.0, 100.0, 0.0),) and Walls([[0, 0, 1, 1]]) == ((0.0, 0.0, 1.0, 1.0),)
 
 
-def test_a_disc_that_grazes_a_wall_is_not_clear():
-    """Just under the clearance from a wall's end: the grid must not wave it through."""
-    w = ((0.0, 0.0, 100.0, 0.0),)
-    assert not clear_of(150.0, 10.0, 103.0, 4.0, w, 5.0 + 1e-12)  # ends 5 mm from (100, 0)
-    assert clear_of(150.0, 10.0, 103.0, 4.0, w, 5.0 - 1e-12)
-    assert far_from(103.0, 4.0, w, 5.0) and not far_from(103.0, 4.0, w, 5.0 + 1e-12)
+def test_walls_pickle_without_their_grid_and_rebuild_it():
+    w = sim.interior_walls(briq.load_arena("maze_ch4"))
+    assert type(w) is Walls and w.grid is not None
+    raw = pickle.dumps(w)
+    assert len(raw) < 1000  # the walls, not the grid
+    back = pickle.loads(raw)
+    assert type(back) is Walls and back == w and back.grid is not None
+
+
+def test_walls_the_grid_cannot_serve_are_tested_one_by_one():
+    """Found by review (#23): each raised, or answered otherwise than 7d38153."""
+    inf, nan = math.inf, math.nan
+    for walls, want in [
+        (((5.0, -1.0, 5.0, inf),), True),
+        (((5.0, -1.0, 5.0, nan),), False),
+        (((-1e308, -1.0, 1e308, 1.0),), True),  # its extent overflows
+    ]:
+        assert Walls(walls).grid is None
+        assert crosses_any(0.0, 0.0, 10.0, 0.0, Walls(walls)) is want
+        assert crosses_any(0.0, 0.0, 10.0, 0.0, walls) is want
+    many = Walls([(float(k), 0.0, float(k), 1.0) for k in range(GRID_BOUNDS // 63)])
+    assert many.grid is None  # fewer than 8 x 8 cells would be left: none
+
+
+def test_hostile_coordinates_get_the_wall_by_wall_answer():
+    """Found by review (#23): NaN points and a segment 1e8 times the walls' size."""
+    nan = math.nan
+    w = ((5.0, -1.0, 5.0, 1.0),)
+    for walls in (Walls(w), w):
+        assert naive_first(nan, 0.0, 10.0, 0.0, w) is not None  # 7d38153's answer: a crossing
+        assert crosses_any(nan, 0.0, 10.0, 0.0, walls)
+        assert far_from(nan, 0.0, walls, 1.0) is False
+        assert far_from(0.0, 0.0, walls, nan) is False
+    puff = sim.Puff(nan, 0.0, 0.0, 1.0)
+    odor = sim.SimParams().odor
+    assert (
+        sim.concentration((puff,), 10.0, 0.0, 1.0, odor, Walls([(50.0, -10.0, 50.0, 10.0)])) == 0.0
+    )
+    long = (0.8323328066213028, 0.6773335882390431, 0.13780796396973805, 0.6404332083450334)
+    a, b = long[:2], (56194670.9859649, 87928945.92317693)  # a is the wall's end
+    assert segments_cross(*a, *b, long)
+    assert crosses_any(*a, *b, Walls([long])) and not clear_of(*a, *b, Walls([long]), 1e-300)
+
+
+def test_walls_as_lists_arrays_and_mutated_lists_are_read_as_they_are_now():
+    """Found by review (#23): lists of lists broke a cache key, an array its truth value, and
+    a tuple of lists mutated after a call met a stale grid."""
+    assert shortest_way(
+        (0.0, 0.0), (10.0, 0.0), [[5.0, -1.0, 5.0, 20.0]], 1.0, (-50, -50, 50, 50)
+    ) == (
+        (3.0, -3.0),
+        (10.0, 0.0),
+    )
+    assert crosses_any(
+        0.0, 0.0, 10.0, 0.0, np.array([[5.0, -1.0, 5.0, 1.0], [6.0, -1.0, 6.0, 1.0]])
+    )
+    w = ([0.0, 0.0, 100.0, 0.0],)
+    assert crosses_any(50.0, -1.0, 50.0, 1.0, w)
+    w[0][1] = w[0][3] = 500.0
+    assert crosses_any(50.0, 499.0, 50.0, 501.0, w)
 
 
 def live_shortest_way(start, goal, walls, clearance, bounds):
@@ -146,14 +207,21 @@ def live_shortest_way(start, goal, walls, clearance, bounds):
 @given(walls=walls_st, a=point, b=point, c=st.floats(0.5, 40.0))
 def test_shortest_way_is_the_way_every_edge_tested_live_gives(walls, a, b, c):
     bounds = (-300.0, -300.0, 300.0, 300.0)
-    assert shortest_way(a, b, walls, c, bounds) == live_shortest_way(a, b, walls, c, bounds)
+    want = live_shortest_way(a, b, walls, c, bounds)
+    compiled = Walls(walls)
+    assert shortest_way(a, b, compiled, c, bounds) == want
+    assert shortest_way(a, b, compiled, c, bounds) == want  # again, from the kept graph
+    assert shortest_way(a, b, walls, c, bounds) == want
 
 
-def test_corner_graph_holds_each_corner_edge_clear_of_says():
+def test_a_kept_corner_graph_holds_each_edge_clear_of_gives():
     walls = sim.interior_walls(briq.load_arena("maze_ch4"))
-    corners, edges = corner_graph(walls, 37.0, (37.0, 37.0, 2163.0, 1763.0))
-    assert corners and len(edges) == len(corners)
-    for (ax, ay), row in zip(corners, edges, strict=True):
-        for (bx, by), length in zip(corners, row, strict=True):
+    bounds = (37.0, 37.0, 2163.0, 1763.0)
+    graph = corner_graph(walls, 37.0, bounds)
+    assert corner_graph(walls, 37.0, bounds) is graph  # kept by the Walls
+    assert corner_graph(tuple(walls), 37.0, bounds) is not corner_graph(tuple(walls), 37.0, bounds)
+    assert graph.corners
+    for i, (ax, ay) in enumerate(graph.corners):
+        for j, (bx, by) in enumerate(graph.corners):
             ok = naive_clear(ax, ay, bx, by, walls, 37.0 * (1.0 - 1e-9))
-            assert length == (math.hypot(bx - ax, by - ay) if ok else None)
+            assert graph.edge(i, j) == (math.hypot(bx - ax, by - ay) if ok else None)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import math
+import re
 import tracemalloc
 
 import numpy as np
@@ -50,6 +52,30 @@ def test_sign_flip_exact_path_counts_what_every_pattern_counts(diffs):
     assert stats.sign_flip_p(diffs, np.random.default_rng(0)) == brute_p(diffs)
 
 
+@pytest.mark.parametrize(
+    ("diffs", "p"),
+    [
+        # Found by review (#23): a half-sum whose ulp exceeds the bound counted some
+        # patterns twice (p = 1.0625 and 1.0) when the halves were matched by search.
+        ([-1.1897089787037254, 0.5791943889896465, 0.6105145920934969] * 2, 0.875),
+        ([1.4191746575610682, -1.4191746547227189] * 2, 0.75),
+    ],
+)
+def test_sign_flip_counts_each_pattern_once(diffs, p):
+    assert stats.sign_flip_p(diffs, np.random.default_rng(0)) == p
+
+
+@pytest.mark.parametrize(
+    "diffs", [[1.0, math.nan], [math.nan], [math.inf, 1.0], [-math.inf], [1e308, 1e308]]
+)
+def test_sign_flip_refuses_what_is_not_finite(diffs):
+    """7d38153 answered 0.0 for each, silently (#23)."""
+    with pytest.raises(
+        ValueError, match=re.escape("diffs: expected finite numbers with a finite sum, got [")
+    ):
+        stats.sign_flip_p(diffs, np.random.default_rng(0))
+
+
 def test_sign_flip_at_twenty_pairs_is_exact_and_small():
     """n = 20, briq experiment's default, is the exact path: 2^20 patterns counted without
     holding them (#23: the old path built 2^20 tuples, 416 MB)."""
@@ -59,7 +85,7 @@ def test_sign_flip_at_twenty_pairs_is_exact_and_small():
     p = stats.sign_flip_p(d, np.random.default_rng(0))
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    assert peak < 2_000_000  # bytes; 2^10 sums a half
+    assert peak < 8_000_000  # bytes: blocks of 256 x 1024 sums
     signs = np.array(list(itertools.product((1.0, -1.0), repeat=10)))
     a, b = signs @ d[:10], signs @ d[10:]
     obs, tol = abs(d.sum()), 1e-9 * max(1.0, float(np.abs(d).sum()))
