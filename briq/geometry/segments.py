@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import heapq
 import math
-from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -60,8 +59,8 @@ class WallGrid:
     cell_mm: float
     nx: int
     ny: int
-    near: array[float]
-    nearest: array[float]
+    near: tuple[float, ...]
+    nearest: tuple[float, ...]
 
 
 def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
@@ -98,7 +97,8 @@ def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
     dist = np.hypot(px - (ax + u * vx), py - (ay + u * vy))  # (cells, walls), from the centres
     margin = 1e-9 * (1.0 + float(np.abs(w).max()) + side)
     bound = np.maximum(dist - cell * math.sqrt(0.5) - margin, 0.0)
-    return WallGrid(x0, y0, cell, nx, ny, array("d", bound.ravel()), array("d", bound.min(axis=1)))
+    near, nearest = tuple(bound.ravel().tolist()), tuple(bound.min(axis=1).tolist())
+    return WallGrid(x0, y0, cell, nx, ny, near, nearest)
 
 
 class Walls(tuple[Wall, ...]):
@@ -154,7 +154,7 @@ def walls_within(walls: Sequence[Wall], x: float, y: float, reach: float) -> Seq
     >>> walls_within(w, 50.0, 10.0, 5.0), len(walls_within(w, 50.0, 10.0, 45.0))
     ((), 2)
     """
-    grid = walls.grid if type(walls) is Walls else None
+    grid = walls._grid if type(walls) is Walls else None
     if grid is None:
         return walls
     k = _cell(grid, x, y)
@@ -179,7 +179,7 @@ def wall_clearance(walls: Sequence[Wall], x: float, y: float) -> float:
     """
     if len(walls) == 0:
         return math.inf
-    grid = walls.grid if type(walls) is Walls else None
+    grid = walls._grid if type(walls) is Walls else None
     k = -1 if grid is None else _cell(grid, x, y)
     return 0.0 if grid is None or k < 0 else grid.nearest[k]
 
