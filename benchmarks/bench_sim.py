@@ -22,7 +22,12 @@ Workloads (each on a fixed seed):
 - ``ch5``: chapter 5's two-robot team (sharing) on ``arena_ch5``, ``--episodes`` episodes;
 - ``ch6``: chapter 6's hierarchical learner on ``track_ch6``, ``--iterations`` actions.
 
-An insect step is one ``insect.dt_s`` (0.2 s) of simulated time. For numpy 1.26
+An insect step is one ``insect.dt_s`` (0.2 s) of simulated time. ``--profile`` runs
+each workload of this checkout once under cProfile and prints the share of the own
+time that each mechanism of docs/simulator.md takes (the insect model, the wall
+tests, the robot's drive, the loop, the cells, the camera, the learner and protocol;
+a builtin's time goes to its caller, and numpy's random draws, which cProfile does not
+see, count in their caller's own time: the insect model's). For numpy 1.26
 beside 2.x, make a second interpreter (``python -m venv /tmp/np126 &&
 /tmp/np126/bin/pip install numpy==1.26.4``): briq's core needs numpy alone.
 """
@@ -41,7 +46,7 @@ HERE = Path(__file__).resolve().parents[1]
 CHILD = r"""
 import hashlib, json, sys, time
 sys.path.insert(0, sys.argv[1])
-workload, size = sys.argv[2], int(sys.argv[3])
+workload, size, mode = sys.argv[2], int(sys.argv[3]), sys.argv[4]
 import numpy as np
 import briq
 from briq import codec, sim
@@ -53,19 +58,15 @@ def on_record(rec):
     h.update(codec.dumps(rec).encode())
     spent[0] += time.process_time() - t
 
-if workload in ("ch4", "ch5"):
-    from briq.experiments import learn_on_sim, mode_sim_params
-    from briq.protocol.controller import default_config
-    config = default_config(workload)
-    params = mode_sim_params(workload)
-    t0 = time.process_time()
-    eps, _ = learn_on_sim(workload, config, params, size, np.random.default_rng(1),
-                          sim.sim_rng(1, 0), on_record=on_record)
-    cpu = time.process_time() - t0
-    iterations = sum(e.iterations for e in eps)
-    sim_s = sum(e.lap_s for e in eps)
-    dt = params.insect.dt_s
-else:
+def work():
+    if workload in ("ch4", "ch5"):
+        from briq.experiments import learn_on_sim, mode_sim_params
+        from briq.protocol.controller import default_config
+        config = default_config(workload)
+        params = mode_sim_params(workload)
+        eps, _ = learn_on_sim(workload, config, params, size, np.random.default_rng(1),
+                              sim.sim_rng(1, 0), on_record=on_record)
+        return sum(e.iterations for e in eps), sum(e.lap_s for e in eps), params.insect.dt_s
     from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
     from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
     from briq.tasks.ch6 import load_ch6_params
@@ -77,29 +78,87 @@ else:
         t = time.process_time()
         h.update(repr(rec).encode())
         spent[0] += time.process_time() - t
-    t0 = time.process_time()
     run = run_ch6(HierAgent(cfg, np.random.default_rng(1)), init_hier(), params, track,
                   sp, size, np.random.default_rng(2), on_iteration=on_iteration)
-    cpu = time.process_time() - t0
     h.update(repr(run.episodes).encode())
-    iterations = len(run.iterations)
-    sim_s = sum(e.lap_s for e in run.episodes)
-    dt = sp.sim.insect.dt_s
-print(json.dumps({"cpu_s": cpu - spent[0], "iterations": iterations, "steps": round(sim_s / dt),
-                  "digest": h.hexdigest(), "numpy": np.__version__}))
+    return len(run.iterations), sum(e.lap_s for e in run.episodes), sp.sim.insect.dt_s
+
+# Where a profile puts each function's own time: the mechanisms of docs/simulator.md.
+GROUPS = (
+    ("insect model", ("insect_step", "concentrations", "concentration", "antennae",
+                      "response_hazard", "_clear_of_robots", "_along")),
+    ("robot's drive", ("robot_toward", "reachable_target", "robot_retreat", "spray_point",
+                       "_may_move", "_circling", "robot_bounds", "contact_mm")),
+    ("loop", ("run_actions", "run_action", "turn_in_place", "run_act", "run_search", "advance",
+              "_centres", "run_episode", "run_ch6")),
+    ("cells", ("cell_stop", "location_cell", "in_goal", "is_restricted")),
+)
+def group(filename, name):
+    if filename.endswith("segments.py"):
+        return "walls"
+    if "/briq/sim/" in filename or filename.endswith("arena.py"):
+        for g, names in GROUPS:
+            if name in names:
+                return g
+    if "/briq/sim/camera.py" in filename or "/briq/geometry/camera.py" in filename or "contour.py" in filename:
+        return "camera"
+    for room in ("agents", "protocol", "tasks", "fuzzy", "rl"):
+        if f"/briq/{room}/" in filename:
+            return "learner and protocol"
+    return "other"
+
+if mode == "profile":
+    import cProfile, pstats
+    prof = cProfile.Profile()
+    prof.enable()
+    work()
+    prof.disable()
+    own = {}
+    for (filename, _, name), (_, _, tt, _, callers) in pstats.Stats(prof).stats.items():
+        g = group(filename, name)
+        if filename == "~":  # a builtin (math, min, max): its callers' time
+            for (cfile, _, cname), (_, _, ctt, _) in callers.items():
+                own[group(cfile, cname)] = own.get(group(cfile, cname), 0.0) + ctt
+        else:
+            own[g] = own.get(g, 0.0) + tt
+    print(json.dumps({"profile": own, "numpy": np.__version__}))
+else:
+    t0 = time.process_time()
+    iterations, sim_s, dt = work()
+    cpu = time.process_time() - t0
+    print(json.dumps({"cpu_s": cpu - spent[0], "iterations": iterations, "steps": round(sim_s / dt),
+                      "digest": h.hexdigest(), "numpy": np.__version__}))
 """
 
 
-def measure(python: str, src: Path, workload: str, size: int) -> dict[str, object]:
-    """One child process: the workload on the briq of ``src``."""
+def measure(
+    python: str, src: Path, workload: str, size: int, mode: str = "time"
+) -> dict[str, object]:
+    """One child process: the workload on the briq of ``src`` (timed, or profiled)."""
     out = subprocess.run(
-        [python, "-c", CHILD, str(src), workload, str(size)],
+        [python, "-c", CHILD, str(src), workload, str(size), mode],
         check=True,
         capture_output=True,
         text=True,
         cwd="/",
     )
     return dict(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def print_profile(python: str, workloads: list[str], sizes: dict[str, int]) -> None:
+    """Each workload of this checkout under cProfile: the share of the own time per mechanism."""
+    print("cProfile, own time by mechanism (cProfile weighs small calls more than a sampler)")
+    shares = {w: measure(python, HERE, w, sizes[w], "profile")["profile"] for w in workloads}
+    names = sorted(
+        {g for s in shares.values() for g in s}, key=lambda g: -shares[workloads[0]].get(g, 0.0)
+    )
+    print("  ".join(["mechanism".ljust(22), *(w.rjust(6) for w in workloads)]))
+    for g in names:
+        cells = []
+        for w in workloads:
+            total = sum(shares[w].values())
+            cells.append(f"{100 * shares[w].get(g, 0.0) / total:5.1f}%")
+        print("  ".join([g.ljust(22), *cells]))
 
 
 def main() -> None:
@@ -110,10 +169,14 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=8, help="ch4 and ch5 episodes")
     ap.add_argument("--iterations", type=int, default=120, help="ch6 actions")
     ap.add_argument("--workloads", default="ch4,ch5,ch6")
+    ap.add_argument("--profile", action="store_true", help="where this checkout's time goes")
     args = ap.parse_args()
     trees = {"this": HERE} if args.baseline is None else {"baseline": args.baseline, "this": HERE}
     sizes = {"ch4": args.episodes, "ch5": args.episodes, "ch6": args.iterations}
     workloads = args.workloads.split(",")
+    if args.profile:
+        print_profile(args.python, workloads, sizes)
+        return
     runs: dict[tuple[str, str], list[dict[str, object]]] = {}
     for r in range(args.rounds):
         order = list(trees) if r % 2 == 0 else list(reversed(trees))
