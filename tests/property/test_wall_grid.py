@@ -4,11 +4,12 @@ hostile inputs a review found (NaN, inf, huge segments, lists, mutated walls).""
 
 from __future__ import annotations
 
-import heapq
+import itertools
 import math
 import pickle
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -171,47 +172,44 @@ def test_walls_as_lists_arrays_and_mutated_lists_are_read_as_they_are_now():
     assert crosses_any(50.0, 499.0, 50.0, 501.0, w)
 
 
-def live_shortest_way(start, goal, walls, clearance, bounds):
-    """shortest_way as it was before #23: every edge tested when it is reached."""
+def floyd_distance(start, goal, walls, clearance, bounds):
+    """The shortest way's length by another algorithm: Floyd–Warshall over start, goal and
+    the corners inside the bounds, each edge a disc of the clearance can take."""
     passes = clearance * (1.0 - 1e-9)
-    if naive_clear(*start, *goal, walls, passes):
-        return (goal,)
     x0, y0, x1, y1 = bounds
     nodes = [start, goal] + [
         p for p in corner_points(walls, clearance + 1.0) if x0 <= p[0] <= x1 and y0 <= p[1] <= y1
     ]
-    best, prev, heap, done = {0: 0.0}, {}, [(0.0, 0)], set()
-    while heap:
-        d, i = heapq.heappop(heap)
-        if i in done:
-            continue
-        done.add(i)
-        if i == 1:
-            break
-        for j in range(1, len(nodes)):
-            (ax, ay), (bx, by) = nodes[i], nodes[j]
-            if j in done or not naive_clear(ax, ay, bx, by, walls, passes):
-                continue
-            nd = d + math.hypot(bx - ax, by - ay)
-            if nd < best.get(j, math.inf):
-                best[j], prev[j] = nd, i
-                heapq.heappush(heap, (nd, j))
-    if 1 not in done:
-        return ()
-    way = [1]
-    while way[-1] != 0:
-        way.append(prev[way[-1]])
-    return tuple(nodes[k] for k in reversed(way[:-1]))
+    n = len(nodes)
+    d = [[0.0 if i == j else math.inf for j in range(n)] for i in range(n)]
+    for i, (ax, ay) in enumerate(nodes):
+        for j, (bx, by) in enumerate(nodes):
+            if i != j and naive_clear(ax, ay, bx, by, walls, passes):
+                d[i][j] = math.hypot(bx - ax, by - ay)
+    for k in range(n):
+        for i in range(n):
+            for j in range(n):
+                d[i][j] = min(d[i][j], d[i][k] + d[k][j])
+    return d[0][1]
 
 
 @given(walls=walls_st, a=point, b=point, c=st.floats(0.5, 40.0))
-def test_shortest_way_is_the_way_every_edge_tested_live_gives(walls, a, b, c):
+def test_shortest_way_is_shortest_with_kept_edges_and_without(walls, a, b, c):
     bounds = (-300.0, -300.0, 300.0, 300.0)
-    want = live_shortest_way(a, b, walls, c, bounds)
     compiled = Walls(walls)
-    assert shortest_way(a, b, compiled, c, bounds) == want
-    assert shortest_way(a, b, compiled, c, bounds) == want  # again, from the kept graph
-    assert shortest_way(a, b, walls, c, bounds) == want
+    way = shortest_way(a, b, compiled, c, bounds)
+    assert shortest_way(a, b, compiled, c, bounds) == way  # again, from the kept graph
+    assert shortest_way(a, b, walls, c, bounds) == way  # a plain tuple: every edge afresh
+    best = floyd_distance(a, b, walls, c, bounds)
+    if not way:
+        assert best == math.inf
+        return
+    legs = [a, *way]
+    assert way[-1] == b
+    for (ax, ay), (bx, by) in itertools.pairwise(legs):
+        assert naive_clear(ax, ay, bx, by, walls, c * (1.0 - 1e-9))
+    total = sum(math.hypot(q[0] - p[0], q[1] - p[1]) for p, q in itertools.pairwise(legs))
+    assert total == pytest.approx(best, rel=1e-12, abs=1e-9)
 
 
 def test_a_kept_corner_graph_holds_each_edge_clear_of_gives():
