@@ -16,7 +16,9 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
+FloatArray = npt.NDArray[np.float64]
 Z95 = 1.959963984540054
 
 
@@ -78,15 +80,15 @@ def sign_flip_p(diffs: Sequence[float], rng: np.random.Generator, n_mc: int = 10
     return float((np.sum(np.abs(signs @ d) >= obs - tol) + 1) / (n_mc + 1))
 
 
-def _signed_sums(d: np.ndarray) -> np.ndarray:
+def _signed_sums(d: FloatArray) -> FloatArray:
     """``Σ s_i d_i`` for every sign pattern s of ``d`` (2^len(d) values)."""
     patterns = itertools.product((1.0, -1.0), repeat=d.size)
     signs = np.array(list(patterns), dtype=float).reshape(1 << d.size, d.size)
-    sums: np.ndarray = signs @ d
+    sums: FloatArray = signs @ d
     return sums
 
 
-def _exact_sign_flip_count(d: np.ndarray, bound: float) -> int:
+def _exact_sign_flip_count(d: FloatArray, bound: float) -> int:
     """How many of the 2^n sign patterns s have ``|Σ s_i d_i| >= bound``: every sum a of the
     first half's patterns against every sum b of the second's, ``|a + b| >= bound``."""
     half = d.size // 2

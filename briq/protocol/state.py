@@ -121,15 +121,52 @@ def resume(
     if seed is not None and seed != theirs:  # --force-config: the option wins
         theirs, rng = seed, np.random.default_rng(seed)
     else:
+        problem = pcg64_problem(saved.get("rng"))
         try:
-            rng.bit_generator.state = saved["rng"]
+            if problem is None:
+                rng.bit_generator.state = saved["rng"]
         except (KeyError, TypeError, ValueError, OverflowError) as exc:
-            raise StateError(
-                f"{name}: rng: not a PCG64 state ({show(exc)}); it was left untouched"
-            ) from None
+            problem = show(exc)
+        if problem is not None:
+            raise StateError(f"{name}: rng: not a PCG64 state ({problem}); it was left untouched")
     return Resumed(
         learner, theirs, _robot_ids(saved, name, mode, n_robots), updates, rng, bool(found)
     )
+
+
+def pcg64_problem(rng: Any) -> str | None:
+    """Why ``rng`` is not a state of numpy's PCG64 generator (None when it is one).
+
+    Checked here, field by field, rather than left to numpy: numpy 1.26 takes a state
+    of -1 (wrapping it) and ``has_uint32 = 2``, which numpy 2 refuses, so the same
+    file would load or not by the numpy installed.
+
+    >>> pcg64_problem(np.random.default_rng(1).bit_generator.state) is None
+    True
+    >>> pcg64_problem({"bit_generator": "PCG64", "state": {"state": -1, "inc": 1},
+    ...                "has_uint32": 0, "uinteger": 0})
+    'state.state must be an integer in [0, 2^128), got -1'
+    """
+    if not isinstance(rng, dict):
+        return f"expected a table, got {show(rng)}"
+    if rng.get("bit_generator") != "PCG64":
+        return f'bit_generator must be "PCG64", got {show(rng.get("bit_generator"))}'
+    inner = rng.get("state")
+    if not isinstance(inner, dict):
+        return f"state must be a table of state and inc, got {show(inner)}"
+    for key in ("state", "inc"):
+        v = inner.get(key)
+        if type(v) is not int or not 0 <= v < 1 << 128:
+            return f"state.{key} must be an integer in [0, 2^128), got {show(v)}"
+    if inner["inc"] % 2 == 0:
+        return f"state.inc must be odd (PCG64's increment always is), got {inner['inc']}"
+    h = rng.get("has_uint32")
+    if type(h) is not int or h not in (0, 1):
+        return f"has_uint32 must be 0 or 1, got {show(h)}"
+    u = rng.get("uinteger")
+    if type(u) is not int or not 0 <= u < 1 << 32:
+        return f"uinteger must be an integer in [0, 2^32), got {show(u)}"
+    return None
 
 
 def _robot_ids(saved: Mapping[str, Any], name: str, mode: str, n: int) -> tuple[Any, ...] | None:

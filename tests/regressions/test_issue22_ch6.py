@@ -158,8 +158,9 @@ def refused(state, *args):
 
 @pytest.mark.parametrize(
     ("key", "value", "shown"),
-    [("state", -1, "Python integer -1 out of bounds for uint64"),
-     ("has_uint32", 2**53, "value too large to convert to int")],
+    [("state", -1, "state.state must be an integer in [0, 2^128), got -1"),
+     ("has_uint32", 2**53, "has_uint32 must be 0 or 1, got 9007199254740992"),
+     ("has_uint32", 2, "has_uint32 must be 0 or 1, got 2")],
 )  # fmt: skip
 def test_2_an_edited_rng_is_refused_with_exit_2_as_in_ch4(tmp_path, key, value, shown):
     def edit(d):
@@ -170,8 +171,7 @@ def test_2_an_edited_rng_is_refused_with_exit_2_as_in_ch4(tmp_path, key, value, 
 
     state = saved_state(tmp_path, edit)
     assert refused(state) == (
-        f"briq step: state file {state}: rng: not a PCG64 state (OverflowError('{shown}')); "
-        "it was left untouched\n"
+        f"briq step: state file {state}: rng: not a PCG64 state ({shown}); it was left untouched\n"
     )
     ch4 = tmp_path / "ch4.json"  # the same edit, the same words: one rule
     assert CliRunner().invoke(cli, ["step", "--state", str(ch4)], input="").exit_code == 0
