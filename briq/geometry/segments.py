@@ -52,7 +52,6 @@ class WallGrid:
     nearest one. Each is the distance from the cell's centre less half the cell's
     diagonal, less a margin (1e-9 of the walls' extent and coordinates) that
     rounding in these sums and in the callers' cannot reach inside the grid.
-    ``frame`` repeats (x0, y0, 1 / cell_mm, nx, ny) for the look-up of a cell.
     """
 
     x0: float
@@ -62,7 +61,6 @@ class WallGrid:
     ny: int
     near: tuple[float, ...]
     nearest: tuple[float, ...]
-    frame: tuple[float, float, float, int, int]
 
 
 def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
@@ -100,7 +98,7 @@ def wall_grid(walls: Sequence[Wall]) -> WallGrid | None:
     margin = 1e-9 * (1.0 + float(np.abs(w).max()) + side)
     bound = np.maximum(dist - cell * math.sqrt(0.5) - margin, 0.0)
     near, nearest = tuple(bound.ravel().tolist()), tuple(bound.min(axis=1).tolist())
-    return WallGrid(x0, y0, cell, nx, ny, near, nearest, (x0, y0, 1.0 / cell, nx, ny))
+    return WallGrid(x0, y0, cell, nx, ny, near, nearest)
 
 
 class Walls(tuple[Wall, ...]):
@@ -136,17 +134,12 @@ class Walls(tuple[Wall, ...]):
 
 
 def _cell(grid: WallGrid, x: float, y: float) -> int:
-    """The index of the grid's cell that holds (x, y), or -1 outside the grid (or not finite).
-
-    A point within rounding of a cell's side may be given the cell beside it: the bounds'
-    margin covers that.
-    """
-    x0, y0, per_mm, nx, ny = grid.frame
-    i = (x - x0) * per_mm
-    if 0.0 <= i < nx:
-        j = (y - y0) * per_mm
-        if 0.0 <= j < ny:
-            return int(j) * nx + int(i)
+    """The index of the grid's cell that holds (x, y), or -1 outside the grid (or not finite)."""
+    i = (x - grid.x0) / grid.cell_mm
+    if 0.0 <= i < grid.nx:
+        j = (y - grid.y0) / grid.cell_mm
+        if 0.0 <= j < grid.ny:
+            return int(j) * grid.nx + int(i)
     return -1
 
 

@@ -122,11 +122,11 @@ def resume(
         theirs, rng = seed, np.random.default_rng(seed)
     else:
         problem = pcg64_problem(saved.get("rng"))
-        try:
-            if problem is None:
+        if problem is None:
+            try:
                 rng.bit_generator.state = saved["rng"]
-        except (KeyError, TypeError, ValueError, OverflowError) as exc:
-            problem = show(exc)
+            except (TypeError, ValueError, OverflowError) as exc:  # checked, but numpy decides
+                problem = show(exc)
         if problem is not None:
             raise StateError(f"{name}: rng: not a PCG64 state ({problem}); it was left untouched")
     return Resumed(
