@@ -61,8 +61,12 @@ def on_record(rec):
 def work():
     if workload in ("ch4", "ch5"):
         from briq.experiments import learn_on_sim, mode_sim_params
-        from briq.protocol.controller import default_config
-        config = default_config(workload)
+        try:  # since #22 the chapters configure their modes; a baseline may be older
+            from briq.chapters import controller_params
+            config = controller_params(workload).config
+        except ImportError:
+            from briq.protocol.controller import default_config
+            config = default_config(workload)
         params = mode_sim_params(workload)
         eps, _ = learn_on_sim(workload, config, params, size, np.random.default_rng(1),
                               sim.sim_rng(1, 0), on_record=on_record)

@@ -22,7 +22,8 @@ import numpy as np
 
 import briq
 from briq import sim
-from briq.protocol import Controller, ControllerParams, ControllerState, ObservationMsg, mode_config
+from briq.chapters import controller_params
+from briq.protocol import Controller, ControllerState, ObservationMsg
 
 
 class Recorder:
@@ -38,9 +39,9 @@ class Recorder:
 
 
 def record(episodes: int, seed: int) -> list[briq.Observation]:
-    arena = briq.load_arena("arena_ch5")
-    cfg = mode_config("ch5", arena, briq.load_rulebase("reward_ch5"))
-    rec = Recorder(Controller(ControllerParams("ch5", cfg, seed), np.random.default_rng(seed)))
+    params = controller_params("ch5", seed=seed)
+    cfg, arena = params.config, params.config.task.arena
+    rec = Recorder(Controller(params, np.random.default_rng(seed)))
     sim.run_episodes(rec, ControllerState(briq.init_team(cfg)), arena, sim.ch5_sim_params(),
                      episodes, np.random.default_rng(seed + 1))  # fmt: skip
     return rec.seen

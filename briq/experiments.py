@@ -32,16 +32,11 @@ import numpy as np
 from briq import stats
 from briq.agents.tabular import LearnerConfig, LearnerError
 from briq.agents.team import TeamConfig
+from briq.chapters import THESIS as CHAPTERS
+from briq.chapters import controller_params
 from briq.data import Kind, load
 from briq.geometry.arena import Arena
-from briq.protocol.controller import (
-    MODES,
-    TEAM_MODES,
-    Controller,
-    ControllerParams,
-    ControllerState,
-    init_brain,
-)
+from briq.protocol.controller import Controller, ControllerParams, ControllerState
 from briq.sim.episode import EpisodeRecord, Record, run_episodes
 from briq.sim.model import SimParams, ch5_sim_params
 from briq.sim.policies import POLICIES, PolicyAgent
@@ -89,8 +84,9 @@ def learn_on_sim(
 
     A chapter-4 learner or a chapter-5 team (``params.n_robots`` must match the team).
     """
-    start = ControllerState(init_brain(config)) if state is None else state
-    agent = Controller(ControllerParams(mode, config, seed, explain), learner_rng)
+    chapter = CHAPTERS[mode]
+    start = ControllerState(chapter.init(config)) if state is None else state
+    agent = Controller(ControllerParams(chapter, mode, config, seed, explain), learner_rng)
     return run_episodes(
         agent, start, config.task.arena, params, episodes, sim_rng,
         start.learner.episode, on_record, on_episode,
@@ -102,14 +98,14 @@ def mode_sim_params(mode: str, base: SimParams | None = None) -> SimParams:
     and 15-minute episodes (:func:`briq.sim.ch5_sim_params`) for a team's mode, else ``base``
     (chapter 4's calibration)."""
     base = SimParams() if base is None else base
-    return ch5_sim_params(base) if mode in TEAM_MODES else base
+    return ch5_sim_params(base) if controller_robots(mode) > 1 else base
 
 
 def controller_robots(config: LearnerConfig | TeamConfig | str) -> int:
     """How many robots a controller drives: a team's ``n_robots``, else 1 (a config, or a
     mode as a controller's hello names it)."""
     if isinstance(config, str):
-        return TeamConfig().n_robots if config in TEAM_MODES else 1
+        return controller_params(config).n_robots
     return config.n_robots if isinstance(config, TeamConfig) else 1
 
 
@@ -188,11 +184,10 @@ def experiment(
     ``mapper`` runs the seeds: the builtin ``map`` serially, a process pool's ``map``
     in parallel; the results do not depend on it.
     """
+    arena_modes = [m for m in CHAPTERS if m not in CHAPTERS["ch6"].modes]
     for mode in configs:
-        if mode not in MODES and mode not in TEAM_MODES:
-            raise LearnerError(
-                f"mode must be one of {', '.join([*MODES, *TEAM_MODES])}, got {mode!r}"
-            )
+        if mode not in arena_modes:
+            raise LearnerError(f"mode must be one of {', '.join(arena_modes)}, got {mode!r}")
     children = seed_children(np.random.SeedSequence(seed), seeds)
     jobs = [SeedJob(i, c, episodes, params, tuple(configs.items())) for i, c in enumerate(children)]
     return sorted(mapper(run_seed, jobs), key=lambda r: r.index)

@@ -31,8 +31,9 @@ from briq.agents.hierarchical import (
     init_hier,
 )
 from briq.experiments import THESIS, seed_children
+from briq.geometry.track import Track
 from briq.geometry.trajectory import distances
-from briq.sim.ch6 import Ch6Run, Ch6SimParams, Track, run_ch6
+from briq.sim.ch6 import Ch6Run, Ch6SimParams, run_ch6
 from briq.stats import bootstrap_mean_interval, sign_flip_p
 from briq.tasks.ch6 import Act, Ch6Observation, Search
 

@@ -48,6 +48,7 @@ import numpy as np
 from briq._version import __version__
 from briq.agents.tabular import LearnerConfig, LearnerError, config_from_dict
 from briq.agents.team import TeamConfig, team_config_from_dict
+from briq.chapters import controller_params
 from briq.codec import JsonError, dumps, loads, show
 from briq.experiments import (
     THESIS,
@@ -65,7 +66,6 @@ from briq.experiments import (
     success_cells,
 )
 from briq.geometry.arena import Arena, load_arena
-from briq.protocol.controller import default_config
 from briq.sim.model import SimError, SimParams, sim_params_from_dict
 from briq.sim.policies import POLICIES
 from briq.tasks.observation import RESULTS
@@ -394,7 +394,9 @@ def plan_sweep(
         missing = [m for m in modes if configs is not None and m not in configs]
         if missing:
             raise SweepError(f"configs has no config for mode {', '.join(missing)}")
-        base = {m: (configs[m] if configs is not None else default_config(m)) for m in modes}
+        base = {
+            m: (configs[m] if configs is not None else controller_params(m).config) for m in modes
+        }
         base_configs = tuple(base.items())
         for c, p in zip(cells, by_cell_params, strict=True):
             mine = tuple((m, cell_config(c, base[m])) for m in modes)

@@ -16,7 +16,6 @@ import click
 import briq
 from briq import codec
 from briq.data import DataFileError, read_data
-from briq.protocol import DEFAULTS, mode_config
 
 if TYPE_CHECKING:
     from briq.sim import SimParams
@@ -39,37 +38,6 @@ def read_mapping(path: str, what: str) -> Any:
         return read_data(path)
     except DataFileError as exc:
         raise SetupError(f"{what} {path}: {exc.problem}") from None
-
-
-def build_config(
-    mode: str, arena: str | None, rulebase: str | None, config_file: str | None
-) -> briq.LearnerConfig | briq.TeamConfig:
-    """The learner's config from the command's options (the core does the checking).
-
-    ``arena`` and ``rulebase`` default to the mode's own (:data:`briq.protocol.DEFAULTS`).
-    """
-    default_arena, default_rb = DEFAULTS[mode]
-    try:
-        base = mode_config(
-            mode,
-            briq.load_arena(arena or default_arena),
-            briq.load_rulebase(rulebase or default_rb),
-        )
-        if config_file is not None:
-            raw = read_mapping(config_file, "config")
-            if isinstance(base, briq.TeamConfig):
-                base = briq.team_config_from_dict(raw, base)
-            else:
-                base = briq.config_from_dict(raw, base)
-        problems = base.problems()
-        if problems:
-            raise briq.LearnerError("; ".join(problems))
-        return base
-    except (briq.ArenaError, briq.RuleBaseError, briq.LearnerError) as exc:
-        where = (
-            f"config {config_file}: " if isinstance(exc, briq.LearnerError) and config_file else ""
-        )
-        raise SetupError(f"{where}{exc}") from None
 
 
 def load_sim_params(path: str | None, base: SimParams | None = None) -> SimParams:

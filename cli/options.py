@@ -7,16 +7,14 @@ from typing import Any
 
 import click
 
-from briq.protocol import MODES, TEAM_MODES
-
 mode = click.option(
     "--mode",
-    type=click.Choice([*MODES, *TEAM_MODES, "ch6"]),
     default="ch4",
     show_default=True,
     help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2); "
     "ch5: two robots sharing knowledge (Exp. B); ch5-noshare: the control group (Exp. A); "
-    "ch6: camera, hierarchical learning, trajectory (track_ch6).",
+    "ch6: camera, hierarchical learning, trajectory (track_ch6); or a mode of an installed "
+    'chapter plugin (docs/architecture.md, "Adding a chapter").',
 )
 iterations = click.option(
     "--iterations",

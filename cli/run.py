@@ -20,9 +20,10 @@ import click
 
 import briq
 from briq import codec, experiments, sim
+from briq.chapters import DEFAULT_MODE, THESIS
+from briq.cli.chapters import chapter_of, configure
 from briq.cli.files import (
     SetupError,
-    build_config,
     jsonl_writer,
     load_arena,
     load_sim_params,
@@ -33,16 +34,7 @@ from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.session import Session, StateNotSaved, fresh_seed, start_session
 from briq.cli.statefile import write_atomic
 from briq.geometry.arena import SHIPPED_ARENAS
-from briq.protocol import (
-    DEFAULTS,
-    TEAM_MODES,
-    ControllerParams,
-    ControllerState,
-    EpisodeEnd,
-    Hello,
-    brain_in_progress,
-    handle,
-)
+from briq.protocol import ControllerState, EpisodeEnd, Hello, handle
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
@@ -120,7 +112,7 @@ def _for_the_simulator(session: Session) -> ControllerState:
     order (no saved id), and an episode a hardware run left in progress ended as
     aborted (the simulator cannot continue it; its pending action is dropped)."""
     state = replace(session.state, robot_ids=None)
-    if not brain_in_progress(state.learner):
+    if not session.params.chapter.in_progress(state.learner):
         return state
     end = EpisodeEnd("aborted", "resumed on the simulator")
     return handle(session.params, state, end, session.rng)[0]
@@ -144,13 +136,14 @@ def run_command(
     """`briq run`: returns the exit code."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
-        config = build_config(mode, arena, rulebase, config_file)
-        params = load_sim_params(sim_config, experiments.mode_sim_params(mode))
-        check_robots(experiments.controller_robots(config), params, config.task.arena)
-        # Saved at the end of the run, not after every update.
-        session, lock = start_session(
-            ControllerParams(mode, config, seed), state, 10**9, force_config
+        controller = configure(
+            mode, arena=arena, rulebase=rulebase, config_file=config_file, seed=seed
         )
+        config = controller.config
+        params = load_sim_params(sim_config, experiments.mode_sim_params(mode))
+        check_robots(controller.n_robots, params, config.task.arena)
+        # Saved at the end of the run, not after every update.
+        session, lock = start_session(controller, state, 10**9, force_config)
         if lock is not None:
             stack.callback(lock.release)
         record = _log_writer(stack, log, append)
@@ -199,21 +192,22 @@ def sim_command(
         is_hello = hello.get("type") == "hello"
         their = (hello.get("arena") or {}).get("name") if is_hello else None
         their_mode = hello.get("mode") if is_hello else None
+        # A controller of a mode briq knows is played as that mode's chapter sets it up;
+        # any other, as the protocol's default mode.
+        known = isinstance(their_mode, str) and their_mode in THESIS
+        mode = their_mode if known else DEFAULT_MODE
+        theirs = configure(mode).config
         name = arena  # default: the controller's arena when it is a shipped one
         if name is None:
-            name = their if their in SHIPPED_ARENAS else DEFAULTS["ch4"][0]
+            name = their if their in SHIPPED_ARENAS else theirs.task.arena.name
         the_arena = load_arena(name)
         if their is not None and their != the_arena.name:
             raise SetupError(
                 f"the controller runs arena {their!r}, the simulator {the_arena.name!r}"
             )
-        team = their_mode in TEAM_MODES  # chapter 5: two robots, 24 action points
-        params = load_sim_params(
-            sim_config, experiments.mode_sim_params(their_mode if team else "ch4")
-        )
-        check_robots(experiments.controller_robots(str(their_mode)), params, the_arena)
-        task = briq.TeamConfig().task if team else briq.LearnerConfig().task
-        pipe.size_mm, pipe.n_actions = the_arena.size_mm, task.n_actions
+        params = load_sim_params(sim_config, experiments.mode_sim_params(mode))
+        check_robots(chapter_of(mode).n_robots(theirs), params, the_arena)
+        pipe.size_mm, pipe.n_actions = the_arena.size_mm, theirs.task.n_actions
         record = _log_writer(stack, log, append)
         _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name,
                     seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params))  # fmt: skip
@@ -293,10 +287,13 @@ def experiment_command(
         else:
             comparison = experiments.CH5 if which == "ch5" else experiments.CH4
             treatment = comparison.treatment
-            name = arena or DEFAULTS[treatment][0]
+            name = arena or configure(treatment).config.task.arena.name
             n = episodes or experiments.THESIS[treatment]["episodes"]
             params = load_sim_params(sim_config, experiments.mode_sim_params(treatment))
-            configs = {m: build_config(m, name, rulebase, config_file) for m in comparison.modes}
+            configs = {
+                m: configure(m, arena=name, rulebase=rulebase, config_file=config_file).config
+                for m in comparison.modes
+            }
             for c in configs.values():
                 check_robots(experiments.controller_robots(c), params, c.task.arena)
             results = experiments.experiment(

@@ -1,12 +1,11 @@
 """The `briq step` session: the mutable shell around a pure controller, and its state file.
 
 :class:`Session` is what one ``briq step`` process holds between lines (the
-controller's state, its generator, what the state file holds); :func:`open_locked`
-locks and opens the state file through a mode's opener, :func:`start_session` with
-chapters 4 and 5's (:func:`open_session`: the one state-file rule,
-:func:`briq.protocol.state.resume`). The read-answer loop is cli/step.py's; a mode
-with a session of its own (cli/step_ch6.py) and the simulator's commands
-(cli/run.py) import this module, never cli/step.py, so no cycle runs through it.
+controller's state, its generator, what the state file holds), for every mode: what
+a mode does of its own is its chapter's (``params.chapter``). :func:`start_session`
+locks and opens the state file (:func:`open_session`: the one state-file rule,
+:func:`briq.protocol.state.resume`). The read-answer loop is cli/step.py's; the
+simulator's commands (cli/run.py) import this module, never cli/step.py.
 """
 
 from __future__ import annotations
@@ -29,16 +28,7 @@ from briq.cli.statefile import (
     load_state,
     save_state,
 )
-from briq.protocol import (
-    ControllerParams,
-    ControllerState,
-    brain_from_dict,
-    brain_to_dict,
-    decode_line,
-    handle,
-    init_brain,
-    parse_message,
-)
+from briq.protocol import ControllerParams, ControllerState, decode_line, handle, parse
 from briq.protocol.state import StateError, resume, state_dict
 
 S = TypeVar("S", bound="Session")
@@ -76,11 +66,12 @@ class Session:
 
     def snapshot(self) -> dict[str, Any]:
         """What the state file holds (:func:`briq.protocol.state.state_dict`)."""
-        s = self.state
-        learner = brain_to_dict(s.learner, self.params.config)
+        s, p = self.state, self.params
+        learner = p.chapter.learner_to_dict(p.config, s.learner)
         return state_dict(
-            self.params.mode, self.params.seed, s.robot_ids, s.updates, self.rng, learner
-        )
+            p.mode, p.seed, s.robot_ids, s.updates, self.rng, learner,
+            **p.chapter.state_fields(s.learner),
+        )  # fmt: skip
 
     def save(self, force: bool = False) -> None:
         """Write the state if anything changed: always when forced, else every ``save_every`` updates.
@@ -128,8 +119,7 @@ class Session:
 
     def respond(self, obj: Any) -> tuple[Any, dict[str, Any]]:
         """A decoded line → (the controller's new state, its reply): the mode's pure ``handle``."""
-        msg = parse_message(obj, self.params.n_robots)
-        return handle(self.params, self.state, msg, self.rng)
+        return handle(self.params, self.state, parse(self.params, obj), self.rng)
 
     def answer(self, raw: bytes) -> tuple[dict[str, Any], Any]:
         """One input line → (reply, what to log as input); a bad line raises a BAD_MESSAGE
@@ -157,9 +147,9 @@ def _seed_out(seed: int | None) -> int | str | None:
 def open_session(
     params: ControllerParams, state: Path | None, save_every: int, force_config: bool = False
 ) -> Session:
-    """A fresh session, or the one saved in ``state``, checked by the one state-file rule
-    (:func:`briq.protocol.state.resume`; a rule base other than the saved one is this
-    mode's own conflict).
+    """A fresh session, or the one saved in ``state``, brought up to date by its chapter
+    (``migrate``) and checked by the one state-file rule (:func:`briq.protocol.state.resume`,
+    with the chapter's own conflicts, such as another rule base).
 
     A fresh session without a seed draws one from fresh entropy; it is reported in
     ``hello`` and saved, so that a run can be replayed.
@@ -169,21 +159,17 @@ def open_session(
         seed = params.seed if params.seed is not None else fresh_seed()
         return Session(
             replace(params, seed=seed),
-            ControllerState(init_brain(params.config)),
+            ControllerState(params.chapter.init(params.config)),
             np.random.default_rng(seed),
             state_path=state,
             save_every=save_every,
         )
-    learned = saved.get("learner")
-    their_rb = learned.get("rulebase") if isinstance(learned, dict) else None
-    ours = params.config.task.rulebase.name
-    conflicts = [] if their_rb == ours else [
-        f"rule base: the state learned with {their_rb!r}, the option gives {ours!r}"
-    ]  # fmt: skip
+    chapter, config = params.chapter, params.config
+    saved = chapter.migrate(saved)
     r = resume(
         saved, name=f"state file {state}", mode=params.mode, seed=params.seed,
-        n_robots=params.n_robots, learner_from=lambda s: brain_from_dict(s.get("learner"), params.config),
-        conflicts=conflicts, force_config=force_config,
+        n_robots=params.n_robots, learner_from=lambda s: chapter.from_saved(config, s),
+        conflicts=chapter.conflicts(config, saved), force_config=force_config,
     )  # fmt: skip
     session = Session(
         replace(params, seed=r.seed),

@@ -18,11 +18,12 @@ from types import FrameType
 from typing import IO, Any
 
 from briq import codec
-from briq.cli.files import SetupError, build_config, open_log
+from briq.cli.chapters import configure
+from briq.cli.files import SetupError, open_log
 from briq.cli.lines import iter_line_batches
 from briq.cli.session import Session, StateNotSaved, start_session
 from briq.cli.statefile import StateLock
-from briq.protocol import BAD_MESSAGE, ControllerParams, error_reply
+from briq.protocol import BAD_MESSAGE, error_reply
 
 EX_OK, EX_SOFTWARE, EX_DATAERR, EX_IOERR = 0, 1, 65, 74
 
@@ -160,18 +161,11 @@ def run(
     code = EX_OK
     old_handlers = {}
     try:
-        if mode == "ch6":  # chapter 6 (#14): its own session, the same loop
-            from briq.cli.step_ch6 import start_ch6_session
-
-            session, lock = start_ch6_session(
-                arena=arena, config_file=config_file, seed=seed, state=state,
-                save_every=save_every, explain=explain, force_config=force_config,
-            )  # fmt: skip
-        else:
-            config = build_config(mode, arena, rulebase, config_file)
-            session, lock = start_session(
-                ControllerParams(mode, config, seed, explain), state, save_every, force_config
-            )
+        params = configure(
+            mode, arena=arena, rulebase=rulebase, config_file=config_file, explain=explain,
+            seed=seed,
+        )  # fmt: skip
+        session, lock = start_session(params, state, save_every, force_config)
         if log is not None:
             log_file = Log(open_log(log, append), log, stderr)
         for sig in (signal.SIGTERM, signal.SIGINT):

@@ -26,10 +26,10 @@ from typing import IO, Any
 import click
 
 from briq import codec, experiments, sim, sweeps
+from briq.cli.chapters import configure
 from briq.cli.executors import check_executor, open_executor
 from briq.cli.files import (
     SetupError,
-    build_config,
     load_arena,
     load_sim_params,
     require_folder,
@@ -140,7 +140,12 @@ def _plan(chapter: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
             arena=load_arena(kw["arena"] or "open_ch3"),
         )  # fmt: skip
     chosen = tuple(modes or sweeps.CHAPTERS[chapter][:1])
-    configs = {m: build_config(m, kw["arena"], kw["rulebase"], kw["config_file"]) for m in chosen}
+    configs = {
+        m: configure(
+            m, arena=kw["arena"], rulebase=kw["rulebase"], config_file=kw["config_file"]
+        ).config
+        for m in chosen
+    }
     params = load_sim_params(kw["sim_config"], experiments.mode_sim_params(chosen[0]))
     return sweeps.plan_sweep(
         chapter, axes, design=kw["design"], modes=chosen, seeds=kw["seeds"],

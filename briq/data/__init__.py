@@ -3,7 +3,7 @@
 The files live in this package (``arenas/``: arenas and tracks, ``rulebases/``,
 ``ch6.toml``, ``thesis.toml``, ``protocol.schema.json``). Each room that builds
 objects from such files declares a :class:`Kind` beside its ``from_dict`` builder
-(``briq.geometry.arena.ARENAS``, ``briq.sim.ch6.TRACKS``,
+(``briq.geometry.arena.ARENAS``, ``briq.geometry.track.TRACKS``,
 ``briq.fuzzy.loading.RULEBASES``, ``briq.tasks.ch6.CH6_PARAMS``,
 ``briq.experiments.THESIS_FIGURES``) and reads through :func:`load`:
 

@@ -1,21 +1,17 @@
-"""``briq step``'s protocol: messages, replies, and the controller as a pure ``handle``."""
+"""``briq step``'s protocol: messages, replies, and the controller as a pure ``handle``.
 
+What a mode does of its own is its chapter's (:class:`Chapter`; the thesis' chapters
+and the registry of modes are :mod:`briq.chapters`).
+"""
+
+from briq.protocol.chapter import Chapter, ChapterError, Setup
 from briq.protocol.controller import (
     BAD_MESSAGE,
-    DEFAULTS,
-    MODES,
-    TEAM_MODES,
     Controller,
     ControllerParams,
     ControllerState,
-    brain_from_dict,
-    brain_in_progress,
-    brain_to_dict,
-    default_config,
-    end_brain_episode,
     handle,
-    init_brain,
-    mode_config,
+    parse,
 )
 from briq.protocol.messages import (
     MAX_LINE_BYTES,
@@ -28,6 +24,8 @@ from briq.protocol.messages import (
     decode_line,
     message_to_dict,
     parse_message,
+    parse_observation,
+    parse_with,
 )
 from briq.protocol.replies import (
     decision_reply,
@@ -40,11 +38,10 @@ from briq.protocol.replies import (
 
 __all__ = [
     "BAD_MESSAGE",
-    "DEFAULTS",
     "MAX_LINE_BYTES",
-    "MODES",
     "PROTOCOL_VERSION",
-    "TEAM_MODES",
+    "Chapter",
+    "ChapterError",
     "Controller",
     "ControllerParams",
     "ControllerState",
@@ -53,21 +50,18 @@ __all__ = [
     "Message",
     "ObservationMsg",
     "ProtocolError",
-    "brain_from_dict",
-    "brain_in_progress",
-    "brain_to_dict",
+    "Setup",
     "decision_reply",
     "decode_line",
-    "default_config",
-    "end_brain_episode",
     "episode_end_reply",
     "error_reply",
     "explanation_to_dict",
     "handle",
     "hello_reply",
-    "init_brain",
     "message_to_dict",
-    "mode_config",
+    "parse",
     "parse_message",
+    "parse_observation",
     "parse_reply",
+    "parse_with",
 ]

@@ -12,9 +12,9 @@ reference and ``briq/data/protocol.schema.json`` the machine-readable schema.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from briq import codec
 from briq.tasks.observation import RESULTS, Observation, Snapshot
@@ -62,7 +62,8 @@ def decode_line(raw: bytes) -> Any:
 _show = codec.show
 
 
-def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
+def number(where: str, obj: Mapping[str, Any], key: str) -> float:
+    """``obj[key]`` as a finite float; a ProtocolError names ``where.key`` and the value."""
     v = obj.get(key)
     if type(v) is float:  # the usual field (the codec yields no NaN, ±inf or huge ints)
         return v
@@ -79,7 +80,8 @@ def _num(where: str, obj: Mapping[str, Any], key: str) -> float:
     return f
 
 
-def _obj(where: str, v: Any) -> Mapping[str, Any]:
+def mapping(where: str, v: Any) -> Mapping[str, Any]:
+    """``v`` if it is a JSON object; a ProtocolError names ``where`` and the value."""
     if not isinstance(v, dict):
         raise ProtocolError(f"{where}: expected an object, got {_show(v)}")
     return v
@@ -89,7 +91,8 @@ MAX_ID_INT = 2**53
 """An integer id is echoed only within ±2^53, where every JSON parser holds it exactly."""
 
 
-def _id(where: str, v: Any) -> Any:
+def identifier(where: str, v: Any) -> Any:
+    """An id (a message's or a robot's): a string, or a finite number within ±2^53."""
     if (
         isinstance(v, bool)
         or not isinstance(v, str | int | float)
@@ -107,12 +110,12 @@ def _id(where: str, v: Any) -> Any:
 def _poses(
     where: str, obj: Mapping[str, Any], n_robots: int
 ) -> tuple[Snapshot, tuple[Any, ...], tuple[float | None, ...]]:
-    t = _num(where, obj, "t")
-    insect = _obj(f"{where}.insect", obj.get("insect"))
+    t = number(where, obj, "t")
+    insect = mapping(f"{where}.insect", obj.get("insect"))
     pose = (
-        _num(f"{where}.insect", insect, "x"),
-        _num(f"{where}.insect", insect, "y"),
-        _num(f"{where}.insect", insect, "heading"),
+        number(f"{where}.insect", insect, "x"),
+        number(f"{where}.insect", insect, "y"),
+        number(f"{where}.insect", insect, "heading"),
     )
     robots = obj.get("robots")
     if not isinstance(robots, list):
@@ -126,12 +129,12 @@ def _poses(
     ids, xy, headings = [], [], []
     for i, r in enumerate(robots):
         rw = f"{where}.robots[{i}]"
-        r = _obj(rw, r)
+        r = mapping(rw, r)
         if "id" not in r:
             raise ProtocolError(f"{rw}.id: missing (expected a string or a number)")
-        ids.append(_id(f"{rw}.id", r["id"]))
-        xy.append((_num(rw, r, "x"), _num(rw, r, "y")))
-        headings.append(_num(rw, r, "heading") if "heading" in r else None)
+        ids.append(identifier(f"{rw}.id", r["id"]))
+        xy.append((number(rw, r, "x"), number(rw, r, "y")))
+        headings.append(number(rw, r, "heading") if "heading" in r else None)
     if len(set(map(id_key, ids))) != len(ids):
         raise ProtocolError(f"{where}.robots: two robots have the same id in {_show(ids)}")
     return Snapshot(t, pose, xy[0], tuple(xy[1:])), tuple(ids), tuple(headings)
@@ -142,14 +145,20 @@ def id_key(v: Any) -> tuple[str, Any]:
     return ("s", v) if isinstance(v, str) else ("n", float(v))
 
 
-def parse_message(obj: Any, n_robots: int = 1) -> Message:
-    """A decoded JSON value → a protocol message (see docs/protocol.md)."""
+M = TypeVar("M")
+
+
+def parse_with(obj: Any, observation: Callable[[Mapping[str, Any]], M]) -> Hello | EpisodeEnd | M:
+    """A decoded JSON value → ``hello``, ``episode_end`` (the same in every mode), or the
+    ``observation`` that the mode's own ``observation`` reader makes of the object."""
     if not isinstance(obj, dict):
         raise ProtocolError(
             f"expected a JSON object, got {type(obj).__name__ if obj is not None else 'null'}"
         )
     typ = obj.get("type")
-    msg_id = _id("id", obj["id"]) if "id" in obj else None
+    msg_id = message_id(obj)  # a bad id is refused first, whatever the type
+    if typ == "observation":
+        return observation(obj)
     if typ == "hello":
         return Hello(msg_id)
     if typ == "episode_end":
@@ -162,24 +171,36 @@ def parse_message(obj: Any, n_robots: int = 1) -> Message:
         if reason is not None and not isinstance(reason, str):
             raise ProtocolError(f"episode_end.reason: expected a string, got {_show(reason)}")
         return EpisodeEnd(result, reason, msg_id)
-    if typ == "observation":
-        now, ids, headings = _poses("observation", obj, n_robots)
-        spray = None
-        if obj.get("spray_start") is not None:
-            s = _obj("observation.spray_start", obj["spray_start"])
-            spray, sids, _ = _poses("observation.spray_start", s, n_robots)
-            if sids != ids:
-                raise ProtocolError(
-                    f"observation.spray_start.robots: ids {codec.dumps(list(sids))} differ "
-                    f"from {codec.dumps(list(ids))}"
-                )
-        obs = Observation(
-            now.t, now.insect, now.robot, spray, headings[0], now.others, headings[1:]
-        )
-        return ObservationMsg(obs, ids, msg_id)
     if "type" not in obj:
         raise ProtocolError('missing "type" (expected observation, episode_end or hello)')
     raise ProtocolError(f"unknown type {_show(typ)} (expected observation, episode_end or hello)")
+
+
+def message_id(obj: Mapping[str, Any]) -> Any:
+    """A message's ``id`` (None without one), checked: a string or a number within ±2^53."""
+    return identifier("id", obj["id"]) if "id" in obj else None
+
+
+def parse_observation(obj: Mapping[str, Any], n_robots: int = 1) -> ObservationMsg:
+    """An ``observation`` object of chapters 4 and 5 → :class:`ObservationMsg` (every robot)."""
+    msg_id = message_id(obj)
+    now, ids, headings = _poses("observation", obj, n_robots)
+    spray = None
+    if obj.get("spray_start") is not None:
+        s = mapping("observation.spray_start", obj["spray_start"])
+        spray, sids, _ = _poses("observation.spray_start", s, n_robots)
+        if sids != ids:
+            raise ProtocolError(
+                f"observation.spray_start.robots: ids {codec.dumps(list(sids))} differ "
+                f"from {codec.dumps(list(ids))}"
+            )
+    obs = Observation(now.t, now.insect, now.robot, spray, headings[0], now.others, headings[1:])
+    return ObservationMsg(obs, ids, msg_id)
+
+
+def parse_message(obj: Any, n_robots: int = 1) -> Message:
+    """A decoded JSON value → a protocol message of chapters 4 and 5 (see docs/protocol.md)."""
+    return parse_with(obj, lambda o: parse_observation(o, n_robots))
 
 
 def _robot(rid: Any, xy: tuple[float, float], heading: float | None) -> dict[str, Any]:

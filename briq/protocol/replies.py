@@ -167,31 +167,32 @@ def episode_end_reply(
 
 
 def hello_reply(
-    mode: str, arena: Arena, episodes: int, seed: int | None, msg_id: Any
+    mode: str, arena: Arena | None, episodes: int, seed: int | None, msg_id: Any, **fields: Any
 ) -> dict[str, Any]:
-    """The reply to ``hello``: who answers, in which mode, on which arena."""
-    return _with_id(
-        {
-            "type": "hello",
-            "briq": __version__,
-            "protocol": PROTOCOL_VERSION,
-            "mode": mode,
-            "episodes": episodes,
-            "seed": seed,
-            "arena": {
-                "name": arena.name,
-                "size_mm": list(arena.size_mm),
-                "insect_start": list(arena.insect_start),
-                "robot_start": list(arena.robot_start),
-                **(
-                    {"other_robot_starts": [list(p) for p in arena.other_robot_starts]}
-                    if arena.other_robot_starts
-                    else {}
-                ),
-            },
-        },
-        msg_id,
-    )
+    """The reply to ``hello``: who answers, in which mode, on which arena (none for a
+    mode whose platform is not an arena: its own ``fields`` say what it is)."""
+    reply: dict[str, Any] = {
+        "type": "hello",
+        "briq": __version__,
+        "protocol": PROTOCOL_VERSION,
+        "mode": mode,
+        "episodes": episodes,
+        "seed": seed,
+        **fields,
+    }
+    if arena is not None:
+        reply["arena"] = {
+            "name": arena.name,
+            "size_mm": list(arena.size_mm),
+            "insect_start": list(arena.insect_start),
+            "robot_start": list(arena.robot_start),
+            **(
+                {"other_robot_starts": [list(p) for p in arena.other_robot_starts]}
+                if arena.other_robot_starts
+                else {}
+            ),
+        }
+    return _with_id(reply, msg_id)
 
 
 def error_reply(line: int, message: str, updates: int | None = None) -> dict[str, Any]:

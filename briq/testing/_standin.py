@@ -21,20 +21,17 @@ from typing import Any
 import numpy as np
 
 from briq import codec
-from briq.fuzzy.loading import load_rulebase
-from briq.geometry.arena import load_arena
+from briq.chapters import THESIS as CHAPTERS
+from briq.chapters import controller_params
 from briq.protocol import (
     BAD_MESSAGE,
-    MODES,
-    ControllerParams,
     ControllerState,
+    Setup,
     decode_line,
     error_reply,
     handle,
-    mode_config,
     parse_message,
 )
-from briq.protocol.controller import init_brain
 
 SCRIPTED_ERROR = "scripted error reply from check_shim's stand-in controller"
 
@@ -79,13 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--crash", action="store_true")
     ap.add_argument("--delay", type=float, default=0.02)
     args = ap.parse_args(argv)
-    if args.mode not in MODES:  # a scripted chapter-4 controller: one robot, reward_ch4
-        ap.error(f"--mode: the stand-in runs {', '.join(MODES)}, got {args.mode!r}")
-    arena = load_arena(args.arena)
-    params = ControllerParams(
-        args.mode, mode_config(args.mode, arena, load_rulebase("reward_ch4")), args.seed
-    )
-    state = ControllerState(init_brain(params.config))
+    ch4_modes = CHAPTERS["ch4"].modes  # a scripted chapter-4 controller: one robot, reward_ch4
+    if args.mode not in ch4_modes:
+        ap.error(f"--mode: the stand-in runs {', '.join(ch4_modes)}, got {args.mode!r}")
+    params = controller_params(args.mode, Setup(arena=args.arena), args.seed)
+    state = ControllerState(params.chapter.init(params.config))
     rng = np.random.default_rng(args.seed)
     src = _Input()
     with open(args.record, "a", encoding="utf-8") as rec:

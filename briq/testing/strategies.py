@@ -32,9 +32,10 @@ from hypothesis import strategies as st
 from briq import codec
 from briq.agents.tabular import Learner, LearnerConfig, Pending
 from briq.agents.team import TeamConfig
+from briq.chapters import THESIS as CHAPTERS
 from briq.fuzzy.rulebase import Rule, RuleBase, Term, Variable, validate
 from briq.geometry.arena import Arena, Transition, load_arena, location_cell, validate_arena
-from briq.protocol.controller import DEFAULTS
+from briq.protocol.chapter import Setup
 from briq.protocol.messages import MAX_LINE_BYTES, id_key
 from briq.tasks.observation import RESULTS, Snapshot
 
@@ -42,8 +43,8 @@ TASKS = ("ch4", "ch5")
 """The tasks whose observations and lines these strategies know (learner states: ch4)."""
 ROBOTS = {"ch4": 1, "ch5": TeamConfig().n_robots}
 """How many robots each task's observations carry."""
-ARENAS = {task: DEFAULTS[task][0] for task in TASKS}
-"""Each task's default arena (the mode's own: ``briq.protocol.DEFAULTS``)."""
+ARENAS = {task: CHAPTERS[task].configure(task, Setup()).task.arena.name for task in TASKS}
+"""Each task's default arena (the mode's own, as its chapter configures it)."""
 
 
 def check_task(task: str) -> str:

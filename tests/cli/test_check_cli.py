@@ -13,6 +13,7 @@ from click.testing import CliRunner
 
 import briq
 from briq import protocol
+from briq.chapters import controller_params
 from briq.cli.main import cli
 from briq.testing import CheckError, check_controller, check_shim
 from briq.testing import controller as promises
@@ -27,8 +28,8 @@ EXAMPLE_SHIM = [sys.executable, str(ROOT / "examples" / "shim.py")]
 
 def refused_by_briq(raw):
     """Whether briq's own controller gives this line an error reply in a fresh session."""
-    cfg = protocol.mode_config("ch4", briq.load_arena("maze_ch4"), briq.load_rulebase("reward_ch4"))
-    params = protocol.ControllerParams("ch4", cfg)
+    params = controller_params("ch4")
+    cfg = params.config
     try:
         msg = protocol.parse_message(protocol.decode_line(raw))
         protocol.handle(

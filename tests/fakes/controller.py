@@ -24,9 +24,10 @@ import numpy as np
 
 import briq
 from briq import protocol
+from briq.chapters import controller_params
 
-CONFIG = protocol.mode_config("ch4", briq.load_arena("maze_ch4"), briq.load_rulebase("reward_ch4"))
-PARAMS = protocol.ControllerParams("ch4", CONFIG, seed=1)
+PARAMS = controller_params("ch4", seed=1)
+CONFIG = PARAMS.config
 
 
 def main(mode):

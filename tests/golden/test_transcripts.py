@@ -7,6 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from briq import codec
+from briq.chapters import controller_params
 from briq.cli.main import cli
 
 HERE = Path(__file__).parent / "transcripts"
@@ -78,8 +79,10 @@ def test_a_state_file_of_briq_0_1_0_resumes_the_same_run(tmp_path):
 
 def test_ch6_transcript():
     """`briq step --mode ch6 --seed 7` answers the simulator's observations as the learner in
-    the simulator's loop did (tests/golden/make_transcripts.py, #14). Regenerated once
-    for #22, when every reply gained ``updates``; the rest of each line is #14's."""
+    the simulator's loop did (tests/golden/make_transcripts.py, #14). Regenerated for
+    #22 when every reply gained ``updates``, and when ``hello`` came from the one
+    ``handle`` of every mode (its ``seed`` now before ``iterations``); the rest of each
+    line is #14's."""
     inp = (HERE / "ch6.in.jsonl").read_bytes()
     expected = (HERE / "ch6.out.jsonl").read_bytes()
     r = CliRunner().invoke(
@@ -98,13 +101,11 @@ def test_ch6_transcript():
 def one_robot_records() -> bytes:
     import numpy as np
 
-    import briq
     from briq import experiments, sim
 
     out: list[dict] = []
     for mode, seed in (("ch4", 3), ("ch4-simple", 4)):
-        arena, rb = briq.load_arena("maze_ch4"), briq.load_rulebase("reward_ch4")
-        cfg = briq.protocol.mode_config(mode, arena, rb)
+        cfg = controller_params(mode).config
         experiments.learn_on_sim(mode, cfg, sim.SimParams(), 2, np.random.default_rng(seed),
                                  sim.sim_rng(seed, 0), seed=seed, on_record=out.append)  # fmt: skip
     return "".join(codec.dumps(r) + "\n" for r in out).encode("utf-8")

@@ -17,6 +17,8 @@ from hypothesis import strategies as st
 
 import briq
 from briq import protocol
+from briq.chapters import CH4
+from briq.chapters import CH5 as CHAPTER5
 from briq.fuzzy.rulebase import SHAPES
 from briq.testing import strategies as bst
 
@@ -32,8 +34,8 @@ FIND = settings(
 
 
 def controller(arena):
-    cfg = protocol.mode_config("ch4", arena, briq.load_rulebase("reward_ch4"))
-    params = protocol.ControllerParams("ch4", cfg, seed=1)
+    cfg = briq.LearnerConfig(briq.Ch4Task(arena=arena, rulebase=briq.load_rulebase("reward_ch4")))
+    params = protocol.ControllerParams(CH4, "ch4", cfg, seed=1)
     return params, protocol.ControllerState(briq.init_learner(cfg))
 
 
@@ -297,8 +299,8 @@ CH5 = briq.load_arena("arena_ch5")
 
 
 def team_controller(arena):
-    cfg = protocol.mode_config("ch5", arena, briq.load_rulebase("reward_ch5"))
-    params = protocol.ControllerParams("ch5", cfg, seed=1)
+    cfg = briq.TeamConfig(briq.Ch5Task(arena=arena, rulebase=briq.load_rulebase("reward_ch5")))
+    params = protocol.ControllerParams(CHAPTER5, "ch5", cfg, seed=1)
     return params, protocol.ControllerState(briq.init_team(cfg))
 
 

@@ -314,3 +314,33 @@ def test_6_b_a_config_no_sighting_could_pass_exits_2_at_start_naming_the_field(
     r = step("--config", str(cfg), input=seen())
     assert (r.exit_code, r.stdout) == (2, "")
     assert r.stderr.startswith(f"briq step: config {cfg}: {error}"), r.stderr
+
+
+def test_6_d_state_show_reads_a_ch6_state_through_its_chapter(tmp_path):
+    """`briq state show` refused every ch6 state ("unknown mode"); its chapter reports it now."""
+    state = tmp_path / "s.json"
+    r = step("--seed", "3", "--state", str(state), input=seen() + unseen(5.0))
+    assert r.exit_code == 0, r.stderr
+    shown = CliRunner().invoke(cli, ["state", "show", str(state), "--json"])
+    assert shown.exit_code == 0, shown.stderr
+    s = json.loads(shown.stdout)
+    assert (s["mode"], s["seed"], s["updates"], s["track"]) == ("ch6", 3, 2, "track_ch6")
+    assert (s["iterations"], s["searches"], s["episodes"], s["episode_in_progress"]) == (1, 1, 0, True)
+    assert sum(s["tries"]) == 0 and len(s["value_sums"]) == 8  # the first action's outcome is unseen
+    text = CliRunner().invoke(cli, ["state", "show", str(state)])
+    assert text.exit_code == 0 and "mode ch6, track track_ch6 (29 points), seed 3" in text.stdout
+    assert "1 iterations, 1 search commands, 2 updates" in text.stdout
+
+
+def test_6_e_options_ch6_does_not_take_are_refused_not_dropped():
+    """A --rulebase given to mode ch6 was silently dropped; its chapter refuses it now."""
+    r = step("--rulebase", "reward_ch4", input="")
+    assert r.exit_code == 2 and "--rulebase: mode ch6 has no rule base" in r.stderr
+    r = step("--explain", input="")
+    assert r.exit_code == 2 and "--explain is for the fuzzy rewards of ch4" in r.stderr
+
+
+def test_6_f_an_unknown_mode_is_refused_naming_every_mode_served():
+    r = CliRunner().invoke(cli, ["step", "--mode", "ch7"], input="")
+    assert r.exit_code == 2
+    assert "--mode: expected one of ch4, ch4-simple, ch5, ch5-noshare, ch6, got 'ch7'" in r.stderr

@@ -26,7 +26,7 @@ def _imports(path: Path) -> set[str]:
 
 def test_cli_imports_form_no_cycle():
     graph = {p.stem: _imports(p) for p in CLI.glob("*.py")}
-    assert {"step", "step_ch6", "run", "run_ch6"} <= graph.keys()
+    assert {"step", "run", "session", "chapters"} <= graph.keys()
     cycles: list[list[str]] = []
 
     def visit(node: str, path: list[str]) -> None:
@@ -44,7 +44,11 @@ def test_cli_imports_form_no_cycle():
     assert cycles == []
 
 
-def test_step_ch6_and_run_share_the_session_not_cli_step():
-    for name in ("step_ch6", "run", "run_ch6"):
-        assert "step" not in _imports(CLI / f"{name}.py"), name
-        assert "session" in _imports(CLI / f"{name}.py"), name
+def test_run_shares_the_session_not_cli_step():
+    assert "step" not in _imports(CLI / "run.py")
+    assert "session" in _imports(CLI / "run.py")
+
+
+def test_no_cli_module_is_a_chapters_own():
+    """#22: the ch6 session (cli/step_ch6.py) went into the one session of every mode."""
+    assert not (CLI / "step_ch6.py").exists()

@@ -1,4 +1,5 @@
-"""`briq step --mode ch6`'s messages and controller: parsing, replies, errors that change nothing."""
+"""`briq step --mode ch6`'s messages and controller, through the one ``handle`` of every
+mode: parsing, replies, errors that change nothing."""
 
 import json
 import re
@@ -7,22 +8,32 @@ import numpy as np
 import pytest
 
 from briq.agents.hierarchical import HierConfig, hier_from_dict, hier_to_dict, init_hier
+from briq.chapters import controller_params
+from briq.chapters.ch6 import Ch6ObservationMsg
 from briq.geometry.camera import aim
-from briq.protocol import BAD_MESSAGE, EpisodeEnd, Hello, ProtocolError
-from briq.protocol.ch6 import (
-    Ch6ControllerParams,
-    Ch6ObservationMsg,
-    handle_ch6,
-    init_ch6_state,
-    parse_ch6_message,
-)
+from briq.protocol import BAD_MESSAGE, ControllerState, EpisodeEnd, Hello, ProtocolError, handle
+from briq.protocol import parse as parse_message
 from briq.sim.ch6 import load_track
 from briq.tasks.ch6 import load_ch6_params
 
 P = load_ch6_params()
 TRACK = load_track("track_ch6")
 CFG = HierConfig(P, TRACK.points, TRACK.closed)
-PARAMS = Ch6ControllerParams(CFG, TRACK.name, TRACK.size_mm, 7)
+PARAMS = controller_params("ch6", seed=7)
+
+
+def parse_ch6_message(obj):
+    return parse_message(PARAMS, obj)
+
+
+def init_ch6_state():
+    return ControllerState(PARAMS.chapter.init(PARAMS.config))
+
+
+def handle_ch6(params, state, msg, rng):
+    return handle(params, state, msg, rng)
+
+
 ROBOT = {"id": "r1", "x": 780.0, "y": 735.0, "heading": 0.0}
 
 
@@ -37,7 +48,7 @@ def camera_on(xy, robot=ROBOT):
 
 def test_parse_observations_seen_and_unseen():
     m = parse_ch6_message(obs(1.0, {"azimuth": 3.0, "elevation": 40.0, "contour": [[0, 0]] * 8}))
-    assert isinstance(m, Ch6ObservationMsg) and m.robot_id == "r1"
+    assert isinstance(m, Ch6ObservationMsg) and m.robot_ids == ("r1",)
     assert m.observation.robot == (780.0, 735.0, 0.0)
     assert m.observation.sighting.contour == ((0.0, 0.0),) * 8
     m = parse_ch6_message({"type": "observation", "t": 1.0, "robots": [ROBOT]})
@@ -109,7 +120,7 @@ def test_handle_acts_searches_and_ends():
         "id": 9,
         "updates": 3,
     }
-    assert st.episodes == 1 and st.hier.pending is None
+    assert st.learner.episodes == 1 and st.learner.hier.pending is None
 
 
 @pytest.mark.parametrize(
@@ -119,7 +130,7 @@ def test_handle_acts_searches_and_ends():
         (
             obs(0.0),
             obs(1.0, robot={**ROBOT, "id": "r2"}),
-            'observation.robots[0].id: this controller drives "r1", got "r2"',
+            'observation.robots: robot id "r2" was not there before (known: "r1")',
         ),
         (
             obs(0.0),
@@ -154,9 +165,10 @@ def test_hier_state_round_trips_and_checks_its_config():
         st, _ = handle_ch6(
             PARAMS, st, parse_ch6_message(obs(float(t), camera_on((980.0, 735.0 + 10 * t)))), rng
         )
-    d = json.loads(json.dumps(hier_to_dict(st.hier, CFG)))
+    d = json.loads(json.dumps(hier_to_dict(st.learner.hier, CFG)))
     back = hier_from_dict(d, CFG)
-    assert hier_to_dict(back, CFG) == d and np.array_equal(back.q_behavior, st.hier.q_behavior)
+    assert hier_to_dict(back, CFG) == d
+    assert np.array_equal(back.q_behavior, st.learner.hier.q_behavior)
     other = HierConfig(P, TRACK.points[:-1], True)
     with pytest.raises(ValueError, match=re.escape("trajectory differ from this configuration's")):
         hier_from_dict(d, other)

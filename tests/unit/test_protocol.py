@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import briq
 from briq import codec, sim
+from briq.chapters import CH4
 from briq.protocol import (
     Controller,
     ControllerParams,
@@ -25,7 +26,7 @@ from briq.protocol import (
 )
 
 CFG = briq.LearnerConfig()
-PARAMS = ControllerParams("ch4", CFG, seed=3)
+PARAMS = ControllerParams(CH4, "ch4", CFG, seed=3)
 START = CFG.task.arena.insect_start
 
 finite = st.floats(0.0, 1800.0)
@@ -119,8 +120,8 @@ def test_runs_and_experiments_work_from_python_without_the_cli():
         "recs, st = briq.learn_on_sim('ch4', briq.LearnerConfig(), sim.SimParams(), 2,\n"
         "    np.random.default_rng(1), sim.sim_rng(1, 0))\n"
         "assert [r.episode for r in recs] == [0, 1] and st.learner.episode == 2\n"
-        "cfgs = {m: briq.protocol.mode_config(m, briq.load_arena('maze_ch4'),\n"
-        "    briq.load_rulebase('reward_ch4')) for m in briq.protocol.MODES}\n"
+        "from briq.chapters import CH4, controller_params\n"
+        "cfgs = {m: controller_params(m).config for m in CH4.modes}\n"
         "runs = briq.experiment(cfgs, sim.SimParams(), seeds=2, episodes=1)\n"
         "assert [sorted(r.by_mode) for r in runs] == [['ch4', 'ch4-simple']] * 2\n"
         "assert not [m for m in sys.modules if m.startswith('briq.cli')]\n"

@@ -1,0 +1,256 @@
+"""Chapter 4: one robot learns, with the fuzzy reward of Table 4.1 (mode ``ch4``, Exp. 1)
+or Algorithm 3's simple reward (mode ``ch4-simple``, Exp. 2), on ``maze_ch4``.
+
+The chapter is :data:`CH4`; its pieces live in their rooms: the task
+(:class:`briq.tasks.ch4.Ch4Task`), the learner (:mod:`briq.agents.tabular`), the replies
+(:func:`briq.protocol.replies.decision_reply`). :func:`tabular_summary` is what
+``briq state show`` reports of a tabular learner, one robot's or a team's (chapter 5
+uses it too).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from briq.agents.common import LearnerError
+from briq.agents.tabular import (
+    Learner,
+    LearnerConfig,
+    config_from_dict,
+    end_episode,
+    episode_in_progress,
+    init_learner,
+    learner_from_dict,
+    learner_to_dict,
+    step,
+)
+from briq.agents.team import Team, TeamConfig
+from briq.fuzzy.loading import load_rulebase
+from briq.fuzzy.rulebase import RuleBaseError
+from briq.geometry.arena import ArenaError, load_arena
+from briq.protocol.chapter import ChapterError, Setup
+from briq.protocol.controller import ControllerParams
+from briq.protocol.messages import EpisodeEnd, ObservationMsg, parse_observation
+from briq.protocol.replies import decision_reply, episode_end_reply, hello_reply
+from briq.tasks.ch4 import Ch4Task
+
+
+def configured(setup: Setup, build: Any, from_dict: Any) -> Any:
+    """``build()``, then the ``--config`` content over it, checked; a ChapterError names
+    the arena, the rule base or the config file and the problem."""
+    try:
+        config = build()
+        if setup.config is not None:
+            config = from_dict(setup.config, config)
+        problems = config.problems()
+        if problems:
+            raise LearnerError("; ".join(problems))
+        return config
+    except (ArenaError, RuleBaseError) as exc:
+        raise ChapterError(str(exc)) from None
+    except LearnerError as exc:
+        where = f"{setup.config_source}: " if setup.config is not None else ""
+        raise ChapterError(f"{where}{exc}") from None
+
+
+def saved_names(saved: Mapping[str, Any]) -> tuple[str, str]:
+    """The arena and rule base a tabular learner's state file names."""
+    learned = saved.get("learner")
+    arena = learned.get("arena") if isinstance(learned, dict) else None
+    rulebase = learned.get("rulebase") if isinstance(learned, dict) else None
+    if not (isinstance(arena, str) and isinstance(rulebase, str)):
+        raise ChapterError("the learner names no arena or rule base")
+    return arena, rulebase
+
+
+def rulebase_conflicts(config: Any, saved: Mapping[str, Any]) -> list[str]:
+    """A rule base other than the one the saved learner learned with."""
+    learned = saved.get("learner")
+    theirs = learned.get("rulebase") if isinstance(learned, dict) else None
+    ours = config.task.rulebase.name
+    if theirs == ours:
+        return []
+    return [f"rule base: the state learned with {theirs!r}, the option gives {ours!r}"]
+
+
+def tabular_summary(
+    config: LearnerConfig | TeamConfig, lr: Learner | Team, in_progress: bool
+) -> dict[str, Any]:
+    """What ``briq state show`` reports of a tabular learner: arena, rule base, episodes
+    and tallies, the current ε, α and Γ (of the config's schedules: a ``--config`` of the
+    run that wrote it is not recorded), and the Q-table's best action per state (None for
+    a state never updated, whose row is all zero). A chapter-5 team's gives them per
+    robot and field (``best_action[k][l][s]``), with the expertise scores of its last
+    episode end."""
+    visited = np.any(lr.q != 0.0, axis=-1)
+    best = np.argmax(lr.q, axis=-1)
+    out: dict[str, Any] = {
+        "arena": config.task.arena.name,
+        "rulebase": config.task.rulebase.name,
+        "episodes": lr.episode,
+        "episode_in_progress": in_progress,
+        "successes": lr.successes,
+        "failures": lr.failures,
+        "aborted": lr.aborted,
+        "total_iterations": lr.total_iterations,
+        "epsilon": config.schedules.epsilon.value_at(lr.episode),
+        "alpha": config.schedules.alpha.value_at(lr.episode),
+        "gamma": config.schedules.gamma.value_at(lr.episode),
+        "states_visited": int(visited.sum()),
+        "best_action": _nulls(np.where(visited, best, -1).tolist()),
+    }
+    if isinstance(lr, Team) and isinstance(config, TeamConfig):
+        out["fields"] = list(config.task.fields)  # best_action[k][l] is area fields[l]'s
+        out["scores"] = None if lr.scores is None else [list(r) for r in lr.scores]
+        out["shared"] = lr.shared
+    return out
+
+
+def _nulls(v: Any) -> Any:
+    """-1 (a state never updated) as None, at any depth."""
+    return [_nulls(x) for x in v] if isinstance(v, list) else (None if v < 0 else int(v))
+
+
+def tabular_summary_lines(s: Mapping[str, Any]) -> list[str]:
+    """:func:`tabular_summary` (with the shell's ``file``, ``mode``, ``seed`` and
+    ``updates``) as text: a line per field, the best actions eight states a row."""
+    lines = [
+        f"state file {s['file']}",
+        f"mode {s['mode']}, arena {s['arena']}, rule base {s['rulebase']}, seed {s['seed']}",
+        f"episodes {s['episodes']}"
+        + (" (one in progress)" if s["episode_in_progress"] else "")
+        + f": {s['successes']} successes, {s['failures']} failures, {s['aborted']} aborted;"
+        f" {s['total_iterations']} iterations, {s['updates']} updates",
+        f"epsilon {s['epsilon']:.4g}, alpha {s['alpha']:.4g}, gamma {s['gamma']:.4g}",
+        f"best action per state ({s['states_visited']} of {len(s['best_action'])} visited; . = never):",
+    ]
+    acts = s["best_action"]
+    if acts and isinstance(acts[0], list):  # a team: per robot, per field
+        n = sum(len(f) for r in acts for f in r)
+        lines[-1] = (
+            f"best action per robot, field and state ({s['states_visited']} of {n} visited; . = never):"
+        )
+        for k, per_field in enumerate(acts):
+            for f, row_acts in enumerate(per_field):
+                lines.append(f" robot {k + 1}, field {f} (area {s['fields'][f]}):")
+                lines += _rows(row_acts)
+        if s.get("scores") is not None:
+            lines.append(
+                f"expertise scores at the last episode end ({'shared' if s['shared'] else 'not shared'}): "
+                + "; ".join(
+                    f"robot {k + 1}: " + " ".join(f"{v:.3f}" for v in r)
+                    for k, r in enumerate(s["scores"])
+                )
+            )
+        return lines
+    return lines + _rows(acts)
+
+
+def _rows(acts: list[int | None]) -> list[str]:
+    out = []
+    for row in range(0, len(acts), 8):
+        cells = " ".join("." if a is None else str(a) for a in acts[row : row + 8])
+        out.append(f"  states {row:>2}-{row + 7:>2}: {cells}")
+    return out
+
+
+class Ch4Chapter:
+    """Chapter 4 behind the protocol's interface (:class:`briq.protocol.chapter.Chapter`)."""
+
+    name: str = "ch4"
+    modes: Mapping[str, str] = MappingProxyType(
+        {
+            "ch4": "fuzzy reward (Exp. 1)",
+            "ch4-simple": "Algorithm 3's reward (Exp. 2)",
+        }
+    )
+    reward_modes: Mapping[str, str] = MappingProxyType({"ch4": "fuzzy", "ch4-simple": "simple"})
+    arena: str = "maze_ch4"
+    rulebase: str = "reward_ch4"
+
+    def configure(self, mode: str, setup: Setup) -> LearnerConfig:
+        def build() -> LearnerConfig:
+            task = Ch4Task(
+                arena=load_arena(setup.arena or self.arena),
+                reward_mode=self.reward_modes[mode],
+                rulebase=load_rulebase(setup.rulebase or self.rulebase),
+            )
+            return LearnerConfig(task)
+
+        config: LearnerConfig = configured(setup, build, config_from_dict)
+        return config
+
+    def n_robots(self, config: LearnerConfig) -> int:
+        return 1
+
+    def init(self, config: LearnerConfig) -> Learner:
+        return init_learner(config)
+
+    def parse_observation(self, config: LearnerConfig, obj: Mapping[str, Any]) -> ObservationMsg:
+        return parse_observation(obj, 1)
+
+    def hello(self, params: ControllerParams, brain: Learner) -> dict[str, Any]:
+        return hello_reply(params.mode, params.config.task.arena, brain.episode, params.seed, None)
+
+    def in_progress(self, brain: Learner) -> bool:
+        return episode_in_progress(brain)
+
+    def episode(self, brain: Learner) -> int:
+        return brain.episode
+
+    def end(
+        self, params: ControllerParams, brain: Learner, msg: EpisodeEnd, robot_ids: Any
+    ) -> tuple[Learner, dict[str, Any]]:
+        reply = episode_end_reply(
+            msg.result, msg.reason, brain.episode, brain.iteration, msg.id, True
+        )
+        return end_episode(params.config, brain, msg.result), reply
+
+    def observe(
+        self,
+        params: ControllerParams,
+        brain: Learner,
+        msg: ObservationMsg,
+        rng: np.random.Generator,
+    ) -> tuple[Learner, dict[str, Any]]:
+        config = params.config
+        learner, decision = step(config, brain, msg.observation, rng)
+        if decision.outcome is not None:
+            learner = end_episode(config, learner, decision.outcome)
+        # The firing table explains a fuzzy reward only: Algorithm 3's has no table.
+        fuzzy = params.explain and config.task.reward_mode == "fuzzy"
+        explain_with = config.task.rulebase if fuzzy else None
+        return learner, decision_reply(decision, msg.robot_ids[0], msg.id, explain_with)
+
+    def learner_to_dict(self, config: LearnerConfig, brain: Learner) -> dict[str, Any]:
+        return learner_to_dict(brain, config)
+
+    def state_fields(self, brain: Learner) -> dict[str, Any]:
+        return {}
+
+    def from_saved(self, config: LearnerConfig, saved: Mapping[str, Any]) -> Learner:
+        return learner_from_dict(saved.get("learner"), config)
+
+    def migrate(self, saved: Mapping[str, Any]) -> Mapping[str, Any]:
+        return saved
+
+    def conflicts(self, config: LearnerConfig, saved: Mapping[str, Any]) -> list[str]:
+        return rulebase_conflicts(config, saved)
+
+    def saved_config(self, mode: str, saved: Mapping[str, Any]) -> LearnerConfig:
+        arena, rulebase = saved_names(saved)
+        return self.configure(mode, Setup(arena=arena, rulebase=rulebase))
+
+    def summary(self, config: LearnerConfig, brain: Learner) -> dict[str, Any]:
+        return tabular_summary(config, brain, episode_in_progress(brain))
+
+    def summary_lines(self, summary: Mapping[str, Any]) -> list[str]:
+        return tabular_summary_lines(summary)
+
+
+CH4 = Ch4Chapter()
+"""Chapter 4 (modes ``ch4`` and ``ch4-simple``)."""

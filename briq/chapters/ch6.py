@@ -1,0 +1,363 @@
+"""Chapter 6: one robot with a camera on two servos learns, in two levels, to lead the
+insect along a trajectory on ``track_ch6`` (mode ``ch6``).
+
+The chapter is :data:`CH6`; its pieces live in their rooms: the task's geometry and
+numbers (:mod:`briq.tasks.ch6`, ``briq/data/ch6.toml``), the hierarchical learner
+(:mod:`briq.agents.hierarchical`), the track and the camera world (:mod:`briq.sim.ch6`).
+
+What chapter 6 changes in the protocol (docs/protocol.md, "Mode ch6"):
+
+- an ``observation`` carries the robot's pose (with its heading, required) and, in
+  place of the insect, what the on-board camera reports: ``"camera": {"azimuth":
+  deg, "elevation": deg, "contour": [[x, y], ...]}`` when it sees the insect (the
+  contour optional, at least 8 points), ``"camera": null`` (or no ``camera``) when
+  it does not;
+- the reply is ``actions`` (go to ``target`` and spray; the chosen motion, cell,
+  behaviour state and goal) or ``search`` (turn to ``heading`` and tilt the camera
+  to ``elevation`` at azimuth 0, do not spray);
+- the robot and the floor point the camera sees must lie on the platform, and ``t``
+  must not go back within an episode (chapter 4's
+  :func:`~briq.tasks.observation.check_on_platform`, :func:`~briq.tasks.observation.check_time`).
+
+``hello``, ``episode_end``, the robot id, the ``id`` echo and the update count are
+:func:`briq.protocol.handle`'s, as in every mode.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from briq.agents.common import MAX_COUNT, count
+from briq.agents.hierarchical import (
+    HierAgent,
+    HierConfig,
+    HierState,
+    HierStateError,
+    behavior_value_sums,
+    hier_from_dict,
+    hier_step,
+    hier_to_dict,
+    init_hier,
+    sighted_xy,
+)
+from briq.codec import is_finite_number, show
+from briq.geometry.camera import CameraError
+from briq.geometry.contour import ContourError
+from briq.geometry.track import SHIPPED_TRACKS, Track, TrackError, load_track
+from briq.geometry.trajectory import TrajectoryError
+from briq.protocol.chapter import ChapterError, Setup
+from briq.protocol.controller import ControllerParams
+from briq.protocol.messages import (
+    EpisodeEnd,
+    ProtocolError,
+    identifier,
+    mapping,
+    message_id,
+    number,
+)
+from briq.protocol.replies import episode_end_reply, hello_reply
+from briq.tasks.ch6 import (
+    MOTIONS,
+    Act,
+    Ch6Error,
+    Ch6Observation,
+    Sighting,
+    ch6_params_from_dict,
+    load_ch6_params,
+)
+from briq.tasks.observation import ObservationError, check_on_platform, check_time
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6Config:
+    """Mode ch6's config: the learner's (its numbers and the trajectory) and the track."""
+
+    hier: HierConfig
+    track: Track
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6Brain:
+    """The learner, the last observation's time in this episode (None until its first:
+    an episode is in progress once it is not None) and the episodes the shim ended."""
+
+    hier: HierState
+    t: float | None = None
+    episodes: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6ObservationMsg:
+    """A chapter-6 observation: the robot's pose and the camera's reading (or None)."""
+
+    observation: Ch6Observation
+    robot_ids: tuple[Any, ...]
+    id: Any = None
+
+
+def _contour(raw: Any) -> tuple[tuple[float, float], ...]:
+    where = "observation.camera.contour"
+    if not isinstance(raw, list):
+        raise ProtocolError(f"{where}: expected a list of [x, y], got {show(raw)}")
+    out = []
+    for i, p in enumerate(raw):
+        if not (isinstance(p, list) and len(p) == 2):
+            raise ProtocolError(f"{where}[{i}]: expected [x, y], got {show(p)}")
+        xy = number(f"{where}[{i}]", {"x": p[0]}, "x"), number(f"{where}[{i}]", {"y": p[1]}, "y")
+        out.append(xy)
+    return tuple(out)
+
+
+def parse_ch6_observation(obj: Mapping[str, Any]) -> Ch6ObservationMsg:
+    """An ``observation`` object of mode ch6 → :class:`Ch6ObservationMsg` (module docstring)."""
+    msg_id = message_id(obj)
+    t = number("observation", obj, "t")
+    robots = obj.get("robots")
+    if not isinstance(robots, list) or len(robots) != 1:
+        raise ProtocolError(
+            f"observation.robots: mode ch6 drives 1 robot, expected [{{id, x, y, heading}}], got {show(robots)}"
+        )
+    r = mapping("observation.robots[0]", robots[0])
+    if "id" not in r:
+        raise ProtocolError("observation.robots[0].id: missing (expected a string or a number)")
+    rid = identifier("observation.robots[0].id", r["id"])
+    x, y, heading = (number("observation.robots[0]", r, k) for k in ("x", "y", "heading"))
+    cam = obj.get("camera")
+    sighting = None
+    if cam is not None:
+        c = mapping("observation.camera", cam)
+        contour = _contour(c["contour"]) if c.get("contour") is not None else None
+        sighting = Sighting(
+            number("observation.camera", c, "azimuth"),
+            number("observation.camera", c, "elevation"),
+            contour,
+        )
+    if "insect" in obj:
+        raise ProtocolError(
+            "observation.insect: mode ch6 sees the insect through the camera only (send camera)"
+        )
+    return Ch6ObservationMsg(Ch6Observation(t, (x, y, heading), sighting), (rid,), msg_id)
+
+
+def ch6_config(setup: Setup) -> Ch6Config:
+    """The track (``setup.arena``; None means ``track_ch6``) and ``briq/data/ch6.toml``
+    overridden by ``setup.config``; a ChapterError names the problem (and the file)."""
+    if setup.rulebase is not None:
+        raise ChapterError(f"--rulebase: mode ch6 has no rule base, got {setup.rulebase!r}")
+    if setup.explain:
+        raise ChapterError("--explain is for the fuzzy rewards of ch4; mode ch6 has none")
+    try:
+        track = load_track(setup.arena or SHIPPED_TRACKS[0])
+    except TrackError as exc:
+        raise ChapterError(str(exc)) from None
+    where = f"{setup.config_source}: " if setup.config is not None else ""
+    params = load_ch6_params()
+    try:
+        if setup.config is not None:
+            params = ch6_params_from_dict(setup.config, params)
+        hier = HierConfig(params, track.points, track.closed)
+    except (Ch6Error, ValueError) as exc:  # near_mm against m_mm is checked with the track
+        raise ChapterError(f"{where}{exc}") from None
+    return Ch6Config(hier, track)
+
+
+def ch6_brain_from(saved: Mapping[str, Any], config: HierConfig) -> Ch6Brain:
+    """Mode ch6's part of a state file (its learner, ``t``, ``episodes``), checked; the
+    envelope is :func:`briq.protocol.state.resume`'s. Raises HierStateError naming each problem."""
+    problems: list[str] = []
+    t = saved.get("t")
+    if t is not None and not is_finite_number(t):
+        problems.append(f"t must be null or a finite number, got {show(t)}")
+    episodes = count(saved, "episodes", problems)
+    try:
+        hier = hier_from_dict(saved.get("learner"), config)
+    except HierStateError as exc:
+        problems.insert(0, f"learner: {exc}")
+    if problems:
+        raise HierStateError("; ".join(problems))
+    return Ch6Brain(hier, None if t is None else float(t), episodes)
+
+
+def migrate_ch6_state(saved: Mapping[str, Any]) -> dict[str, Any]:
+    """A ch6 state file as this briq writes it. One saved before #22 holds ``robot_id``
+    (now ``robot_ids``, as in every mode) and no ``updates``, which were then exactly its
+    observations and episode ends: ``iterations + searches + episodes``; and it kept the
+    last ``t`` across an episode's end, which its learner shows (no pending action, goal,
+    insect or search since): then ``t`` is null, the episode not begun."""
+    out = dict(saved)
+    if "robot_id" in out and "robot_ids" not in out:
+        rid = out.pop("robot_id")
+        out["robot_ids"] = None if rid is None else [rid]
+    learner = out.get("learner")
+    if "updates" not in out and isinstance(learner, dict):
+        counts = [learner.get("iterations"), learner.get("searches"), out.get("episodes")]
+        if all(type(c) is int and 0 <= c <= MAX_COUNT for c in counts):
+            out["updates"] = sum(counts)
+        if all(learner.get(k) is None for k in ("pending", "goal", "insect")) and (
+            learner.get("lost") == 0
+        ):
+            out["t"] = None
+    return out
+
+
+def _act_reply(d: Act, robot_id: Any, iterations: int) -> dict[str, Any]:
+    entry = {
+        "robot": robot_id, "target": {"x": d.target[0], "y": d.target[1]}, "spray": True,
+        "motion": d.motion, "motion_name": MOTIONS[d.motion], "cell": d.cell,
+        "behavior_state": d.state, "goal": {"x": d.goal[0], "y": d.goal[1]},
+        "insect": {"x": d.insect[0], "y": d.insect[1], "heading": d.insect[2]},
+    }  # fmt: skip
+    return {"type": "actions", "iteration": iterations, "actions": [entry]}
+
+
+class Ch6Chapter:
+    """Chapter 6 behind the protocol's interface (:class:`briq.protocol.chapter.Chapter`)."""
+
+    name: str = "ch6"
+    modes: Mapping[str, str] = MappingProxyType(
+        {"ch6": "camera, hierarchical learning, trajectory (track_ch6)"}
+    )
+
+    def configure(self, mode: str, setup: Setup) -> Ch6Config:
+        return ch6_config(setup)
+
+    def n_robots(self, config: Ch6Config) -> int:
+        return 1
+
+    def init(self, config: Ch6Config) -> Ch6Brain:
+        return Ch6Brain(init_hier())
+
+    def parse_observation(self, config: Ch6Config, obj: Mapping[str, Any]) -> Ch6ObservationMsg:
+        return parse_ch6_observation(obj)
+
+    def hello(self, params: ControllerParams, brain: Ch6Brain) -> dict[str, Any]:
+        track, hier = params.config.track, params.config.hier
+        return hello_reply(
+            params.mode, None, brain.episodes, params.seed, None,
+            iterations=brain.hier.iterations,
+            track={"name": track.name, "size_mm": list(track.size_mm), "closed": hier.closed,
+                   "points": [list(p) for p in hier.trajectory]},
+        )  # fmt: skip
+
+    def in_progress(self, brain: Ch6Brain) -> bool:
+        return brain.t is not None  # an observation was taken since the last end
+
+    def episode(self, brain: Ch6Brain) -> int:
+        return brain.episodes
+
+    def end(
+        self, params: ControllerParams, brain: Ch6Brain, msg: EpisodeEnd, robot_ids: Any
+    ) -> tuple[Ch6Brain, dict[str, Any]]:
+        reply = episode_end_reply(
+            msg.result, msg.reason, brain.episodes, brain.hier.iterations, msg.id, True
+        )
+        hier = HierAgent(params.config.hier, np.random.default_rng(0)).new_episode(brain.hier)
+        return Ch6Brain(hier, None, brain.episodes + 1), reply
+
+    def observe(
+        self,
+        params: ControllerParams,
+        brain: Ch6Brain,
+        msg: Ch6ObservationMsg,
+        rng: np.random.Generator,
+    ) -> tuple[Ch6Brain, dict[str, Any]]:
+        config, obs = params.config, msg.observation
+        size = config.track.size_mm
+        check_on_platform("robot", (obs.robot[0], obs.robot[1]), size)
+        check_time(obs.t, brain.t)
+        try:
+            s = obs.sighting
+            if s is not None:
+                try:
+                    check_on_platform("insect", sighted_xy(config.hier.params, obs.robot, s), size)
+                except (
+                    ObservationError
+                ) as exc:  # a reading off the track: refused, never "not seen"
+                    raise ProtocolError(
+                        f"observation.camera (azimuth {s.azimuth_deg!r}, elevation {s.elevation_deg!r}): {exc}"
+                    ) from None
+            hier, d = hier_step(config.hier, brain.hier, obs, rng)
+        except (Ch6Error, CameraError, ContourError, TrajectoryError) as exc:
+            raise ProtocolError(f"observation: {exc}") from None
+        new = replace(brain, hier=hier, t=obs.t)
+        rid = msg.robot_ids[0]
+        if isinstance(d, Act):
+            return new, _act_reply(d, rid, hier.iterations)
+        c = d.command
+        entry = {"robot": rid, "heading": c.heading_deg,
+                 "camera": {"azimuth": 0.0, "elevation": c.elevation_deg}, "spray": False}  # fmt: skip
+        return new, {"type": "search", "k": d.k, "actions": [entry]}
+
+    def learner_to_dict(self, config: Ch6Config, brain: Ch6Brain) -> dict[str, Any]:
+        return hier_to_dict(brain.hier, config.hier)
+
+    def state_fields(self, brain: Ch6Brain) -> dict[str, Any]:
+        return {"t": brain.t, "episodes": brain.episodes}
+
+    def from_saved(self, config: Ch6Config, saved: Mapping[str, Any]) -> Ch6Brain:
+        return ch6_brain_from(saved, config.hier)
+
+    def migrate(self, saved: Mapping[str, Any]) -> Mapping[str, Any]:
+        return migrate_ch6_state(saved)
+
+    def conflicts(self, config: Ch6Config, saved: Mapping[str, Any]) -> list[str]:
+        return []  # the learner's own check refuses other parameters or another trajectory
+
+    def saved_config(self, mode: str, saved: Mapping[str, Any]) -> Ch6Config:
+        """The shipped track and parameters, overridden by those the learner saved."""
+        learned = saved.get("learner")
+        params = learned.get("params") if isinstance(learned, dict) else None
+        if not isinstance(params, dict):
+            raise ChapterError("the learner holds no parameters")
+        config = ch6_config(Setup(config=params, config_source="learner.params"))
+        trajectory = learned.get("trajectory") if isinstance(learned, dict) else None
+        closed = learned.get("closed") if isinstance(learned, dict) else None
+        try:
+            points = tuple((float(p[0]), float(p[1])) for p in trajectory or ())
+            hier = HierConfig(config.hier.params, points, bool(closed))
+        except (TypeError, ValueError, IndexError) as exc:
+            raise ChapterError(f"learner.trajectory: {exc}") from None
+        return Ch6Config(hier, config.track)
+
+    def summary(self, config: Ch6Config, brain: Ch6Brain) -> dict[str, Any]:
+        h = brain.hier
+        shipped = config.hier.trajectory == config.track.points
+        return {
+            "track": config.track.name if shipped else None,  # None: another trajectory
+            "trajectory_points": len(config.hier.trajectory),
+            "episodes": brain.episodes,
+            "episode_in_progress": self.in_progress(brain),
+            "iterations": h.iterations,
+            "searches": h.searches,
+            "value_sums": list(behavior_value_sums(h)),
+            "best_motion": [
+                None if not row.any() else MOTIONS[int(np.argmax(row))] for row in h.q_behavior
+            ],
+            "tries": [sum(r) for r in h.tries],
+            "successes": [sum(r) for r in h.successes],
+        }
+
+    def summary_lines(self, s: Mapping[str, Any]) -> list[str]:
+        motions = ", ".join(
+            f"{m} {k}/{n}" for m, k, n in zip(MOTIONS, s["successes"], s["tries"], strict=True)
+        )
+        return [
+            f"state file {s['file']}",
+            f"mode {s['mode']}, track {s['track'] or 'of another trajectory'} "
+            f"({s['trajectory_points']} points), seed {s['seed']}",
+            f"episodes {s['episodes']}" + (" (one in progress)" if s["episode_in_progress"] else "")
+            + f"; {s['iterations']} iterations, {s['searches']} search commands, {s['updates']} updates",
+            "behaviour-state value sums (Fig. 6.5-(a)): " + " ".join(f"{v:.2f}" for v in s["value_sums"]),
+            "best motion per behaviour state (. = never): "
+            + " ".join("." if m is None else m for m in s["best_motion"]),
+            f"motions done / tried: {motions}",
+        ]  # fmt: skip
+
+
+CH6 = Ch6Chapter()
+"""Chapter 6 (mode ``ch6``)."""
