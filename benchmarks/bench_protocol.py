@@ -12,7 +12,7 @@ starts by the simulator's own functions: for ``ch4``, ``ch4-simple``, ``ch5`` an
 ``ch5-noshare`` the protocol messages that the simulator's loop
 (:func:`briq.sim.run_episodes`) sends to the in-process controller of that mode and
 seed, so the child sees the lines of a real ``briq sim`` session; for ``ch6`` the
-observations :func:`briq.sim.ch6.run_ch6` makes (a sighting carries the contour
+messages the same loop sends on chapter 6's camera stage (a sighting carries the contour
 :func:`briq.sim.camera.render_contour` draws, 72 points, rounded to µm as a camera
 program would send them; an ``episode_end`` where the simulator starts a new episode).
 A stream starts with ``hello``; its first ``--warmup`` lines are answered untimed, the
@@ -122,7 +122,7 @@ def sim_lines(mode: str, n: int, seed: int = SEED) -> list[bytes]:
     from briq.chapters import controller_params
     from briq.experiments import mode_sim_params
     from briq.protocol import Controller, ControllerState, message_to_dict
-    from briq.sim import run_episodes, sim_rng
+    from briq.sim import ArenaStage, run_episodes, sim_rng
 
     params = controller_params(mode, seed=seed)
     config = params.config
@@ -139,7 +139,11 @@ def sim_lines(mode: str, n: int, seed: int = SEED) -> list[bytes]:
     start = ControllerState(params.chapter.init(config))
     with contextlib.suppress(_Enough):
         run_episodes(
-            Recorder(), start, config.task.arena, mode_sim_params(mode), 10**6, sim_rng(seed, 0)
+            Recorder(),
+            start,
+            ArenaStage(config.task.arena, mode_sim_params(mode)),
+            10**6,
+            sim_rng(seed, 0),
         )
     return lines
 
@@ -150,53 +154,34 @@ def ch6_lines(n: int, seed: int = SEED) -> list[bytes]:
     ``episode_end`` where the simulator starts a new episode."""
     import numpy as np
 
-    from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
-    from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
-    from briq.tasks.ch6 import load_ch6_params
+    from briq.chapters import controller_params
+    from briq.protocol import Controller, ControllerState
+    from briq.sim import run_episodes
+    from briq.tasks.ch6 import Ch6ObservationMsg
 
-    track = load_track("track_ch6")
-    params = load_ch6_params()
-    agent = HierAgent(HierConfig(params, track.points, track.closed), np.random.default_rng(seed))
+    params = controller_params("ch6", seed=seed)
+    inner = Controller(params, np.random.default_rng(seed))
     lines = [_encode({"type": "hello", "id": "h1"})]
 
-    def add(obj: dict[str, Any]) -> None:
-        if len(lines) >= n:
-            raise _Enough
-        lines.append(_encode(obj))
+    class Recorder:  # every message the loop sends, as a shim would write it
+        def respond(self, state: Any, message: Any) -> Any:
+            if len(lines) >= n:
+                raise _Enough
+            if isinstance(message, Ch6ObservationMsg):
+                s = message.observation.sighting
+                if s is not None and s.contour is not None:  # as the golden transcript rounds
+                    rounded = tuple((round(x, 3), round(y, 3)) for x, y in s.contour)
+                    obs = message.observation._replace(sighting=s._replace(contour=rounded))
+                    message = message._replace(observation=obs)
+                message = message._replace(id=f"o{len(lines)}")
+            lines.append(_encode(params.chapter.encode(params.config, message)))
+            return inner.respond(state, message)
 
-    class Recorder:
-        def decide(self, state: Any, obs: Any) -> Any:
-            s, (x, y, h) = obs.sighting, obs.robot
-            camera = None
-            if s is not None:
-                camera = {"azimuth": s.azimuth_deg, "elevation": s.elevation_deg}
-                if s.contour is not None:
-                    camera["contour"] = [[round(px, 3), round(py, 3)] for px, py in s.contour]
-            robot = {"id": "r1", "x": x, "y": y, "heading": h}
-            add(
-                {
-                    "type": "observation",
-                    "id": f"o{len(lines)}",
-                    "t": obs.t,
-                    "robots": [robot],
-                    "camera": camera,
-                }
-            )
-            return agent.decide(state, obs)
-
-        def new_episode(self, state: Any) -> Any:
-            add({"type": "episode_end", "result": "aborted", "reason": "simulator: new episode"})
-            return agent.new_episode(state)
-
+    stage = params.chapter.stage(params.config, None)
+    start = ControllerState(params.chapter.init(params.config))
     with contextlib.suppress(_Enough):
-        run_ch6(
-            Recorder(),
-            init_hier(),
-            params,
-            track,
-            Ch6SimParams(),
-            10**6,
-            np.random.default_rng(seed + 1),
+        run_episodes(
+            Recorder(), start, stage, None, np.random.default_rng(seed + 1), iterations=10**6
         )
     return lines
 

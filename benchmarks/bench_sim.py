@@ -71,21 +71,47 @@ def work():
         eps, _ = learn_on_sim(workload, config, params, size, np.random.default_rng(1),
                               sim.sim_rng(1, 0), on_record=on_record)
         return sum(e.iterations for e in eps), sum(e.lap_s for e in eps), params.insect.dt_s
-    from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
-    from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
-    from briq.tasks.ch6 import load_ch6_params
-    track = load_track("track_ch6")
-    params = load_ch6_params()
-    cfg = HierConfig(params, track.points, track.closed)
-    sp = Ch6SimParams()
-    def on_iteration(rec, state):
+    # ch6: one digest line per action (its path, motion, cell, state, goal) and per episode
+    # (actions, lap), read the same way from either tree: through the one loop since #22,
+    # through sim.ch6.run_ch6's records before.
+    def digest(line):
         t = time.process_time()
-        h.update(repr(rec).encode())
+        h.update(codec.dumps(line).encode())
         spent[0] += time.process_time() - t
-    run = run_ch6(HierAgent(cfg, np.random.default_rng(1)), init_hier(), params, track,
-                  sp, size, np.random.default_rng(2), on_iteration=on_iteration)
-    h.update(repr(run.episodes).encode())
-    return len(run.iterations), sum(e.lap_s for e in run.episodes), sp.sim.insect.dt_s
+    try:
+        from briq.chapters import controller_params
+        from briq.experiments_ch6 import act_paths, run_ch6  # act_paths: the loop's, #22
+    except ImportError:
+        from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
+        from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
+        from briq.tasks.ch6 import load_ch6_params
+        track = load_track("track_ch6")
+        params = load_ch6_params()
+        cfg = HierConfig(params, track.points, track.closed)
+        sp = Ch6SimParams()
+        def on_iteration(r, state):
+            digest([[list(q) for q in r.path], r.motion, r.cell, r.state, list(r.goal)])
+        run = run_ch6(HierAgent(cfg, np.random.default_rng(1)), init_hier(), params, track,
+                      sp, size, np.random.default_rng(2), on_iteration=on_iteration)
+        for e in run.episodes:
+            digest([e.iterations, e.lap_s])
+        return len(run.iterations), sum(e.lap_s for e in run.episodes), sp.sim.insect.dt_s
+    cp = controller_params("ch6")
+    stage = cp.chapter.stage(cp.config, None)
+    acts, prev = [], [None]  # the actions step whose path the next record carries
+    def on_ch6_record(rec):
+        if prev[0] is not None and "path" in rec:
+            a = prev[0]["reply"]["actions"][0]
+            digest([rec["path"], a["motion"], a["cell"], a["behavior_state"],
+                    [a["goal"]["x"], a["goal"]["y"]]])
+            acts.append(1)
+        is_act = rec["type"] == "step" and rec["reply"].get("type") == "actions"
+        prev[0] = rec if is_act else None
+    run = run_ch6(cp.config, stage, size, np.random.default_rng(1), np.random.default_rng(2),
+                  on_record=on_ch6_record)
+    for e in run.episodes:
+        digest([e.iterations, e.lap_s])
+    return len(acts), sum(e.lap_s for e in run.episodes), stage.params.insect.dt_s
 
 # Where a profile puts each function's own time: the mechanisms of docs/simulator.md.
 GROUPS = (
@@ -94,7 +120,7 @@ GROUPS = (
     ("robot's drive", ("robot_toward", "reachable_target", "robot_retreat", "spray_point",
                        "_may_move", "_circling", "robot_bounds", "contact_mm")),
     ("loop", ("run_actions", "run_action", "turn_in_place", "run_act", "run_search", "advance",
-              "_centres", "run_episode", "run_ch6")),
+              "_centres", "run_episode", "run_ch6", "act", "observe", "begin")),
     ("cells", ("cell_stop", "location_cell", "in_goal", "is_restricted")),
 )
 def group(filename, name):

@@ -42,7 +42,7 @@ def record(episodes: int, seed: int) -> list[briq.Observation]:
     params = controller_params("ch5", seed=seed)
     cfg, arena = params.config, params.config.task.arena
     rec = Recorder(Controller(params, np.random.default_rng(seed)))
-    sim.run_episodes(rec, ControllerState(briq.init_team(cfg)), arena, sim.ch5_sim_params(),
+    sim.run_episodes(rec, ControllerState(briq.init_team(cfg)), sim.ArenaStage(arena, sim.ch5_sim_params()),
                      episodes, np.random.default_rng(seed + 1))  # fmt: skip
     return rec.seen
 

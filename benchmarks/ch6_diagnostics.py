@@ -18,51 +18,54 @@ from dataclasses import replace
 
 import numpy as np
 
-from briq.agents.hierarchical import HierAgent, HierConfig, HierState, init_hier
-from briq.experiments_ch6 import BaselineAgent, baseline_config, block_distances
-from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
-from briq.tasks.ch6 import (
-    MOTIONS,
-    N_RANGES,
-    N_SECTIONS,
-    Act,
-    Ch6Observation,
-    Search,
-    action_position,
-    load_ch6_params,
-)
+from briq.chapters import controller_params
+from briq.chapters.ch6 import learning_off
+from briq.experiments_ch6 import act_paths, block_distances
+from briq.protocol import Controller, ControllerParams, ControllerState
+from briq.sim import run_episodes
+from briq.tasks.ch6 import MOTIONS, N_RANGES, N_SECTIONS, action_position
 
 
 class TowardGoal:
-    """The learner's perception and goal, but the cell is the one in the goal's direction, nearest range."""
+    """The learner's perception and goal, but the cell is the one in the goal's direction,
+    nearest range: the ch6 controller's reply rewritten (and what it learns from)."""
 
-    def __init__(self, cfg: HierConfig, rng: np.random.Generator) -> None:
-        self.inner = HierAgent(cfg, rng)
-        self.params = cfg.params
+    def __init__(self, params: ControllerParams, rng: np.random.Generator) -> None:
+        self.inner = Controller(params, rng)
+        self.task = params.config.hier.params
 
-    def decide(self, state: HierState, obs: Ch6Observation) -> tuple[HierState, Act | Search]:
-        state, d = self.inner.decide(state, obs)
-        if isinstance(d, Search):
-            return state, d
-        x, y, h = d.insect
-        rel = (math.degrees(math.atan2(d.goal[1] - y, d.goal[0] - x)) - h) % 360.0
+    def respond(self, state: ControllerState, message: object) -> tuple[ControllerState, dict]:
+        state, reply = self.inner.respond(state, message)
+        if reply.get("type") != "actions":
+            return state, reply
+        a = reply["actions"][0]
+        x, y, h = a["insect"]["x"], a["insect"]["y"], a["insect"]["heading"]
+        rel = (math.degrees(math.atan2(a["goal"]["y"] - y, a["goal"]["x"] - x)) - h) % 360.0
         width = 360.0 / N_SECTIONS
         cell = N_RANGES * (int(((rel + width / 2.0) % 360.0) // width) % N_SECTIONS)
-        if state.pending is not None:  # the learner just acted: it learns from this cell
-            state = replace(state, pending=state.pending._replace(cell=cell))
-        return state, d._replace(target=action_position(d.insect, cell, self.params), cell=cell)
+        hier = state.learner.hier
+        if hier.pending is not None:  # the learner just acted: it learns from this cell
+            hier = replace(hier, pending=hier.pending._replace(cell=cell))
+        state = replace(state, learner=replace(state.learner, hier=hier))
+        tx, ty = action_position((x, y, h), cell, self.task)
+        return state, {**reply, "actions": [{**a, "target": {"x": tx, "y": ty}, "cell": cell}]}
 
-    def new_episode(self, state: HierState) -> HierState:
-        return self.inner.new_episode(state)
+
+def run(agent, params: ControllerParams, iterations: int, sim_rng: np.random.Generator):
+    """``iterations`` actions of ``agent`` on chapter 6's stage: (records, final state)."""
+    records: list[dict] = []
+    stage = params.chapter.stage(params.config, None)
+    start = ControllerState(params.chapter.init(params.config))
+    _, state = run_episodes(agent, start, stage, None, sim_rng, on_record=records.append,
+                            iterations=iterations)  # fmt: skip
+    return records, state
 
 
-def motions_table(cfg: HierConfig) -> None:
-    track = load_track("track_ch6")
-    agent = HierAgent(baseline_config(cfg), np.random.default_rng(1))
-    run = run_ch6(
-        agent, init_hier(), cfg.params, track, Ch6SimParams(), 4000, np.random.default_rng(2)
-    )
-    tries, succ = np.array(run.state.tries), np.array(run.state.successes)
+def motions_table(params: ControllerParams) -> None:
+    cfg = params.config
+    off = replace(params, config=replace(cfg, hier=learning_off(cfg.hier)))  # counts kept
+    _, state = run(Controller(off, np.random.default_rng(1)), off, 4000, np.random.default_rng(2))
+    tries, succ = np.array(state.learner.hier.tries), np.array(state.learner.hier.successes)
     print("1. success rate per motion and cell, learning off, 4000 iterations")
     print("   (rows: distance range near -> far; columns: section 0 ahead, 1-3 left, 4-6 right)")
     for m, name in enumerate(MOTIONS):
@@ -72,19 +75,20 @@ def motions_table(cfg: HierConfig) -> None:
             print("     " + " ".join(f"{rate[N_RANGES * k + j]:5.2f}" for k in range(N_SECTIONS)))
 
 
-def reference(cfg: HierConfig, seeds: int) -> None:
-    track = load_track("track_ch6")
+def reference(params: ControllerParams, seeds: int) -> None:
+    track = params.config.track
     print(f"2. mean distance to the trajectory over 747 iterations (mm), {seeds} seeds")
-    rows = {"learner": [], "no learning": [], "toward the goal": []}
+    rows: dict[str, list[float]] = {"learner": [], "no learning": [], "toward the goal": []}
+    off = replace(params, config=replace(params.config, learn=False))
     for seed in range(seeds):
-        for name, make in (
-            ("learner", HierAgent),
-            ("no learning", BaselineAgent),
-            ("toward the goal", TowardGoal),
+        for name, p, make in (
+            ("learner", params, Controller),
+            ("no learning", off, Controller),
+            ("toward the goal", params, TowardGoal),
         ):
-            run = run_ch6(make(cfg, np.random.default_rng(100 + seed)), init_hier(), cfg.params, track,
-                          Ch6SimParams(), 747, np.random.default_rng(seed))  # fmt: skip
-            rows[name].append(float(np.mean(block_distances(run, track, 747))))
+            records, _ = run(make(p, np.random.default_rng(100 + seed)), p, 747,
+                             np.random.default_rng(seed))  # fmt: skip
+            rows[name].append(float(np.mean(block_distances(act_paths(records), track, 747))))
     for name, v in rows.items():
         print(f"   {name:<16} {np.mean(v):6.0f}   per seed: {' '.join(f'{x:.0f}' for x in v)}")
 
@@ -93,7 +97,6 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=4)
     args = ap.parse_args()
-    track = load_track("track_ch6")
-    cfg = HierConfig(load_ch6_params(), track.points, track.closed)
-    motions_table(cfg)
-    reference(cfg, args.seeds)
+    params = controller_params("ch6")
+    motions_table(params)
+    reference(params, args.seeds)

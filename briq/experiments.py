@@ -37,7 +37,7 @@ from briq.chapters import controller_params
 from briq.data import Kind, load
 from briq.geometry.arena import Arena
 from briq.protocol.controller import Controller, ControllerParams, ControllerState
-from briq.sim.episode import EpisodeRecord, Record, run_episodes
+from briq.sim.episode import ArenaStage, EpisodeRecord, Record, run_episodes
 from briq.sim.model import SimParams, ch5_sim_params
 from briq.sim.policies import POLICIES, PolicyAgent
 from briq.sim.world import start_problems
@@ -88,7 +88,7 @@ def learn_on_sim(
     start = ControllerState(chapter.init(config)) if state is None else state
     agent = Controller(ControllerParams(chapter, mode, config, seed, explain), learner_rng)
     return run_episodes(
-        agent, start, config.task.arena, params, episodes, sim_rng,
+        agent, start, ArenaStage(config.task.arena, params), episodes, sim_rng,
         start.learner.episode, on_record, on_episode,
     )  # fmt: skip
 
@@ -397,7 +397,11 @@ def run_policy_seed(job: PolicyJob) -> SeedRun:
     for name in job.policies:
         agent = PolicyAgent(POLICIES[name], job.arena, np.random.default_rng(policy_ss))
         records, _ = run_episodes(
-            agent, agent.start(), job.arena, job.params, job.episodes, np.random.default_rng(sim_ss)
+            agent,
+            agent.start(),
+            ArenaStage(job.arena, job.params),
+            job.episodes,
+            np.random.default_rng(sim_ss),
         )
         by_mode[name] = records
     return SeedRun(job.index, by_mode)

@@ -23,54 +23,136 @@ from typing import Any
 
 import numpy as np
 
-from briq.agents.hierarchical import (
-    HierAgent,
-    HierConfig,
-    HierState,
-    hier_step,
-    init_hier,
-)
+from briq.agents.hierarchical import behavior_value_sums
+from briq.chapters.ch6 import CH6, Ch6Brain, Ch6Config, learning_off
 from briq.experiments import THESIS, seed_children
 from briq.geometry.track import Track
 from briq.geometry.trajectory import distances
-from briq.sim.ch6 import Ch6Run, Ch6SimParams, run_ch6
+from briq.protocol.controller import Controller, ControllerParams, ControllerState
+from briq.sim.ch6 import CameraStage, Ch6SimParams
+from briq.sim.episode import EpisodeRecord, run_episodes
 from briq.stats import bootstrap_mean_interval, sign_flip_p
-from briq.tasks.ch6 import Act, Ch6Observation, Search
 
 THESIS_CH6: dict[str, Any] = THESIS["ch6"]  # briq/data/thesis.toml
 MODES_CH6 = ("learner", "baseline")
+"""The learner, and the same agent with learning off (:attr:`briq.chapters.ch6.Ch6Config.learn`)."""
+
+baseline_config = learning_off  # the name before #22
 
 
-def baseline_config(cfg: HierConfig) -> HierConfig:
-    """The learner with learning off: α = 0, ε = 1 at both levels (the success counts are reset by the caller)."""
-    p = replace(cfg.params, alpha=0.0, epsilon_behavior=1.0, epsilon_action=1.0)
-    return HierConfig(p, cfg.trajectory, cfg.closed)
+class ActPairs:
+    """Pairs each ``actions`` step of the loop's records (:func:`briq.sim.run_episode`) with
+    the insect's path over that action, which the record after it carries."""
+
+    def __init__(self) -> None:
+        self.acted: dict[str, Any] | None = None
+
+    def feed(self, rec: dict[str, Any]) -> tuple[dict[str, Any], list[list[float]]] | None:
+        """The next record; (the actions step, its path) once the path is known."""
+        pair = None
+        if self.acted is not None and "path" in rec:
+            pair, self.acted = (self.acted, rec["path"]), None
+        if rec["type"] == "step" and rec["reply"].get("type") == "actions":
+            self.acted = rec
+        return pair
+
+
+def act_paths(records: Iterable[dict[str, Any]]) -> list[list[list[float]]]:
+    """The insect's path over each action of a run, in order, from the loop's records."""
+    pairs = ActPairs()
+    return [pair[1] for rec in records if (pair := pairs.feed(rec)) is not None]
+
+
+def block_distances(paths: list[list[list[float]]], track: Track, block: int) -> list[float]:
+    """Mean distance (mm) of the insect's path to the trajectory, per block of ``block`` actions."""
+    out = []
+    for b in range(0, len(paths), block):
+        pts = [p for path in paths[b : b + block] for p in path]
+        out.append(float(distances(pts, track.points, track.closed).mean()))
+    return out
 
 
 @dataclass(frozen=True, slots=True)
-class BaselineAgent:
-    """The hierarchical agent with learning off (module docstring): random motions and walks."""
+class Ch6Result:
+    """A chapter-6 run: its episodes, the loop's records, the learner after the last one."""
 
-    config: HierConfig
-    rng: np.random.Generator
+    episodes: list[EpisodeRecord]
+    records: list[dict[str, Any]]
+    brain: Ch6Brain
 
-    def decide(self, state: HierState, obs: Ch6Observation) -> tuple[HierState, Act | Search]:
-        state, d = hier_step(baseline_config(self.config), state, obs, self.rng)
-        zeros = init_hier()
-        return replace(state, tries=zeros.tries, successes=zeros.successes), d
+    @property
+    def paths(self) -> list[list[list[float]]]:
+        """The insect's path over each action (:func:`act_paths`)."""
+        return act_paths(self.records)
 
-    def new_episode(self, state: HierState) -> HierState:
-        return HierAgent(self.config, self.rng).new_episode(state)
+    @property
+    def searches(self) -> int:
+        return sum(r["type"] == "step" and r["reply"].get("type") == "search" for r in self.records)
 
 
-def block_distances(run: Ch6Run[Any], track: Track, block: int) -> list[float]:
-    """Mean distance (mm) of the insect's path to the trajectory, per block of ``block`` iterations."""
-    out = []
-    its = run.iterations
-    for b in range(0, len(its), block):
-        pts = [p for r in its[b : b + block] for p in r.path]
-        out.append(float(distances(pts, track.points, track.closed).mean()))
-    return out
+@dataclass
+class _Watched:
+    """The ch6 controller, telling ``on_act`` each ``actions`` reply with the learner's
+    behaviour-level value sums after it (Fig. 6.5-(a))."""
+
+    inner: Controller
+    on_act: Callable[[dict[str, Any], list[float]], None]
+
+    def respond(self, state: ControllerState, message: Any) -> tuple[ControllerState, Any]:
+        state, reply = self.inner.respond(state, message)
+        if reply.get("type") == "actions":
+            self.on_act(reply, [float(v) for v in behavior_value_sums(state.learner.hier)])
+        return state, reply
+
+
+def run_ch6(
+    config: Ch6Config,
+    stage: CameraStage,
+    iterations: int,
+    agent_rng: np.random.Generator,
+    sim_rng: np.random.Generator,
+    *,
+    seed: int | None = None,
+    on_record: Callable[[dict[str, Any]], None] | None = None,
+    on_iteration: Callable[[dict[str, Any]], None] | None = None,
+    on_episode: Callable[[EpisodeRecord], None] | None = None,
+) -> Ch6Result:
+    """Episodes of chapter 6 on ``stage`` until ``iterations`` actions were taken: the one
+    loop (:func:`briq.sim.run_episodes`) playing the ch6 controller in process.
+
+    ``on_record`` gets the loop's records; ``on_iteration`` one plain record per action
+    once its path is known: its number (from 0), episode, path, behaviour state,
+    motion, cell, goal, and the behaviour level's value sums after it was chosen.
+    """
+    if type(iterations) is not int or iterations < 1:
+        raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
+    params = ControllerParams(CH6, "ch6", config, seed)
+    records: list[dict[str, Any]] = []
+    sums: list[list[float]] = []  # the value sums after each actions reply
+    pairs = ActPairs()
+
+    def keep(rec: dict[str, Any]) -> None:
+        records.append(rec)
+        if on_record is not None:
+            on_record(rec)
+        pair = pairs.feed(rec)
+        if pair is not None and on_iteration is not None:
+            step, path = pair
+            a, k = step["reply"]["actions"][0], step["reply"]["iteration"]
+            on_iteration({
+                "iteration": k - 1, "episode": step["episode"], "path": path,
+                "state": a["behavior_state"], "motion": a["motion"],
+                "motion_name": a["motion_name"], "cell": a["cell"],
+                "goal": [a["goal"]["x"], a["goal"]["y"]], "value_sums": sums[k - 1],
+            })  # fmt: skip
+
+    watched = _Watched(Controller(params, agent_rng), lambda reply, v: sums.append(v))
+    start = ControllerState(CH6.init(config))
+    episodes, state = run_episodes(
+        watched, start, stage, None, sim_rng,
+        on_record=keep, on_episode=on_episode, iterations=iterations,
+    )  # fmt: skip
+    return Ch6Result(episodes, records, state.learner)
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,8 +163,7 @@ class Ch6SeedJob:
     seed: np.random.SeedSequence
     iterations: int
     block: int
-    cfg: HierConfig
-    track: Track
+    cfg: Ch6Config
     sim: Ch6SimParams
 
 
@@ -90,21 +171,20 @@ def run_ch6_seed(job: Ch6SeedJob) -> dict[str, Any]:
     """Both modes of one seed on the same simulator stream: a JSON-ready record."""
     agent_ss, sim_ss = seed_children(job.seed, 2)
     out: dict[str, Any] = {"seed_index": job.index}
+    stage = CameraStage(job.cfg.track, job.cfg.hier.params, job.sim)
     for mode in MODES_CH6:
-        arng = np.random.default_rng(agent_ss)
-        agent = HierAgent(job.cfg, arng) if mode == "learner" else BaselineAgent(job.cfg, arng)
-        run = run_ch6(
-            agent, init_hier(), job.cfg.params, job.track, job.sim, job.iterations,
-            np.random.default_rng(sim_ss),
-        )  # fmt: skip
+        config = replace(job.cfg, learn=mode == "learner")
+        run = run_ch6(config, stage, job.iterations, np.random.default_rng(agent_ss),
+                      np.random.default_rng(sim_ss))  # fmt: skip
+        hier = run.brain.hier
         out[mode] = {
-            "block_mm": block_distances(run, job.track, job.block),
+            "block_mm": block_distances(run.paths, job.cfg.track, job.block),
             "episodes": len(run.episodes),
-            "searches": sum(e.searches for e in run.episodes),
+            "searches": run.searches,
             "seconds": sum(e.lap_s for e in run.episodes),
-            "value_sums": [float(v) for v in run.state.q_behavior.sum(axis=1)],
-            "motion_successes": int(np.sum(run.state.successes)),
-            "motion_tries": int(np.sum(run.state.tries)),
+            "value_sums": [float(v) for v in hier.q_behavior.sum(axis=1)],
+            "motion_successes": int(np.sum(hier.successes)),
+            "motion_tries": int(np.sum(hier.tries)),
         }
     return out
 
@@ -116,8 +196,7 @@ BLOCK = 50
 
 
 def experiment_ch6(
-    cfg: HierConfig,
-    track: Track,
+    cfg: Ch6Config,
     sim: Ch6SimParams,
     *,
     seeds: int = 10,
@@ -137,7 +216,7 @@ def experiment_ch6(
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
     children = seed_children(np.random.SeedSequence(seed), seeds)
-    jobs = [Ch6SeedJob(i, c, iterations, block, cfg, track, sim) for i, c in enumerate(children)]
+    jobs = [Ch6SeedJob(i, c, iterations, block, cfg, sim) for i, c in enumerate(children)]
     return sorted(mapper(run_ch6_seed, jobs), key=lambda r: int(r["seed_index"]))
 
 

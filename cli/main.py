@@ -463,11 +463,11 @@ def experiment(**kwargs: Any) -> None:
         )
         sys.exit(2)
     if which == "ch6":
-        from briq.cli.run_ch6 import CH4_DEFAULT_ARENA, experiment_ch6_command
+        from briq.cli.run_ch6 import experiment_ch6_command
 
         sys.exit(experiment_ch6_command(
             seeds=kwargs["seeds"], seed=kwargs["seed"], jobs=kwargs["jobs"],
-            arena=kwargs["arena"] or CH4_DEFAULT_ARENA, sim_config=kwargs["sim_config"],
+            arena=kwargs["arena"], sim_config=kwargs["sim_config"],
             iterations=kwargs["iterations"], block=kwargs["block"],
             config_file=kwargs["config_file"], json_file=kwargs["json_path"],
         ))  # fmt: skip

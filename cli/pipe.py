@@ -12,7 +12,7 @@ from typing import Any
 
 from briq import codec
 from briq.cli.files import SetupError
-from briq.protocol import Message, ProtocolError, message_to_dict, parse_reply
+from briq.protocol import Chapter, ProtocolError, message_to_dict, parse_reply
 from briq.protocol.messages import MAX_LINE_BYTES
 from briq.sim import LoopError
 
@@ -25,18 +25,18 @@ class ControllerError(LoopError):
 class PipeAgent:
     """A controller started as a child process, spoken to one JSON line at a time.
 
-    Its ``state`` is unused (the controller keeps its own); messages are encoded
-    with :func:`briq.protocol.message_to_dict`, every reply read strictly
-    (:func:`briq.protocol.parse_reply`, targets within one platform size of the
-    platform ``size_mm``). A reply that takes longer than ``timeout_s`` ends the run.
+    Its ``state`` is unused (the controller keeps its own). Once :meth:`speaks` named the
+    controller's chapter (after its ``hello``), messages are encoded and every reply read
+    strictly as the chapter says (:meth:`briq.protocol.Chapter.encode`,
+    :meth:`~briq.protocol.Chapter.check_reply`); before, as every mode's ``hello`` and
+    its reply are (:func:`briq.protocol.message_to_dict`, :func:`briq.protocol.parse_reply`).
+    A reply that takes longer than ``timeout_s`` ends the run.
     """
 
     def __init__(
         self,
         argv: Sequence[str],
         timeout_s: float = 30.0,
-        size_mm: tuple[float, float] | None = None,
-        n_actions: int = 8,
     ) -> None:
         try:
             self.proc = subprocess.Popen(
@@ -47,10 +47,24 @@ class PipeAgent:
             raise SetupError(f"cannot start {argv[0]!r}: {exc.strerror or exc}") from None
         self.argv = list(argv)
         self.timeout_s = timeout_s
-        self.size_mm = size_mm
-        self.n_actions = n_actions
+        self.chapter: Chapter | None = None
+        self.config: Any = None
         self._buf = b""
         self.hung = False  # it missed a reply's deadline: closing it does not wait
+
+    def speaks(self, chapter: Chapter, config: Any) -> None:
+        """From now on, speak ``chapter``'s messages and read its replies (under ``config``)."""
+        self.chapter, self.config = chapter, config
+
+    def chapter_reply(self, obj: Any) -> dict[str, Any]:
+        """A reply read as the controller's chapter reads it (:meth:`speaks`)."""
+        assert self.chapter is not None
+        return self.chapter.check_reply(self.config, obj)
+
+    def _encode(self, message: Any) -> dict[str, Any]:
+        if self.chapter is None:
+            return message_to_dict(message)
+        return self.chapter.encode(self.config, message)
 
     def _readline(self) -> bytes:
         """One line of the controller's output (b"" at its end), or ControllerError after
@@ -81,12 +95,12 @@ class PipeAgent:
         line, _, self._buf = self._buf.partition(b"\n")
         return line + b"\n"
 
-    def respond(self, state: None, message: Message) -> tuple[None, Any]:
+    def respond(self, state: None, message: Any) -> tuple[None, Any]:
         stdin = self.proc.stdin
         if stdin is None:  # unreachable: Popen(PIPE) sets it
             raise LoopError("controller has no pipes")
         try:
-            stdin.write(codec.dumps(message_to_dict(message)).encode("utf-8") + b"\n")
+            stdin.write(codec.dumps(self._encode(message)).encode("utf-8") + b"\n")
             stdin.flush()
         except BrokenPipeError:
             raise ControllerError(
@@ -98,16 +112,16 @@ class PipeAgent:
                 f"controller {self.argv[0]!r} closed its output (code {self.proc.wait()})"
             )
         try:
-            reply = parse_reply(
-                codec.loads(line.rstrip(b"\r\n")), n_actions=self.n_actions, size_mm=self.size_mm
-            )
+            obj = codec.loads(line.rstrip(b"\r\n"))
+            check = parse_reply if self.chapter is None else self.chapter_reply
+            reply = check(obj)
         except codec.JsonError as exc:
             raise ControllerError(
                 f"controller replied with a line that is not JSON ({exc}): {line[:200]!r}"
             ) from None
         except ProtocolError as exc:
             raise ControllerError(
-                f"controller's reply to {message_to_dict(message)['type']} is not valid: {exc}"
+                f"controller's reply to {self._encode(message)['type']} is not valid: {exc}"
             ) from None
         return None, reply
 

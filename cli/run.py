@@ -20,21 +20,21 @@ import click
 
 import briq
 from briq import codec, experiments, sim
-from briq.chapters import DEFAULT_MODE, THESIS
-from briq.cli.chapters import chapter_of, configure
+from briq.chapters import DEFAULT_MODE
+from briq.cli.chapters import chapter_of, configure, modes
 from briq.cli.files import (
     SetupError,
     jsonl_writer,
     load_arena,
     load_sim_params,
     open_log,
+    read_mapping,
     require_folder,
 )
 from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.session import Session, StateNotSaved, fresh_seed, start_session
 from briq.cli.statefile import write_atomic
-from briq.geometry.arena import SHIPPED_ARENAS
-from briq.protocol import ControllerState, EpisodeEnd, Hello, handle
+from briq.protocol import ChapterError, ControllerState, EpisodeEnd, Hello, handle
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
@@ -190,31 +190,41 @@ def sim_command(
         stack.callback(pipe.close)
         _, hello = pipe.respond(None, Hello())
         is_hello = hello.get("type") == "hello"
-        their = (hello.get("arena") or {}).get("name") if is_hello else None
         their_mode = hello.get("mode") if is_hello else None
-        # A controller of a mode briq knows is played as that mode's chapter sets it up;
+        # A controller of a mode briq knows is played on the stage its chapter sets up;
         # any other, as the protocol's default mode.
-        known = isinstance(their_mode, str) and their_mode in THESIS
-        mode = their_mode if known else DEFAULT_MODE
-        theirs = configure(mode).config
-        name = arena  # default: the controller's arena when it is a shipped one
-        if name is None:
-            name = their if their in SHIPPED_ARENAS else theirs.task.arena.name
-        the_arena = load_arena(name)
-        if their is not None and their != the_arena.name:
+        mode = their_mode if isinstance(their_mode, str) and their_mode in modes() else DEFAULT_MODE
+        chapter = chapter_of(mode)
+        platform = next((k for k in ("arena", "track") if isinstance(hello.get(k), dict)), None)
+        their = hello[platform].get("name") if is_hello and platform else None
+        name = arena  # default: the controller's platform when it is a shipped one
+        try:
+            ours = configure(mode, arena=name or their)
+        except SetupError:
+            if name is not None or their is None:
+                raise
+            ours = configure(mode)  # theirs is no shipped name: the mode's own
+        raw = None if sim_config is None else read_mapping(sim_config, "sim-config")
+        try:
+            stage = chapter.stage(ours.config, raw, f"sim-config {sim_config}")
+        except ChapterError as exc:
+            raise SetupError(str(exc)) from None
+        mine = chapter.hello(ours, chapter.init(ours.config)).get(platform or "arena", {})
+        if their is not None and their != mine.get("name"):
             raise SetupError(
-                f"the controller runs arena {their!r}, the simulator {the_arena.name!r}"
+                f"the controller runs {platform} {their!r}, the simulator {mine.get('name')!r}"
             )
-        params = load_sim_params(sim_config, experiments.mode_sim_params(mode))
-        check_robots(chapter_of(mode).n_robots(theirs), params, the_arena)
-        pipe.size_mm, pipe.n_actions = the_arena.size_mm, theirs.task.n_actions
+        params = stage.params
+        check_robots(ours.n_robots, params, stage.arena)
+        pipe.speaks(chapter, ours.config)
+        the_arena = stage.arena
         record = _log_writer(stack, log, append)
-        _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name,
+        _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name or the_arena.name,
                     seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params))  # fmt: skip
         with progress(episodes, quiet=False) as tick:
             try:
                 done, _ = sim.run_episodes(
-                    pipe, None, the_arena, params, episodes, sim.sim_rng(seed, 0),
+                    pipe, None, stage, episodes, sim.sim_rng(seed, 0),
                     on_record=record, on_episode=tick,
                 )  # fmt: skip
             except LoopError as exc:  # over a pipe, a reply the loop cannot use is the controller's

@@ -11,7 +11,6 @@ import contextlib
 import io
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -20,13 +19,9 @@ import numpy as np
 
 import briq
 from briq import codec
-from briq.agents.hierarchical import (
-    HierAgent,
-    HierConfig,
-    HierState,
-    behavior_value_sums,
-    init_hier,
-)
+from briq.agents.hierarchical import behavior_value_sums
+from briq.chapters.ch6 import Ch6Config
+from briq.cli.chapters import configure
 from briq.cli.files import SetupError, read_mapping, require_folder
 from briq.cli.run import _log_writer, _run_header, reported
 from briq.cli.session import fresh_seed
@@ -36,62 +31,29 @@ from briq.experiments_ch6 import (
     ITERATIONS,
     block_distances,
     experiment_ch6,
+    run_ch6,
     summary_ch6,
     summary_lines_ch6,
 )
-from briq.sim.ch6 import (
-    SHIPPED_TRACKS,
-    Ch6SimParams,
-    EpisodeSummary,
-    IterationRecord,
-    Track,
-    TrackError,
-    load_track,
-    run_ch6,
-)
-from briq.sim.model import SimError, sim_params_from_dict, sim_params_to_dict
-from briq.tasks.ch6 import Ch6Error, ch6_params_from_dict, load_ch6_params
-
-CH4_DEFAULT_ARENA = "maze_ch4"
+from briq.protocol import ChapterError
+from briq.sim.ch6 import CameraStage
+from briq.sim.episode import EpisodeRecord
+from briq.sim.model import sim_params_to_dict
 
 
 def setup(
     arena: str | None, config_file: str | None, sim_config: str | None
-) -> tuple[HierConfig, Track, Ch6SimParams]:
-    """The track (``--arena``; none, or chapter 4's default maze, means ``track_ch6``),
-    ch6.toml overridden by ``--config``, the chapter-6 simulator overridden by ``--sim-config``."""
-    name = SHIPPED_TRACKS[0] if arena in (None, CH4_DEFAULT_ARENA) else arena
+) -> tuple[Ch6Config, CameraStage]:
+    """Mode ch6's config (``--arena`` names the track; ``--config`` overrides ch6.toml)
+    and its stage (``--sim-config`` overrides the chapter-6 simulator), as its chapter
+    builds them."""
+    params = configure("ch6", arena=arena, config_file=config_file)
+    raw = None if sim_config is None else read_mapping(sim_config, "sim-config")
     try:
-        track = load_track(name)
-    except TrackError as exc:
+        stage = params.chapter.stage(params.config, raw, f"sim-config {sim_config}")
+    except ChapterError as exc:
         raise SetupError(str(exc)) from None
-    params = load_ch6_params()
-    if config_file is not None:
-        try:
-            params = ch6_params_from_dict(read_mapping(config_file, "config"), params)
-        except Ch6Error as exc:
-            raise SetupError(f"config {config_file}: {exc}") from None
-    try:
-        cfg = HierConfig(params, track.points, track.closed)
-    except ValueError as exc:  # Ch6Error: near_mm against m_mm, checked with the track
-        where = f"config {config_file}: " if config_file is not None else ""
-        raise SetupError(f"{where}{exc}") from None
-    sp = Ch6SimParams()
-    if sim_config is not None:
-        try:
-            sp = replace(
-                sp, sim=sim_params_from_dict(read_mapping(sim_config, "sim-config"), sp.sim)
-            )
-        except SimError as exc:
-            raise SetupError(f"sim-config {sim_config}: {exc}") from None
-    return cfg, track, sp
-
-
-def _iteration_line(r: IterationRecord, state: HierState) -> dict[str, Any]:
-    return {"type": "iteration", "iteration": r.iteration, "episode": r.episode,
-            "path": [list(p) for p in r.path], "state": r.state, "motion": r.motion,
-            "motion_name": briq.MOTIONS[r.motion], "cell": r.cell, "goal": list(r.goal),
-            "value_sums": list(behavior_value_sums(state))}  # fmt: skip
+    return params.config, stage
 
 
 def run_ch6_command(
@@ -105,37 +67,35 @@ def run_ch6_command(
     def body(stack: contextlib.ExitStack[Any]) -> int:
         if state is not None:
             raise SetupError("--state is not supported with --mode ch6 (the run starts untrained)")
-        cfg, track, sp = setup(arena, config_file, sim_config)
+        cfg, stage = setup(arena, config_file, sim_config)
+        track = cfg.track
         run_seed = fresh_seed() if seed is None else seed
         agent_ss, sim_ss = np.random.SeedSequence(run_seed).spawn(2)
         record = _log_writer(stack, log, append)
         _run_header(record, mode="ch6", arena=track.name, seed=run_seed, iterations=iterations,
                     trajectory=[list(p) for p in track.points], closed=track.closed,
-                    size_mm=list(track.size_mm), sim=sim_params_to_dict(sp.sim))  # fmt: skip
-
-        def on_episode(e: EpisodeSummary) -> None:
-            if record is not None:
-                record({"type": "episode", **e._asdict()})
-
+                    size_mm=list(track.size_mm), sim=sim_params_to_dict(stage.sp.sim))  # fmt: skip
         with click.progressbar(length=iterations, label="ch6", file=io.StringIO() if quiet else sys.stderr,
                                show_eta=False, width=20) as bar:  # fmt: skip
 
-            def on_iteration(r: IterationRecord, st: HierState) -> None:
+            def on_iteration(it: dict[str, Any]) -> None:
                 if record is not None:
-                    record(_iteration_line(r, st))
+                    record({"type": "iteration", **it})
                 bar.update(1)
 
-            agent = HierAgent(cfg, np.random.default_rng(agent_ss))
-            run = run_ch6(agent, init_hier(), cfg.params, track, sp, iterations,
-                          np.random.default_rng(sim_ss), on_iteration=on_iteration,
+            def on_episode(e: EpisodeRecord) -> None:
+                if record is not None:
+                    record({"type": "episode", **e.to_dict()})
+
+            run = run_ch6(cfg, stage, iterations, np.random.default_rng(agent_ss),
+                          np.random.default_rng(sim_ss), seed=run_seed, on_iteration=on_iteration,
                           on_episode=on_episode)  # fmt: skip
-        searches = sum(e.searches for e in run.episodes)
         click.echo(f"briq run: mode ch6, track {track.name}, seed {run_seed}, {iterations} iterations, "
-                   f"{len(run.episodes)} episodes, {searches} search commands")  # fmt: skip
+                   f"{len(run.episodes)} episodes, {run.searches} search commands")  # fmt: skip
         click.echo(f"{'iterations':<12}mean distance of the insect's path to the trajectory (mm)")
-        for b, d in enumerate(block_distances(run, track, block)):
+        for b, d in enumerate(block_distances(run.paths, track, block)):
             click.echo(f"{b * block + 1:>4}-{min((b + 1) * block, iterations):<7}{d:.0f}")
-        sums = run.state.q_behavior.sum(axis=1)
+        sums = behavior_value_sums(run.brain.hier)
         click.echo(
             "behaviour-state value sums (Fig. 6.5-(a)): " + " ".join(f"{v:.2f}" for v in sums)
         )
@@ -155,11 +115,12 @@ def experiment_ch6_command(
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
         require_folder(json_file, "json")
-        cfg, track, sp = setup(arena, config_file, sim_config)
+        cfg, stage = setup(arena, config_file, sim_config)
+        track = cfg.track
         pool_map = (
             stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
         )
-        results = experiment_ch6(cfg, track, sp, seeds=seeds, iterations=iterations, block=block,
+        results = experiment_ch6(cfg, stage.sp, seeds=seeds, iterations=iterations, block=block,
                                  seed=seed, mapper=pool_map)  # fmt: skip
         summary = summary_ch6(results, iterations, block, seed)
         click.echo(f"briq experiment ch6: {seeds} seeds x {iterations} iterations, blocks of {block}, "

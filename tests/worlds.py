@@ -62,6 +62,6 @@ def policy_run(policy, arena, params, seed: int, episodes: int, standoff_mm: flo
     agent = sim.PolicyAgent(policy, arena, rng, standoff_mm)
     log = []
     records, _ = sim.run_episodes(
-        agent, agent.start(), arena, params, episodes, rng, on_record=log.append
+        agent, agent.start(), sim.ArenaStage(arena, params), episodes, rng, on_record=log.append
     )
     return records, log

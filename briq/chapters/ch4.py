@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,9 +34,15 @@ from briq.fuzzy.rulebase import RuleBaseError
 from briq.geometry.arena import ArenaError, load_arena
 from briq.protocol.chapter import ChapterError, Setup
 from briq.protocol.controller import ControllerParams
-from briq.protocol.messages import EpisodeEnd, ObservationMsg, parse_observation
-from briq.protocol.replies import decision_reply, episode_end_reply, hello_reply
+from briq.protocol.messages import EpisodeEnd, ObservationMsg, message_to_dict, parse_observation
+from briq.protocol.replies import decision_reply, episode_end_reply, hello_reply, parse_reply
 from briq.tasks.ch4 import Ch4Task
+
+if TYPE_CHECKING:
+    from briq.sim.episode import ArenaStage
+    from briq.sim.model import SimParams
+
+# The simulator is imported where a stage is made, not here: `briq step` does not pay for it.
 
 
 def configured(setup: Setup, build: Any, from_dict: Any) -> Any:
@@ -158,19 +164,89 @@ def _rows(acts: list[int | None]) -> list[str]:
     return out
 
 
-class Ch4Chapter:
+class TabularChapter:
+    """What chapters 4 and 5 share behind the protocol's interface
+    (:class:`briq.protocol.chapter.Chapter`): an arena, a reward rule base, a Q-table
+    learner whose state file names both, the arena stage of the simulator. A subclass
+    gives its modes, its learner's functions and its simulator's defaults."""
+
+    name: str
+    modes: Mapping[str, str]
+    arena: str
+    rulebase: str
+
+    def sim_base(self) -> SimParams:
+        """The simulator's defaults for this chapter's stage."""
+        from briq.sim.model import SimParams
+
+        return SimParams()
+
+    def parse_observation(self, config: Any, obj: Mapping[str, Any]) -> ObservationMsg:
+        return parse_observation(obj, self.n_robots(config))
+
+    def n_robots(self, config: Any) -> int:
+        return 1
+
+    def encode(self, config: Any, message: Any) -> dict[str, Any]:
+        return message_to_dict(message)
+
+    def check_reply(self, config: Any, obj: Any) -> dict[str, Any]:
+        task = config.task
+        return parse_reply(obj, n_actions=task.n_actions, size_mm=task.arena.size_mm)
+
+    def stage(
+        self, config: Any, sim: Mapping[str, Any] | None, source: str = "sim-config"
+    ) -> ArenaStage:
+        from briq.sim.episode import ArenaStage
+        from briq.sim.model import SimError, sim_params_from_dict
+
+        params = self.sim_base()
+        if sim is not None:
+            try:
+                params = sim_params_from_dict(sim, params)
+            except SimError as exc:
+                raise ChapterError(f"{source}: {exc}") from None
+        return ArenaStage(config.task.arena, params)
+
+    def hello(self, params: ControllerParams, brain: Any) -> dict[str, Any]:
+        return hello_reply(params.mode, params.config.task.arena, brain.episode, params.seed, None)
+
+    def episode(self, brain: Any) -> int:
+        return int(brain.episode)
+
+    def state_fields(self, brain: Any) -> dict[str, Any]:
+        return {}
+
+    def migrate(self, saved: Mapping[str, Any]) -> Mapping[str, Any]:
+        return saved
+
+    def conflicts(self, config: Any, saved: Mapping[str, Any]) -> list[str]:
+        return rulebase_conflicts(config, saved)
+
+    def saved_config(self, mode: str, saved: Mapping[str, Any]) -> Any:
+        arena, rulebase = saved_names(saved)
+        return self.configure(mode, Setup(arena=arena, rulebase=rulebase))
+
+    def configure(self, mode: str, setup: Setup) -> Any:
+        raise NotImplementedError  # each chapter's own
+
+    def summary(self, config: Any, brain: Any) -> dict[str, Any]:
+        return tabular_summary(config, brain, brain.episode_start_t is not None)
+
+    def summary_lines(self, summary: Mapping[str, Any]) -> list[str]:
+        return tabular_summary_lines(summary)
+
+
+class Ch4Chapter(TabularChapter):
     """Chapter 4 behind the protocol's interface (:class:`briq.protocol.chapter.Chapter`)."""
 
-    name: str = "ch4"
+    name = "ch4"
     modes: Mapping[str, str] = MappingProxyType(
-        {
-            "ch4": "fuzzy reward (Exp. 1)",
-            "ch4-simple": "Algorithm 3's reward (Exp. 2)",
-        }
+        {"ch4": "fuzzy reward (Exp. 1)", "ch4-simple": "Algorithm 3's reward (Exp. 2)"}
     )
     reward_modes: Mapping[str, str] = MappingProxyType({"ch4": "fuzzy", "ch4-simple": "simple"})
-    arena: str = "maze_ch4"
-    rulebase: str = "reward_ch4"
+    arena = "maze_ch4"
+    rulebase = "reward_ch4"
 
     def configure(self, mode: str, setup: Setup) -> LearnerConfig:
         def build() -> LearnerConfig:
@@ -184,23 +260,11 @@ class Ch4Chapter:
         config: LearnerConfig = configured(setup, build, config_from_dict)
         return config
 
-    def n_robots(self, config: LearnerConfig) -> int:
-        return 1
-
     def init(self, config: LearnerConfig) -> Learner:
         return init_learner(config)
 
-    def parse_observation(self, config: LearnerConfig, obj: Mapping[str, Any]) -> ObservationMsg:
-        return parse_observation(obj, 1)
-
-    def hello(self, params: ControllerParams, brain: Learner) -> dict[str, Any]:
-        return hello_reply(params.mode, params.config.task.arena, brain.episode, params.seed, None)
-
     def in_progress(self, brain: Learner) -> bool:
         return episode_in_progress(brain)
-
-    def episode(self, brain: Learner) -> int:
-        return brain.episode
 
     def end(
         self, params: ControllerParams, brain: Learner, msg: EpisodeEnd, robot_ids: Any
@@ -229,27 +293,8 @@ class Ch4Chapter:
     def learner_to_dict(self, config: LearnerConfig, brain: Learner) -> dict[str, Any]:
         return learner_to_dict(brain, config)
 
-    def state_fields(self, brain: Learner) -> dict[str, Any]:
-        return {}
-
     def from_saved(self, config: LearnerConfig, saved: Mapping[str, Any]) -> Learner:
         return learner_from_dict(saved.get("learner"), config)
-
-    def migrate(self, saved: Mapping[str, Any]) -> Mapping[str, Any]:
-        return saved
-
-    def conflicts(self, config: LearnerConfig, saved: Mapping[str, Any]) -> list[str]:
-        return rulebase_conflicts(config, saved)
-
-    def saved_config(self, mode: str, saved: Mapping[str, Any]) -> LearnerConfig:
-        arena, rulebase = saved_names(saved)
-        return self.configure(mode, Setup(arena=arena, rulebase=rulebase))
-
-    def summary(self, config: LearnerConfig, brain: Learner) -> dict[str, Any]:
-        return tabular_summary(config, brain, episode_in_progress(brain))
-
-    def summary_lines(self, summary: Mapping[str, Any]) -> list[str]:
-        return tabular_summary_lines(summary)
 
 
 CH4 = Ch4Chapter()

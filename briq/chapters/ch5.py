@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,38 +26,39 @@ from briq.agents.team import (
     team_step,
     team_to_dict,
 )
-from briq.chapters.ch4 import (
-    configured,
-    rulebase_conflicts,
-    saved_names,
-    tabular_summary,
-    tabular_summary_lines,
-)
+from briq.chapters.ch4 import TabularChapter, configured
 from briq.fuzzy.loading import load_rulebase
 from briq.geometry.arena import load_arena
 from briq.protocol.chapter import Setup
 from briq.protocol.controller import ControllerParams
-from briq.protocol.messages import EpisodeEnd, ObservationMsg, parse_observation
+from briq.protocol.messages import EpisodeEnd, ObservationMsg
 from briq.protocol.replies import (
     episode_end_reply,
-    hello_reply,
     sharing_dict,
     team_decision_reply,
 )
 from briq.tasks.ch5 import Ch5Task
 
+if TYPE_CHECKING:
+    from briq.sim.model import SimParams
 
-class Ch5Chapter:
+
+class Ch5Chapter(TabularChapter):
     """Chapter 5 behind the protocol's interface (:class:`briq.protocol.chapter.Chapter`)."""
 
-    name: str = "ch5"
+    name = "ch5"
     modes: Mapping[str, str] = MappingProxyType(
         {"ch5": "two robots sharing knowledge (Exp. B)",
          "ch5-noshare": "two robots, no sharing: the control group (Exp. A)"}
     )  # fmt: skip
     share: Mapping[str, bool] = MappingProxyType({"ch5": True, "ch5-noshare": False})
-    arena: str = "arena_ch5"
-    rulebase: str = "reward_ch5"
+    arena = "arena_ch5"
+    rulebase = "reward_ch5"
+
+    def sim_base(self) -> SimParams:
+        from briq.sim.model import ch5_sim_params  # where a stage is made (chapters.ch4)
+
+        return ch5_sim_params()
 
     def configure(self, mode: str, setup: Setup) -> TeamConfig:
         def build() -> TeamConfig:
@@ -76,17 +77,8 @@ class Ch5Chapter:
     def init(self, config: TeamConfig) -> Team:
         return init_team(config)
 
-    def parse_observation(self, config: TeamConfig, obj: Mapping[str, Any]) -> ObservationMsg:
-        return parse_observation(obj, config.n_robots)
-
-    def hello(self, params: ControllerParams, brain: Team) -> dict[str, Any]:
-        return hello_reply(params.mode, params.config.task.arena, brain.episode, params.seed, None)
-
     def in_progress(self, brain: Team) -> bool:
         return team_episode_in_progress(brain)
-
-    def episode(self, brain: Team) -> int:
-        return brain.episode
 
     def end(
         self, params: ControllerParams, brain: Team, msg: EpisodeEnd, robot_ids: Any
@@ -115,27 +107,8 @@ class Ch5Chapter:
     def learner_to_dict(self, config: TeamConfig, brain: Team) -> dict[str, Any]:
         return team_to_dict(brain, config)
 
-    def state_fields(self, brain: Team) -> dict[str, Any]:
-        return {}
-
     def from_saved(self, config: TeamConfig, saved: Mapping[str, Any]) -> Team:
         return team_from_dict(saved.get("learner"), config)
-
-    def migrate(self, saved: Mapping[str, Any]) -> Mapping[str, Any]:
-        return saved
-
-    def conflicts(self, config: TeamConfig, saved: Mapping[str, Any]) -> list[str]:
-        return rulebase_conflicts(config, saved)
-
-    def saved_config(self, mode: str, saved: Mapping[str, Any]) -> TeamConfig:
-        arena, rulebase = saved_names(saved)
-        return self.configure(mode, Setup(arena=arena, rulebase=rulebase))
-
-    def summary(self, config: TeamConfig, brain: Team) -> dict[str, Any]:
-        return tabular_summary(config, brain, team_episode_in_progress(brain))
-
-    def summary_lines(self, summary: Mapping[str, Any]) -> list[str]:
-        return tabular_summary_lines(summary)
 
 
 CH5 = Ch5Chapter()

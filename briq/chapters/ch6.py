@@ -28,7 +28,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -58,27 +58,47 @@ from briq.protocol.messages import (
     identifier,
     mapping,
     message_id,
+    message_to_dict,
     number,
 )
-from briq.protocol.replies import episode_end_reply, hello_reply
+from briq.protocol.replies import episode_end_reply, hello_reply, parse_reply
 from briq.tasks.ch6 import (
     MOTIONS,
+    N_BEHAVIOR_STATES,
+    N_CELLS,
     Act,
     Ch6Error,
     Ch6Observation,
+    Ch6ObservationMsg,
     Sighting,
     ch6_params_from_dict,
     load_ch6_params,
 )
 from briq.tasks.observation import ObservationError, check_on_platform, check_time
 
+if TYPE_CHECKING:
+    from briq.sim.ch6 import CameraStage
+
 
 @dataclass(frozen=True, slots=True)
 class Ch6Config:
-    """Mode ch6's config: the learner's (its numbers and the trajectory) and the track."""
+    """Mode ch6's config: the learner's (its numbers and the trajectory) and the track.
+
+    With ``learn`` false the same agent learns nothing (α = 0, ε = 1 at both levels, the
+    success counts forgotten at every step: random motions and random walks over the
+    cells): :mod:`briq.experiments_ch6`'s baseline.
+    """
 
     hier: HierConfig
     track: Track
+    learn: bool = True
+
+
+def learning_off(cfg: HierConfig) -> HierConfig:
+    """The learner with learning off: α = 0, ε = 1 at both levels (the success counts are
+    forgotten by :meth:`Ch6Chapter.observe`)."""
+    p = replace(cfg.params, alpha=0.0, epsilon_behavior=1.0, epsilon_action=1.0)
+    return HierConfig(p, cfg.trajectory, cfg.closed)
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,15 +109,6 @@ class Ch6Brain:
     hier: HierState
     t: float | None = None
     episodes: int = 0
-
-
-@dataclass(frozen=True, slots=True)
-class Ch6ObservationMsg:
-    """A chapter-6 observation: the robot's pose and the camera's reading (or None)."""
-
-    observation: Ch6Observation
-    robot_ids: tuple[Any, ...]
-    id: Any = None
 
 
 def _contour(raw: Any) -> tuple[tuple[float, float], ...]:
@@ -205,6 +216,61 @@ def migrate_ch6_state(saved: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def check_ch6_reply(obj: Any, size_mm: tuple[float, float]) -> dict[str, Any]:
+    """A ch6 controller's reply, checked strictly (``briq sim``): ``hello``, ``episode_end``
+    and ``error`` as every mode's (:func:`briq.protocol.parse_reply`); ``actions`` with one
+    robot's target (within one platform size of the platform) and spray, its motion, cell
+    and behaviour state in range; ``search`` with the heading and the camera's elevation.
+    Returns ``obj`` unchanged, or raises ProtocolError naming the field."""
+    typ = obj.get("type") if isinstance(obj, dict) else None
+    if typ not in ("actions", "search"):
+        return parse_reply(obj)
+    assert isinstance(obj, dict)
+    for key in ("id", "updates", "saved_updates"):
+        if key in obj:
+            parse_reply({"type": "error", "line": 0, "error": "", key: obj[key]})
+    actions = obj.get("actions")
+    if not (isinstance(actions, list) and len(actions) == 1 and isinstance(actions[0], dict)):
+        raise ProtocolError(f"{typ}.actions: expected one action (one robot), got {show(actions)}")
+    a, where = actions[0], f"{typ}.actions[0]"
+    if "robot" not in a:
+        raise ProtocolError(f"{where}.robot: missing")
+    counts: dict[str, tuple[Any, int, int]]
+    reals: dict[str, Any]
+    if typ == "search":
+        counts = {"k": (obj.get("k"), 0, 2**53)}
+        camera = a["camera"] if isinstance(a.get("camera"), dict) else {}
+        reals = {"heading": a.get("heading"), "camera.elevation": camera.get("elevation")}
+    else:
+        counts = {
+            "iteration": (obj.get("iteration"), 0, 2**53),
+            "actions[0].motion": (a.get("motion"), 0, len(MOTIONS) - 1),
+            "actions[0].cell": (a.get("cell"), 0, N_CELLS - 1),
+            "actions[0].behavior_state": (a.get("behavior_state"), 1, N_BEHAVIOR_STATES),
+        }
+        target = a["target"] if isinstance(a.get("target"), dict) else {}
+        reals = {"target.x": target.get("x"), "target.y": target.get("y")}
+    spray = typ == "actions"
+    for name, (v, lo, hi) in counts.items():
+        if type(v) is not int or not lo <= v <= hi:
+            raise ProtocolError(f"{typ}.{name}: expected an integer in [{lo}, {hi}], got {show(v)}")
+    for name, v in reals.items():
+        if not is_finite_number(v) or abs(v) > 1e300:
+            raise ProtocolError(f"{where}.{name}: expected a finite number, got {show(v)}")
+    if a.get("spray") is not spray:
+        raise ProtocolError(
+            f"{where}.spray: expected {str(spray).lower()}, got {show(a.get('spray'))}"
+        )
+    if typ == "actions":
+        (w, h), x, y = size_mm, float(reals["target.x"]), float(reals["target.y"])
+        if not (-w <= x <= 2 * w and -h <= y <= 2 * h):
+            raise ProtocolError(
+                f"{where}.target: ({x!r}, {y!r}) is more than the platform's size off the "
+                f"[0, {w!r}] x [0, {h!r}] mm platform"
+            )
+    return obj
+
+
 def _act_reply(d: Act, robot_id: Any, iterations: int) -> dict[str, Any]:
     entry = {
         "robot": robot_id, "target": {"x": d.target[0], "y": d.target[1]}, "spray": True,
@@ -234,6 +300,39 @@ class Ch6Chapter:
 
     def parse_observation(self, config: Ch6Config, obj: Mapping[str, Any]) -> Ch6ObservationMsg:
         return parse_ch6_observation(obj)
+
+    def encode(self, config: Ch6Config, message: Any) -> dict[str, Any]:
+        if not isinstance(message, Ch6ObservationMsg):
+            return message_to_dict(message)
+        obs = message.observation
+        x, y, heading = obs.robot
+        robot = {"id": message.robot_ids[0], "x": x, "y": y, "heading": heading}
+        out: dict[str, Any] = {"type": "observation", "t": obs.t, "robots": [robot]}
+        s = obs.sighting
+        out["camera"] = None if s is None else {
+            "azimuth": s.azimuth_deg, "elevation": s.elevation_deg,
+            **({} if s.contour is None else {"contour": [list(p) for p in s.contour]}),
+        }  # fmt: skip
+        if message.id is not None:
+            out["id"] = message.id
+        return out
+
+    def check_reply(self, config: Ch6Config, obj: Any) -> dict[str, Any]:
+        return check_ch6_reply(obj, config.track.size_mm)
+
+    def stage(
+        self, config: Ch6Config, sim: Mapping[str, Any] | None, source: str = "sim-config"
+    ) -> CameraStage:
+        from briq.sim.ch6 import CameraStage, Ch6SimParams  # where a stage is made (chapters.ch4)
+        from briq.sim.model import SimError, sim_params_from_dict
+
+        sp = Ch6SimParams()
+        if sim is not None:
+            try:
+                sp = replace(sp, sim=sim_params_from_dict(sim, sp.sim))
+            except SimError as exc:
+                raise ChapterError(f"{source}: {exc}") from None
+        return CameraStage(config.track, config.hier.params, sp)
 
     def hello(self, params: ControllerParams, brain: Ch6Brain) -> dict[str, Any]:
         track, hier = params.config.track, params.config.hier
@@ -281,7 +380,12 @@ class Ch6Chapter:
                     raise ProtocolError(
                         f"observation.camera (azimuth {s.azimuth_deg!r}, elevation {s.elevation_deg!r}): {exc}"
                     ) from None
-            hier, d = hier_step(config.hier, brain.hier, obs, rng)
+            if config.learn:
+                hier, d = hier_step(config.hier, brain.hier, obs, rng)
+            else:
+                hier, d = hier_step(learning_off(config.hier), brain.hier, obs, rng)
+                zeros = init_hier()
+                hier = replace(hier, tries=zeros.tries, successes=zeros.successes)
         except (Ch6Error, CameraError, ContourError, TrajectoryError) as exc:
             raise ProtocolError(f"observation: {exc}") from None
         new = replace(brain, hier=hier, t=obs.t)

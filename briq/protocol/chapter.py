@@ -90,6 +90,21 @@ class Chapter(Protocol):
         """An ``observation`` line (a JSON object) → the chapter's message; ProtocolError if bad."""
         ...
 
+    def encode(self, config: Any, message: Any) -> dict[str, Any]:
+        """A message as the JSON object a controller over a pipe reads (``parse``'s inverse)."""
+        ...
+
+    def check_reply(self, config: Any, obj: Any) -> dict[str, Any]:
+        """A controller's reply, checked strictly (``briq sim``): returned unchanged, or a
+        ProtocolError naming the field."""
+        ...
+
+    def stage(self, config: Any, sim: Mapping[str, Any] | None, source: str = "sim-config") -> Any:
+        """The simulator's stage for ``config`` (:class:`briq.sim.Stage`), its parameters
+        overridden by ``sim`` (a ``--sim-config`` file's content, named ``source``); a
+        ChapterError names a bad one."""
+        ...
+
     def hello(self, params: ControllerParams, brain: Any) -> dict[str, Any]:
         """The reply to ``hello`` (:func:`briq.protocol.replies.hello_reply` and the
         chapter's platform)."""

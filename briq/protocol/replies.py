@@ -357,9 +357,13 @@ def parse_reply(
         seed = obj.get("seed")
         if seed is not None and not isinstance(seed, str):
             _int_in(f"{where}.seed", seed, 0, _INT_MAX)
-        arena = _need(where, obj, "arena")
-        if not isinstance(arena, dict) or not isinstance(arena.get("name"), str):
-            raise ProtocolError(f"{where}.arena: expected an object with a name, got {show(arena)}")
+        platforms = [k for k in ("arena", "track") if k in obj]  # chapters 4-5's, 6's
+        if not platforms:
+            raise ProtocolError(f"{where}.arena: missing (or a track, mode ch6's platform)")
+        for key in platforms:
+            p = obj[key]
+            if not isinstance(p, dict) or not isinstance(p.get("name"), str):
+                raise ProtocolError(f"{where}.{key}: expected an object with a name, got {show(p)}")
         return obj
     _int_in(f"{where}.episode", _need(where, obj, "episode"), 0, _INT_MAX)
     for key in ("reward", "dd", "de"):

@@ -24,9 +24,8 @@ Everything is pure: state in, state out, the randomness from one generator.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Generic, NamedTuple, Protocol, TypeVar
+from dataclasses import dataclass, field, replace
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -40,7 +39,7 @@ from briq.geometry.track import TrackError as TrackError
 from briq.geometry.track import load_track as load_track
 from briq.geometry.track import track_from_dict as track_from_dict
 from briq.sim.camera import CameraParams, look, render_contour
-from briq.sim.episode import enter_episode, leave_episode, start_campaign
+from briq.sim.episode import Campaign, LoopError, enter_episode
 from briq.sim.model import (
     REST,
     Insect,
@@ -54,7 +53,7 @@ from briq.sim.model import (
     robot_retreat,
 )
 from briq.sim.world import World, run_action
-from briq.tasks.ch6 import Act, Ch6Observation, Ch6Params, Search, Sighting, search_cycle
+from briq.tasks.ch6 import Ch6Observation, Ch6ObservationMsg, Ch6Params, Sighting, search_cycle
 
 # ----------------------------------------------------------------------------- the run
 
@@ -90,44 +89,6 @@ class Ch6Sim(NamedTuple):
     world: World
     pointing: tuple[float, float]  # (azimuth, elevation) of the camera
     tracking: bool
-
-
-class IterationRecord(NamedTuple):
-    """One action of a run: its number, the episode, the insect's path, what was chosen."""
-
-    iteration: int
-    episode: int
-    path: tuple[tuple[float, float], ...]
-    state: int
-    motion: int
-    cell: int
-    goal: tuple[float, float]
-
-
-class EpisodeSummary(NamedTuple):
-    episode: int
-    insect: int
-    iterations: int
-    searches: int
-    lap_s: float
-    reason: str  # "time-out", "collision", "lost" or "budget"
-
-
-S = TypeVar("S")
-
-
-class Ch6Run(NamedTuple, Generic[S]):
-    iterations: tuple[IterationRecord, ...]
-    episodes: tuple[EpisodeSummary, ...]
-    state: S
-
-
-class Ch6Agent(Protocol[S]):
-    """What :func:`run_ch6` plays to: a decision per observation, a reset per episode."""
-
-    def decide(self, state: S, obs: Ch6Observation) -> tuple[S, Act | Search]: ...
-
-    def new_episode(self, state: S) -> S: ...
 
 
 def observe(
@@ -182,19 +143,28 @@ def turn_in_place(
 
 
 def run_search(
-    sim: Ch6Sim, command: Search, arena: Arena, sp: Ch6SimParams, rng: np.random.Generator
+    sim: Ch6Sim,
+    heading_deg: float,
+    elevation_deg: float,
+    arena: Arena,
+    sp: Ch6SimParams,
+    rng: np.random.Generator,
 ) -> tuple[Ch6Sim, str | None]:
     """A search command: turn in place, the camera to azimuth 0 and the commanded elevation."""
-    world, stop = turn_in_place(sim, command.command.heading_deg, arena, sp, rng)
-    return Ch6Sim(world, (0.0, command.command.elevation_deg), False), stop
+    world, stop = turn_in_place(sim, heading_deg, arena, sp, rng)
+    return Ch6Sim(world, (0.0, elevation_deg), False), stop
 
 
 def run_act(
-    sim: Ch6Sim, act: Act, arena: Arena, sp: Ch6SimParams, rng: np.random.Generator
+    sim: Ch6Sim,
+    target: tuple[float, float],
+    arena: Arena,
+    sp: Ch6SimParams,
+    rng: np.random.Generator,
 ) -> tuple[Ch6Sim, str | None, tuple[tuple[float, float], ...]]:
     """Drive to the action position and spray (chapter 4's :func:`briq.sim.world.run_action`),
     then turn to face the insect, as the odor ducts and the camera point forward (our reading)."""
-    it = run_action(sim.world, act.target, arena, sp.sim, rng)
+    it = run_action(sim.world, target, arena, sp.sim, rng)
     sim = sim._replace(world=it.world)
     if it.stop is not None:
         return sim, it.stop, it.path
@@ -228,68 +198,104 @@ def start_sim(
     return Ch6Sim(World(insect, robot, (), t0), (0.0, 40.0), False)
 
 
-def run_ch6(
-    agent: Ch6Agent[S],
-    state: S,
-    params: Ch6Params,
-    track: Track,
-    sp: Ch6SimParams,
-    iterations: int,
-    rng: np.random.Generator,
-    *,
-    on_iteration: Callable[[IterationRecord, S], None] | None = None,
-    on_episode: Callable[[EpisodeSummary], None] | None = None,
-) -> Ch6Run[S]:
-    """Episodes of chapter 6 on the simulator until ``iterations`` actions were taken (module docstring).
+ROBOT_ID = "epuck1"
+"""The robot's id in the observations of the camera stage."""
 
-    ``agent`` answers each observation (:class:`briq.agents.hierarchical.HierAgent`
-    for the learner) and is told of each new episode; ``params`` gives the camera's
-    dimensions and the search schedule's length. The simulator draws from ``rng``.
-    ``on_iteration`` gets each action's record and the agent's state after it was chosen.
+
+@dataclass(frozen=True, slots=True)
+class CameraRun:
+    """The camera stage's episode under way (the loop's :class:`briq.sim.episode.Run`):
+    besides the loop's fields, where the camera points, whether it tracks the insect,
+    the search commands since the insect was lost and in all."""
+
+    episode: int
+    insect_no: int
+    reactivity: float
+    campaign: Campaign
+    world: World
+    t0: float
+    path: tuple[tuple[float, float], ...]
+    pointing: tuple[float, float]
+    tracking: bool
+    iterations: int = 0
+    stop: str | None = None
+    lost: int = 0
+    searches: int = 0
+
+    @property
+    def sim(self) -> Ch6Sim:
+        return Ch6Sim(self.world, self.pointing, self.tracking)
+
+
+@dataclass(frozen=True, slots=True)
+class CameraStage:
+    """Chapter 6's stage of the one loop (:func:`briq.sim.run_episode`): a track, one robot
+    whose own camera sees the insect (or not), ``actions`` (drive to the target, spray,
+    turn to face the insect) and ``search`` replies (turn in place, tilt the camera).
+
+    ``task`` gives the camera's dimensions and the search schedule's length: after a
+    whole search cycle without a sighting (:func:`briq.tasks.ch6.search_cycle`), the
+    insect is ``lost`` and the episode ends; so does a collision or the time limit.
     """
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-        raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
-    arena = track.arena()
-    max_lost = search_cycle(params)
-    campaign = start_campaign(sp.sim, rng)
-    records: list[IterationRecord] = []
-    episodes: list[EpisodeSummary] = []
-    t = 0.0
-    episode = 0
-    while len(records) < iterations:
-        campaign, k, react = enter_episode(campaign, episode, sp.sim, rng)
-        sim = start_sim(track, react, campaign.habituation, t, rng)
-        n_it = n_search = lost = 0
-        reason = "budget"
-        while len(records) < iterations:
-            sim, obs = observe(sim, params, sp, rng)
-            state, decision = agent.decide(state, obs)
-            if isinstance(decision, Search):
-                lost += 1
-                n_search += 1
-                if lost > max_lost:
-                    reason = "lost"
-                    break
-                sim, stop = run_search(sim, decision, arena, sp, rng)
+
+    track: Track
+    task: Ch6Params
+    sp: Ch6SimParams = Ch6SimParams()
+    ends_at_once: tuple[str, ...] = ("collision", "time-out", "lost")
+    arena: Arena = field(init=False)  # the track as the insect model's arena
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "arena", self.track.arena())
+
+    @property
+    def params(self) -> SimParams:
+        return self.sp.sim
+
+    def begin(
+        self, campaign: Campaign, episode: int, t0: float, rng: np.random.Generator
+    ) -> CameraRun:
+        campaign, k, react = enter_episode(campaign, episode, self.sp.sim, rng)
+        sim = start_sim(self.track, react, campaign.habituation, t0, rng)
+        i = sim.world.insect
+        return CameraRun(episode, k, react, campaign, sim.world, t0, ((i.x, i.y),),
+                         sim.pointing, sim.tracking)  # fmt: skip
+
+    def observe(
+        self, run: CameraRun, rng: np.random.Generator
+    ) -> tuple[CameraRun, Ch6ObservationMsg]:
+        sim, obs = observe(run.sim, self.task, self.sp, rng)
+        run = replace(run, pointing=sim.pointing, tracking=sim.tracking)
+        return run, Ch6ObservationMsg(obs, (ROBOT_ID,))
+
+    def step_record(self, run: CameraRun, reply: dict[str, Any]) -> dict[str, Any]:
+        i, r = run.world.insect, run.world.robot
+        return {"type": "step", "episode": run.episode, "insect_no": run.insect_no, "t": i.t,
+                "insect": [i.x, i.y, i.heading], "robot": [r.x, r.y, r.heading],
+                "path": [list(q) for q in run.path], "reply": reply}  # fmt: skip
+
+    def acts(self, reply: dict[str, Any]) -> bool:
+        return reply.get("type") in ("actions", "search")
+
+    def act(self, run: CameraRun, reply: dict[str, Any], rng: np.random.Generator) -> CameraRun:
+        arena = self.arena
+        try:
+            entry = reply["actions"][0]
+            if reply["type"] == "search":
+                heading, elevation = float(entry["heading"]), float(entry["camera"]["elevation"])
             else:
-                lost = 0
-                sim, stop, path = run_act(sim, decision, arena, sp, rng)
-                rec = IterationRecord(len(records), episode, path, decision.state, decision.motion,
-                                      decision.cell, decision.goal)  # fmt: skip
-                records.append(rec)
-                n_it += 1
-                if on_iteration is not None:
-                    on_iteration(rec, state)
-            if stop is not None:
-                reason = stop
-                break
-        t_end = sim.world.insect.t
-        summary = EpisodeSummary(episode, k, n_it, n_search, t_end - t, reason)
-        episodes.append(summary)
-        if on_episode is not None:
-            on_episode(summary)
-        campaign = leave_episode(campaign, sim.world.insect.habituation, sp.sim)
-        t = t_end + sp.sim.rest_between_s
-        episode += 1
-        state = agent.new_episode(state)
-    return Ch6Run(tuple(records), tuple(episodes), state)
+                target = (float(entry["target"]["x"]), float(entry["target"]["y"]))
+        except (KeyError, IndexError, TypeError, ValueError) as exc:
+            raise LoopError(
+                f"controller's {reply.get('type')} reply is not usable ({exc!r})"
+            ) from None
+        if reply["type"] == "search":
+            lost, searches = run.lost + 1, run.searches + 1
+            if lost > search_cycle(self.task):  # a whole search cycle without a sighting
+                return replace(run, lost=lost, searches=searches, stop="lost")
+            sim, stop = run_search(run.sim, heading, elevation, arena, self.sp, rng)
+            i = sim.world.insect
+            return replace(run, world=sim.world, pointing=sim.pointing, tracking=sim.tracking,
+                           path=((i.x, i.y),), stop=stop, lost=lost, searches=searches)  # fmt: skip
+        sim, stop, path = run_act(run.sim, target, arena, self.sp, rng)
+        return replace(run, world=sim.world, pointing=sim.pointing, tracking=sim.tracking,
+                       path=path, stop=stop, lost=0, iterations=run.iterations + 1)  # fmt: skip

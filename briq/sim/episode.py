@@ -1,8 +1,9 @@
 """One loop for every agent: episodes of the closed loop on the simulator.
 
-:func:`run_episode` plays the arena, the insect and the robot to an *agent*: any
-object with ``respond(state, message) -> (state, reply)`` that answers the
-protocol's messages (:mod:`briq.protocol`) with its replies as dicts. The same
+:func:`run_episode` plays a *stage* (:class:`Stage`: chapters 4 and 5's arena,
+:class:`ArenaStage`; chapter 6's camera and track, :class:`briq.sim.ch6.CameraStage`)
+to an *agent*: any object with ``respond(state, message) -> (state, reply)`` that
+answers the protocol's messages (:mod:`briq.protocol`) with its replies as dicts. The same
 loop serves the learning controller in process
 (:class:`briq.protocol.Controller`), the scripted policies
 (:class:`briq.sim.policies.PolicyAgent`) and any controller command over a pipe
@@ -40,7 +41,7 @@ import numpy as np
 
 from briq.codec import show
 from briq.geometry.arena import Arena
-from briq.protocol.messages import EpisodeEnd, Message, ObservationMsg
+from briq.protocol.messages import EpisodeEnd, ObservationMsg
 from briq.sim.model import SimParams, day_factor, draw_reactivity
 from briq.sim.world import Pose, World, pose, run_actions, start_world
 from briq.tasks.observation import Observation, Snapshot
@@ -57,7 +58,79 @@ class LoopError(Exception):
 class Agent(Protocol[S]):
     """Answers protocol messages; ``state`` is whatever the agent carries between them."""
 
-    def respond(self, state: S, message: Message) -> tuple[S, dict[str, Any]]: ...
+    def respond(self, state: S, message: Any) -> tuple[S, dict[str, Any]]: ...
+
+
+class Run(Protocol):
+    """What the loop reads of a stage's episode under way (:class:`EpisodeRun` is chapter
+    4 and 5's): the episode, its insect, the world, the clock's start, the insect's path
+    over the last action, the actions taken, and why the last one stopped early."""
+
+    @property
+    def episode(self) -> int: ...
+    @property
+    def insect_no(self) -> int: ...
+    @property
+    def reactivity(self) -> float: ...
+    @property
+    def campaign(self) -> Campaign: ...
+    @property
+    def world(self) -> World: ...
+    @property
+    def t0(self) -> float: ...
+    @property
+    def path(self) -> tuple[tuple[float, float], ...]: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def stop(self) -> str | None: ...
+
+
+R = TypeVar("R", bound=Run)
+
+
+class Stage(Protocol[R]):
+    """A world the loop plays an agent on (#22): the insect pool's parameters, an
+    episode's start, the observation the agent gets, what its reply does.
+
+    :class:`ArenaStage` is chapters 4 and 5's (the arena, the insect, the robots);
+    :class:`briq.sim.ch6.CameraStage` chapter 6's (a track, the robot's own camera). A
+    stage draws from the simulator's generator in the order the loop calls it, so the
+    same seed plays the same world whatever the agent does with its own.
+    """
+
+    @property
+    def params(self) -> SimParams: ...
+
+    @property
+    def arena(self) -> Arena:
+        """The platform as the insect model's arena (its walls)."""
+        ...
+
+    @property
+    def ends_at_once(self) -> tuple[str, ...]:
+        """The stops that end the episode before the agent sees another observation."""
+        ...
+
+    def begin(self, campaign: Campaign, episode: int, t0: float, rng: np.random.Generator) -> R:
+        """Episode ``episode`` (0-based) of the pool at time ``t0``: the day's insect at its start."""
+        ...
+
+    def observe(self, run: R, rng: np.random.Generator) -> tuple[R, Any]:
+        """The agent's observation now (a protocol message), and the run after taking it."""
+        ...
+
+    def step_record(self, run: R, reply: dict[str, Any]) -> dict[str, Any]:
+        """The ``step`` record of the observation just taken and its reply."""
+        ...
+
+    def acts(self, reply: dict[str, Any]) -> bool:
+        """Whether ``reply`` is one the stage carries out (else the loop ends the episode)."""
+        ...
+
+    def act(self, run: R, reply: dict[str, Any], rng: np.random.Generator) -> R:
+        """Carry out the agent's reply (LoopError if it cannot be); ``stop`` says why it ended early."""
+        ...
 
 
 Record = Callable[[dict[str, Any]], None]
@@ -293,20 +366,63 @@ def next_start(rec: EpisodeRecord, params: SimParams) -> float:
     return rec.t_end + params.rest_between_s
 
 
+@dataclass(frozen=True, slots=True)
+class ArenaStage:
+    """Chapters 4 and 5's stage: the arena, the insect and ``params.n_robots`` robots; the
+    agent's ``actions`` reply drives each robot to its target, all spray, wait
+    (:func:`advance`). A goal or restricted cell the insect entered is shown to the agent
+    in one more observation (it ends the episode itself, or the loop does)."""
+
+    arena: Arena
+    params: SimParams
+    ends_at_once: tuple[str, ...] = ENDS_AT_ONCE
+
+    def begin(
+        self, campaign: Campaign, episode: int, t0: float, rng: np.random.Generator
+    ) -> EpisodeRun:
+        return begin_episode(self.arena, self.params, campaign, episode, t0, rng)
+
+    def observe(
+        self, run: EpisodeRun, rng: np.random.Generator
+    ) -> tuple[EpisodeRun, ObservationMsg]:
+        return run, observation_message(pose(run.world), run.spray)
+
+    def step_record(self, run: EpisodeRun, reply: dict[str, Any]) -> dict[str, Any]:
+        p = pose(run.world)
+        step = {"type": "step", "episode": run.episode, "insect_no": run.insect_no, "t": p.t,
+                "insect": list(p.insect), "robot": list(p.robot), "path": _path(run.path),
+                "reply": reply}  # fmt: skip
+        if p.others:
+            step["others"] = [list(o) for o in p.others]
+        return step
+
+    def acts(self, reply: dict[str, Any]) -> bool:
+        return reply.get("type") == "actions"
+
+    def act(self, run: EpisodeRun, reply: dict[str, Any], rng: np.random.Generator) -> EpisodeRun:
+        targets, sprays = _targets(reply, robot_ids(self.params.n_robots))
+        return advance(run, targets, sprays, self.arena, self.params, rng)
+
+
+BUDGET = "budget"
+"""Why :func:`run_episode` ended an episode when its ``budget`` of actions was spent."""
+
+
 def run_episode(
     agent: Agent[S],
     state: S,
-    arena: Arena,
-    params: SimParams,
+    stage: Stage[Any],
     campaign: Campaign,
     episode: int,
     t0: float,
     rng: np.random.Generator,
     on_record: Record | None = None,
+    budget: int | None = None,
 ) -> tuple[EpisodeRecord, S, Campaign]:
-    """One episode of the closed loop; ``on_record`` gets one dict per message exchanged."""
-    run = begin_episode(arena, params, campaign, episode, t0, rng)
-    ids = robot_ids(params.n_robots)
+    """One episode of the closed loop on ``stage``; ``on_record`` gets one dict per message
+    exchanged. With a ``budget``, the episode ends (``aborted``, reason ``budget``) once
+    that many actions were taken, before another observation."""
+    run = stage.begin(campaign, episode, t0, rng)
 
     def end_it(result: str, reason: str, extra: dict[str, Any]) -> None:
         nonlocal state
@@ -316,34 +432,32 @@ def run_episode(
             on_record({"type": "sim_end", "episode": episode, "reply": end, **extra})
 
     while True:
-        p = pose(run.world)
-        state, reply = agent.respond(state, observation_message(p, run.spray))
+        if budget is not None and run.iterations >= budget:
+            result, reason = "aborted", BUDGET
+            end_it(result, reason, {"path": _path(run.path)})
+            break
+        run, message = stage.observe(run, rng)
+        state, reply = agent.respond(state, message)
         reply = _checked(reply)
         if on_record is not None:
-            step = {"type": "step", "episode": episode, "insect_no": run.insect_no, "t": p.t,
-                    "insect": list(p.insect), "robot": list(p.robot), "path": _path(run.path),
-                    "reply": reply}  # fmt: skip
-            if p.others:
-                step["others"] = [list(o) for o in p.others]
-            on_record(step)
+            on_record(stage.step_record(run, reply))
         if reply.get("type") == "episode_end":
             result, reason = str(reply.get("result")), str(reply.get("reason"))
             break
         stop = run.stop
-        if stop is not None or reply.get("type") != "actions":
+        if stop is not None or not stage.acts(reply):
             # The simulator saw the end (or the agent went on past it): it ends the episode.
             result = stop_result(stop) if stop is not None else "failure"
             reason = stop or f"unexpected reply type {reply.get('type')!r}"
             end_it(result, reason, {})
             break
-        targets, sprays = _targets(reply, ids)
-        run = advance(run, targets, sprays, arena, params, rng)
-        if run.stop in ENDS_AT_ONCE:
+        run = stage.act(run, reply, rng)
+        if run.stop in stage.ends_at_once:
             result, reason = stop_result(run.stop), run.stop
             end_it(result, reason, {"path": _path(run.path)})
             break
         # goal/restricted: the next observation lets the agent see it
-    rec, campaign = close_episode(run, result, reason, params)
+    rec, campaign = close_episode(run, result, reason, stage.params)
     if on_record is not None:
         on_record({"type": "episode", **rec.to_dict()})
     return rec, state, campaign
@@ -352,28 +466,38 @@ def run_episode(
 def run_episodes(
     agent: Agent[S],
     state: S,
-    arena: Arena,
-    params: SimParams,
-    episodes: int,
+    stage: Stage[Any],
+    episodes: int | None,
     rng: np.random.Generator,
     first_episode: int = 0,
     on_record: Record | None = None,
     on_episode: Callable[[EpisodeRecord], None] | None = None,
+    *,
+    iterations: int | None = None,
 ) -> tuple[list[EpisodeRecord], S]:
-    """``episodes`` episodes of the closed loop, the simulator drawing from ``rng``.
+    """``episodes`` episodes of the closed loop on ``stage``, the simulator drawing from ``rng``;
+    or, with ``iterations``, episodes until that many actions were taken in all (the last
+    one ended for the ``budget``; chapter 6's run); or both, whichever comes first.
 
     Returns the records and the agent's state after the last episode. The clock
     runs on across episodes, with ``rest_between_s`` between them.
     """
-    campaign = start_campaign(params, rng)
-    out = []
-    t = 0.0
-    for e in range(first_episode, first_episode + episodes):
+    if episodes is None and iterations is None:
+        raise ValueError("run_episodes: give episodes, iterations or both")
+    for name, v in (("episodes", episodes), ("iterations", iterations)):
+        if v is not None and (type(v) is not int or v < 0):
+            raise ValueError(f"{name} must be a non-negative integer, got {show(v)}")
+    campaign = start_campaign(stage.params, rng)
+    out: list[EpisodeRecord] = []
+    t, e, done = 0.0, first_episode, 0
+    while (episodes is None or len(out) < episodes) and (iterations is None or done < iterations):
+        left = None if iterations is None else iterations - done
         rec, state, campaign = run_episode(
-            agent, state, arena, params, campaign, e, t, rng, on_record
+            agent, state, stage, campaign, e, t, rng, on_record, left
         )
         out.append(rec)
-        t = next_start(rec, params)
+        done += rec.iterations
+        t, e = next_start(rec, stage.params), e + 1
         if on_episode is not None:
             on_episode(rec)
     return out, state

@@ -467,6 +467,14 @@ class Ch6Observation(NamedTuple):
     sighting: Sighting | None
 
 
+class Ch6ObservationMsg(NamedTuple):
+    """An observation of mode ch6 as a protocol message: the robot's id and the message's."""
+
+    observation: Ch6Observation
+    robot_ids: tuple[Any, ...]
+    id: Any = None
+
+
 class Act(NamedTuple):
     """Go to ``target`` and spray: the chosen motion and cell, and what they were chosen from."""
 

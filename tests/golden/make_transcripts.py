@@ -115,51 +115,39 @@ def ch6_session_lines() -> list[str]:
     """Chapter 6 (#14): hello, the observations of 14 actions (and the searches between
     them) taken from the simulator with the learner seeded 7 in the loop, contours on
     the first six sightings, an episode_end from the shim."""
-    from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
-    from briq.sim.ch6 import Ch6SimParams, load_track, run_ch6
-    from briq.tasks.ch6 import load_ch6_params
+    from briq.chapters import controller_params
+    from briq.protocol import Controller, ControllerState
+    from briq.sim import run_episodes
+    from briq.tasks.ch6 import Ch6ObservationMsg
 
-    track = load_track("track_ch6")
-    params = load_ch6_params()
-    agent = HierAgent(HierConfig(params, track.points, track.closed), np.random.default_rng(7))
+    params = controller_params("ch6", seed=7)
+    inner = Controller(params, np.random.default_rng(7))
     lines = [json.dumps({"type": "hello", "id": "h1"})]
     sightings = []
 
-    class Recorder:
-        def decide(self, state, obs):
-            k = len(lines)
+    class Recorder:  # the shim's lines, as the learner in the loop saw them
+        def respond(self, state, message):
+            if not isinstance(message, Ch6ObservationMsg):
+                return inner.respond(state, message)
+            k, obs = len(lines), message.observation
             s = obs.sighting
             if s is not None:
                 sightings.append(k)
             if s is not None and len(sightings) > 6:
                 obs = obs._replace(sighting=s._replace(contour=None))
                 s = obs.sighting
-            camera = None
-            if s is not None:
-                camera = {"azimuth": s.azimuth_deg, "elevation": s.elevation_deg}
-                if s.contour is not None:
-                    camera["contour"] = [[round(x, 3), round(y, 3)] for x, y in s.contour]
-                    obs = obs._replace(
-                        sighting=s._replace(contour=tuple(map(tuple, camera["contour"])))
-                    )
-            x, y, h = obs.robot
-            lines.append(
-                json.dumps(
-                    {
-                        "type": "observation",
-                        "id": f"o{k}",
-                        "t": obs.t,
-                        "robots": [{"id": "r1", "x": x, "y": y, "heading": h}],
-                        "camera": camera,
-                    }
-                )
-            )
-            return agent.decide(state, obs)
+            if s is not None and s.contour is not None:
+                rounded = tuple((round(x, 3), round(y, 3)) for x, y in s.contour)
+                obs = obs._replace(sighting=s._replace(contour=rounded))
+            message = Ch6ObservationMsg(obs, ("r1",), f"o{k}")
+            d = params.chapter.encode(params.config, message)
+            lines.append(json.dumps({"type": "observation", "id": d["id"], "t": d["t"],
+                                     "robots": d["robots"], "camera": d["camera"]}))  # fmt: skip
+            return inner.respond(state, message)
 
-        def new_episode(self, state):
-            return agent.new_episode(state)
-
-    run_ch6(Recorder(), init_hier(), params, track, Ch6SimParams(), 14, np.random.default_rng(8))
+    stage = params.chapter.stage(params.config, None)
+    start = ControllerState(params.chapter.init(params.config))
+    run_episodes(Recorder(), start, stage, None, np.random.default_rng(8), iterations=14)
     lines.append(
         json.dumps(
             {"type": "episode_end", "result": "aborted", "reason": "operator stop", "id": "end"}

@@ -325,8 +325,15 @@ def test_6_d_state_show_reads_a_ch6_state_through_its_chapter(tmp_path):
     assert shown.exit_code == 0, shown.stderr
     s = json.loads(shown.stdout)
     assert (s["mode"], s["seed"], s["updates"], s["track"]) == ("ch6", 3, 2, "track_ch6")
-    assert (s["iterations"], s["searches"], s["episodes"], s["episode_in_progress"]) == (1, 1, 0, True)
-    assert sum(s["tries"]) == 0 and len(s["value_sums"]) == 8  # the first action's outcome is unseen
+    assert (s["iterations"], s["searches"], s["episodes"], s["episode_in_progress"]) == (
+        1,
+        1,
+        0,
+        True,
+    )
+    assert (
+        sum(s["tries"]) == 0 and len(s["value_sums"]) == 8
+    )  # the first action's outcome is unseen
     text = CliRunner().invoke(cli, ["state", "show", str(state)])
     assert text.exit_code == 0 and "mode ch6, track track_ch6 (29 points), seed 3" in text.stdout
     assert "1 iterations, 1 search commands, 2 updates" in text.stdout

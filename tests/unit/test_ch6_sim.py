@@ -7,11 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from briq.agents.hierarchical import HierAgent, HierConfig, init_hier
-from briq.experiments_ch6 import block_distances, experiment_ch6, summary_ch6
+from briq.agents.hierarchical import HierConfig
+from briq.chapters.ch6 import Ch6Config
+from briq.experiments_ch6 import act_paths, block_distances, experiment_ch6, run_ch6, summary_ch6
 from briq.geometry.camera import insect_position
 from briq.sim.camera import CameraParams, look
-from briq.sim.ch6 import Ch6SimParams, TrackError, load_track, run_ch6, track_from_dict
+from briq.sim.ch6 import CameraStage, Ch6SimParams, TrackError, load_track, track_from_dict
 from briq.tasks.ch6 import load_ch6_params
 
 P = load_ch6_params()
@@ -19,6 +20,8 @@ DIMS = {"r1": P.r1_mm, "l": P.l_mm, "h1": P.h1_mm}
 CAM = CameraParams()
 TRACK = load_track("track_ch6")
 CFG = HierConfig(P, TRACK.points, TRACK.closed)
+CH6CFG = Ch6Config(CFG, TRACK)
+STAGE = CameraStage(TRACK, P, Ch6SimParams())
 
 
 def test_look_sees_in_view_and_reads_back_to_the_insect():
@@ -122,35 +125,42 @@ def test_track_errors_are_all_reported():
 
 def test_run_ch6_takes_the_iterations_it_is_asked_and_is_reproducible():
     def go():
-        agent = HierAgent(CFG, np.random.default_rng(4))
-        return run_ch6(agent, init_hier(), P, TRACK, Ch6SimParams(), 40, np.random.default_rng(3))
+        return run_ch6(CH6CFG, STAGE, 40, np.random.default_rng(4), np.random.default_rng(3))
 
     a, b = go(), go()
-    assert len(a.iterations) == 40 and [r.iteration for r in a.iterations] == list(range(40))
+    acts = [r for r in a.records if r["type"] == "step" and r["reply"]["type"] == "actions"]
+    assert [r["reply"]["iteration"] for r in acts] == list(range(1, 41))
     assert sum(e.iterations for e in a.episodes) == 40 and a.episodes[-1].reason == "budget"
-    assert a.iterations == b.iterations and np.array_equal(a.state.q_behavior, b.state.q_behavior)
+    assert a.records == b.records and np.array_equal(
+        a.brain.hier.q_behavior, b.brain.hier.q_behavior
+    )
     # each action's path stays on the platform; every action was tried and counted
-    assert all(0 <= x <= 1960 and 0 <= y <= 1470 for r in a.iterations for x, y in r.path)
-    assert np.sum(a.state.tries) <= 40 and np.sum(a.state.successes) <= np.sum(a.state.tries)
-    d = block_distances(a, TRACK, 25)
+    assert len(a.paths) == 40
+    assert all(0 <= x <= 1960 and 0 <= y <= 1470 for path in a.paths for x, y in path)
+    h = a.brain.hier
+    assert np.sum(h.tries) <= 40 and np.sum(h.successes) <= np.sum(h.tries)
+    d = block_distances(a.paths, TRACK, 25)
     assert len(d) == 2 and all(math.isfinite(v) and v >= 0 for v in d)
+
+
+def test_an_actions_path_is_the_one_the_record_after_it_carries():
+    recs = [
+        {"type": "step", "reply": {"type": "search"}, "path": [[0, 0]]},
+        {"type": "step", "reply": {"type": "actions"}, "path": [[1, 1]]},
+        {"type": "step", "reply": {"type": "actions"}, "path": [[2, 2], [3, 3]]},
+        {"type": "sim_end", "reply": {"type": "episode_end"}, "path": [[4, 4]]},
+        {"type": "episode"},
+    ]
+    assert act_paths(recs) == [[[2, 2], [3, 3]], [[4, 4]]]
 
 
 def test_run_ch6_refuses_a_bad_budget():
     with pytest.raises(ValueError, match=re.escape("iterations must be a positive integer, got 0")):
-        run_ch6(
-            HierAgent(CFG, np.random.default_rng(0)),
-            init_hier(),
-            P,
-            TRACK,
-            Ch6SimParams(),
-            0,
-            np.random.default_rng(0),
-        )
+        run_ch6(CH6CFG, STAGE, 0, np.random.default_rng(0), np.random.default_rng(0))
 
 
 def test_experiment_ch6_is_paired_and_summarised():
-    res = experiment_ch6(CFG, TRACK, Ch6SimParams(), seeds=2, iterations=30, block=10, seed=7)
+    res = experiment_ch6(CH6CFG, Ch6SimParams(), seeds=2, iterations=30, block=10, seed=7)
     assert [r["seed_index"] for r in res] == [0, 1]
     assert all(len(r[m]["block_mm"]) == 3 for r in res for m in ("learner", "baseline"))
     # learning off: the baseline's behaviour table stays zero
@@ -172,6 +182,4 @@ def test_experiment_ch6_is_paired_and_summarised():
     assert s["blocks"][0]["learner"]["mean_mm"] == pytest.approx(
         np.mean([r["learner"]["block_mm"][0] for r in res])
     )
-    assert (
-        experiment_ch6(CFG, TRACK, Ch6SimParams(), seeds=2, iterations=30, block=10, seed=7) == res
-    )
+    assert experiment_ch6(CH6CFG, Ch6SimParams(), seeds=2, iterations=30, block=10, seed=7) == res

@@ -19,12 +19,17 @@ def test_the_thesis_registry_maps_each_mode_to_its_chapter():
 
 
 def test_a_mode_claimed_twice_is_refused_naming_both_chapters():
-    with pytest.raises(ChapterError, match="mode 'ch4' is claimed by chapter 'ch4' and by chapter 'ch4'"):
+    with pytest.raises(
+        ChapterError, match="mode 'ch4' is claimed by chapter 'ch4' and by chapter 'ch4'"
+    ):
         Registry.of([*BUILTIN, CH4])
 
 
 def test_an_unknown_mode_names_every_known_one():
-    with pytest.raises(ChapterError, match=re.escape("expected one of ch4, ch4-simple, ch5, ch5-noshare, ch6, got 'x'")):
+    with pytest.raises(
+        ChapterError,
+        match=re.escape("expected one of ch4, ch4-simple, ch5, ch5-noshare, ch6, got 'x'"),
+    ):
         THESIS["x"]
 
 

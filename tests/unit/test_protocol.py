@@ -145,7 +145,7 @@ def test_the_in_process_loop_equals_the_records_of_run_episodes_with_a_policy():
     agent = sim.PolicyAgent(sim.operator_action, arena, rng)
     log = []
     recs, area = sim.run_episodes(
-        agent, agent.start(), arena, sim.SimParams(), 2, rng, on_record=log.append
+        agent, agent.start(), sim.ArenaStage(arena, sim.SimParams()), 2, rng, on_record=log.append
     )
     assert [r["type"] for r in log if r["type"] == "episode"] == ["episode", "episode"]
     assert [

@@ -57,7 +57,12 @@ class TwoRobots:
 def _episodes(agent, arena=TWO, params=P2, seed=5, episodes=2):
     log = []
     recs, _ = sim.run_episodes(
-        agent, 0, arena, params, episodes, np.random.default_rng(seed), on_record=log.append
+        agent,
+        0,
+        sim.ArenaStage(arena, params),
+        episodes,
+        np.random.default_rng(seed),
+        on_record=log.append,
     )
     return recs, log
 
