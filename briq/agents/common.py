@@ -8,6 +8,7 @@ team refuse the same bad value with the same message.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -227,3 +228,28 @@ def progress_from(d: dict[str, Any], arena: Arena, problems: list[str]) -> dict[
 def tallies_dict(counts: Any) -> dict[str, int]:
     """The tallies of a learner or a team as a saved state holds them."""
     return {k: getattr(counts, k) for k in COUNTS}
+
+
+def progress_dict(agent: Any) -> dict[str, Any]:
+    """The episode counters, the pending action and the tallies of a learner or a team as a
+    saved state holds them, in its order (:func:`progress_from` reads the counters back).
+
+    The pending action's fields come in their order, ``at`` as :func:`snapshot_dict`
+    writes it and tuples as lists.
+    """
+    p = agent.pending
+    pending: dict[str, Any] | None = None
+    if p is not None:
+        pending = {"at": snapshot_dict(p.at)}
+        for f in fields(p)[1:]:
+            v = getattr(p, f.name)
+            pending[f.name] = list(v) if isinstance(v, tuple) else v
+    return {
+        "episode": agent.episode,
+        "iteration": agent.iteration,
+        "area": agent.area,
+        "episode_start_t": agent.episode_start_t,
+        "pending": pending,
+        "outcome": agent.outcome,
+        "tallies": tallies_dict(agent),
+    }

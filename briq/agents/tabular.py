@@ -14,7 +14,9 @@ check the observation (:func:`briq.tasks.check_observation`), perceive
 update Q(s, a) (eq. 2.5; a terminal state adds 0, and so does the end of the
 iteration or time budget: Algorithm 2 ends the episode there and the thesis does not
 separate the two, where Gymnasium would call the budget a truncation), and unless the episode ended
-choose the next action ε-greedily (:func:`briq.rl.epsilon_greedy`).
+choose the next action ε-greedily (:func:`briq.rl.epsilon_greedy`). The stages are
+the team's too, and stand once in :func:`briq.agents.agent.observe`; this module
+gives its reward and update and its choice.
 
 The reward of an action is measured from the poses when spraying began
 (``spray_start``; without it the previous observation stands for t_s) to this
@@ -33,28 +35,23 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from briq.agents.agent import close, in_progress, observe
 from briq.agents.common import LearnerError as LearnerError  # re-exported: its old home
 from briq.agents.common import (
     index,
+    progress_dict,
     progress_from,
     q_from,
     reals,
     schedule_problems,
     schedules_from,
-    snapshot_dict,
     snapshot_from,
-    tallied,
-    tallies_dict,
 )
 from briq.codec import show
 from briq.rl.qtable import epsilon_greedy, q_update, zero_table
 from briq.rl.schedules import PRESETS, Schedules
-from briq.tasks.ch4 import TASK_KEYS, Ch4Task, task_changes
-from briq.tasks.observation import (
-    Observation,
-    Snapshot,
-    check_observation,
-)
+from briq.tasks.ch4 import TASK_KEYS, Ch4Task, Percept, task_changes
+from briq.tasks.observation import Observation, Snapshot
 
 FloatArray = npt.NDArray[np.float64]
 SCHEMA = "briq.learner/1"
@@ -149,72 +146,44 @@ def init_learner(config: LearnerConfig | None = None) -> Learner:
     return Learner(q=zero_table(task.n_states, task.n_actions), area=task.arena.start_area)
 
 
+def _learn(
+    config: LearnerConfig, learner: Learner, pend: Pending, start: Snapshot, now: Snapshot,
+    seen: Percept, terminal: bool,
+) -> tuple[FloatArray, tuple[float, float, float]]:  # fmt: skip
+    reward, dd, de = config.task.reward(start, now, pend.goal)
+    q = q_update(
+        learner.q, pend.state, pend.action, reward, seen.state,
+        alpha=alpha(config, learner), gamma=gamma(config, learner), terminal=terminal,
+    )  # fmt: skip
+    return q, (reward, dd, de)
+
+
+def _choose(
+    config: LearnerConfig, learner: Learner, q: FloatArray, seen: Percept,
+    observation: Observation, now: Snapshot, rng: np.random.Generator,
+) -> tuple[Pending, tuple[float, float], bool]:  # fmt: skip
+    task = config.task
+    allowed = task.allowed_actions(seen)
+    action, explored = epsilon_greedy(q[seen.state], epsilon(config, learner), rng, allowed)
+    target = task.action_target((observation.insect[0], observation.insect[1]), action)
+    return Pending(now, seen.state, action, seen.goal), target, explored
+
+
 def step(
     config: LearnerConfig, learner: Learner, observation: Observation, rng: np.random.Generator
 ) -> tuple[Learner, Decision]:
     """One observation → the reward of the previous action, the update, the next action."""
-    if learner.outcome is not None:
-        raise LearnerError(
-            f"episode {learner.episode} is over ({learner.outcome}): call end_episode before the next observation"
-        )
-    task, pend = config.task, learner.pending
-    check_observation(observation, None if pend is None else pend.at.t, task.arena.size_mm)
-    seen = task.perceive(learner.area, observation.insect)
-    start_t = observation.t if learner.episode_start_t is None else learner.episode_start_t
-    now = observation.snapshot()
-    end = task.terminal(seen, learner.iteration, observation.t - start_t)
-    reward = dd = de = None
-    q = learner.q
-    if pend is not None:
-        reward, dd, de = task.reward(observation.spray_start or pend.at, now, pend.goal)
-        q = q_update(
-            q, pend.state, pend.action, reward, seen.state,
-            alpha=alpha(config, learner), gamma=gamma(config, learner), terminal=end is not None,
-        )  # fmt: skip
-    action = target = new_pending = None
-    explored = False
-    if end is None:
-        allowed = task.allowed_actions(seen)
-        action, explored = epsilon_greedy(q[seen.state], epsilon(config, learner), rng, allowed)
-        target = task.action_target((observation.insect[0], observation.insect[1]), action)
-        new_pending = Pending(now, seen.state, action, seen.goal)
-    acted = int(action is not None)
-    new = Learner(
-        q=q,
-        episode=learner.episode,
-        iteration=learner.iteration + acted,
-        area=seen.area,
-        episode_start_t=start_t,
-        pending=new_pending,
-        outcome=None if end is None else end[0],
-        successes=learner.successes,
-        failures=learner.failures,
-        aborted=learner.aborted,
-        total_iterations=learner.total_iterations + acted,
+    o = observe(
+        config, learner, observation, rng, end_call="end_episode", learn=_learn, choose=_choose
     )
+    reward, dd, de = (None, None, None) if o.learned is None else o.learned
+    pending, target, explored = (None, None, False) if o.chosen is None else o.chosen
+    new = Learner(q=o.q, pending=pending, **o.progress)
+    action = None if pending is None else pending.action
     decision = Decision(
-        state=seen.state,
-        heading_sector=seen.heading_sector,
-        goal_sector=seen.goal_sector,
-        area=seen.area,
-        subgoal=seen.goal,
-        action=action,
-        target=target,
-        explored=explored,
-        reward=reward,
-        dd=dd,
-        de=de,
-        outcome=None if end is None else end[0],
-        reason=None if end is None else end[1],
-        episode=learner.episode,
-        iteration=new.iteration,
+        **o.decision, action=action, target=target, explored=explored, reward=reward, dd=dd, de=de
     )
     return new, decision
-
-
-def episode_in_progress(learner: Learner) -> bool:
-    """Whether an observation has started an episode that :func:`end_episode` has not closed."""
-    return learner.episode_start_t is not None
 
 
 def end_episode(config: LearnerConfig, learner: Learner, result: str) -> Learner:
@@ -223,24 +192,11 @@ def end_episode(config: LearnerConfig, learner: Learner, result: str) -> Learner
     Raises :class:`LearnerError` when no episode is in progress (no observation since
     the last end): there is nothing to tally.
     """
-    counts = tallied(learner, result)
-    if not episode_in_progress(learner):
-        raise LearnerError(
-            f"no episode in progress (episode {learner.episode} has had no observation): "
-            "nothing to end"
-        )
-    return replace(
-        learner,
-        episode=learner.episode + 1,
-        iteration=0,
-        area=config.task.arena.start_area,
-        episode_start_t=None,
-        pending=None,
-        outcome=None,
-        successes=counts["successes"],
-        failures=counts["failures"],
-        aborted=counts["aborted"],
-    )
+    return replace(learner, **close(learner, result, config.task.arena.start_area))
+
+
+episode_in_progress = in_progress
+"""Whether an observation has started an episode that :func:`end_episode` has not closed."""
 
 
 # ----------------------------------------------------------------------------- persistence
@@ -252,7 +208,6 @@ def learner_to_dict(learner: Learner, config: LearnerConfig) -> dict[str, Any]:
     The task's reward mode, arena and rule base are recorded beside the learning, and
     :func:`learner_from_dict` checks them. No pickle anywhere.
     """
-    p = learner.pending
     task = config.task
     return {
         "schema": SCHEMA,
@@ -260,20 +215,7 @@ def learner_to_dict(learner: Learner, config: LearnerConfig) -> dict[str, Any]:
         "arena": task.arena.name,
         "rulebase": task.rulebase.name,
         "q": learner.q.tolist(),
-        "episode": learner.episode,
-        "iteration": learner.iteration,
-        "area": learner.area,
-        "episode_start_t": learner.episode_start_t,
-        "pending": None
-        if p is None
-        else {
-            "at": snapshot_dict(p.at),
-            "state": p.state,
-            "action": p.action,
-            "goal": list(p.goal),
-        },
-        "outcome": learner.outcome,
-        "tallies": tallies_dict(learner),
+        **progress_dict(learner),
     }
 
 

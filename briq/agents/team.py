@@ -8,7 +8,9 @@
     team = end_team_episode(config, team, result)                 # per episode
 
 Every robot k keeps one Q-table per field l (the insect's area, SPEC.md §4): ``q`` is
-shaped (robots, fields, states, actions). One observation, in stages:
+shaped (robots, fields, states, actions). One observation, in the stages of one
+robot's step (:func:`briq.agents.agent.observe`, the skeleton both share; this
+module gives stages 2 and 3):
 
 1. check it (:func:`briq.tasks.check_observation`; it must carry ``n_robots`` robots),
    perceive (area, field, sub-goal, state: :class:`briq.tasks.ch5.Ch5Task`);
@@ -45,19 +47,18 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from briq.agents.agent import close, in_progress, observe
 from briq.agents.common import (
     LearnerError,
     index,
+    progress_dict,
     progress_from,
     q_from,
     real,
     reals,
     schedule_problems,
     schedules_from,
-    snapshot_dict,
     snapshot_from,
-    tallied,
-    tallies_dict,
 )
 from briq.agents.expertise import scores_of, share_knowledge
 from briq.codec import is_finite_number, show
@@ -65,9 +66,9 @@ from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
 from briq.rl.qtable import epsilon_greedy, q_update
 from briq.rl.schedules import PRESETS, Schedule, Schedules
-from briq.tasks.ch4 import task_changes
+from briq.tasks.ch4 import Percept, task_changes
 from briq.tasks.ch5 import Ch5Task
-from briq.tasks.observation import MAX_ROBOTS, Observation, Snapshot, check_observation
+from briq.tasks.observation import MAX_ROBOTS, Observation, Snapshot
 
 FloatArray = npt.NDArray[np.float64]
 SCHEMA = "briq.team/1"
@@ -191,107 +192,95 @@ def init_team(config: TeamConfig | None = None) -> Team:
     return Team(q=q, rewards=_empty_rewards(cfg), area=t.arena.start_area)
 
 
-def team_step(
-    config: TeamConfig, team: Team, observation: Observation, rng: np.random.Generator
-) -> tuple[Team, TeamDecision]:
-    """One observation → each robot's reward and update, and the robots' next actions."""
-    if team.outcome is not None:
-        raise LearnerError(
-            f"episode {team.episode} is over ({team.outcome}): call end_team_episode before the next observation"
-        )
-    task, pend, n = config.task, team.pending, config.n_robots
-    if team.q.shape[:2] != (n, task.n_fields):
+def _check(config: TeamConfig, team: Team, observation: Observation) -> None:
+    n, n_fields = config.n_robots, config.task.n_fields
+    if team.q.shape[:2] != (n, n_fields):
         raise LearnerError(
             f"the team's tables are for {team.q.shape[0]} robot(s) x {team.q.shape[1]} field(s), "
-            f"the config has {n} x {task.n_fields}"
+            f"the config has {n} x {n_fields}"
         )
     if len(observation.robots) != n:
         raise LearnerError(
             f"the team drives {n} robot(s), the observation has {len(observation.robots)}"
         )
-    check_observation(observation, None if pend is None else pend.at.t, task.arena.size_mm)
-    seen = task.perceive(team.area, observation.insect)
+
+
+_Learned = tuple[Rewards, tuple[float, ...], tuple[float, ...], tuple[float, ...]]
+"""What learning from the robots' actions gave: the rewards recorded, and τ, Δd, Δe per robot."""
+
+
+def _learn(
+    config: TeamConfig, team: Team, pend: TeamPending, start: Snapshot, now: Snapshot,
+    seen: Percept, terminal: bool,
+) -> tuple[FloatArray, _Learned]:  # fmt: skip
+    task, n, q = config.task, config.n_robots, team.q
+    out = [task.reward(start, now, pend.goal, k) for k in range(n)]
+    taus = tuple(o[0] for o in out)
+    a, g = _value(config, "alpha", team), _value(config, "gamma", team)
+    new_q = q.copy()
+    for k in range(n):
+        new_q[k, pend.field] = q_update(
+            q[k, pend.field], pend.state, pend.actions[k], taus[k], seen.state,
+            alpha=a, gamma=g, terminal=terminal,
+        )  # fmt: skip
+    new_q.setflags(write=False)
+    rewards = tuple(
+        tuple((*r, taus[k]) if f == pend.field else r for f, r in enumerate(team.rewards[k]))
+        for k in range(n)
+    )
+    return new_q, (rewards, taus, tuple(o[1] for o in out), tuple(o[2] for o in out))
+
+
+_Chosen = tuple[TeamPending, tuple[tuple[float, float], ...], tuple[bool, ...], tuple[int, ...]]
+"""The robots' next actions (as pending), their targets, whether each explored, the order."""
+
+
+def _choose(
+    config: TeamConfig, team: Team, q: FloatArray, seen: Percept, observation: Observation,
+    now: Snapshot, rng: np.random.Generator,
+) -> _Chosen:  # fmt: skip
+    task, n = config.task, config.n_robots
     fld = task.field_of(seen.area)
-    start_t = observation.t if team.episode_start_t is None else team.episode_start_t
-    now = observation.snapshot()
-    end = task.terminal(seen, team.iteration, observation.t - start_t)
-    q, rewards = team.q, team.rewards
-    taus = dds = des = None
-    if pend is not None:
-        start = observation.spray_start or pend.at
-        out = [task.reward(start, now, pend.goal, k) for k in range(n)]
-        taus = tuple(o[0] for o in out)
-        dds, des = tuple(o[1] for o in out), tuple(o[2] for o in out)
-        a, g = _value(config, "alpha", team), _value(config, "gamma", team)
-        new_q = q.copy()
-        for k in range(n):
-            new_q[k, pend.field] = q_update(
-                q[k, pend.field], pend.state, pend.actions[k], taus[k], seen.state,
-                alpha=a, gamma=g, terminal=end is not None,
-            )  # fmt: skip
-        new_q.setflags(write=False)
-        q = new_q
-        rewards = tuple(
-            tuple((*r, taus[k]) if f == pend.field else r for f, r in enumerate(rewards[k]))
-            for k in range(n)
-        )
-    actions = targets = explored = order = new_pending = None
-    if end is None:
-        order = random_order(n, rng)
-        eps = _value(config, "epsilon", team)
-        chosen: dict[int, tuple[int, bool]] = {}
-        taken: tuple[int, ...] = ()
-        for k in order:
-            free = task.allowed_actions(taken) if taken else None  # None: every point
-            if free is not None and not free:
-                raise LearnerError(
-                    f"no action point is left for robot {k} after {list(taken)}: "
-                    f"separation_mm {task.separation_mm!r} is too large for {n} robots"
-                )
-            act, exp = epsilon_greedy(q[k, fld, seen.state], eps, rng, free)
-            chosen[k] = (act, exp)
-            taken += (act,)
-        actions = tuple(chosen[k][0] for k in range(n))
-        explored = tuple(chosen[k][1] for k in range(n))
-        xy = (observation.insect[0], observation.insect[1])
-        targets = tuple(task.action_target(xy, a) for a in actions)
-        new_pending = TeamPending(now, seen.state, fld, actions, seen.goal)
-    acted = int(actions is not None)
+    order = random_order(n, rng)
+    eps = _value(config, "epsilon", team)
+    chosen: dict[int, tuple[int, bool]] = {}
+    taken: tuple[int, ...] = ()
+    for k in order:
+        free = task.allowed_actions(taken) if taken else None  # None: every point
+        if free is not None and not free:
+            raise LearnerError(
+                f"no action point is left for robot {k} after {list(taken)}: "
+                f"separation_mm {task.separation_mm!r} is too large for {n} robots"
+            )
+        act, exp = epsilon_greedy(q[k, fld, seen.state], eps, rng, free)
+        chosen[k] = (act, exp)
+        taken += (act,)
+    actions = tuple(chosen[k][0] for k in range(n))
+    xy = (observation.insect[0], observation.insect[1])
+    targets = tuple(task.action_target(xy, a) for a in actions)
+    pending = TeamPending(now, seen.state, fld, actions, seen.goal)
+    return pending, targets, tuple(chosen[k][1] for k in range(n)), order
+
+
+def team_step(
+    config: TeamConfig, team: Team, observation: Observation, rng: np.random.Generator
+) -> tuple[Team, TeamDecision]:
+    """One observation → each robot's reward and update, and the robots' next actions."""
+    o = observe(
+        config, team, observation, rng,
+        end_call="end_team_episode", learn=_learn, choose=_choose, check=_check,
+    )  # fmt: skip
+    rewards, taus, dds, des = (team.rewards, None, None, None) if o.learned is None else o.learned
+    pending, targets, explored, order = (None, None, None, None) if o.chosen is None else o.chosen
     new = Team(  # not dataclasses.replace: this is the hot path, and replace costs 20 us
-        q=q,
-        rewards=rewards,
-        episode=team.episode,
-        iteration=team.iteration + acted,
-        area=seen.area,
-        episode_start_t=start_t,
-        pending=new_pending,
-        outcome=None if end is None else end[0],
-        scores=team.scores,
-        shared=team.shared,
-        successes=team.successes,
-        failures=team.failures,
-        aborted=team.aborted,
-        total_iterations=team.total_iterations + acted,
-    )
+        q=o.q, rewards=rewards, pending=pending, scores=team.scores, shared=team.shared,
+        **o.progress,
+    )  # fmt: skip
     decision = TeamDecision(
-        state=seen.state,
-        heading_sector=seen.heading_sector,
-        goal_sector=seen.goal_sector,
-        area=seen.area,
-        field=fld,
-        subgoal=seen.goal,
-        actions=actions,
-        targets=targets,
-        explored=explored,
-        order=order,
-        rewards=taus,
-        dd=dds,
-        de=des,
-        outcome=None if end is None else end[0],
-        reason=None if end is None else end[1],
-        episode=team.episode,
-        iteration=new.iteration,
-    )
+        **o.decision, field=config.task.field_of(o.decision["area"]),
+        actions=None if pending is None else pending.actions, targets=targets,
+        explored=explored, order=order, rewards=taus, dd=dds, de=des,
+    )  # fmt: skip
     return new, decision
 
 
@@ -303,11 +292,6 @@ def random_order(n: int, rng: np.random.Generator) -> tuple[int, ...]:
         j = min(int(rng.random() * (i + 1)), i)
         order[i], order[j] = order[j], order[i]
     return tuple(order)
-
-
-def team_episode_in_progress(team: Team) -> bool:
-    """Whether an observation has started an episode that :func:`end_team_episode` has not closed."""
-    return team.episode_start_t is not None
 
 
 def team_scores(config: TeamConfig, team: Team) -> FloatArray:
@@ -324,11 +308,7 @@ def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
     Raises :class:`~briq.agents.common.LearnerError` when no episode is in progress.
     An action still pending (an aborted episode) is dropped unrewarded.
     """
-    counts = tallied(team, result)
-    if not team_episode_in_progress(team):
-        raise LearnerError(
-            f"no episode in progress (episode {team.episode} has had no observation): nothing to end"
-        )
+    closed = close(team, result, config.task.arena.start_area)
     scores = team_scores(config, team)
     q = share_knowledge(team.q, scores) if config.share else team.q
     rewards = _empty_rewards(config) if config.measures_over == "episode" else team.rewards
@@ -336,17 +316,9 @@ def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
         team,
         q=q,
         rewards=rewards,
-        episode=team.episode + 1,
-        iteration=0,
-        area=config.task.arena.start_area,
-        episode_start_t=None,
-        pending=None,
-        outcome=None,
         scores=tuple(tuple(float(v) for v in row) for row in scores),
         shared=config.share,
-        successes=counts["successes"],
-        failures=counts["failures"],
-        aborted=counts["aborted"],
+        **closed,
     )
 
 
@@ -359,7 +331,6 @@ def team_to_dict(team: Team, config: TeamConfig) -> dict[str, Any]:
     The sharing, arena, rule bases and team size are recorded beside the learning;
     :func:`team_from_dict` checks them.
     """
-    p = team.pending
     return {
         "schema": SCHEMA,
         "share": config.share,
@@ -371,21 +342,7 @@ def team_to_dict(team: Team, config: TeamConfig) -> dict[str, Any]:
         "rewards": [[list(r) for r in rk] for rk in team.rewards],
         "scores": None if team.scores is None else [list(r) for r in team.scores],
         "shared": team.shared,
-        "episode": team.episode,
-        "iteration": team.iteration,
-        "area": team.area,
-        "episode_start_t": team.episode_start_t,
-        "pending": None
-        if p is None
-        else {
-            "at": snapshot_dict(p.at),
-            "state": p.state,
-            "field": p.field,
-            "actions": list(p.actions),
-            "goal": list(p.goal),
-        },
-        "outcome": team.outcome,
-        "tallies": tallies_dict(team),
+        **progress_dict(team),
     }
 
 
@@ -504,6 +461,9 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
         raise LearnerError("; ".join(problems))
     return Team(q=q, rewards=rewards, pending=pending, scores=scores, shared=shared, **progress)
 
+
+team_episode_in_progress = in_progress
+"""Whether an observation has started an episode that :func:`end_team_episode` has not closed."""
 
 # ----------------------------------------------------------------------------- config files
 
