@@ -1,4 +1,14 @@
-"""One step for a robot and a team: the skeleton of Algorithms 2 and 4, and their episode ends.
+"""One agent: the interface every learner implements, and the step a robot and a team share.
+
+:class:`Agent` is six functions with one set of signatures: ``init``, ``step``,
+``end_episode``, ``in_progress``, ``to_dict``, ``from_dict``. Each learner's module
+is an agent, under these names beside its older ones (``team.step`` is
+``team_step``), so a caller holds the module and never asks which chapter it is::
+
+    agent: Agent[LearnerConfig, Learner, Observation, Decision] = briq.agents.tabular
+    state = agent.init(config)
+    state, decision = agent.step(config, state, observation, rng)
+    state = agent.end_episode(config, state, "success")
 
 Chapter 4's robot (:mod:`briq.agents.tabular`) and chapter 5's team
 (:mod:`briq.agents.team`) take an observation through one skeleton, :func:`observe`:
@@ -16,14 +26,14 @@ learner into a team and back at every observation and record rewards nobody read
 the generic step keeps each state as it is and the skeleton once. Chapter 6's
 learner (:mod:`briq.agents.hierarchical`) has no step of this shape (its
 observation is a camera reading or nothing, its decision a target or a search
-command).
+command) and implements the interface alone.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -37,6 +47,38 @@ if TYPE_CHECKING:
     from briq.agents.team import Team, TeamConfig
 
 FloatArray = npt.NDArray[np.float64]
+C = TypeVar("C", contravariant=True)
+S = TypeVar("S")
+Obs = TypeVar("Obs", contravariant=True)
+D = TypeVar("D", covariant=True)
+
+
+@runtime_checkable
+class Agent(Protocol[C, S, Obs, D]):
+    """A learner: its config ``C``, its state ``S``, what it observes and decides.
+
+    Every call is pure: a new state comes back and the arguments are unchanged.
+    """
+
+    def init(self, config: C, /) -> S:
+        """A state that has learned nothing."""
+
+    def step(
+        self, config: C, state: S, observation: Obs, rng: np.random.Generator, /
+    ) -> tuple[S, D]:
+        """One observation in, the new state and the decision out."""
+
+    def end_episode(self, config: C, state: S, result: str, /) -> S:
+        """Close the episode in progress, which ended in ``result`` (success, failure, aborted)."""
+
+    def in_progress(self, state: S, /) -> bool:
+        """Whether an observation has started an episode that ``end_episode`` has not closed."""
+
+    def to_dict(self, state: S, config: C, /) -> dict[str, Any]:
+        """The state as JSON-ready data, with what it was learned under."""
+
+    def from_dict(self, d: Any, config: C, /) -> S:
+        """The state ``to_dict`` wrote, checked against ``config``."""
 
 
 # The skeleton's two kinds of learner and of config (forward references: their modules use this one).

@@ -25,6 +25,10 @@ else, at a first sighting, the camera's line of sight (our reading). Then:
 Not seen: the pending action is dropped (its outcome is unknown) and the decision
 is the next command of the lost-insect search (:func:`briq.tasks.ch6.search_command`),
 counted from the robot's heading when the insect was lost.
+
+The module is an agent of :class:`briq.agents.agent.Agent`: ``step`` is
+:func:`hier_step`, ``end_episode`` :func:`end_hier_episode` (the new start of
+:meth:`HierAgent.new_episode`), ``in_progress`` :func:`hier_in_progress`.
 """
 
 from __future__ import annotations
@@ -63,6 +67,7 @@ from briq.tasks.ch6 import (
     is_behavior_goal,
     search_command,
 )
+from briq.tasks.observation import RESULTS
 
 FRONT_MIDDLE = 1  # section 0 (ahead), range 1: where a walk starts when the robot is nowhere near
 
@@ -137,8 +142,8 @@ class HierState:
     searches: int = 0  # search commands given
 
 
-def init_hier() -> HierState:
-    """A learner that knows nothing: all tables zero, no counts."""
+def init_hier(config: HierConfig | None = None) -> HierState:
+    """A learner that knows nothing: all tables zero, no counts (the same for every config)."""
     zeros = tuple(tuple(0 for _ in range(N_CELLS)) for _ in MOTIONS)
     return HierState(
         zero_table(N_BEHAVIOR_STATES, len(MOTIONS)),
@@ -279,7 +284,30 @@ class HierAgent:
 
     def new_episode(self, state: HierState) -> HierState:
         """A new start: the last action's outcome is never seen; the goal and the insect are new."""
-        return replace(state, pending=None, goal=None, insect=None, lost=0)
+        return _restarted(state)
+
+
+def _restarted(state: HierState) -> HierState:
+    return replace(state, pending=None, goal=None, insect=None, lost=0)
+
+
+def hier_in_progress(state: HierState) -> bool:
+    """Whether an observation came since the episode's start (:meth:`HierAgent.new_episode`):
+    the insect was seen, or is being searched for."""
+    return state.insect is not None or state.lost > 0
+
+
+def end_hier_episode(config: HierConfig, state: HierState, result: str) -> HierState:
+    """Close the episode in progress as :meth:`HierAgent.new_episode` starts the next.
+
+    Chapter 6 tallies no results: ``result`` is only checked. Raises :class:`Ch6Error`
+    for a ``result`` that is none of ``RESULTS`` or when no episode is in progress.
+    """
+    if result not in RESULTS:
+        raise Ch6Error(f"result must be one of {', '.join(RESULTS)}, got {result!r}")
+    if not hier_in_progress(state):
+        raise Ch6Error("no episode in progress (no observation since its start): nothing to end")
+    return _restarted(state)
 
 
 # ----------------------------------------------------------------------------- persistence
@@ -416,3 +444,14 @@ def hier_from_dict(d: Any, config: HierConfig) -> HierState:
         None if insect is None else (insect[0], insect[1], insect[2]),
         ints["lost"], float(sh), ints["iterations"], ints["searches"],
     )  # fmt: skip
+
+
+# ----------------------------------------------------------------------------- the agent interface
+# This module is a briq.agents.agent.Agent.
+
+init = init_hier
+step = hier_step
+end_episode = end_hier_episode
+in_progress = hier_in_progress
+to_dict = hier_to_dict
+from_dict = hier_from_dict

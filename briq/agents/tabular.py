@@ -16,7 +16,8 @@ iteration or time budget: Algorithm 2 ends the episode there and the thesis does
 separate the two, where Gymnasium would call the budget a truncation), and unless the episode ended
 choose the next action ε-greedily (:func:`briq.rl.epsilon_greedy`). The stages are
 the team's too, and stand once in :func:`briq.agents.agent.observe`; this module
-gives its reward and update and its choice.
+gives its reward and update and its choice. The module is an agent of
+:class:`briq.agents.agent.Agent` (``init``, ``step``, ``end_episode``, …).
 
 The reward of an action is measured from the poses when spraying began
 (``spray_start``; without it the previous observation stands for t_s) to this
@@ -35,7 +36,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.agent import close, in_progress, observe
+from briq.agents.agent import close, observe
+from briq.agents.agent import in_progress as in_progress  # the agent interface's
 from briq.agents.common import LearnerError as LearnerError  # re-exported: its old home
 from briq.agents.common import (
     index,
@@ -292,3 +294,11 @@ def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
     if problems:
         raise LearnerError("; ".join(problems))
     return cfg
+
+
+# ----------------------------------------------------------------------------- the agent interface
+# With step, end_episode and in_progress, this module is a briq.agents.agent.Agent.
+
+init = init_learner
+to_dict = learner_to_dict
+from_dict = learner_from_dict

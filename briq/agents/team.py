@@ -37,6 +37,8 @@ criteria", §5.2.1) or, with ``"run"``, every reward since the team was created
 (which the state file then keeps too: it grows by one float per robot and iteration,
 and so does every save).
 α, Γ, ε follow chapter 5's schedules by episode (eq. 5.24, 5.25; SPEC.md §2).
+The module is an agent of :class:`briq.agents.agent.Agent` (``team.step`` is
+:func:`team_step`, ``team.end_episode`` :func:`end_team_episode`, …).
 """
 
 from __future__ import annotations
@@ -47,7 +49,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.agent import close, in_progress, observe
+from briq.agents.agent import close, observe
+from briq.agents.agent import in_progress as in_progress  # the agent interface's
 from briq.agents.common import (
     LearnerError,
     index,
@@ -505,3 +508,13 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
     if problems:
         raise LearnerError("; ".join(problems))
     return cfg
+
+
+# ----------------------------------------------------------------------------- the agent interface
+# With in_progress, this module is a briq.agents.agent.Agent.
+
+init = init_team
+step = team_step
+end_episode = end_team_episode
+to_dict = team_to_dict
+from_dict = team_from_dict
