@@ -17,139 +17,183 @@ A pure, dependency-light implementation of Son (2015). The rooms (docs/architect
 - :mod:`briq.experiments`: runs, the paired-seed design, the thesis' tables;
 - :mod:`briq.sweeps`: parameter sweeps over the simulator and the learner (``briq.sweep``).
 
-The names most users need are re-exported here (chapter 6's lazily; the trajectory's
-``nearest`` and ``goal`` as ``nearest_point`` and ``trajectory_goal``). SPEC.md's decisions are cited in
-each docstring.
+The names most users need are re-exported here, each imported on first use (PEP 562), so
+that ``import briq`` and ``briq --version`` load none of the rooms; the trajectory's
+``nearest`` and ``goal`` as ``nearest_point`` and ``trajectory_goal``. SPEC.md's decisions
+are cited in each docstring.
 """
 
 from typing import TYPE_CHECKING, Any
 
 from briq._version import __version__
-from briq.agents.expertise import (
-    ExpertiseError,
-    expertise_measures,
-    expertise_score,
-    measures_of,
-    scores_of,
-    share_knowledge,
-    sharing_round,
-    sharing_weights,
-)
-from briq.agents.tabular import (
-    Decision,
-    Learner,
-    LearnerConfig,
-    LearnerError,
-    Pending,
-    alpha,
-    config_from_dict,
-    end_episode,
-    epsilon,
-    gamma,
-    init_learner,
-    learner_from_dict,
-    learner_to_dict,
-    step,
-)
-from briq.agents.team import (
-    Team,
-    TeamConfig,
-    TeamDecision,
-    TeamPending,
-    end_team_episode,
-    init_team,
-    team_config_from_dict,
-    team_from_dict,
-    team_scores,
-    team_step,
-    team_to_dict,
-)
-from briq.codec import JsonError
-from briq.fuzzy import (
-    SHIPPED,
-    CompiledRuleBase,
-    Explanation,
-    InferenceError,
-    MembershipError,
-    Rule,
-    RuleBase,
-    RuleBaseError,
-    Term,
-    Variable,
-    compile_rulebase,
-    evaluate,
-    evaluate_points,
-    explain,
-    firing_strengths,
-    l_shoulder,
-    load_rulebase,
-    parse_rulebase_text,
-    r_shoulder,
-    rulebase_from_dict,
-    rulebase_to_dict,
-    trapezoid,
-    triangle,
-    validate,
-)
-from briq.geometry import (
-    AngleError,
-    Arena,
-    ArenaError,
-    Transition,
-    arena_from_dict,
-    direction_deg,
-    in_goal,
-    is_restricted,
-    load_arena,
-    location_cell,
-    next_area,
-    sector8,
-    sector_center_deg,
-    subgoal,
-    validate_arena,
-    wrap_angle,
-)
-from briq.rl import (
-    PRESETS,
-    Discrete,
-    Product,
-    QLearningError,
-    Schedule,
-    Schedules,
-    SpaceError,
-    epsilon_greedy,
-    q_update,
-    zero_table,
-)
-from briq.tasks import (
-    Ch4Task,
-    Ch5Task,
-    Observation,
-    ObservationError,
-    Percept,
-    ReactionError,
-    Snapshot,
-    action_point,
-    action_points,
-    check_observation,
-    distance_changes,
-    fuzzy_reward,
-    simple_reward,
-    state_index,
-)
 
-if TYPE_CHECKING:
-    from briq.agents.hierarchical import HierAgent, HierConfig, HierState, hier_step, init_hier
-    from briq.experiments import experiment, learn_on_sim, records
-    from briq.fuzzy.fcl import FclError, from_fcl, to_fcl
-    from briq.fuzzy.fll import FllError, from_fll, to_fll
-    from briq.geometry.camera import CameraError, aim, insect_position
-    from briq.geometry.contour import ContourError, heading_from_contour
-    from briq.geometry.trajectory import Goal, Nearest, TrajectoryError
+if TYPE_CHECKING:  # the same names, for mypy and IDEs (tests/unit/test_exports.py keeps them equal)
+    from briq.agents.expertise import (
+        ExpertiseError,
+        expertise_measures,
+        expertise_score,
+        measures_of,
+        scores_of,
+        share_knowledge,
+        sharing_round,
+        sharing_weights,
+    )
+    from briq.agents.hierarchical import (
+        HierAgent,
+        HierConfig,
+        HierState,
+        hier_step,
+        init_hier,
+    )
+    from briq.agents.tabular import (
+        Decision,
+        Learner,
+        LearnerConfig,
+        LearnerError,
+        Pending,
+        alpha,
+        config_from_dict,
+        end_episode,
+        epsilon,
+        gamma,
+        init_learner,
+        learner_from_dict,
+        learner_to_dict,
+        step,
+    )
+    from briq.agents.team import (
+        Team,
+        TeamConfig,
+        TeamDecision,
+        TeamPending,
+        end_team_episode,
+        init_team,
+        team_config_from_dict,
+        team_from_dict,
+        team_scores,
+        team_step,
+        team_to_dict,
+    )
+    from briq.codec import (
+        JsonError,
+    )
+    from briq.experiments import (
+        experiment,
+        learn_on_sim,
+        records,
+    )
+    from briq.fuzzy import (
+        SHIPPED,
+        CompiledRuleBase,
+        Explanation,
+        InferenceError,
+        MembershipError,
+        Rule,
+        RuleBase,
+        RuleBaseError,
+        Term,
+        Variable,
+        compile_rulebase,
+        evaluate,
+        evaluate_points,
+        explain,
+        firing_strengths,
+        l_shoulder,
+        load_rulebase,
+        parse_rulebase_text,
+        r_shoulder,
+        rulebase_from_dict,
+        rulebase_to_dict,
+        trapezoid,
+        triangle,
+        validate,
+    )
+    from briq.fuzzy.fcl import (
+        FclError,
+        from_fcl,
+        to_fcl,
+    )
+    from briq.fuzzy.fll import (
+        FllError,
+        from_fll,
+        to_fll,
+    )
+    from briq.geometry import (
+        AngleError,
+        Arena,
+        ArenaError,
+        Transition,
+        arena_from_dict,
+        direction_deg,
+        in_goal,
+        is_restricted,
+        load_arena,
+        location_cell,
+        next_area,
+        sector8,
+        sector_center_deg,
+        subgoal,
+        validate_arena,
+        wrap_angle,
+    )
+    from briq.geometry.camera import (
+        CameraError,
+        aim,
+        insect_position,
+    )
+    from briq.geometry.contour import (
+        ContourError,
+        heading_from_contour,
+    )
+    from briq.geometry.trajectory import (
+        Goal,
+        Nearest,
+        TrajectoryError,
+    )
     from briq.geometry.trajectory import goal as trajectory_goal
     from briq.geometry.trajectory import nearest as nearest_point
-    from briq.sim.episode import EpisodeRecord, run_episode, run_episodes
-    from briq.sweeps import Axis, SweepError, SweepPlan, SweepResult, plan_sweep, run_sweep, sweep
+    from briq.rl import (
+        PRESETS,
+        Discrete,
+        Product,
+        QLearningError,
+        Schedule,
+        Schedules,
+        SpaceError,
+        epsilon_greedy,
+        q_update,
+        zero_table,
+    )
+    from briq.sim.episode import (
+        EpisodeRecord,
+        run_episode,
+        run_episodes,
+    )
+    from briq.sweeps import (
+        Axis,
+        SweepError,
+        SweepPlan,
+        SweepResult,
+        plan_sweep,
+        run_sweep,
+        sweep,
+    )
+    from briq.tasks import (
+        Ch4Task,
+        Ch5Task,
+        Observation,
+        ObservationError,
+        Percept,
+        ReactionError,
+        Snapshot,
+        action_point,
+        action_points,
+        check_observation,
+        distance_changes,
+        fuzzy_reward,
+        simple_reward,
+        state_index,
+    )
     from briq.tasks.ch6 import (
         MOTIONS,
         Act,
@@ -170,72 +214,74 @@ if TYPE_CHECKING:
         search_command,
     )
 
-_LAZY = {
-    "FclError": "briq.fuzzy.fcl",
-    "from_fcl": "briq.fuzzy.fcl",
-    "to_fcl": "briq.fuzzy.fcl",
-    "FllError": "briq.fuzzy.fll",
-    "from_fll": "briq.fuzzy.fll",
-    "to_fll": "briq.fuzzy.fll",
-    "EpisodeRecord": "briq.sim.episode",
-    "run_episode": "briq.sim.episode",
-    "run_episodes": "briq.sim.episode",
-    "experiment": "briq.experiments",
-    "learn_on_sim": "briq.experiments",
-    "records": "briq.experiments",
-    "Axis": "briq.sweeps",
-    "SweepError": "briq.sweeps",
-    "SweepPlan": "briq.sweeps",
-    "SweepResult": "briq.sweeps",
-    "plan_sweep": "briq.sweeps",
-    "run_sweep": "briq.sweeps",
-    "sweep": "briq.sweeps",
-    # chapter 6 (#14): light, but kept out of `briq step`'s start-up for chapter 4
-    "CameraError": "briq.geometry.camera",
-    "aim": "briq.geometry.camera",
-    "insect_position": "briq.geometry.camera",
-    "ContourError": "briq.geometry.contour",
-    "heading_from_contour": "briq.geometry.contour",
-    "Goal": "briq.geometry.trajectory",
-    "Nearest": "briq.geometry.trajectory",
-    "TrajectoryError": "briq.geometry.trajectory",
-    "nearest_point": "briq.geometry.trajectory",
-    "trajectory_goal": "briq.geometry.trajectory",
-    "MOTIONS": "briq.tasks.ch6",
-    "Ch6Error": "briq.tasks.ch6",
-    "Ch6Params": "briq.tasks.ch6",
-    "SearchCommand": "briq.tasks.ch6",
-    "action_cell": "briq.tasks.ch6",
-    "behavior_state": "briq.tasks.ch6",
-    "cell_centre": "briq.tasks.ch6",
-    "ch6_params_from_dict": "briq.tasks.ch6",
-    "classify_motion": "briq.tasks.ch6",
-    "inner_search": "briq.tasks.ch6",
-    "is_behavior_goal": "briq.tasks.ch6",
-    "load_ch6_params": "briq.tasks.ch6",
-    "search_command": "briq.tasks.ch6",
-    "Act": "briq.tasks.ch6",
-    "Ch6Observation": "briq.tasks.ch6",
-    "Search": "briq.tasks.ch6",
-    "Sighting": "briq.tasks.ch6",
-    "HierAgent": "briq.agents.hierarchical",
-    "HierConfig": "briq.agents.hierarchical",
-    "HierState": "briq.agents.hierarchical",
-    "hier_step": "briq.agents.hierarchical",
-    "init_hier": "briq.agents.hierarchical",
+# module -> the names re-exported from it, each imported on first use (#22)
+_EXPORTS = {
+    "briq.agents.expertise": (
+        "ExpertiseError expertise_measures expertise_score measures_of scores_of share_knowledge "
+        "sharing_round sharing_weights"
+    ),
+    "briq.agents.hierarchical": "HierAgent HierConfig HierState hier_step init_hier",
+    "briq.agents.tabular": (
+        "Decision Learner LearnerConfig LearnerError Pending alpha config_from_dict end_episode "
+        "epsilon gamma init_learner learner_from_dict learner_to_dict step"
+    ),
+    "briq.agents.team": (
+        "Team TeamConfig TeamDecision TeamPending end_team_episode init_team team_config_from_dict "
+        "team_from_dict team_scores team_step team_to_dict"
+    ),
+    "briq.codec": "JsonError",
+    "briq.experiments": "experiment learn_on_sim records",
+    "briq.fuzzy": (
+        "SHIPPED CompiledRuleBase Explanation InferenceError MembershipError Rule RuleBase "
+        "RuleBaseError Term Variable compile_rulebase evaluate evaluate_points explain "
+        "firing_strengths l_shoulder load_rulebase parse_rulebase_text r_shoulder "
+        "rulebase_from_dict rulebase_to_dict trapezoid triangle validate"
+    ),
+    "briq.fuzzy.fcl": "FclError from_fcl to_fcl",
+    "briq.fuzzy.fll": "FllError from_fll to_fll",
+    "briq.geometry": (
+        "AngleError Arena ArenaError Transition arena_from_dict direction_deg in_goal "
+        "is_restricted load_arena location_cell next_area sector8 sector_center_deg subgoal "
+        "validate_arena wrap_angle"
+    ),
+    "briq.geometry.camera": "CameraError aim insect_position",
+    "briq.geometry.contour": "ContourError heading_from_contour",
+    "briq.geometry.trajectory": "Goal Nearest TrajectoryError nearest_point trajectory_goal",
+    "briq.rl": (
+        "PRESETS Discrete Product QLearningError Schedule Schedules SpaceError epsilon_greedy "
+        "q_update zero_table"
+    ),
+    "briq.sim.episode": "EpisodeRecord run_episode run_episodes",
+    "briq.sweeps": "Axis SweepError SweepPlan SweepResult plan_sweep run_sweep sweep",
+    "briq.tasks": (
+        "Ch4Task Ch5Task Observation ObservationError Percept ReactionError Snapshot action_point "
+        "action_points check_observation distance_changes fuzzy_reward simple_reward state_index"
+    ),
+    "briq.tasks.ch6": (
+        "MOTIONS Act Ch6Error Ch6Observation Ch6Params Search SearchCommand Sighting action_cell "
+        "behavior_state cell_centre ch6_params_from_dict classify_motion inner_search "
+        "is_behavior_goal load_ch6_params search_command"
+    ),
 }
-# Exported under a name less generic than the module's own.
-_RENAMED = {"trajectory_goal": "goal", "nearest_point": "nearest"}
+_LAZY = {name: module for module, names in _EXPORTS.items() for name in names.split()}
+_RENAMED = {"trajectory_goal": "goal", "nearest_point": "nearest"}  # less generic than their own
 
 
 def __getattr__(name: str) -> Any:
-    """FCL/FLL, the simulator and the experiments are imported on first use (PEP 562):
-    ``briq step``, which needs none of them, starts faster."""
-    if name in _LAZY:
-        import importlib
+    """A re-exported name, its module imported on first use (PEP 562) and the name kept here,
+    so that the next look-up is an attribute's: ``import briq`` costs only ``briq._version``."""
+    if name not in _LAZY:
+        raise AttributeError(f"module 'briq' has no attribute {name!r}")
+    import importlib
 
-        return getattr(importlib.import_module(_LAZY[name]), _RENAMED.get(name, name))
-    raise AttributeError(f"module 'briq' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), _RENAMED.get(name, name))
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """The module's names and every re-export, imported or not."""
+    return sorted({*globals(), *_LAZY})
 
 
 __all__ = [
