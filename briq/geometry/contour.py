@@ -56,24 +56,27 @@ def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
         raise ContourError("contour points must be finite, got a NaN or an infinity")
     if not 0.0 < top < 1.0:
         raise ContourError(f"top must be in (0, 1), got {top!r}")
-    pts = _in_range(p.tolist())
-    cx = math.fsum(q[0] for q in pts) / n
-    cy = math.fsum(q[1] for q in pts) / n
-    v = [(q[0] - cx, q[1] - cy) for q in pts]
-    r = [math.hypot(a, b) for a, b in v]
+    x, y = _in_range(p).T
+    cx = math.fsum(x.tolist()) / n
+    cy = math.fsum(y.tolist()) / n
+    a, b = x - cx, y - cy  # elementwise: the very roundings of Python's float arithmetic
+    al, bl = a.tolist(), b.tolist()
+    r = list(map(math.hypot, al, bl))
     # degenerate: the 2 x 2 covariance's smaller eigenvalue vanishes beside the larger
-    sxx = math.fsum(a * a for a, _ in v) / n
-    syy = math.fsum(b * b for _, b in v) / n
-    sxy = math.fsum(a * b for a, b in v) / n
+    sxx = math.fsum((a * a).tolist()) / n
+    syy = math.fsum((b * b).tolist()) / n
+    sxy = math.fsum((a * b).tolist()) / n
     half, gap = (sxx + syy) / 2.0, math.hypot((sxx - syy) / 2.0, sxy)
-    if max(r) == 0.0 or half - gap <= 1e-9 * (half + gap):
+    r_max = max(r)
+    if r_max == 0.0 or half - gap <= 1e-9 * (half + gap):
         raise ContourError("degenerate contour: its points lie on one line or one point")
     cut = _quantile(sorted(r), top)
-    w = [max(ri - cut, 0.0) for ri in r]
-    total = math.fsum(w)
-    sx = math.fsum(wi * a / ri for wi, (a, _), ri in zip(w, v, r, strict=True) if wi > 0.0)
-    sy = math.fsum(wi * b / ri for wi, (_, b), ri in zip(w, v, r, strict=True) if wi > 0.0)
-    protrudes = max(r) - cut > 1e-9 * max(r)  # not a circle up to rounding
+    # the points beyond the quantile, each weighted by how far (the others weigh 0 and add 0)
+    jaws = [(ri - cut, ai, bi, ri) for ai, bi, ri in zip(al, bl, r, strict=True) if ri - cut > 0.0]
+    total = math.fsum([wi for wi, _, _, _ in jaws])
+    sx = math.fsum([wi * ai / ri for wi, ai, _, ri in jaws])
+    sy = math.fsum([wi * bi / ri for wi, _, bi, ri in jaws])
+    protrudes = r_max - cut > 1e-9 * r_max  # not a circle up to rounding
     if not protrudes or math.hypot(sx, sy) < 0.25 * total:
         raise ContourError(
             "the contour's farthest points have no common direction (no jaws stick out)"
@@ -85,15 +88,15 @@ SAFE_EXPONENT = 300
 """Coordinates up to 2^300 in magnitude (and down to 2^-300) are taken as they are."""
 
 
-def _in_range(pts: list[list[float]]) -> list[list[float]]:
+def _in_range(p: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """The points, scaled by a power of two (exactly) to a largest magnitude of about 1 when
     it lies outside [2^-300, 2^300]; unchanged otherwise, so that the usual contour gives the
     very bits it always gave."""
-    big = max(abs(c) for q in pts for c in q)
+    big = float(np.abs(p).max())
     _, e = math.frexp(big)
     if big == 0.0 or -SAFE_EXPONENT <= e <= SAFE_EXPONENT:
-        return pts
-    return [[math.ldexp(a, -e), math.ldexp(b, -e)] for a, b in pts]
+        return p
+    return np.ldexp(p, -e)
 
 
 def _quantile(ordered: list[float], q: float) -> float:
