@@ -119,8 +119,10 @@ def _contour(raw: Any) -> tuple[tuple[float, float], ...]:
     for i, p in enumerate(raw):
         if not (isinstance(p, list) and len(p) == 2):
             raise ProtocolError(f"{where}[{i}]: expected [x, y], got {show(p)}")
-        xy = number(f"{where}[{i}]", {"x": p[0]}, "x"), number(f"{where}[{i}]", {"y": p[1]}, "y")
-        out.append(xy)
+        x, y = p
+        if type(x) is not float or type(y) is not float:  # the codec yields finite floats
+            x, y = number(f"{where}[{i}]", {"x": x}, "x"), number(f"{where}[{i}]", {"y": y}, "y")
+        out.append((x, y))
     return tuple(out)
 
 

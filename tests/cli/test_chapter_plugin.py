@@ -1,0 +1,136 @@
+"""A chapter defined outside briq (tests/plugins/toy_chapter, registered through the
+entry-point group ``briq.chapters``) is served by `briq step` (with a state file and its
+resume), `briq state show` and `briq sim`, with no line of briq/ or cli/ written for it
+(#22). Each command runs as its own process, with the plugin's folder on PYTHONPATH
+(where importlib.metadata finds its dist-info, as for an installed package)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+PLUGINS = Path(__file__).resolve().parents[1] / "plugins"
+
+
+def briq(
+    *args: str, input: str = "", extra_path: Path | None = None
+) -> subprocess.CompletedProcess[str]:
+    paths = [str(extra_path or PLUGINS), os.environ.get("PYTHONPATH", "")]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in paths if p)}
+    return subprocess.run(
+        [sys.executable, "-m", "briq.cli.main", *args],
+        input=input, capture_output=True, text=True, timeout=120, env=env,
+    )  # fmt: skip
+
+
+def lines(*objs: dict) -> str:
+    return "".join(json.dumps(o) + "\n" for o in objs)
+
+
+def seen(t: float, lamp: int, **extra) -> dict:
+    return {"type": "observation", "t": t, "robots": [{"id": "r"}], "lamp": lamp, **extra}
+
+
+def test_the_toy_mode_is_served_by_briq_step_with_a_state_that_resumes(tmp_path):
+    state = tmp_path / "toy.json"
+    first = briq("step", "--mode", "toy", "--seed", "3", "--state", str(state),
+                 input=lines({"type": "hello", "id": "h"}, seen(0, 1, id=1), seen(1, 1), seen(2, 0)))  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    replies = [json.loads(x) for x in first.stdout.splitlines()]
+    assert (replies[0]["type"], replies[0]["mode"], replies[0]["seed"], replies[0]["id"]) == (
+        "hello", "toy", 3, "h",
+    )  # fmt: skip
+    assert [r["type"] for r in replies[1:]] == ["actions"] * 3
+    assert replies[1]["id"] == 1 and [r["updates"] for r in replies] == [0, 1, 2, 3]
+    saved = json.loads(state.read_text())
+    assert (saved["schema"], saved["mode"], saved["updates"]) == ("briq.step-state/1", "toy", 3)
+    assert saved["learner"]["presses"] == 3 and saved["t"] == 2.0
+    # the resumed process goes on from the saved presses and count; its first reply is the
+    # fourth press's reward and the episode's end (steps = 4)
+    again = briq(
+        "step", "--mode", "toy", "--state", str(state), input=lines(seen(3, 1), seen(4, 1))
+    )
+    assert again.returncode == 0, again.stderr
+    more = [json.loads(x) for x in again.stdout.splitlines()]
+    assert [(r["type"], r["updates"]) for r in more] == [("actions", 4), ("episode_end", 5)]
+    assert more[1]["ended_by"] == "briq" and more[1]["iterations"] == 4
+    # the one state-file rule of every mode: another --seed is refused, the file untouched
+    before = state.read_bytes()
+    refused = briq("step", "--mode", "toy", "--seed", "9", "--state", str(state))
+    assert refused.returncode == 2 and "seed: the state has 3, --seed gives 9" in refused.stderr
+    assert state.read_bytes() == before
+    shown = briq("state", "show", str(state), "--json")
+    assert shown.returncode == 0, shown.stderr
+    s = json.loads(shown.stdout)
+    assert (s["mode"], s["seed"], s["updates"], s["episodes"]) == ("toy", 3, 5, 1)
+
+
+def test_a_bad_toy_line_is_an_error_reply_that_changes_nothing():
+    r = briq("step", "--mode", "toy", "--seed", "1",
+             input=lines(seen(5, 1), seen(6, 7), seen(4, 1), seen(7, 0)))  # fmt: skip
+    assert r.returncode == 65
+    replies = [json.loads(x) for x in r.stdout.splitlines()]
+    assert [x["type"] for x in replies] == ["actions", "error", "error", "actions"]
+    assert replies[1] == {
+        "type": "error",
+        "line": 2,
+        "error": "observation.lamp: expected 0 or 1, got 7",
+        "updates": 1,
+    }
+    assert "went backwards: 4.0 after 5.0" in replies[2]["error"]
+    assert replies[3]["updates"] == 2
+
+
+def test_briq_sim_plays_the_toy_stage_to_a_toy_controller_over_pipes():
+    r = briq("sim", "--episodes", "3", "--", sys.executable, "-m", "briq.cli.main", "step",
+             "--mode", "toy", "--seed", "2")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("briq sim: arena lamp, seed 1, controller ")
+    assert "The number of whole iterations  12" in r.stdout  # 3 episodes of 4 presses
+
+
+def test_the_thesis_modes_do_not_read_the_plugins():
+    """A thesis mode never reads the entry points: a broken plugin cannot stop it."""
+    r = briq(
+        "step", "--mode", "ch4", input=lines({"type": "hello"}), extra_path=Path("/nonexistent")
+    )
+    assert r.returncode == 0 and json.loads(r.stdout)["mode"] == "ch4"
+
+
+def _plugin(tmp_path: Path, entry: str, module: str | None = None) -> Path:
+    info = tmp_path / "bad_chapter-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: bad-chapter\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[briq.chapters]\nbad = {entry}\n")
+    if module is not None:
+        (tmp_path / "bad_chapter.py").write_text(module)
+    return tmp_path
+
+
+def test_a_plugin_that_cannot_load_is_named_exit_2(tmp_path):
+    where = _plugin(tmp_path, "no_such_module:CHAPTER")
+    r = briq("step", "--mode", "nope", extra_path=where)
+    assert r.returncode == 2
+    assert (
+        "chapter plugin bad (no_such_module:CHAPTER): cannot be loaded: ModuleNotFoundError"
+        in r.stderr
+    )
+
+
+def test_a_plugin_that_is_no_chapter_or_claims_a_thesis_mode_is_refused(tmp_path):
+    where = _plugin(tmp_path, "bad_chapter:CHAPTER", "CHAPTER = object()\n")
+    r = briq("step", "--mode", "nope", extra_path=where)
+    assert (
+        r.returncode == 2
+        and "chapter plugin bad (bad_chapter:CHAPTER) is no chapter: it has no name" in r.stderr
+    )
+    (where / "bad_chapter.py").write_text(
+        "from briq.chapters import CH4\n"
+        "class Clash(type(CH4)):\n    name = 'clash'\nCHAPTER = Clash()\n"
+    )
+    r = briq("step", "--mode", "nope", extra_path=where)
+    assert r.returncode == 2
+    assert "mode 'ch4' is claimed by chapter 'ch4' and by chapter 'clash'" in r.stderr
