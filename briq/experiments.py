@@ -520,6 +520,17 @@ def halves(episodes: Sequence[EpisodeRecord]) -> Halves:
     )
 
 
+def run_lines(mode: str, episodes: Sequence[EpisodeRecord], n_insects: int) -> list[str]:
+    """Table 4.2's rows (Table 5.3's for a chapter-5 mode) for a run beside the thesis'
+    column for ``mode`` (if it has one), as aligned text."""
+    rows = summary_rows(mode, episodes, n_insects)
+    th = THESIS.get(mode)
+    head = ("", "briq (simulated)", th["label"] if th else "")
+    w0 = max(len(r[0]) for r in rows)
+    w1 = max(len(r[1]) for r in [*rows, head])
+    return [f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in [head, *rows]]
+
+
 def halves_line(episodes: Sequence[EpisodeRecord]) -> str:
     """How the second half of a run compares with the first, in one sentence."""
     h = halves(episodes)

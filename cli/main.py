@@ -247,8 +247,14 @@ def step(**kwargs: Any) -> None:
 @options.rulebase
 @options.config
 @options.sim_config
-@options.episodes
+@options.run_episodes
 @options.iterations
+@click.option(
+    "--explain",
+    is_flag=True,
+    help="Each reply explains itself as in briq step --explain (ch4's firing table of the "
+    "fuzzy reward; ch6's behaviour-level value sums, which briq plot draws as Fig. 6.5-(a)).",
+)
 @options.seed("Seed of the learner and the simulator (default: fresh entropy, printed).")
 @options.state("Learner state file: continue learning from it, saved at every episode's end.")
 @options.force_config
@@ -257,45 +263,19 @@ def step(**kwargs: Any) -> None:
 def run(**kwargs: Any) -> None:
     """The closed loop on the embedded simulator: the learner entices a simulated beetle.
 
-    Runs EPISODES episodes through the same step function and protocol messages as
-    briq step, shows progress on stderr and prints a summary laid out like Table 4.2
-    (Table 5.3 for ch5 and ch5-noshare).
-
-    With --mode ch6 (chapter 6's camera and trajectory, on track_ch6) it runs
-    ITERATIONS actions instead and prints the insect's mean distance to the
-    trajectory per block of 50 iterations (--episodes and --rulebase are refused;
-    --config overrides briq/data/ch6.toml).
+    Runs the mode's controller through the same handle and protocol messages as
+    briq step, on its chapter's stage of the simulator, for --episodes episodes or
+    until --iterations actions were taken (neither: the mode's own length), shows
+    progress on stderr and prints the chapter's summary: laid out like Table 4.2
+    (Table 5.3 for ch5 and ch5-noshare); for ch6 (the camera and the trajectory, on
+    track_ch6: 747 actions) the insect's mean distance to the trajectory per block of
+    50 iterations.
 
     \b
     Example:
       briq run --mode ch4 --episodes 32 --seed 1
-      briq run --mode ch6 --seed 1
+      briq run --mode ch6 --seed 1 --explain --log ch6.jsonl
     """
-    iterations = kwargs.pop("iterations")
-    if iterations is not None and kwargs["mode"] != "ch6":  # said, not silently ignored
-        click.echo(
-            f"briq run --mode {kwargs['mode']}: --iterations: an option of ch6 only "
-            "(the other modes run --episodes)",
-            err=True,
-        )
-        sys.exit(2)
-    if kwargs["mode"] == "ch6":
-        from briq.cli.run_ch6 import run_ch6_command
-
-        ctx = click.get_current_context()
-        given = [
-            f"--{name}"
-            for name in ("episodes", "rulebase")
-            if ctx.get_parameter_source(name) is click.core.ParameterSource.COMMANDLINE
-        ]
-        if given:  # said, not silently ignored
-            click.echo(f"briq run --mode ch6: {', '.join(given)}: not an option of ch6", err=True)
-            sys.exit(2)
-
-        sys.exit(run_ch6_command(arena=kwargs["arena"], config_file=kwargs["config_file"],
-                                 sim_config=kwargs["sim_config"], iterations=iterations,
-                                 seed=kwargs["seed"], state=kwargs["state"], log=kwargs["log"],
-                                 append=kwargs["append"], quiet=kwargs["quiet"]))  # fmt: skip
     from briq.cli.run import run_command
 
     sys.exit(run_command(**kwargs))

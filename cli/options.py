@@ -20,7 +20,14 @@ iterations = click.option(
     "--iterations",
     type=click.IntRange(min=1),
     default=None,
-    help="ch6: actions to take (default: the thesis' experiment, 747).",
+    help="Run episodes until this many actions were taken in all (default: the mode's own "
+    "length: 747 for ch6, the thesis' run).",
+)
+run_episodes = click.option(
+    "--episodes",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Episodes to run (default: the mode's own length: 32 for ch4 and ch5).",
 )
 arena = click.option(
     "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."

@@ -23,20 +23,30 @@ def is_ch6_log(path: str) -> bool:
 
 
 def read_ch6_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """(the run header, the iteration records) of a ch6 log; only the first run is read."""
+    """(the run header, one record per action: its number, the insect's path over it and,
+    from a run with ``--explain``, the behaviour level's value sums after it) of a ch6
+    log; only the first run is read. The actions and their paths are the loop's records
+    (:class:`briq.experiments_ch6.ActPairs`)."""
+    from briq.experiments_ch6 import ActPairs
+
     header: dict[str, Any] | None = None
     its: list[dict[str, Any]] = []
+    pairs = ActPairs()
     for _, rec in json_lines(path):
         kind = rec.get("type") if isinstance(rec, dict) else None
         if kind == "run":
             if header is not None:
                 break
             header = rec
-        elif kind == "iteration":
-            its.append(rec)
-    if header is None or not its:
+        elif kind in ("step", "sim_end") and isinstance(rec.get("reply"), dict):
+            pair = pairs.feed(rec)
+            if pair is not None:
+                step, trail = pair
+                its.append({"iteration": len(its), "path": trail,
+                            "value_sums": step["reply"].get("values")})  # fmt: skip
+    if header is None or not its or "trajectory" not in header:
         raise LogError(
-            f"{path}: no ch6 iteration records (is it a briq run --mode ch6 --log file?)"
+            f"{path}: no ch6 actions in the log (is it a briq run --mode ch6 --log file?)"
         )
     return header, its
 
@@ -83,6 +93,10 @@ def plot_ch6_command(log: str, out: str | None) -> int:
     fig.savefig(paths_png, dpi=100)
     plt.close(fig)
 
+    if any(r["value_sums"] is None for r in its):
+        click.echo(f"{paths_png}\n(no value sums in the log: run with --explain for "
+                   "Fig. 6.5-(a))")  # fmt: skip
+        return 0
     fig, ax = plt.subplots(figsize=(8, 4.5))
     xs = [r["iteration"] + 1 for r in its]
     for s in range(len(its[0]["value_sums"])):

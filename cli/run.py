@@ -34,27 +34,17 @@ from briq.cli.files import (
 from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.session import Session, StateNotSaved, fresh_seed, start_session
 from briq.cli.statefile import write_atomic
-from briq.protocol import ChapterError, ControllerState, EpisodeEnd, Hello, handle
+from briq.protocol import ChapterError, Controller, ControllerState, EpisodeEnd, Hello, handle
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
 EX_SOFTWARE, EX_DATAERR, EX_IOERR = 1, 65, 74
 
 
-def summary_lines(mode: str, episodes: Sequence[EpisodeRecord], n_insects: int) -> list[str]:
-    """Table 4.2's rows (Table 5.3's for a chapter-5 mode) for this run beside the thesis'
-    column for ``mode`` (if it has one)."""
-    rows = experiments.summary_rows(mode, episodes, n_insects)
-    th = experiments.THESIS.get(mode)
-    head = ("", "briq (simulated)", th["label"] if th else "")
-    w0 = max(len(r[0]) for r in rows)
-    w1 = max(len(r[1]) for r in [*rows, head])
-    return [f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in [head, *rows]]
-
-
 @contextlib.contextmanager
-def progress(episodes: int, quiet: bool) -> Any:
-    """A progress bar on stderr; yields the per-episode callback."""
+def progress(episodes: int, quiet: bool, by_actions: bool = False) -> Any:
+    """A progress bar on stderr; yields the per-episode callback. The bar counts episodes,
+    or with ``by_actions`` the actions taken (a run to a budget of actions)."""
     done: list[EpisodeRecord] = []
     out = io.StringIO() if quiet else sys.stderr
     with click.progressbar(
@@ -68,7 +58,7 @@ def progress(episodes: int, quiet: bool) -> Any:
                 f"episode {ep.episode + 1}: {ep.result} ({ep.reason}, {ep.iterations} it.)"
                 f"  success {k}/{len(done)}  iterations {sum(e.iterations for e in done)}"
             )
-            bar.update(1)
+            bar.update(ep.iterations if by_actions else 1)
 
         yield tick
 
@@ -125,23 +115,35 @@ def run_command(
     rulebase: str | None,
     config_file: str | None,
     sim_config: str | None,
-    episodes: int,
+    episodes: int | None,
+    iterations: int | None,
     seed: int | None,
     state: str | None,
     log: str | None,
     quiet: bool,
+    explain: bool = False,
     append: bool = False,
     force_config: bool = False,
 ) -> int:
-    """`briq run`: returns the exit code."""
+    """`briq run`: the mode's controller on its chapter's stage, for ``episodes`` episodes
+    or a budget of ``iterations`` actions (neither: the chapter's own length); returns
+    the exit code."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
         controller = configure(
-            mode, arena=arena, rulebase=rulebase, config_file=config_file, seed=seed
+            mode, arena=arena, rulebase=rulebase, config_file=config_file, seed=seed,
+            explain=explain,
+        )  # fmt: skip
+        chapter, config = controller.chapter, controller.config
+        raw = None if sim_config is None else read_mapping(sim_config, "sim-config")
+        try:
+            stage = chapter.stage(config, raw, f"sim-config {sim_config}")
+        except ChapterError as exc:
+            raise SetupError(str(exc)) from None
+        check_robots(controller.n_robots, stage.params, stage.arena)
+        n_episodes, budget = (
+            (episodes, iterations) if episodes or iterations else chapter.run_length
         )
-        config = controller.config
-        params = load_sim_params(sim_config, experiments.mode_sim_params(mode))
-        check_robots(controller.n_robots, params, config.task.arena)
         # Saved at the end of the run, not after every update.
         session, lock = start_session(controller, state, 10**9, force_config)
         if lock is not None:
@@ -151,25 +153,35 @@ def run_command(
         if run_seed is None:  # a state saved without a seed: draw one, and say it
             run_seed = fresh_seed()
         start = _for_the_simulator(session)
-        first = start.learner.episode
-        _run_header(record, mode=mode, arena=config.task.arena.name,
-                    arena_source=arena or config.task.arena.name, seed=run_seed, first_episode=first, episodes=episodes,
-                    sim=sim.sim_params_to_dict(params))  # fmt: skip
-        with progress(episodes, quiet) as tick:
-            done, learned = experiments.learn_on_sim(
-                mode, config, params, episodes, session.rng, sim.sim_rng(run_seed, first),
-                state=start, seed=run_seed, on_record=record,
-                on_episode=tick,
+        first = chapter.episode(start.learner)
+        platform = stage.arena.name
+        length = {"episodes": n_episodes} if budget is None else {"iterations": budget}
+        _run_header(record, mode=mode, arena=platform, arena_source=arena or platform,
+                    seed=run_seed, first_episode=first, **length,
+                    sim=sim.sim_params_to_dict(stage.params), **stage.header())  # fmt: skip
+        kept: list[dict[str, Any]] = []
+
+        def on_record(rec: dict[str, Any]) -> None:
+            if record is not None:
+                record(rec)
+            if chapter.keeps(rec):
+                kept.append(rec)
+
+        with progress(budget or n_episodes or 0, quiet, by_actions=budget is not None) as tick:
+            agent = Controller(session.params, session.rng)
+            done, learned = sim.run_episodes(
+                agent, start, stage, n_episodes, sim.sim_rng(run_seed, first), first,
+                on_record, tick, iterations=budget,
             )  # fmt: skip
         # The simulator's robot id is no hardware's: `briq step` takes the first
         # observation's ids (by order) when it resumes this state.
         session.update(replace(learned, robot_ids=None))
         session.save(force=True)
-        click.echo(f"briq run: mode {mode}, arena {config.task.arena.name}, seed {run_seed}, "
-                   f"episodes {first + 1}-{first + episodes}")  # fmt: skip
-        for line in summary_lines(mode, done, params.n_insects):
+        report = chapter.run_report(
+            mode, config, stage, run_seed, first, done, learned.learner, kept
+        )
+        for line in report:
             click.echo(line)
-        click.echo(experiments.halves_line(done))
         return 0
 
     return reported("run", body)
@@ -232,7 +244,7 @@ def sim_command(
         code = pipe.close()
         click.echo(f"briq sim: arena {the_arena.name}, seed {seed}, controller {' '.join(controller)} "
                    f"(exit {code})")  # fmt: skip
-        for line in summary_lines(mode_label, done, params.n_insects):
+        for line in experiments.run_lines(mode_label, done, params.n_insects):
             click.echo(line)
         click.echo(experiments.halves_line(done))
         return 0 if code == 0 else EX_DATAERR  # the controller's failure, not briq's

@@ -208,6 +208,24 @@ class TabularChapter:
                 raise ChapterError(f"{source}: {exc}") from None
         return ArenaStage(config.task.arena, params)
 
+    run_length: tuple[int | None, int | None] = (32, None)
+
+    def keeps(self, record: dict[str, Any]) -> bool:
+        return False
+
+    def run_report(
+        self, mode: str, config: Any, stage: Any, seed: int, first_episode: int,
+        episodes: list[Any], brain: Any, kept: list[dict[str, Any]],
+    ) -> list[str]:  # fmt: skip
+        from briq import experiments  # experiments uses the chapters
+
+        span = f"{first_episode + 1}-{first_episode + len(episodes)}"
+        return [
+            f"briq run: mode {mode}, arena {config.task.arena.name}, seed {seed}, episodes {span}",
+            *experiments.run_lines(mode, episodes, stage.params.n_insects),
+            experiments.halves_line(episodes),
+        ]
+
     def hello(self, params: ControllerParams, brain: Any) -> dict[str, Any]:
         return hello_reply(params.mode, params.config.task.arena, brain.episode, params.seed, None)
 

@@ -13,7 +13,8 @@ What chapter 6 changes in the protocol (docs/protocol.md, "Mode ch6"):
   contour optional, at least 8 points), ``"camera": null`` (or no ``camera``) when
   it does not;
 - the reply is ``actions`` (go to ``target`` and spray; the chosen motion, cell,
-  behaviour state and goal) or ``search`` (turn to ``heading`` and tilt the camera
+  behaviour state and goal; with ``--explain``, ``values``: the behaviour level's
+  value sums per state after this choice, Fig. 6.5-(a)) or ``search`` (turn to ``heading`` and tilt the camera
   to ``elevation`` at azimuth 0, do not spray);
 - the robot and the floor point the camera sees must lie on the platform, and ``t``
   must not go back within an episode (chapter 4's
@@ -162,8 +163,6 @@ def ch6_config(setup: Setup) -> Ch6Config:
     overridden by ``setup.config``; a ChapterError names the problem (and the file)."""
     if setup.rulebase is not None:
         raise ChapterError(f"--rulebase: mode ch6 has no rule base, got {setup.rulebase!r}")
-    if setup.explain:
-        raise ChapterError("--explain is for the fuzzy rewards of ch4; mode ch6 has none")
     try:
         track = load_track(setup.arena or SHIPPED_TRACKS[0])
     except TrackError as exc:
@@ -336,6 +335,33 @@ class Ch6Chapter:
                 raise ChapterError(f"{source}: {exc}") from None
         return CameraStage(config.track, config.hier.params, sp)
 
+    run_length: tuple[int | None, int | None] = (None, 747)  # the thesis' run (§6.4)
+    block = 50  # actions per row of the distance table, about Fig. 6.4's blocks
+
+    def keeps(self, record: dict[str, Any]) -> bool:
+        return "path" in record  # each action's path, from the loop's records
+
+    def run_report(
+        self, mode: str, config: Ch6Config, stage: Any, seed: int, first_episode: int,
+        episodes: list[Any], brain: Ch6Brain, kept: list[dict[str, Any]],
+    ) -> list[str]:  # fmt: skip
+        from briq.experiments_ch6 import act_paths, block_distances  # they use this chapter
+
+        track, n, block = config.track, sum(e.iterations for e in episodes), self.block
+        searches = sum(r["type"] == "step" and r["reply"].get("type") == "search" for r in kept)
+        lines = [
+            f"briq run: mode {mode}, track {track.name}, seed {seed}, {n} iterations, "
+            f"{len(episodes)} episodes, {searches} search commands",
+            f"{'iterations':<12}mean distance of the insect's path to the trajectory (mm)",
+        ]
+        for b, d in enumerate(block_distances(act_paths(kept), track, block)):
+            lines.append(f"{b * block + 1:>4}-{min((b + 1) * block, n):<7}{d:.0f}")
+        sums = behavior_value_sums(brain.hier)
+        lines.append(
+            "behaviour-state value sums (Fig. 6.5-(a)): " + " ".join(f"{v:.2f}" for v in sums)
+        )
+        return lines
+
     def hello(self, params: ControllerParams, brain: Ch6Brain) -> dict[str, Any]:
         track, hier = params.config.track, params.config.hier
         return hello_reply(
@@ -393,7 +419,10 @@ class Ch6Chapter:
         new = replace(brain, hier=hier, t=obs.t)
         rid = msg.robot_ids[0]
         if isinstance(d, Act):
-            return new, _act_reply(d, rid, hier.iterations)
+            reply = _act_reply(d, rid, hier.iterations)
+            if params.explain:  # the behaviour level after this choice (Fig. 6.5-(a))
+                reply["values"] = list(behavior_value_sums(hier))
+            return new, reply
         c = d.command
         entry = {"robot": rid, "heading": c.heading_deg,
                  "camera": {"azimuth": 0.0, "elevation": c.elevation_deg}, "spray": False}  # fmt: skip

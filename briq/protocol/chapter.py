@@ -105,6 +105,23 @@ class Chapter(Protocol):
         ChapterError names a bad one."""
         ...
 
+    @property
+    def run_length(self) -> tuple[int | None, int | None]:
+        """``briq run``'s default length: (episodes, actions), either None (no bound)."""
+        ...
+
+    def keeps(self, record: dict[str, Any]) -> bool:
+        """Whether :meth:`run_report` needs this record of the loop (most need none)."""
+        ...
+
+    def run_report(
+        self, mode: str, config: Any, stage: Any, seed: int, first_episode: int,
+        episodes: list[Any], brain: Any, kept: list[dict[str, Any]],
+    ) -> list[str]:  # fmt: skip
+        """What ``briq run`` prints after a run: its episodes (``EpisodeRecord``), the
+        learner after it, and the loop's records :meth:`keeps` asked for."""
+        ...
+
     def hello(self, params: ControllerParams, brain: Any) -> dict[str, Any]:
         """The reply to ``hello`` (:func:`briq.protocol.replies.hello_reply` and the
         chapter's platform)."""

@@ -276,6 +276,11 @@ class CameraStage:
     def acts(self, reply: dict[str, Any]) -> bool:
         return reply.get("type") in ("actions", "search")
 
+    def header(self) -> dict[str, Any]:
+        t = self.track
+        return {"trajectory": [list(p) for p in t.points], "closed": t.closed,
+                "size_mm": list(t.size_mm)}  # fmt: skip
+
     def act(self, run: CameraRun, reply: dict[str, Any], rng: np.random.Generator) -> CameraRun:
         arena = self.arena
         try:

@@ -128,6 +128,11 @@ class Stage(Protocol[R]):
         """Whether ``reply`` is one the stage carries out (else the loop ends the episode)."""
         ...
 
+    def header(self) -> dict[str, Any]:
+        """What a run's log says of the stage in its first line, beside the run's own
+        fields (what a plot of the log needs; often nothing)."""
+        ...
+
     def act(self, run: R, reply: dict[str, Any], rng: np.random.Generator) -> R:
         """Carry out the agent's reply (LoopError if it cannot be); ``stop`` says why it ended early."""
         ...
@@ -398,6 +403,9 @@ class ArenaStage:
 
     def acts(self, reply: dict[str, Any]) -> bool:
         return reply.get("type") == "actions"
+
+    def header(self) -> dict[str, Any]:
+        return {}
 
     def act(self, run: EpisodeRun, reply: dict[str, Any], rng: np.random.Generator) -> EpisodeRun:
         targets, sprays = _targets(reply, robot_ids(self.params.n_robots))

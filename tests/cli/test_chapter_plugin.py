@@ -92,6 +92,19 @@ def test_briq_sim_plays_the_toy_stage_to_a_toy_controller_over_pipes():
     assert "The number of whole iterations  12" in r.stdout  # 3 episodes of 4 presses
 
 
+def test_briq_run_plays_the_toy_on_its_own_stage_and_learns_the_lamp(tmp_path):
+    state = tmp_path / "run.json"
+    r = briq("run", "--mode", "toy", "--episodes", "40", "--seed", "1", "--quiet",
+             "--state", str(state))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines() == [
+        "briq run: mode toy, seed 1, 40 episodes, 160 presses",
+        "the table presses the matching button for 2 of 2 lamp states",
+    ]
+    again = briq("run", "--mode", "toy", "--episodes", "2", "--quiet", "--state", str(state))
+    assert again.returncode == 0 and json.loads(state.read_text())["learner"]["episode"] == 42
+
+
 def test_the_thesis_modes_do_not_read_the_plugins():
     """A thesis mode never reads the entry points: a broken plugin cannot stop it."""
     r = briq(

@@ -242,21 +242,32 @@ def test_run_ch6_prints_the_distance_per_block(tmp_path):
     assert [ln.split()[0] for ln in lines[2:4]] == ["1-50", "51-60"]
     assert lines[4].startswith("behaviour-state value sums (Fig. 6.5-(a)): ")
     recs = [json.loads(x) for x in log.read_text().splitlines()]
-    assert recs[0]["type"] == "run" and recs[0]["mode"] == "ch6"
-    its = [x for x in recs if x["type"] == "iteration"]
-    assert [x["iteration"] for x in its] == list(range(60))
+    assert recs[0]["type"] == "run" and recs[0]["mode"] == "ch6" and recs[0]["iterations"] == 60
+    assert len(recs[0]["trajectory"]) == 29 and recs[0]["closed"] is True
+    # the loop's records, as in every mode: one step per observation, its reply inside
+    acts = [x for x in recs if x["type"] == "step" and x["reply"]["type"] == "actions"]
+    assert [x["reply"]["iteration"] for x in acts] == list(range(1, 61))
+    assert "values" not in acts[0]["reply"]  # only with --explain
     assert (
         invoke("run", "--mode", "ch6", "--iterations", "60", "--seed", "2", "--quiet").output
         == r.output
     )
 
 
+def test_run_ch6_resumes_a_state_as_every_mode_does(tmp_path):
+    """--state was refused with --mode ch6; since #22 its run is every mode's (#22)."""
+    state = tmp_path / "s.json"
+    a = invoke("run", "--mode", "ch6", "--iterations", "20", "--seed", "4", "--quiet",
+               "--state", str(state))  # fmt: skip
+    assert a.exit_code == 0, a.output
+    saved = json.loads(state.read_text())
+    assert (saved["mode"], saved["learner"]["iterations"], saved["episodes"]) == ("ch6", 20, 1)
+    b = invoke("run", "--mode", "ch6", "--iterations", "10", "--quiet", "--state", str(state))
+    assert b.exit_code == 0, b.output
+    assert json.loads(state.read_text())["learner"]["iterations"] == 30
+
+
 def test_run_ch6_refuses_what_it_cannot_use(tmp_path):
-    r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--state", str(tmp_path / "s.json")])
-    assert (r.exit_code, r.output) == (
-        2,
-        "briq run: --state is not supported with --mode ch6 (the run starts untrained)\n",
-    )
     bad = tmp_path / "c.toml"
     bad.write_text("[goal]\nm_mm = -1\n")
     r = CliRunner().invoke(cli, ["run", "--mode", "ch6", "--config", str(bad)])
@@ -324,6 +335,7 @@ def test_plot_of_a_ch6_log_writes_paths_by_block_and_values(tmp_path):
             "--seed",
             "3",
             "--quiet",
+            "--explain",
             "--log",
             str(log),
         ).exit_code

@@ -51,10 +51,10 @@ def test_bad_lines_get_error_replies_and_exit_65():
 
 
 def test_setup_errors_exit_2(tmp_path):
-    r = step("--explain")
+    r = step("--rulebase", "reward_ch4")
     assert (r.exit_code, r.stderr) == (
         2,
-        "briq step: --explain is for the fuzzy rewards of ch4; mode ch6 has none\n",
+        "briq step: --rulebase: mode ch6 has no rule base, got 'reward_ch4'\n",
     )
     ch4_state = tmp_path / "ch4.json"
     assert CliRunner().invoke(cli, ["step", "--state", str(ch4_state)], input=b"").exit_code == 0

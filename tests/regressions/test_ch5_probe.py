@@ -114,9 +114,12 @@ def test_robots_in_another_order_are_named_as_such():
 
 
 @pytest.mark.parametrize("mode", ["ch4", "ch5"])
-def test_run_refuses_iterations_outside_chapter_6(mode):
-    r = invoke(["run", "--mode", mode, "--iterations", "5"])
-    assert r.exit_code == 2 and "--iterations: an option of ch6 only" in r.output
+def test_iterations_are_a_budget_of_actions_in_every_mode(mode):
+    """--iterations was refused outside ch6; since #22 every mode's run may end at a
+    budget of actions (the last episode ended for the budget)."""
+    r = invoke(["run", "--mode", mode, "--iterations", "5", "--seed", "1", "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert "The number of whole iterations  5 " in r.output
 
 
 def test_api_misuse_is_a_clear_error_not_a_type_or_index_error():

@@ -343,8 +343,8 @@ def test_6_e_options_ch6_does_not_take_are_refused_not_dropped():
     """A --rulebase given to mode ch6 was silently dropped; its chapter refuses it now."""
     r = step("--rulebase", "reward_ch4", input="")
     assert r.exit_code == 2 and "--rulebase: mode ch6 has no rule base" in r.stderr
-    r = step("--explain", input="")
-    assert r.exit_code == 2 and "--explain is for the fuzzy rewards of ch4" in r.stderr
+    r = step("--arena", "maze_ch4", input="")
+    assert r.exit_code == 2 and "maze_ch4: not a shipped track (track_ch6)" in r.stderr
 
 
 def test_6_f_an_unknown_mode_is_refused_naming_every_mode_served():

@@ -46,12 +46,13 @@ def test_the_example_shim_says_in_one_line_that_its_controller_cannot_start():
 
 
 def test_briq_run_ch6_refuses_the_options_it_would_ignore():
+    """Since #22 the chapter refuses what it does not take (every mode runs --episodes)."""
     r = CliRunner().invoke(
         cli, ["run", "--mode", "ch6", "--episodes", "5", "--rulebase", "reward_ch5"]
     )
     assert (r.exit_code, r.output) == (
         2,
-        "briq run --mode ch6: --episodes, --rulebase: not an option of ch6\n",
+        "briq run: --rulebase: mode ch6 has no rule base, got 'reward_ch5'\n",
     )
 
 

@@ -134,6 +134,9 @@ class LampStage:
     def acts(self, reply: dict[str, Any]) -> bool:
         return reply.get("type") == "actions"
 
+    def header(self) -> dict[str, Any]:
+        return {}
+
     def act(self, run: LampRun, reply: dict[str, Any], rng: np.random.Generator) -> LampRun:
         clock = run.world.insect
         world = run.world._replace(insect=clock._replace(t=clock.t + 1.0))
@@ -201,6 +204,20 @@ class ToyChapter:
         if sim is not None:
             raise ChapterError(f"{source}: mode toy's stage takes no parameters")
         return LampStage()
+
+    run_length: tuple[int | None, int | None] = (10, None)  # briq run's default episodes
+
+    def keeps(self, record: dict[str, Any]) -> bool:
+        return False
+
+    def run_report(
+        self, mode: str, config: ToyConfig, stage: Any, seed: int, first_episode: int,
+        episodes: list[Any], brain: ToyBrain, kept: list[dict[str, Any]],
+    ) -> list[str]:  # fmt: skip
+        matched = sum(brain.q[k][k] > brain.q[k][1 - k] for k in (0, 1))
+        return [f"briq run: mode {mode}, seed {seed}, {len(episodes)} episodes, "
+                f"{sum(e.iterations for e in episodes)} presses",
+                f"the table presses the matching button for {matched} of 2 lamp states"]  # fmt: skip
 
     def hello(self, params: Any, brain: ToyBrain) -> dict[str, Any]:
         return hello_reply(params.mode, LAMP, brain.episode, params.seed, None)
