@@ -16,13 +16,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from briq.agents.agent import in_progress
 from briq.agents.common import LearnerError
 from briq.agents.tabular import (
     Learner,
     LearnerConfig,
     config_from_dict,
     end_episode,
-    episode_in_progress,
     init_learner,
     learner_from_dict,
     learner_to_dict,
@@ -232,6 +232,9 @@ class TabularChapter:
     def episode(self, brain: Any) -> int:
         return int(brain.episode)
 
+    def in_progress(self, brain: Any) -> bool:
+        return in_progress(brain)
+
     def state_fields(self, brain: Any) -> dict[str, Any]:
         return {}
 
@@ -249,7 +252,7 @@ class TabularChapter:
         raise NotImplementedError  # each chapter's own
 
     def summary(self, config: Any, brain: Any) -> dict[str, Any]:
-        return tabular_summary(config, brain, brain.episode_start_t is not None)
+        return tabular_summary(config, brain, self.in_progress(brain))
 
     def summary_lines(self, summary: Mapping[str, Any]) -> list[str]:
         return tabular_summary_lines(summary)
@@ -280,9 +283,6 @@ class Ch4Chapter(TabularChapter):
 
     def init(self, config: LearnerConfig) -> Learner:
         return init_learner(config)
-
-    def in_progress(self, brain: Learner) -> bool:
-        return episode_in_progress(brain)
 
     def end(
         self, params: ControllerParams, brain: Learner, msg: EpisodeEnd, robot_ids: Any

@@ -21,7 +21,6 @@ from briq.agents.team import (
     end_team_episode,
     init_team,
     team_config_from_dict,
-    team_episode_in_progress,
     team_from_dict,
     team_step,
     team_to_dict,
@@ -76,9 +75,6 @@ class Ch5Chapter(TabularChapter):
 
     def init(self, config: TeamConfig) -> Team:
         return init_team(config)
-
-    def in_progress(self, brain: Team) -> bool:
-        return team_episode_in_progress(brain)
 
     def end(
         self, params: ControllerParams, brain: Team, msg: EpisodeEnd, robot_ids: Any

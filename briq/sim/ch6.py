@@ -39,7 +39,7 @@ from briq.geometry.track import TrackError as TrackError
 from briq.geometry.track import load_track as load_track
 from briq.geometry.track import track_from_dict as track_from_dict
 from briq.sim.camera import CameraParams, look, render_contour
-from briq.sim.episode import Campaign, LoopError, enter_episode
+from briq.sim.episode import Campaign, EpisodeRun, LoopError, enter_episode
 from briq.sim.model import (
     REST,
     Insect,
@@ -203,22 +203,13 @@ ROBOT_ID = "epuck1"
 
 
 @dataclass(frozen=True, slots=True)
-class CameraRun:
-    """The camera stage's episode under way (the loop's :class:`briq.sim.episode.Run`):
-    besides the loop's fields, where the camera points, whether it tracks the insect,
-    the search commands since the insect was lost and in all."""
+class CameraRun(EpisodeRun):
+    """The camera stage's episode under way: the loop's fields (:class:`briq.sim.episode.EpisodeRun`;
+    ``spray`` unused) and where the camera points, whether it tracks the insect, the
+    search commands since the insect was lost and in all."""
 
-    episode: int
-    insect_no: int
-    reactivity: float
-    campaign: Campaign
-    world: World
-    t0: float
-    path: tuple[tuple[float, float], ...]
-    pointing: tuple[float, float]
-    tracking: bool
-    iterations: int = 0
-    stop: str | None = None
+    pointing: tuple[float, float] = (0.0, 40.0)
+    tracking: bool = False
     lost: int = 0
     searches: int = 0
 
@@ -258,7 +249,7 @@ class CameraStage:
         sim = start_sim(self.track, react, campaign.habituation, t0, rng)
         i = sim.world.insect
         return CameraRun(episode, k, react, campaign, sim.world, t0, ((i.x, i.y),),
-                         sim.pointing, sim.tracking)  # fmt: skip
+                         pointing=sim.pointing, tracking=sim.tracking)  # fmt: skip
 
     def observe(
         self, run: CameraRun, rng: np.random.Generator
