@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -36,9 +36,10 @@ from briq.chapters import THESIS as CHAPTERS
 from briq.chapters import controller_params
 from briq.data import Kind, load
 from briq.geometry.arena import Arena
+from briq.protocol.chapter import ChapterError
 from briq.protocol.controller import Controller, ControllerParams, ControllerState
 from briq.sim.episode import ArenaStage, EpisodeRecord, Record, run_episodes
-from briq.sim.model import SimParams, ch5_sim_params
+from briq.sim.model import SimError, SimParams, ch5_sim_params, sim_params_from_dict
 from briq.sim.policies import POLICIES, PolicyAgent
 from briq.sim.world import start_problems
 
@@ -546,3 +547,130 @@ def halves_line(episodes: Sequence[EpisodeRecord]) -> str:
         f"Learning curve: episodes 1-{h.n}: {successes(s1)}, {i1:.1f} iterations per episode; "
         f"last {h.n}: {successes(s2)} ({verdict}), {i2:.1f} iterations per episode"
     )
+
+
+# ----------------------------------------------------------------------------- designs (#22)
+
+
+@dataclass(frozen=True, slots=True)
+class ExperimentSetup:
+    """What ``briq experiment NAME`` runs a design with, as the shell read it: the seeds,
+    each option given (None: the design's own), and the content of the ``--config`` and
+    ``--sim-config`` files (None: none), named ``config_source`` and ``sim_source``."""
+
+    seeds: int
+    seed: int = 0
+    episodes: int | None = None
+    iterations: int | None = None
+    block: int | None = None
+    arena: str | None = None
+    rulebase: str | None = None
+    config: Any = None
+    config_source: str = "config"
+    sim: Any = None
+    sim_source: str = "sim-config"
+
+
+Mapper = Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]
+"""How the seeds run: the builtin ``map``, or a process pool's (the results do not depend on it)."""
+
+
+class Design(Protocol):
+    """An experiment a chapter declares (``Chapter.experiments``): the options it takes
+    (of ``episodes``, ``iterations``, ``block``, ``arena``, ``rulebase``, ``config``,
+    ``sim``), and its run: the lines printed and the ``--json`` file's bytes. A bad
+    option or file is a ChapterError naming it."""
+
+    @property
+    def takes(self) -> frozenset[str]: ...
+
+    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]: ...
+
+
+def table_lines(rows: list[list[str]]) -> list[str]:
+    """Rows of strings as left-aligned columns, two spaces apart."""
+    widths = [max(len(r[i]) for r in rows) + 2 for i in range(len(rows[0]))]
+    return ["".join(f"{c:<{w}}" for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+
+
+def json_lines_bytes(rows: Sequence[dict[str, Any]]) -> bytes:
+    """Records as JSON lines, one per record, in UTF-8: what ``--json`` files hold."""
+    from briq import codec
+
+    return "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
+
+
+def sim_over(base: SimParams, setup: ExperimentSetup) -> SimParams:
+    """``base`` overridden by the ``--sim-config`` content; a ChapterError names the file."""
+    if setup.sim is None:
+        return base
+    try:
+        return sim_params_from_dict(setup.sim, base)
+    except SimError as exc:
+        raise ChapterError(f"{setup.sim_source}: {exc}") from None
+
+
+def _refuse(problems: list[str]) -> None:
+    if problems:
+        raise ChapterError("; ".join(problems))
+
+
+@dataclass(frozen=True, slots=True)
+class PolicyDesign:
+    """Chapter 3's protocol (Table 3.1): the scripted operator and a random policy on
+    ``open_ch3``, beside the thesis' operator."""
+
+    takes: frozenset[str] = frozenset({"episodes", "arena", "sim"})
+
+    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]:
+        from briq.geometry.arena import ArenaError, load_arena
+
+        name = setup.arena or "open_ch3"
+        params = sim_over(ch3_params(SimParams()), setup)
+        n = setup.episodes or THESIS["ch3"]["episodes"]
+        try:
+            arena = load_arena(name)
+        except ArenaError as exc:
+            raise ChapterError(str(exc)) from None
+        _refuse(robots_problems(1, params, arena))  # the scripted policies drive one robot
+        results = policy_experiment(("operator", "random"), arena, params, seeds=setup.seeds,
+                                    episodes=n, seed=setup.seed, mapper=mapper)  # fmt: skip
+        head = (f"briq experiment ch3: {setup.seeds} seeds x {n} episodes per policy, "
+                f"root seed {setup.seed}, arena {name}, chapter 3's protocol")  # fmt: skip
+        return [head, *table_lines(ch3_rows(results))], json_lines_bytes(records(results))
+
+
+@dataclass(frozen=True, slots=True)
+class ComparisonDesign:
+    """Two modes of a chapter over paired seeds beside the thesis' table (Table 4.2 for
+    :data:`CH4`, Table 5.3 for :data:`CH5`)."""
+
+    name: str
+    comparison: Comparison
+    takes: frozenset[str] = frozenset({"episodes", "arena", "rulebase", "config", "sim"})
+
+    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]:
+        from briq.protocol.chapter import Setup
+
+        treatment = self.comparison.treatment
+        chapter = CHAPTERS[treatment]
+        name = setup.arena or chapter.configure(treatment, Setup()).task.arena.name
+        n = setup.episodes or THESIS[treatment]["episodes"]
+        params = sim_over(mode_sim_params(treatment), setup)
+        configs = {
+            m: chapter.configure(m, Setup(name, setup.rulebase, setup.config, setup.config_source))
+            for m in self.comparison.modes
+        }
+        for c in configs.values():
+            _refuse(robots_problems(controller_robots(c), params, c.task.arena))
+        results = experiment(configs, params, seeds=setup.seeds, episodes=n, seed=setup.seed,
+                             mapper=mapper)  # fmt: skip
+        rows, verdict = experiment_rows(results, n, setup.seed, self.comparison)
+        head = (f"briq experiment {self.name}: {setup.seeds} seeds x {n} episodes per mode, "
+                f"root seed {setup.seed}, arena {name}")  # fmt: skip
+        return [head, *table_lines(rows), verdict], json_lines_bytes(records(results))
+
+
+CH3_DESIGN = PolicyDesign()
+CH4_DESIGN = ComparisonDesign("ch4", CH4)
+CH5_DESIGN = ComparisonDesign("ch5", CH5)

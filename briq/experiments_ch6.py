@@ -25,7 +25,7 @@ import numpy as np
 
 from briq.agents.hierarchical import behavior_value_sums
 from briq.chapters.ch6 import CH6, Ch6Brain, Ch6Config, learning_off
-from briq.experiments import THESIS, seed_children
+from briq.experiments import THESIS, ExperimentSetup, Mapper, seed_children
 from briq.geometry.track import Track
 from briq.geometry.trajectory import distances
 from briq.protocol.controller import Controller, ControllerParams, ControllerState
@@ -296,3 +296,33 @@ def summary_lines_ch6(summary: dict[str, Any], seeds: int) -> list[str]:
         "thesis (Fig. 6.4): the path converges to the trajectory over 747 iterations; no distance printed",
     ]
     return [line.rstrip() for line in lines]
+
+
+@dataclass(frozen=True, slots=True)
+class Ch6Design:
+    """Chapter 6's experiment (Fig. 6.4): the learner against no learning over paired
+    seeds, the distance per block with its intervals; ``--json`` is one document."""
+
+    takes: frozenset[str] = frozenset({"iterations", "block", "arena", "config", "sim"})
+
+    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]:
+        from briq import __version__, codec
+        from briq.protocol.chapter import Setup
+
+        iterations = ITERATIONS if setup.iterations is None else setup.iterations
+        block = BLOCK if setup.block is None else setup.block
+        cfg = CH6.configure("ch6", Setup(setup.arena, None, setup.config, setup.config_source))
+        sp = CH6.stage(cfg, setup.sim, setup.sim_source).sp
+        results = experiment_ch6(cfg, sp, seeds=setup.seeds, iterations=iterations, block=block,
+                                 seed=setup.seed, mapper=mapper)  # fmt: skip
+        summary = summary_ch6(results, iterations, block, setup.seed)
+        head = (f"briq experiment ch6: {setup.seeds} seeds x {iterations} iterations, blocks of "
+                f"{block}, root seed {setup.seed}, track {cfg.track.name}")  # fmt: skip
+        doc = {"briq": __version__, "which": "ch6", "seeds": setup.seeds, "iterations": iterations,
+               "block": block, "root_seed": setup.seed, "track": cfg.track.name,
+               "summary": summary, "per_seed": results}  # fmt: skip
+        lines = [head, *summary_lines_ch6(summary, setup.seeds)]
+        return lines, (codec.dumps(doc) + "\n").encode("utf-8")
+
+
+CH6_DESIGN = Ch6Design()

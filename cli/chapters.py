@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 from importlib.metadata import entry_points
+from typing import Any
 
 from briq.chapters import BUILTIN, THESIS, Registry
 from briq.cli.files import SetupError, read_mapping
@@ -54,6 +55,23 @@ def chapter_of(mode: str) -> Chapter:
         return registry()[mode]
     except ChapterError as exc:
         raise SetupError(str(exc)) from None
+
+
+def design_of(name: str) -> Any:
+    """The experiment ``name`` (``briq experiment NAME``), as a chapter declares it; an
+    unknown name is a SetupError listing the known ones."""
+    for source in (THESIS.by_mode.values(), registry().by_mode.values()):
+        found = {k: d for c in dict.fromkeys(source) for k, d in c.experiments.items()}
+        if name in found:
+            return found[name]
+    raise SetupError(f"expected one of {', '.join(designs())}, got {name!r}")
+
+
+def designs() -> list[str]:
+    """Every experiment this process can run, the thesis' first."""
+    return list(
+        {k: None for c in dict.fromkeys(registry().by_mode.values()) for k in c.experiments}
+    )
 
 
 def modes() -> list[str]:

@@ -368,7 +368,7 @@ def check(**kwargs: Any) -> None:
 
 
 @cli.command(short_help="The thesis' experiments over many seeds: Table 3.1, 4.2, 5.3 or Fig. 6.4.")
-@click.argument("which", type=click.Choice(["ch3", "ch4", "ch5", "ch6"]))
+@click.argument("which")
 @click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
 @click.option(
     "--episodes",
@@ -433,27 +433,8 @@ def experiment(**kwargs: Any) -> None:
     ch6: the hierarchical learner against the same agent with learning off, the
          insect's mean distance to the trajectory per block, beside Fig. 6.4.
     """
-    which = kwargs["which"]
-    only = {"ch6": ("episodes",), "ch3": ("iterations", "block"), "ch4": ("iterations", "block"),
-            "ch5": ("iterations", "block")}  # fmt: skip
-    given = [f"--{k}" for k in only[which] if kwargs[k] is not None]
-    if given:
-        click.echo(
-            f"briq experiment {which}: {', '.join(given)}: not an option of {which}", err=True
-        )
-        sys.exit(2)
-    if which == "ch6":
-        from briq.cli.run_ch6 import experiment_ch6_command
-
-        sys.exit(experiment_ch6_command(
-            seeds=kwargs["seeds"], seed=kwargs["seed"], jobs=kwargs["jobs"],
-            arena=kwargs["arena"], sim_config=kwargs["sim_config"],
-            iterations=kwargs["iterations"], block=kwargs["block"],
-            config_file=kwargs["config_file"], json_file=kwargs["json_path"],
-        ))  # fmt: skip
     from briq.cli.run import experiment_command
 
-    del kwargs["iterations"], kwargs["block"]
     sys.exit(experiment_command(**kwargs))
 
 

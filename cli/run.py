@@ -19,14 +19,13 @@ from typing import Any
 import click
 
 import briq
-from briq import codec, experiments, sim
+from briq import experiments, sim
+from briq.agents.common import LearnerError
 from briq.chapters import DEFAULT_MODE
-from briq.cli.chapters import chapter_of, configure, modes
+from briq.cli.chapters import chapter_of, configure, design_of, modes
 from briq.cli.files import (
     SetupError,
     jsonl_writer,
-    load_arena,
-    load_sim_params,
     open_log,
     read_mapping,
     require_folder,
@@ -259,76 +258,50 @@ def check_robots(robots: int, params: sim.SimParams, arena: briq.Arena) -> None:
         raise SetupError("; ".join(problems))
 
 
-def json_lines_bytes(rows: Sequence[dict[str, Any]]) -> bytes:
-    """Records as JSON lines, one per record, in UTF-8: what ``--json`` files hold."""
-    return "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
-
-
-def _write_records(path: str, rows: list[dict[str, Any]]) -> None:
-    """``--json FILE``: one record per line, written atomically (a failure leaves no half file)."""
-    data = json_lines_bytes(rows)
+def _write_bytes(path: str, data: bytes) -> None:
+    """``--json FILE``, written atomically (a failure leaves no half file)."""
     try:
         write_atomic(Path(path), data)
     except OSError as exc:
         raise SetupError(f"json {path}: cannot write: {exc.strerror or exc}") from None
 
 
-def table_lines(rows: list[list[str]]) -> list[str]:
-    """Rows of strings as left-aligned columns, two spaces apart."""
-    widths = [max(len(r[i]) for r in rows) + 2 for i in range(len(rows[0]))]
-    return ["".join(f"{c:<{w}}" for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
-
-
 def experiment_command(
-    *, which: str, seeds: int, episodes: int | None, seed: int, jobs: int, sim_config: str | None,
-    arena: str | None, rulebase: str | None, config_file: str | None, json_path: str | None,
+    *, which: str, seeds: int, episodes: int | None, iterations: int | None, block: int | None,
+    seed: int, jobs: int, sim_config: str | None, arena: str | None, rulebase: str | None,
+    config_file: str | None, json_path: str | None,
 ) -> int:  # fmt: skip
-    """`briq experiment ch3|ch4|ch5`: the thesis' experiments over ``seeds`` paired seeds."""
+    """`briq experiment NAME`: a chapter's experiment design over ``seeds`` paired seeds."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
+        design = design_of(which)
+        given = {"episodes": episodes, "iterations": iterations, "block": block, "arena": arena,
+                 "rulebase": rulebase, "config": config_file, "sim-config": sim_config}  # fmt: skip
+        refused = [f"--{k}" for k, v in given.items() if v is not None
+                   and k.replace("sim-config", "sim") not in design.takes]  # fmt: skip
+        if refused:  # said, not silently ignored
+            click.echo(f"briq experiment {which}: {', '.join(refused)}: not an option of {which}",
+                       err=True)  # fmt: skip
+            return 2
         require_folder(json_path, "json")
+        setup = experiments.ExperimentSetup(
+            seeds, seed, episodes, iterations, block, arena, rulebase,
+            None if config_file is None else read_mapping(config_file, "config"),
+            f"config {config_file}",
+            None if sim_config is None else read_mapping(sim_config, "sim-config"),
+            f"sim-config {sim_config}",
+        )  # fmt: skip
         pool_map = (
             stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
         )
-        if which == "ch3":
-            if config_file is not None:
-                raise SetupError("--config is a learner's: experiment ch3 runs scripted policies")
-            name = arena or "open_ch3"
-            params = load_sim_params(sim_config, experiments.ch3_params(sim.SimParams()))
-            n = episodes or experiments.THESIS["ch3"]["episodes"]
-            the_arena = load_arena(name)
-            check_robots(1, params, the_arena)  # the scripted policies drive one robot
-            results = experiments.policy_experiment(
-                ("operator", "random"), the_arena, params,
-                seeds=seeds, episodes=n, seed=seed, mapper=pool_map,
-            )  # fmt: skip
-            click.echo(f"briq experiment ch3: {seeds} seeds x {n} episodes per policy, "
-                       f"root seed {seed}, arena {name}, chapter 3's protocol")  # fmt: skip
-            for line in table_lines(experiments.ch3_rows(results)):
-                click.echo(line)
-        else:
-            comparison = experiments.CH5 if which == "ch5" else experiments.CH4
-            treatment = comparison.treatment
-            name = arena or configure(treatment).config.task.arena.name
-            n = episodes or experiments.THESIS[treatment]["episodes"]
-            params = load_sim_params(sim_config, experiments.mode_sim_params(treatment))
-            configs = {
-                m: configure(m, arena=name, rulebase=rulebase, config_file=config_file).config
-                for m in comparison.modes
-            }
-            for c in configs.values():
-                check_robots(experiments.controller_robots(c), params, c.task.arena)
-            results = experiments.experiment(
-                configs, params, seeds=seeds, episodes=n, seed=seed, mapper=pool_map
-            )
-            click.echo(f"briq experiment {which}: {seeds} seeds x {n} episodes per mode, "
-                       f"root seed {seed}, arena {name}")  # fmt: skip
-            rows, verdict = experiments.experiment_rows(results, n, seed, comparison)
-            for line in table_lines(rows):
-                click.echo(line)
-            click.echo(verdict)
+        try:
+            lines, doc = design.run(setup, pool_map)
+        except (ChapterError, LearnerError) as exc:
+            raise SetupError(str(exc)) from None
+        for line in lines:
+            click.echo(line)
         if json_path is not None:
-            _write_records(json_path, experiments.records(results))
+            _write_bytes(json_path, doc)
             click.echo(f"records: {json_path}")
         return 0
 

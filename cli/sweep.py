@@ -34,8 +34,9 @@ from briq.cli.files import (
     load_sim_params,
     require_folder,
 )
-from briq.cli.run import json_lines_bytes, reported, table_lines
+from briq.cli.run import reported
 from briq.cli.statefile import StateFileError, StateLock, StateLocked, write_atomic
+from briq.experiments import json_lines_bytes, table_lines
 
 EX_IOERR, EX_TEMPFAIL, EX_INTERRUPTED, EX_TERMINATED = 74, 75, 130, 143
 

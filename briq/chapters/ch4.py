@@ -210,6 +210,11 @@ class TabularChapter:
 
     run_length: tuple[int | None, int | None] = (32, None)
 
+    @property
+    def experiments(self) -> Mapping[str, Any]:
+        """``briq experiment NAME`` → its design (:class:`briq.experiments.Design`)."""
+        return {}
+
     def keeps(self, record: dict[str, Any]) -> bool:
         return False
 
@@ -259,7 +264,18 @@ class TabularChapter:
 
 
 class Ch4Chapter(TabularChapter):
-    """Chapter 4 behind the protocol's interface (:class:`briq.protocol.chapter.Chapter`)."""
+    """Chapter 4 behind the protocol's interface (:class:`briq.protocol.chapter.Chapter`).
+
+    Its experiments: ``ch4`` (Exp. 1 against Exp. 2, Table 4.2) and ``ch3``, chapter 3's
+    scripted operator (Table 3.1), which runs on this chapter's simulator and has no
+    learner, so no mode: it is declared here, beside the experiments it calibrates.
+    """
+
+    @property
+    def experiments(self) -> Mapping[str, Any]:
+        from briq import experiments  # it uses the chapters
+
+        return {"ch3": experiments.CH3_DESIGN, "ch4": experiments.CH4_DESIGN}
 
     name = "ch4"
     modes: Mapping[str, str] = MappingProxyType(

@@ -54,6 +54,12 @@ class Ch5Chapter(TabularChapter):
     arena = "arena_ch5"
     rulebase = "reward_ch5"
 
+    @property
+    def experiments(self) -> Mapping[str, Any]:
+        from briq import experiments  # it uses the chapters
+
+        return {"ch5": experiments.CH5_DESIGN}
+
     def sim_base(self) -> SimParams:
         from briq.sim.model import ch5_sim_params  # where a stage is made (chapters.ch4)
 

@@ -338,6 +338,12 @@ class Ch6Chapter:
     run_length: tuple[int | None, int | None] = (None, 747)  # the thesis' run (§6.4)
     block = 50  # actions per row of the distance table, about Fig. 6.4's blocks
 
+    @property
+    def experiments(self) -> Mapping[str, Any]:
+        from briq.experiments_ch6 import CH6_DESIGN  # it uses this chapter
+
+        return {"ch6": CH6_DESIGN}
+
     def keeps(self, record: dict[str, Any]) -> bool:
         return "path" in record  # each action's path, from the loop's records
 

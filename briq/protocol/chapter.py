@@ -106,6 +106,11 @@ class Chapter(Protocol):
         ...
 
     @property
+    def experiments(self) -> Mapping[str, Any]:
+        """``briq experiment NAME`` → its design (:class:`briq.experiments.Design`)."""
+        ...
+
+    @property
     def run_length(self) -> tuple[int | None, int | None]:
         """``briq run``'s default length: (episodes, actions), either None (no bound)."""
         ...

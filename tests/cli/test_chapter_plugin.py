@@ -105,6 +105,22 @@ def test_briq_run_plays_the_toy_on_its_own_stage_and_learns_the_lamp(tmp_path):
     assert again.returncode == 0 and json.loads(state.read_text())["learner"]["episode"] == 42
 
 
+def test_briq_experiment_runs_the_toy_chapters_design(tmp_path):
+    out = tmp_path / "toy.jsonl"
+    r = briq("experiment", "toy", "--seeds", "3", "--episodes", "30", "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    head, matched, written = r.stdout.splitlines()
+    assert head == "briq experiment toy: 3 seeds x 30 episodes"
+    learner, blind = (float(x.split()[-1].rstrip(",")) for x in matched.split(": ")[1].split(", "))
+    assert learner > blind + 0.1 and 0.3 < blind < 0.7  # it learns the lamp; random presses do not
+    assert written == f"records: {out}" and len(out.read_text().splitlines()) == 3
+    refused = briq("experiment", "toy", "--seeds", "1", "--iterations", "5")
+    assert (
+        refused.returncode == 2
+        and "briq experiment toy: --iterations: not an option of toy" in refused.stderr
+    )
+
+
 def test_the_thesis_modes_do_not_read_the_plugins():
     """A thesis mode never reads the entry points: a broken plugin cannot stop it."""
     r = briq(

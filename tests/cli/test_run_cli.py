@@ -175,7 +175,9 @@ def test_experiment_ch4_takes_a_learner_config_and_refuses_a_bad_one(tmp_path):
     r = CliRunner().invoke(cli, ["experiment", "ch4", "--config", str(bad), "--seeds", "1"])
     assert r.exit_code == 2 and "standoff_mm must be positive, got -1.0" in r.output
     r = CliRunner().invoke(cli, ["experiment", "ch3", "--config", str(good)])
-    assert r.exit_code == 2 and "experiment ch3 runs scripted policies" in r.output
+    assert (r.exit_code, r.output) == (2, "briq experiment ch3: --config: not an option of ch3\n")
+    r = CliRunner().invoke(cli, ["experiment", "ch9"])  # every known design named (#22)
+    assert r.exit_code == 2 and "expected one of ch3, ch4, ch5, ch6, got 'ch9'" in r.output
 
 
 def test_experiment_json_into_a_missing_folder_is_refused_and_leaves_nothing(tmp_path):

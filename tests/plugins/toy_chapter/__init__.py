@@ -146,6 +146,38 @@ class LampStage:
                        stop="time-out" if n >= self.limit else None)  # fmt: skip
 
 
+@dataclass(frozen=True, slots=True)
+class LampExperiment:
+    """``briq experiment toy``: the learner against no learning (ε = 1) over seeds; the
+    share of presses that matched the lamp in each."""
+
+    takes: frozenset[str] = frozenset({"episodes"})
+
+    def run(self, setup: Any, mapper: Any) -> tuple[list[str], bytes]:
+        from briq import codec
+        from briq.protocol import Controller, ControllerParams, ControllerState
+        from briq.sim import run_episodes
+
+        episodes = setup.episodes or 20
+        rows = []
+        for k in range(setup.seeds):
+            row = {"seed_index": k}
+            for name, config in (("learner", ToyConfig()), ("no learning", ToyConfig(epsilon=1.0))):
+                recs: list[dict[str, Any]] = []
+                params = ControllerParams(CHAPTER, "toy", config, k)
+                run_episodes(Controller(params, np.random.default_rng([setup.seed, k])),
+                             ControllerState(ToyBrain()), LampStage(), episodes,
+                             np.random.default_rng([setup.seed, k, 1]), on_record=recs.append)  # fmt: skip
+                acts = [r for r in recs if r["type"] == "step" and r["reply"]["type"] == "actions"]
+                hits = sum(r["reply"]["actions"][0]["button"] == r["lamp"] for r in acts)
+                row[name] = hits / max(1, len(acts))
+            rows.append(row)
+        mean = {m: float(np.mean([r[m] for r in rows])) for m in ("learner", "no learning")}
+        lines = [f"briq experiment toy: {setup.seeds} seeds x {episodes} episodes",
+                 f"matched presses: learner {mean['learner']:.3f}, no learning {mean['no learning']:.3f}"]  # fmt: skip
+        return lines, "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
+
+
 class ToyChapter:
     """The toy chapter behind briq's protocol interface (:class:`briq.protocol.Chapter`)."""
 
@@ -206,6 +238,10 @@ class ToyChapter:
         return LampStage()
 
     run_length: tuple[int | None, int | None] = (10, None)  # briq run's default episodes
+
+    @property
+    def experiments(self) -> Mapping[str, Any]:
+        return {"toy": LampExperiment()}
 
     def keeps(self, record: dict[str, Any]) -> bool:
         return False
