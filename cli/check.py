@@ -50,8 +50,21 @@ def _check(
                 f"exit codes {s.exit_codes[0]} and {s.exit_codes[1]})"
             )
         else:
+            from briq.chapters import THESIS
+            from briq.cli.chapters import chapter_of
+            from briq.cli.files import SetupError
+
+            chapter = (
+                None  # briq.testing knows the thesis' modes; a plugin's comes with its chapter
+            )
+            if task not in THESIS:
+                try:
+                    chapter = chapter_of(task)
+                except SetupError:
+                    chapter = None  # briq.testing says what it knows
             r = check_controller(
                 list(command),
+                chapter=chapter,
                 task=task,
                 examples=examples,
                 arena=arena,

@@ -22,22 +22,32 @@ hanging it.
 
 from __future__ import annotations
 
+import contextlib
 import shlex
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from hypothesis import HealthCheck, Phase, Verbosity, given, settings
 from hypothesis import seed as hypothesis_seed
 from hypothesis import strategies as st
 
 from briq import codec
 from briq.geometry.arena import Arena, load_arena
+from briq.protocol import Chapter, ControllerParams, ProtocolError, Setup
 from briq.tasks.observation import RESULTS
 from briq.testing import _schema
 from briq.testing._pipes import Child
-from briq.testing.strategies import ARENAS, ROBOTS, _next_observation, check_task, protocol_lines
+from briq.testing.strategies import (
+    ARENAS,
+    ROBOTS,
+    _next_observation,
+    bad_lines_of,
+    check_task,
+    protocol_lines,
+)
 
 ONE_REPLY = "one reply per line"
 LOCK_STEP = "lock-step"
@@ -122,6 +132,7 @@ def start(argv: list[str]) -> Child:
 class _Session:
     child: Child
     timeout_s: float
+    problem: Callable[[Any], str | None] = _schema.reply_problem  # what makes a reply invalid
     n: int = 0
     bad: int = 0
     last_bad: bool = False
@@ -192,7 +203,7 @@ class _Session:
             )
         value, err = _schema.decode(reply)
         if err is None:
-            err = _schema.reply_problem(value)
+            err = self.problem(value)
         if err is not None:
             raise self.fail(VALID_REPLY, f"got the reply {show_line(reply)}, {err}", raw)
         is_error = value["type"] == "error"
@@ -259,13 +270,20 @@ def check_controller(
     arena: Arena | str | Path | None = None,
     timeout_s: float = 10.0,
     seed: int = 0,
+    chapter: Chapter | None = None,
 ) -> ControllerReport:
     """Run ``command`` as a controller and check the protocol's promises over ``examples`` lines.
 
     Args:
         command: the controller's command line (a list, or a string split like a shell).
         task: the task whose observations to send (``"ch4"``: one robot; ``"ch5"``:
-            two, for ``briq step --mode ch5``).
+            two, for ``briq step --mode ch5``: drawn by :mod:`briq.testing.strategies`),
+            or any other mode (``"ch6"``, a plugin's with its ``chapter``): its
+            observations are those its chapter's stage of the simulator sends to the
+            chapter's own controller, in order, and its bad lines
+            :func:`~briq.testing.strategies.bad_lines_of` those; its replies are
+            checked by the chapter (``check_reply``), and by the shipped schema too
+            for the thesis' modes.
         examples: how many lines to send (some bad: 14 to 58 of 200 over seeds 0 to 3).
         arena: the arena the controller runs on (a name, a file or an
             :class:`~briq.Arena`; default the task's: ``maze_ch4``, ``arena_ch5``):
@@ -280,6 +298,17 @@ def check_controller(
         CheckError: the first promise broken, with the line that broke it.
         ValueError: an unknown task, an empty command, ``examples`` < 1.
     """
+    if chapter is None and task not in ROBOTS:
+        from briq.chapters import THESIS
+
+        if task not in THESIS:
+            raise ValueError(
+                f"task: unknown task {task!r} (briq.testing knows: {', '.join(ROBOTS)} and "
+                f"the modes {', '.join(THESIS)}; a plugin's mode with its chapter)"
+            )
+        chapter = THESIS[task]
+    if chapter is not None and task not in ROBOTS:
+        return _check_mode(command, chapter, task, examples, arena, timeout_s, seed)
     check_task(task)
     if not (isinstance(examples, int) and examples >= 1):
         raise ValueError(f"examples: expected a positive integer, got {examples!r}")
@@ -332,6 +361,102 @@ def check_controller(
             return
         if kind == "observation":
             session.last_t = msg["t"]
+
+    try:
+        one_line()
+        if session.failure is not None:
+            raise session.failure.with_traceback(None)
+        code = session.finish()
+    finally:
+        session.child.kill()
+    return ControllerReport(session.n, session.bad, code)
+
+
+def _recorded(params: ControllerParams, n: int, seed: int) -> list[dict[str, Any]]:
+    """The first ``n`` messages (observations and ``episode_end``s) that the mode's stage
+    sends to the mode's own controller, as JSON objects: valid lines, in order."""
+    from briq.protocol import Controller, ControllerState
+    from briq.sim import run_episodes
+
+    out: list[dict[str, Any]] = []
+
+    class Enough(Exception):
+        pass
+
+    class Recorder:
+        def __init__(self) -> None:
+            self.inner = Controller(params, np.random.default_rng(seed))
+
+        def respond(self, state: Any, message: Any) -> Any:
+            if len(out) >= n:
+                raise Enough
+            out.append(params.chapter.encode(params.config, message))
+            return self.inner.respond(state, message)
+
+    stage = params.chapter.stage(params.config, None)
+    start_state = ControllerState(params.chapter.init(params.config))
+    with contextlib.suppress(Enough):
+        run_episodes(Recorder(), start_state, stage, None, np.random.default_rng(seed + 1),
+                     iterations=10 * n + 10)  # fmt: skip
+    return out
+
+
+def _check_mode(
+    command: str | Sequence[str], chapter: Chapter, mode: str, examples: int,
+    arena: Arena | str | Path | None, timeout_s: float, seed: int,
+) -> ControllerReport:  # fmt: skip
+    """:func:`check_controller` for a mode whose observations its chapter's stage makes."""
+    if not (isinstance(examples, int) and examples >= 1):
+        raise ValueError(f"examples: expected a positive integer, got {examples!r}")
+    if not timeout_s > 0:
+        raise ValueError(f"timeout_s: expected a positive number of seconds, got {timeout_s!r}")
+    if isinstance(arena, Arena):
+        raise ValueError(f"arena: mode {mode} takes a name or a file, got an Arena")
+    config = chapter.configure(mode, Setup(arena=None if arena is None else str(arena)))
+    params = ControllerParams(chapter, mode, config, seed)
+    stream = _recorded(params, examples, seed)
+    observations = [m for m in stream if m.get("type") == "observation"]
+    if not observations:
+        raise ValueError(f"mode {mode}: its stage sent no observation")
+    bad_lines = bad_lines_of(st.sampled_from(observations))
+    from briq.chapters import THESIS
+
+    schema = mode in THESIS  # the shipped schema describes the thesis' modes' replies
+
+    def problem(value: Any) -> str | None:
+        err = _schema.reply_problem(value) if schema else None
+        if err is None:
+            try:
+                chapter.check_reply(config, value)
+            except ProtocolError as exc:
+                err = str(exc)
+        return err
+
+    kinds = st.sampled_from(["next"] * 6 + ["bad"] * 3 + ["hello"])
+    session = _Session(start(as_argv(command)), timeout_s, problem)
+    sent = [0]  # how many of the stream's lines were sent
+
+    @settings(max_examples=examples, deadline=None, database=None, phases=[Phase.generate],
+              suppress_health_check=list(HealthCheck), verbosity=Verbosity.quiet,
+              print_blob=False, derandomize=False, report_multiple_bugs=False)  # fmt: skip
+    @hypothesis_seed(seed)
+    @given(st.data())
+    def one_line(data: st.DataObject) -> None:
+        # the stream's next line is no draw: a nonce keeps each example new to hypothesis,
+        # which would otherwise stop after the few distinct kinds
+        kind, _ = data.draw(kinds), data.draw(st.integers(0, 2**32))
+        if kind == "bad":
+            raw = data.draw(bad_lines)
+        elif kind == "hello" or sent[0] >= len(stream):
+            kind, raw = "hello", codec.dumps({"type": "hello"}).encode("utf-8")
+        else:
+            raw, sent[0] = codec.dumps(stream[sent[0]]).encode("utf-8"), sent[0] + 1
+        if session.failure is not None:
+            return
+        try:
+            session.exchange(raw, kind == "bad")
+        except CheckError as exc:
+            session.failure = exc
 
     try:
         one_line()

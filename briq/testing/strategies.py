@@ -381,32 +381,22 @@ def _splice(msg: dict[str, Any], path: str, token: str) -> bytes:
 _OVER_LONG = b'{"type":"hello","pad":"' + b"x" * MAX_LINE_BYTES + b'"}'
 
 
-def _bad_lines(arena: Arena, task: str) -> st.SearchStrategy[bytes]:
-    w, h = arena.size_mm
-    good = robot_ids(task).flatmap(lambda ids: _next_observation(arena, None, ids))
-    n = ROBOTS[task]
-    field = st.sampled_from(_NUMBER_FIELDS + tuple(f"robots.{n - 1}.{c}" for c in "xy"))
+def bad_lines_of(
+    good: st.SearchStrategy[dict[str, Any]], fields: tuple[str, ...] = ("t",)
+) -> st.SearchStrategy[bytes]:
+    """Lines every mode's controller answers with an error reply, whatever came before:
+    the protocol's own (not JSON or UTF-8, not an object, a wrong or missing type, a bad
+    ``id`` or ``episode_end`` result, duplicate keys, nesting, the size limit) and
+    ``good`` observations broken in ways no mode takes (a number in ``fields`` made NaN,
+    infinite, too big or of another type; ``t`` or ``robots`` missing; no robots)."""
+    field = st.sampled_from(fields)
     wrong_types = st.one_of(
         st.text(max_size=5), st.booleans(), st.none(), st.just([1.0]), st.just({"v": 1})
     )
-    off_platform = st.one_of(
-        st.floats(-1e308, -1e-300), st.floats(max(w, h) * 1.0000001 + 1e-9, 1e308)
-    )
     tokens = st.sampled_from(
-        [
-            "NaN",
-            "Infinity",
-            "-Infinity",
-            "1e400",
-            "-1e400",
-            "9" * 400,
-            "nan",
-            "0x10",
-            "1.",
-            "+1",
-            "01",
-        ]
-    )
+        ["NaN", "Infinity", "-Infinity", "1e400", "-1e400", "9" * 400, "nan", "0x10", "1.",
+         "+1", "01"]
+    )  # fmt: skip
     depth = st.integers(101, 3000)
     return st.one_of(
         # not JSON, not UTF-8, not an object
@@ -426,26 +416,10 @@ def _bad_lines(arena: Arena, task: str) -> st.SearchStrategy[bytes]:
         # a number that is NaN, infinite, too big for a float, or not a number at all
         st.builds(_splice, good, field, tokens),
         st.builds(lambda m, f, v: _line(_set(m, f, v)), good, field, wrong_types),
-        # a position off the platform, a missing field, an empty or wrong robot list
-        st.builds(
-            lambda m, f, v: _line(_set(m, f, v)),
-            good,
-            st.sampled_from(["insect.x", "insect.y", "robots.0.x", "robots.0.y"]),
-            off_platform,
-        ),
-        st.builds(
-            lambda m, f: _line(_drop(m, f)), good, st.sampled_from(["t", "insect", "robots"])
-        ),
+        # a missing field, an empty or wrong robot list
+        st.builds(lambda m, f: _line(_drop(m, f)), good, st.sampled_from(["t", "robots"])),
         st.builds(
             lambda m, v: _line({**m, "robots": v}), good, st.sampled_from([[], {}, "r1", [1]])
-        ),
-        # one robot too many or too few, two robots with one id
-        st.builds(lambda m: _line({**_drop(m, "spray_start"), "robots": m["robots"][:-1]}), good)
-        if n > 1
-        else st.nothing(),
-        st.builds(
-            lambda m: _line({**_drop(m, "spray_start"), "robots": [*m["robots"], m["robots"][0]]}),
-            good,
         ),
         st.builds(lambda m, v: _line({**m, "id": v}), good, st.sampled_from([True, None, [1], {}])),
         # episode_end with a result briq does not know
@@ -458,6 +432,34 @@ def _bad_lines(arena: Arena, task: str) -> st.SearchStrategy[bytes]:
         depth.map(lambda d: b"[" * d + b"]" * d),
         depth.map(lambda d: b'{"type":"hello","x":' + b"[" * d + b"]" * d + b"}"),
         st.just(_OVER_LONG),
+    )
+
+
+def _bad_lines(arena: Arena, task: str) -> st.SearchStrategy[bytes]:
+    w, h = arena.size_mm
+    good = robot_ids(task).flatmap(lambda ids: _next_observation(arena, None, ids))
+    n = ROBOTS[task]
+    off_platform = st.one_of(
+        st.floats(-1e308, -1e-300), st.floats(max(w, h) * 1.0000001 + 1e-9, 1e308)
+    )
+    return st.one_of(
+        bad_lines_of(good, _NUMBER_FIELDS + tuple(f"robots.{n - 1}.{c}" for c in "xy")),
+        # a position off the platform, the insect missing
+        st.builds(
+            lambda m, f, v: _line(_set(m, f, v)),
+            good,
+            st.sampled_from(["insect.x", "insect.y", "robots.0.x", "robots.0.y"]),
+            off_platform,
+        ),
+        st.builds(lambda m: _line(_drop(m, "insect")), good),
+        # one robot too many or too few, two robots with one id
+        st.builds(lambda m: _line({**_drop(m, "spray_start"), "robots": m["robots"][:-1]}), good)
+        if n > 1
+        else st.nothing(),
+        st.builds(
+            lambda m: _line({**_drop(m, "spray_start"), "robots": [*m["robots"], m["robots"][0]]}),
+            good,
+        ),
     )
 
 

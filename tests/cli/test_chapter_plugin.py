@@ -121,6 +121,13 @@ def test_briq_experiment_runs_the_toy_chapters_design(tmp_path):
     )
 
 
+def test_briq_check_checks_a_toy_controller_with_the_toy_chapters_own_lines():
+    r = briq("check", "--task", "toy", "--examples", "60", "--", sys.executable, "-m",
+             "briq.cli.main", "step", "--mode", "toy")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "kept every promise over 60 lines" in r.stdout
+
+
 def test_the_thesis_modes_do_not_read_the_plugins():
     """A thesis mode never reads the entry points: a broken plugin cannot stop it."""
     r = briq(

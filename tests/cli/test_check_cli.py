@@ -152,7 +152,11 @@ def test_a_command_that_cannot_start_is_named():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"task": "ch6"}, "task: unknown task 'ch6' (briq.testing knows: ch4, ch5)"),
+        (
+            {"task": "ch7"},
+            "task: unknown task 'ch7' (briq.testing knows: ch4, ch5 and the modes ch4, "
+            "ch4-simple, ch5, ch5-noshare, ch6; a plugin's mode with its chapter)",
+        ),
         ({"examples": 0}, "examples: expected a positive integer, got 0"),
         ({"timeout_s": 0}, "timeout_s: expected a positive number of seconds, got 0"),
     ],
@@ -285,7 +289,10 @@ def test_briq_check_shim_passes_the_example_shim():
             ("--", "no-such-controller-x"),
             "start: cannot run no-such-controller-x: No such file or directory",
         ),
-        (("--task", "ch6", "--", *STEP), "task: unknown task 'ch6' (briq.testing knows: ch4, ch5)"),
+        (
+            ("--task", "ch7", "--", *STEP),
+            "task: unknown task 'ch7' (briq.testing knows: ch4, ch5 and",
+        ),
     ],
 )
 def test_briq_check_usage_errors_exit_2_without_a_traceback(args, message):
@@ -319,3 +326,19 @@ def test_the_example_shim_stops_cleanly_on_a_reply_that_is_not_json():
         r.stderr
         == "shim: the controller's reply is not JSON: 'not json\\n' (exit code 0); stopping\n"
     )
+
+
+def test_briq_check_has_a_ch6_task_from_chapter_6s_own_stage():
+    """#22 item 6: briq check had no ch6 task. Its valid lines are what chapter 6's stage
+    sends its own controller, its bad lines every mode's; a ch4 controller fails it."""
+    step = [sys.executable, "-m", "briq.cli.main", "step"]
+    r = CliRunner().invoke(
+        cli, ["check", "--task", "ch6", "--examples", "60", "--", *step, "--mode", "ch6"]
+    )
+    assert r.exit_code == 0, r.output
+    assert r.output.startswith("ok: ") and "kept every promise over 60 lines" in r.output
+    r = CliRunner().invoke(
+        cli, ["check", "--task", "ch6", "--examples", "20", "--", *step, "--mode", "ch4"]
+    )
+    assert r.exit_code == 65
+    assert "broke a promise: no error for a valid line: line 1" in r.output
