@@ -556,10 +556,10 @@ def plot(log: str, out: str | None, episode: int | None) -> None:
     iterations, like Fig. 6.4) and PREFIX-values.png (the behaviour states' summed
     values, like Fig. 6.5-(a)).
     """
-    from briq.cli.plot_ch6 import is_ch6_log, plot_ch6_command
+    from briq.cli.plot_track import is_track_log, plot_track_command
 
-    if is_ch6_log(log):  # briq run --mode ch6: paths by block (Fig. 6.4), values (Fig. 6.5-(a))
-        sys.exit(plot_ch6_command(log, out))
+    if is_track_log(log):  # a run on a track: paths by block (Fig. 6.4), values (Fig. 6.5-(a))
+        sys.exit(plot_track_command(log, out))
     from briq.cli.plot import plot_command
 
     sys.exit(plot_command(log, out, episode))

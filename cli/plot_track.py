@@ -1,5 +1,8 @@
-"""`briq plot` of a `briq run --mode ch6 --log` file: the paths by block (Fig. 6.4) and the
-behaviour states' value sums (Fig. 6.5-(a)), as PNG (needs the ``plot`` extra)."""
+"""`briq plot` of the log of a run on a track (a stage whose header names a
+``trajectory``: chapter 6's, `briq run --mode ch6 --log`): the insect's paths by block
+(Fig. 6.4) and, when the replies carry them (``--explain``), the behaviour states'
+value sums (Fig. 6.5-(a)), as PNG (needs the ``plot`` extra). Which plot a log gets is
+read from the log, not from a mode's name."""
 
 from __future__ import annotations
 
@@ -16,13 +19,14 @@ EX_USAGE = 2
 BLOCK = 50
 
 
-def is_ch6_log(path: str) -> bool:
-    """Whether the log's first record is a ``run`` line of mode ch6."""
+def is_track_log(path: str) -> bool:
+    """Whether the log's first record is a ``run`` line of a run on a track (it names the
+    trajectory to follow)."""
     rec = first_record(path)
-    return isinstance(rec, dict) and rec.get("type") == "run" and rec.get("mode") == "ch6"
+    return isinstance(rec, dict) and rec.get("type") == "run" and "trajectory" in rec
 
 
-def read_ch6_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def read_track_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """(the run header, one record per action: its number, the insect's path over it and,
     from a run with ``--explain``, the behaviour level's value sums after it) of a ch6
     log; only the first run is read. The actions and their paths are the loop's records
@@ -51,8 +55,8 @@ def read_ch6_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     return header, its
 
 
-def plot_ch6_command(log: str, out: str | None) -> int:
-    header, its = read_ch6_log(log)
+def plot_track_command(log: str, out: str | None) -> int:
+    header, its = read_track_log(log)
     try:
         import matplotlib
 
