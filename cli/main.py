@@ -295,10 +295,10 @@ def run(**kwargs: Any) -> None:
 @click.option(
     "--compare",
     "mode_label",
-    type=click.Choice(["ch4", "ch4-simple", "ch5", "ch5-noshare", "none"]),
     default="none",
     show_default=True,
-    help="Thesis column to print beside the summary.",
+    help="Thesis column to print beside the summary: a mode whose table the thesis prints "
+    "(ch4, ch4-simple, ch5, ch5-noshare), or none.",
 )
 @click.option(
     "--reply-timeout",

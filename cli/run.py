@@ -197,6 +197,11 @@ def sim_command(
             raise SetupError(
                 "give the controller command after --, e.g. briq sim -- briq step --mode ch4"
             )
+        columns = [m for m, t in experiments.THESIS.items() if "per_insect" in t]
+        if mode_label != "none" and mode_label not in columns:
+            raise SetupError(
+                f"--compare: expected one of {', '.join(columns)} or none, got {mode_label!r}"
+            )
         pipe = PipeAgent(controller, reply_timeout)
         stack.callback(pipe.close)
         _, hello = pipe.respond(None, Hello())
