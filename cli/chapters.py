@@ -23,48 +23,77 @@ _NEEDS = ("name", "modes", "configure", "init", "parse_observation", "observe", 
 
 
 @functools.cache
-def registry() -> Registry:
-    """The thesis' chapters and every installed plugin's."""
-    found: list[Chapter] = list(BUILTIN)
+def _plugins() -> tuple[tuple[Chapter, ...], tuple[str, ...]]:
+    """Every installed plugin's chapter, and a message for each that cannot serve (it
+    cannot be loaded, or is no chapter): one broken plugin hides no other."""
+    found: list[Chapter] = []
+    broken: list[str] = []
     for ep in entry_points(group=GROUP):
         try:
             chapter = ep.load()
         except Exception as exc:  # a plugin's import error, whatever it is, is named
-            raise SetupError(
+            broken.append(
                 f"chapter plugin {ep.name} ({ep.value}): cannot be loaded: "
                 f"{type(exc).__name__}: {exc}"
-            ) from None
+            )
+            continue
         missing = [a for a in _NEEDS if not hasattr(chapter, a)]
         if missing:
-            raise SetupError(
+            broken.append(
                 f"chapter plugin {ep.name} ({ep.value}) is no chapter: it has no "
                 f"{', '.join(missing)}"
             )
+            continue
         found.append(chapter)
+    return tuple(found), tuple(broken)
+
+
+@functools.cache
+def registry() -> Registry:
+    """The thesis' chapters and every installed plugin that can serve; a plugin that
+    claims a mode another chapter has is a SetupError naming both."""
     try:
-        return Registry.of(found)
+        return Registry.of([*BUILTIN, *_plugins()[0]])
     except ChapterError as exc:
         raise SetupError(f"chapter plugins: {exc}") from None
 
 
+def _unknown(what: str, name: str, known: list[str]) -> SetupError:
+    """An unknown mode or experiment, the known ones named, and why a plugin could not say."""
+    broken = "".join(f"; {b}" for b in _plugins()[1])
+    return SetupError(f"{what}: expected one of {', '.join(known)}, got {name!r}{broken}")
+
+
 def chapter_of(mode: str) -> Chapter:
-    """The chapter serving ``mode``; an unknown mode is a SetupError listing the known ones."""
+    """The chapter serving ``mode``: the thesis' without reading any plugin, else the
+    installed plugins'; an unknown mode is a SetupError listing the known ones (and any
+    plugin that could not be read)."""
     if mode in THESIS:
         return THESIS[mode]
-    try:
-        return registry()[mode]
-    except ChapterError as exc:
-        raise SetupError(str(exc)) from None
+    reg = registry()
+    if mode in reg:
+        return reg[mode]
+    raise _unknown("--mode", mode, list(reg))
+
+
+def modes() -> list[str]:
+    """Every mode this process can serve, the thesis' first."""
+    return list(registry())
 
 
 def design_of(name: str) -> Any:
-    """The experiment ``name`` (``briq experiment NAME``), as a chapter declares it; an
-    unknown name is a SetupError listing the known ones."""
-    for source in (THESIS.by_mode.values(), registry().by_mode.values()):
-        found = {k: d for c in dict.fromkeys(source) for k, d in c.experiments.items()}
+    """The experiment ``name`` (``briq experiment NAME``), as a chapter declares it: the
+    thesis' without reading any plugin; an unknown name is a SetupError listing the
+    known ones."""
+    for chapters in (lambda: THESIS, registry):
+        found = {
+            k: d
+            for c in dict.fromkeys(chapters().by_mode.values())
+            for k, d in c.experiments.items()
+        }
         if name in found:
             return found[name]
-    raise SetupError(f"expected one of {', '.join(designs())}, got {name!r}")
+    raise _unknown("experiment", name, designs())
 
 
 def designs() -> list[str]:
@@ -72,11 +101,6 @@ def designs() -> list[str]:
     return list(
         {k: None for c in dict.fromkeys(registry().by_mode.values()) for k in c.experiments}
     )
-
-
-def modes() -> list[str]:
-    """Every mode this process can serve, the thesis' first."""
-    return list(registry())
 
 
 def configure(

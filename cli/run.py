@@ -22,7 +22,7 @@ import briq
 from briq import experiments, sim
 from briq.agents.common import LearnerError
 from briq.chapters import DEFAULT_MODE
-from briq.cli.chapters import chapter_of, configure, design_of, modes
+from briq.cli.chapters import chapter_of, configure, design_of
 from briq.cli.files import (
     SetupError,
     jsonl_writer,
@@ -209,8 +209,15 @@ def sim_command(
         their_mode = hello.get("mode") if is_hello else None
         # A controller of a mode briq knows is played on the stage its chapter sets up;
         # any other, as the protocol's default mode.
-        mode = their_mode if isinstance(their_mode, str) and their_mode in modes() else DEFAULT_MODE
-        chapter = chapter_of(mode)
+        # A hello without a mode (a controller that is not briq's) is played as the
+        # protocol's default mode; a mode briq does not know is refused, named.
+        mode = their_mode if isinstance(their_mode, str) else DEFAULT_MODE
+        try:
+            chapter = chapter_of(mode)
+        except SetupError as exc:
+            raise SetupError(
+                f"the controller's hello names a mode briq cannot play: {exc}"
+            ) from None
         platform = next((k for k in ("arena", "track") if isinstance(hello.get(k), dict)), None)
         their = hello[platform].get("name") if is_hello and platform else None
         name = arena  # default: the controller's platform when it is a shipped one

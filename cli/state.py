@@ -11,33 +11,41 @@ from briq import codec
 from briq.cli.chapters import chapter_of
 from briq.cli.files import SetupError
 from briq.cli.statefile import StateFileError, load_state
+from briq.codec import show
+from briq.protocol.state import StateError, resume
 
 
 def state_summary(path: Path) -> dict[str, Any]:
     """A state file's summary: its file, mode, seed and update count, then what its
     chapter reports of the learner (:meth:`briq.protocol.chapter.Chapter.summary`)."""
     try:
+        if path.exists() and not path.is_file():  # a FIFO would block the read (#22)
+            raise StateFileError(f"state file {path} is not a regular file")
         saved = load_state(path)
     except StateFileError as exc:
         raise SetupError(str(exc)) from None
     if saved is None:
         raise SetupError(f"state file {path}: no such file")
     mode = saved.get("mode")
-    if not isinstance(mode, str) or not isinstance(saved.get("learner"), dict):
-        raise SetupError(f"state file {path}: unknown mode {mode!r} or no learner")
+    if not isinstance(mode, str):
+        raise SetupError(f"state file {path}: mode must be a string, got {show(mode)}")
     try:
         chapter = chapter_of(mode)
-    except SetupError:
-        raise SetupError(f"state file {path}: unknown mode {mode!r} or no learner") from None
-    try:
+    except SetupError as exc:
+        raise SetupError(f"state file {path}: {exc}") from None
+    try:  # the one rule briq step resumes a file by: envelope and learner both checked
         saved = chapter.migrate(saved)
         config = chapter.saved_config(mode, saved)
-        brain = chapter.from_saved(config, saved)
+        r = resume(
+            saved, name=f"state file {path}", mode=mode, seed=None,
+            n_robots=chapter.n_robots(config), learner_from=lambda d: chapter.from_saved(config, d),
+        )  # fmt: skip
+    except StateError as exc:
+        raise SetupError(str(exc)) from None
     except ValueError as exc:  # the chapter's own errors name the problem
         raise SetupError(f"state file {path}: {exc}") from None
-    head = {"file": str(path), "mode": mode, "seed": saved.get("seed"),
-            "updates": saved.get("updates", 0)}  # fmt: skip
-    return {**head, **chapter.summary(config, brain)}
+    head = {"file": str(path), "mode": mode, "seed": saved.get("seed"), "updates": r.updates}
+    return {**head, **chapter.summary(config, r.learner)}
 
 
 def summary_lines(s: dict[str, Any]) -> list[str]:

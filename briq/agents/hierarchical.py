@@ -358,13 +358,21 @@ def _plain(v: Any) -> Any:
     return list(v) if isinstance(v, tuple) else v
 
 
+MAX_Q = 1e6
+"""The largest value a saved table may hold. Rewards are 0 or 1 and Γ < 1, so a learned
+value stays below 1 / (1 - Γ) (6.7 at Γ = 0.85); a file holding more was not written
+by a learner, and its sums would overflow (#22: 1e308 made ``values`` infinite)."""
+
+
 def _table(raw: Any, shape: tuple[int, int], where: str, problems: list[str]) -> FloatArray:
     try:
         q = np.array(raw, dtype=np.float64)
     except (TypeError, ValueError):
         q = np.zeros(0)
-    if q.shape != shape or not np.isfinite(q).all():
-        problems.append(f"{where} must be a {shape[0]} x {shape[1]} table of finite numbers")
+    if q.shape != shape or not np.isfinite(q).all() or (q.size and np.abs(q).max() > MAX_Q):
+        problems.append(
+            f"{where} must be a {shape[0]} x {shape[1]} table of finite numbers within ±{MAX_Q:g}"
+        )
         return zero_table(*shape)
     q.setflags(write=False)
     return q

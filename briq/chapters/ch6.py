@@ -227,9 +227,12 @@ def check_ch6_reply(obj: Any, size_mm: tuple[float, float]) -> dict[str, Any]:
     if typ not in ("actions", "search"):
         return parse_reply(obj)
     assert isinstance(obj, dict)
-    for key in ("id", "updates", "saved_updates"):
-        if key in obj:
-            parse_reply({"type": "error", "line": 0, "error": "", key: obj[key]})
+    if "id" in obj and not (isinstance(obj["id"], str) or is_finite_number(obj["id"])):
+        raise ProtocolError(f"{typ}.id: expected a string or a number, got {show(obj['id'])}")
+    for key in ("updates", "saved_updates"):
+        v = obj.get(key, 0)
+        if type(v) is not int or not 0 <= v <= 2**53:
+            raise ProtocolError(f"{typ}.{key}: expected an integer in [0, 2^53], got {show(v)}")
     actions = obj.get("actions")
     if not (isinstance(actions, list) and len(actions) == 1 and isinstance(actions[0], dict)):
         raise ProtocolError(f"{typ}.actions: expected one action (one robot), got {show(actions)}")
@@ -262,6 +265,15 @@ def check_ch6_reply(obj: Any, size_mm: tuple[float, float]) -> dict[str, Any]:
         raise ProtocolError(
             f"{where}.spray: expected {str(spray).lower()}, got {show(a.get('spray'))}"
         )
+    if typ == "search":  # the camera to azimuth 0 and an elevation it can take
+        if camera.get("azimuth") != 0:
+            raise ProtocolError(
+                f"{where}.camera.azimuth: expected 0, got {show(camera.get('azimuth'))}"
+            )
+        if not 0.0 < float(reals["camera.elevation"]) < 90.0:
+            raise ProtocolError(
+                f"{where}.camera.elevation: expected a number in (0, 90), got {show(reals['camera.elevation'])}"
+            )
     if typ == "actions":
         (w, h), x, y = size_mm, float(reals["target.x"]), float(reals["target.y"])
         if not (-w <= x <= 2 * w and -h <= y <= 2 * h):

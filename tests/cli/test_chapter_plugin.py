@@ -170,3 +170,38 @@ def test_a_plugin_that_is_no_chapter_or_claims_a_thesis_mode_is_refused(tmp_path
     r = briq("step", "--mode", "nope", extra_path=where)
     assert r.returncode == 2
     assert "mode 'ch4' is claimed by chapter 'ch4' and by chapter 'clash'" in r.stderr
+
+
+def test_one_broken_plugin_stops_no_thesis_command_and_no_other_plugin(tmp_path):
+    """The probe of #22: a broken plugin stopped `briq experiment ch4`, `briq sim` of a
+    thesis controller, and every other plugin's mode."""
+    where = _plugin(tmp_path, "no_such_module:CHAPTER")
+    both = Path(f"{where}{os.pathsep}{PLUGINS}")
+    r = briq("experiment", "ch3", "--seeds", "1", "--episodes", "1", "--jobs", "1", extra_path=both)
+    assert r.returncode == 0, r.stderr
+    r = briq("sim", "--episodes", "1", "--", sys.executable, "-m", "briq.cli.main", "step",
+             "--mode", "ch4", extra_path=both)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    r = briq("step", "--mode", "toy", input=lines(seen(0, 1)), extra_path=both)
+    assert r.returncode == 0 and json.loads(r.stdout)["type"] == "actions"
+    r = briq("step", "--mode", "nope", extra_path=both)  # an unknown mode says why, too
+    assert (
+        r.returncode == 2 and "got 'nope'; chapter plugin bad (no_such_module:CHAPTER)" in r.stderr
+    )
+
+
+def test_briq_sim_refuses_a_controller_of_a_mode_it_cannot_play(tmp_path):
+    fake = tmp_path / "ctl.py"
+    fake.write_text(
+        "import sys, json\n"
+        "for line in sys.stdin:\n"
+        "    print(json.dumps({'type': 'hello', 'briq': 'x', 'protocol': 1, 'mode': 'nope',\n"
+        "                      'episodes': 0, 'arena': {'name': 'maze_ch4'}}), flush=True)\n"
+    )
+    r = briq(
+        "sim", "--episodes", "1", "--", sys.executable, str(fake), extra_path=Path("/nonexistent")
+    )
+    assert r.returncode == 2
+    assert (
+        "the controller's hello names a mode briq cannot play: --mode: expected one of" in r.stderr
+    )

@@ -32,8 +32,10 @@ def plugins(monkeypatch):
     """The toy chapter's folder on the path, where the registry finds its entry point."""
     monkeypatch.syspath_prepend(str(PLUGINS))
     chapters.registry.cache_clear()
+    chapters._plugins.cache_clear()
     yield
     chapters.registry.cache_clear()
+    chapters._plugins.cache_clear()
     sys.modules.pop("toy_chapter", None)
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import re
 from pathlib import Path
 
 import pytest
@@ -351,3 +353,51 @@ def test_6_f_an_unknown_mode_is_refused_naming_every_mode_served():
     r = CliRunner().invoke(cli, ["step", "--mode", "ch7"], input="")
     assert r.exit_code == 2
     assert "--mode: expected one of ch4, ch4-simple, ch5, ch5-noshare, ch6, got 'ch7'" in r.stderr
+
+
+def test_6_g_a_saved_table_no_learner_could_write_is_refused_not_a_crash(tmp_path):
+    """The probe: Q-values of 1e308 loaded, then their sums overflowed (internal error)."""
+    state = tmp_path / "s.json"
+    assert step("--seed", "3", "--state", str(state), input=seen()).exit_code == 0
+    d = json.loads(state.read_text())
+    d["learner"]["q_behavior"] = [[1e308] * 5] * 8
+    state.write_text(json.dumps(d))
+    r = step("--state", str(state), "--explain", input=seen(1.0))
+    assert (
+        r.exit_code == 2
+        and "q_behavior must be a 8 x 5 table of finite numbers within ±1e+06" in r.stderr
+    )
+    shown = CliRunner().invoke(cli, ["state", "show", str(state)])
+    assert shown.exit_code == 2 and "q_behavior must be" in shown.stderr
+
+
+def test_6_h_state_show_checks_the_envelope_as_briq_step_does(tmp_path):
+    state = tmp_path / "s.json"
+    assert step("--seed", "3", "--state", str(state), input=seen()).exit_code == 0
+    d = json.loads(state.read_text())
+    d["updates"] = -1
+    state.write_text(json.dumps(d))
+    shown = CliRunner().invoke(cli, ["state", "show", str(state)])
+    assert shown.exit_code == 2 and "updates must be a non-negative integer, got -1" in shown.stderr
+
+
+def test_6_i_a_search_reply_briq_sim_could_not_carry_out_is_refused():
+    from briq.chapters.ch6 import check_ch6_reply
+
+    reply = {"type": "search", "k": 0, "actions": [{"robot": "r", "heading": 10.0, "spray": False,
+             "camera": {"azimuth": 0.0, "elevation": 20.0}}]}  # fmt: skip
+    assert check_ch6_reply(reply, (1960.0, 1470.0)) is reply
+    for camera, error in (({"azimuth": 45.0, "elevation": 20.0}, "camera.azimuth: expected 0"),
+                          ({"azimuth": 0.0, "elevation": 95.0}, "camera.elevation: expected a number in (0, 90)")):  # fmt: skip
+        bad = {**reply, "actions": [{**reply["actions"][0], "camera": camera}]}
+        with pytest.raises(ValueError, match=re.escape(error)):
+            check_ch6_reply(bad, (1960.0, 1470.0))
+    with pytest.raises(ValueError, match=re.escape("search.updates: expected an integer")):
+        check_ch6_reply({**reply, "updates": -1}, (1960.0, 1470.0))
+
+
+def test_6_j_state_show_refuses_a_fifo_at_once(tmp_path):
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    shown = CliRunner().invoke(cli, ["state", "show", str(fifo)])
+    assert shown.exit_code == 2 and "is not a regular file" in shown.stderr
