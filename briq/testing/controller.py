@@ -328,6 +328,34 @@ def check_controller(
     }
     session = _Session(start(argv), timeout_s)
 
+    def line(data: st.DataObject) -> tuple[bytes, bool, Callable[[], None] | None]:
+        # What is drawn must not depend on the session (hypothesis checks that): times
+        # are drawn from 0 and shifted, and after a failure the draws go on without I/O.
+        kind = data.draw(kinds)
+        if kind == "bad":
+            return data.draw(bad_lines), True, None
+        if kind == "observation":
+            msg = _shift(data.draw(_next_observation(where, 0.0, ids)), session.last_t)
+            return codec.dumps(msg).encode("utf-8"), False, lambda: _took(session, msg["t"])
+        return codec.dumps(data.draw(others[kind])).encode("utf-8"), False, None
+
+    return _drive(session, examples, seed, line)
+
+
+def _took(session: _Session, t: float) -> None:
+    session.last_t = t
+
+
+def _drive(
+    session: _Session,
+    examples: int,
+    seed: int,
+    line: Callable[[st.DataObject], tuple[bytes, bool, Callable[[], None] | None]],
+) -> ControllerReport:
+    """Send ``examples`` lines, each drawn by ``line`` (its bytes, whether it is bad, what
+    to do once it was answered), one at a time, then close: the report, or the first
+    broken promise as a CheckError."""
+
     @settings(
         max_examples=examples,
         deadline=None,
@@ -342,25 +370,16 @@ def check_controller(
     @hypothesis_seed(seed)
     @given(st.data())
     def one_line(data: st.DataObject) -> None:
-        # What is drawn must not depend on the session (hypothesis checks that): times
-        # are drawn from 0 and shifted, and after a failure the draws go on without I/O.
-        kind = data.draw(kinds)
-        if kind == "bad":
-            raw = data.draw(bad_lines)
-        elif kind == "observation":
-            msg = _shift(data.draw(_next_observation(where, 0.0, ids)), session.last_t)
-            raw = codec.dumps(msg).encode("utf-8")
-        else:
-            raw = codec.dumps(data.draw(others[kind])).encode("utf-8")
+        raw, bad, then = line(data)
         if session.failure is not None:
             return
         try:
-            session.exchange(raw, kind == "bad")
+            session.exchange(raw, bad)
         except CheckError as exc:
             session.failure = exc
             return
-        if kind == "observation":
-            session.last_t = msg["t"]
+        if then is not None:
+            then()
 
     try:
         one_line()
@@ -436,33 +455,15 @@ def _check_mode(
     session = _Session(start(as_argv(command)), timeout_s, problem)
     sent = [0]  # how many of the stream's lines were sent
 
-    @settings(max_examples=examples, deadline=None, database=None, phases=[Phase.generate],
-              suppress_health_check=list(HealthCheck), verbosity=Verbosity.quiet,
-              print_blob=False, derandomize=False, report_multiple_bugs=False)  # fmt: skip
-    @hypothesis_seed(seed)
-    @given(st.data())
-    def one_line(data: st.DataObject) -> None:
+    def line(data: st.DataObject) -> tuple[bytes, bool, Callable[[], None] | None]:
         # the stream's next line is no draw: a nonce keeps each example new to hypothesis,
         # which would otherwise stop after the few distinct kinds
         kind, _ = data.draw(kinds), data.draw(st.integers(0, 2**32))
         if kind == "bad":
-            raw = data.draw(bad_lines)
-        elif kind == "hello" or sent[0] >= len(stream):
-            kind, raw = "hello", codec.dumps({"type": "hello"}).encode("utf-8")
-        else:
-            raw, sent[0] = codec.dumps(stream[sent[0]]).encode("utf-8"), sent[0] + 1
-        if session.failure is not None:
-            return
-        try:
-            session.exchange(raw, kind == "bad")
-        except CheckError as exc:
-            session.failure = exc
+            return data.draw(bad_lines), True, None
+        if kind == "hello" or sent[0] >= len(stream):
+            return codec.dumps({"type": "hello"}).encode("utf-8"), False, None
+        sent[0] += 1
+        return codec.dumps(stream[sent[0] - 1]).encode("utf-8"), False, None
 
-    try:
-        one_line()
-        if session.failure is not None:
-            raise session.failure.with_traceback(None)
-        code = session.finish()
-    finally:
-        session.child.kill()
-    return ControllerReport(session.n, session.bad, code)
+    return _drive(session, examples, seed, line)
