@@ -7,6 +7,7 @@ naming the file and the problem (exit 2 at start-up).
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -30,6 +31,23 @@ class SetupError(Exception):
     def __init__(self, message: str, code: int = EX_USAGE) -> None:
         super().__init__(message)
         self.code = code
+
+
+def culprit(exc: BaseException) -> str:
+    """Where an unexpected exception was raised, when that is outside briq (a chapter
+    plugin's code, #22): `` in FILE, line N (not briq's code)``; else nothing."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    if tb is None:
+        return ""
+    where = Path(tb.tb_frame.f_code.co_filename).resolve()
+    ours = (Path(briq.__file__).resolve().parent, Path(__file__).resolve().parent)
+    if any(where.is_relative_to(root) for root in ours) or "site-packages" in where.parts:
+        return ""
+    if str(where).startswith(sys.base_prefix):  # the standard library
+        return ""
+    return f" in {where}, line {tb.tb_lineno} (not briq's code)"
 
 
 def read_mapping(path: str, what: str) -> Any:

@@ -617,8 +617,11 @@ def main() -> None:
     except Exception as exc:
         if debug:
             raise
+        from briq.cli.files import culprit
+
         click.echo(
-            f"briq: internal error: {type(exc).__name__}: {exc} (run with --debug for details)",
+            f"briq: internal error{culprit(exc)}: {type(exc).__name__}: {exc} "
+            "(run with --debug for details)",
             err=True,
         )
         sys.exit(1)

@@ -19,7 +19,7 @@ from typing import IO, Any
 
 from briq import codec
 from briq.cli.chapters import configure
-from briq.cli.files import SetupError, open_log
+from briq.cli.files import SetupError, culprit, open_log
 from briq.cli.lines import iter_line_batches
 from briq.cli.session import Session, StateNotSaved, start_session
 from briq.cli.statefile import StateLock
@@ -185,7 +185,7 @@ def run(
                     if debug:
                         traceback.print_exc(file=stderr)
                     stderr.write(
-                        f"briq step: line {n}: internal error: {type(exc).__name__}: {exc}"
+                        f"briq step: line {n}: internal error{culprit(exc)}: {type(exc).__name__}: {exc}"
                         " (run with --debug for details)\n"
                     )
                     code = EX_SOFTWARE

@@ -205,3 +205,27 @@ def test_briq_sim_refuses_a_controller_of_a_mode_it_cannot_play(tmp_path):
     assert (
         "the controller's hello names a mode briq cannot play: --mode: expected one of" in r.stderr
     )
+
+
+def test_a_plugins_own_exception_is_named_as_the_plugins_not_briqs(tmp_path):
+    """The probe: a plugin's exception read as briq's internal error, the plugin unnamed."""
+    where = _plugin(tmp_path, "bad_chapter:CHAPTER",
+                    "from toy_chapter import ToyChapter\n"
+                    "class Raises(ToyChapter):\n"
+                    "    name = 'bad'\n"
+                    "    modes = {'bad': 'raises'}\n"
+                    "    def observe(self, *args):\n"
+                    "        raise RuntimeError('boom')\n"
+                    "CHAPTER = Raises()\n")  # fmt: skip
+    r = briq(
+        "step",
+        "--mode",
+        "bad",
+        input=lines(seen(0, 1)),
+        extra_path=Path(f"{where}{os.pathsep}{PLUGINS}"),
+    )
+    assert r.returncode == 1 and json.loads(r.stdout)["error"] == "internal error: RuntimeError"
+    assert (
+        f"internal error in {where.resolve() / 'bad_chapter.py'}, line 6 (not briq's code): RuntimeError: boom"
+        in r.stderr
+    )
