@@ -39,9 +39,10 @@ def culprit(exc: BaseException) -> str:
     tb = exc.__traceback__
     while tb is not None and tb.tb_next is not None:
         tb = tb.tb_next
-    if tb is None:
+    name = "" if tb is None else tb.tb_frame.f_code.co_filename
+    if tb is None or not name or name.startswith("<"):  # no file to name (`python -c`)
         return ""
-    where = Path(tb.tb_frame.f_code.co_filename).resolve()
+    where = Path(name).resolve()
     ours = (Path(briq.__file__).resolve().parent, Path(__file__).resolve().parent)
     if any(where.is_relative_to(root) for root in ours) or "site-packages" in where.parts:
         return ""
