@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -94,7 +95,10 @@ def test_an_internal_error_on_line_2_still_writes_line_1s_reply(monkeypatch):
     assert r.exit_code == 1
     assert [x["type"] for x in replies] == ["actions", "error"]
     assert replies[1] == {"type": "error", "line": 2, "error": "internal error: RuntimeError"}
-    assert "briq step: line 2: internal error: RuntimeError: boom" in r.stderr
+    # the planted bug lives in this file, outside briq: the line says so (#22)
+    here = Path(__file__).resolve()
+    assert f"briq step: line 2: internal error in {here}, line " in r.stderr
+    assert "(not briq's code): RuntimeError: boom" in r.stderr
 
 
 @pytest.mark.parametrize(
