@@ -33,13 +33,13 @@ from briq import stats
 from briq.agents.tabular import LearnerConfig, LearnerError
 from briq.agents.team import TeamConfig
 from briq.chapters import THESIS as CHAPTERS
-from briq.chapters import controller_params
+from briq.chapters.ch4 import TabularChapter
 from briq.data import Kind, load
 from briq.geometry.arena import Arena
 from briq.protocol.chapter import ChapterError
 from briq.protocol.controller import Controller, ControllerParams, ControllerState
 from briq.sim.episode import ArenaStage, EpisodeRecord, Record, run_episodes
-from briq.sim.model import SimError, SimParams, ch5_sim_params, sim_params_from_dict
+from briq.sim.model import SimError, SimParams, sim_params_from_dict
 from briq.sim.policies import POLICIES, PolicyAgent
 from briq.sim.world import start_problems
 
@@ -95,18 +95,17 @@ def learn_on_sim(
 
 
 def mode_sim_params(mode: str, base: SimParams | None = None) -> SimParams:
-    """The simulator's defaults for a controller mode: chapter 5's two robots, four insects
-    and 15-minute episodes (:func:`briq.sim.ch5_sim_params`) for a team's mode, else ``base``
-    (chapter 4's calibration)."""
-    base = SimParams() if base is None else base
-    return ch5_sim_params(base) if controller_robots(mode) > 1 else base
+    """The simulator's defaults for a mode of chapters 4 and 5, as its chapter's stage has
+    them (``sim_base``: chapter 5's two robots, four insects and 15-minute episodes,
+    :func:`briq.sim.ch5_sim_params`; chapter 4's calibration), over ``base``."""
+    chapter = CHAPTERS[mode]
+    if not isinstance(chapter, TabularChapter):
+        raise LearnerError(f"mode {mode!r} has no arena stage (its chapter makes its own)")
+    return chapter.sim_base(base)
 
 
-def controller_robots(config: LearnerConfig | TeamConfig | str) -> int:
-    """How many robots a controller drives: a team's ``n_robots``, else 1 (a config, or a
-    mode as a controller's hello names it)."""
-    if isinstance(config, str):
-        return controller_params(config).n_robots
+def controller_robots(config: LearnerConfig | TeamConfig) -> int:
+    """How many robots a controller drives: a team's ``n_robots``, else 1."""
     return config.n_robots if isinstance(config, TeamConfig) else 1
 
 

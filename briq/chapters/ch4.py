@@ -175,11 +175,11 @@ class TabularChapter:
     arena: str
     rulebase: str
 
-    def sim_base(self) -> SimParams:
-        """The simulator's defaults for this chapter's stage."""
+    def sim_base(self, base: SimParams | None = None) -> SimParams:
+        """The simulator's defaults for this chapter's stage (over ``base``)."""
         from briq.sim.model import SimParams
 
-        return SimParams()
+        return SimParams() if base is None else base
 
     def parse_observation(self, config: Any, obj: Mapping[str, Any]) -> ObservationMsg:
         return parse_observation(obj, self.n_robots(config))

@@ -60,10 +60,10 @@ class Ch5Chapter(TabularChapter):
 
         return {"ch5": experiments.CH5_DESIGN}
 
-    def sim_base(self) -> SimParams:
+    def sim_base(self, base: SimParams | None = None) -> SimParams:
         from briq.sim.model import ch5_sim_params  # where a stage is made (chapters.ch4)
 
-        return ch5_sim_params()
+        return ch5_sim_params(base)
 
     def configure(self, mode: str, setup: Setup) -> TeamConfig:
         def build() -> TeamConfig:

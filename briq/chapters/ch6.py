@@ -35,11 +35,11 @@ import numpy as np
 
 from briq.agents.common import MAX_COUNT, count
 from briq.agents.hierarchical import (
-    HierAgent,
     HierConfig,
     HierState,
     HierStateError,
     behavior_value_sums,
+    end_hier_episode,
     hier_from_dict,
     hier_step,
     hier_to_dict,
@@ -401,7 +401,10 @@ class Ch6Chapter:
         reply = episode_end_reply(
             msg.result, msg.reason, brain.episodes, brain.hier.iterations, msg.id, True
         )
-        hier = HierAgent(params.config.hier, np.random.default_rng(0)).new_episode(brain.hier)
+        try:
+            hier = end_hier_episode(params.config.hier, brain.hier, msg.result)
+        except Ch6Error as exc:  # a state file whose learner shows no observation since its start
+            raise ProtocolError(f"episode_end: {exc}") from None
         return Ch6Brain(hier, None, brain.episodes + 1), reply
 
     def observe(
