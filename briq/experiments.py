@@ -23,9 +23,9 @@ Everything returns plain records and rows of strings; the CLI only prints them.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -184,7 +184,7 @@ def experiment(
     ``mapper`` runs the seeds: the builtin ``map`` serially, a process pool's ``map``
     in parallel; the results do not depend on it.
     """
-    arena_modes = [m for m in CHAPTERS if m not in CHAPTERS["ch6"].modes]
+    arena_modes = [m for m, c in CHAPTERS.by_mode.items() if isinstance(c, TabularChapter)]
     for mode in configs:
         if mode not in arena_modes:
             raise LearnerError(f"mode must be one of {', '.join(arena_modes)}, got {mode!r}")
@@ -586,6 +586,61 @@ class Design(Protocol):
     def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]: ...
 
 
+@dataclass(frozen=True, slots=True)
+class SweepBase:
+    """What every cell of a sweep starts from (:meth:`Sweepable.sweep_base`): the
+    simulator's parameters, each arm's own value (a mode's learner config, a policy's
+    arena), and what identifies them in the sweep's fingerprint."""
+
+    params: SimParams
+    arms: tuple[tuple[str, Any], ...]
+    identity: Any
+
+
+@runtime_checkable
+class Sweepable(Design, Protocol):
+    """A design ``briq sweep NAME`` can run (:mod:`briq.sweeps`): its arms over paired
+    seeds in every cell, each cell's simulator and learner values applied to a base.
+
+    ``arms`` are what ``--mode`` may name (modes, or scripted policies), the first the
+    default; ``episodes`` the default per seed and arm (the thesis' own). A bad option,
+    value or cell is a ChapterError naming it.
+    """
+
+    @property
+    def arms(self) -> tuple[str, ...]: ...
+
+    @property
+    def episodes(self) -> int: ...
+
+    def sweep_base(
+        self, arms: tuple[str, ...], setup: ExperimentSetup, *, params: SimParams | None,
+        configs: Any, arena: Arena | None, learner_keys: Sequence[str],
+    ) -> SweepBase:  # fmt: skip
+        """The base of every cell: ``params``, ``configs`` (a mapping arm → value) and
+        ``arena`` are a library caller's objects, which override ``setup``'s options;
+        ``learner_keys`` the learner's keys the axes set (refused if the arms have none)."""
+        ...
+
+    def sweep_cell(
+        self, base: SweepBase, learner: Mapping[str, Any], params: SimParams
+    ) -> tuple[tuple[str, Any], ...]:
+        """Each arm's value in a cell whose learner's keys are ``learner`` and whose
+        simulator is ``params`` (checked: the simulator can play them)."""
+        ...
+
+    def seed_job(
+        self, index: int, seed: np.random.SeedSequence, episodes: int, params: SimParams,
+        arms: tuple[tuple[str, Any], ...],
+    ) -> Any:  # fmt: skip
+        """One seed of one cell, picklable (a process pool's, Dask's)."""
+        ...
+
+    def run_job(self, job: Any) -> SeedRun:
+        """A :meth:`seed_job`'s episodes, arm by arm, on the seed's simulator stream."""
+        ...
+
+
 def table_lines(rows: list[list[str]]) -> list[str]:
     """Rows of strings as left-aligned columns, two spaces apart."""
     widths = [max(len(r[i]) for r in rows) + 2 for i in range(len(rows[0]))]
@@ -620,23 +675,60 @@ class PolicyDesign:
     ``open_ch3``, beside the thesis' operator."""
 
     takes: frozenset[str] = frozenset({"episodes", "arena", "sim"})
+    arms: tuple[str, ...] = tuple(POLICIES)
 
-    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]:
+    @property
+    def episodes(self) -> int:
+        return int(THESIS["ch3"]["episodes"])
+
+    def _arena(self, setup: ExperimentSetup) -> Arena:
         from briq.geometry.arena import ArenaError, load_arena
 
-        name = setup.arena or "open_ch3"
-        params = sim_over(ch3_params(SimParams()), setup)
-        n = setup.episodes or THESIS["ch3"]["episodes"]
         try:
-            arena = load_arena(name)
+            return load_arena(setup.arena or "open_ch3")
         except ArenaError as exc:
             raise ChapterError(str(exc)) from None
+
+    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]:
+        name = setup.arena or "open_ch3"
+        params = sim_over(ch3_params(SimParams()), setup)
+        n = setup.episodes or self.episodes
+        arena = self._arena(setup)
         _refuse(robots_problems(1, params, arena))  # the scripted policies drive one robot
         results = policy_experiment(("operator", "random"), arena, params, seeds=setup.seeds,
                                     episodes=n, seed=setup.seed, mapper=mapper)  # fmt: skip
         head = (f"briq experiment ch3: {setup.seeds} seeds x {n} episodes per policy, "
                 f"root seed {setup.seed}, arena {name}, chapter 3's protocol")  # fmt: skip
         return [head, *table_lines(ch3_rows(results))], json_lines_bytes(records(results))
+
+    def sweep_base(
+        self, arms: tuple[str, ...], setup: ExperimentSetup, *, params: SimParams | None,
+        configs: Any, arena: Arena | None, learner_keys: Sequence[str],
+    ) -> SweepBase:  # fmt: skip
+        problems = [f"{k}: chapter 3 runs scripted policies, which have no learner's keys"
+                    for k in learner_keys]  # fmt: skip
+        if configs is not None:
+            problems.append("configs are a learner's: chapter 3 runs scripted policies")
+        _refuse(problems)
+        arena = self._arena(setup) if arena is None else arena
+        params = sim_over(ch3_params(SimParams()), setup) if params is None else params
+        return SweepBase(params, tuple((a, arena) for a in arms), arena)
+
+    def sweep_cell(
+        self, base: SweepBase, learner: Mapping[str, Any], params: SimParams
+    ) -> tuple[tuple[str, Any], ...]:
+        for _, arena in base.arms[:1]:  # the policies share one arena and drive one robot
+            _refuse(robots_problems(1, params, arena))
+        return base.arms
+
+    def seed_job(
+        self, index: int, seed: np.random.SeedSequence, episodes: int, params: SimParams,
+        arms: tuple[tuple[str, Any], ...],
+    ) -> PolicyJob:  # fmt: skip
+        return PolicyJob(index, seed, episodes, params, arms[0][1], tuple(a for a, _ in arms))
+
+    def run_job(self, job: PolicyJob) -> SeedRun:
+        return run_policy_seed(job)
 
 
 @dataclass(frozen=True, slots=True)
@@ -648,18 +740,32 @@ class ComparisonDesign:
     comparison: Comparison
     takes: frozenset[str] = frozenset({"episodes", "arena", "rulebase", "config", "sim"})
 
-    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]:
+    @property
+    def arms(self) -> tuple[str, ...]:
+        c = self.comparison
+        return (c.treatment, c.control)
+
+    @property
+    def episodes(self) -> int:
+        return int(THESIS[self.comparison.treatment]["episodes"])
+
+    def _configs(
+        self, modes: Sequence[str], setup: ExperimentSetup
+    ) -> dict[str, LearnerConfig | TeamConfig]:
+        """Each mode's config from the options (the treatment's arena unless ``--arena``)."""
         from briq.protocol.chapter import Setup
 
         treatment = self.comparison.treatment
-        chapter = CHAPTERS[treatment]
-        name = setup.arena or chapter.configure(treatment, Setup()).task.arena.name
-        n = setup.episodes or THESIS[treatment]["episodes"]
+        name = setup.arena or CHAPTERS[treatment].configure(treatment, Setup()).task.arena.name
+        given = Setup(name, setup.rulebase, setup.config, setup.config_source)
+        return {m: CHAPTERS[m].configure(m, given) for m in modes}
+
+    def run(self, setup: ExperimentSetup, mapper: Mapper) -> tuple[list[str], bytes]:
+        treatment = self.comparison.treatment
+        configs = self._configs(self.comparison.modes, setup)
+        name = setup.arena or configs[treatment].task.arena.name
+        n = setup.episodes or self.episodes
         params = sim_over(mode_sim_params(treatment), setup)
-        configs = {
-            m: chapter.configure(m, Setup(name, setup.rulebase, setup.config, setup.config_source))
-            for m in self.comparison.modes
-        }
         for c in configs.values():
             _refuse(robots_problems(controller_robots(c), params, c.task.arena))
         results = experiment(configs, params, seeds=setup.seeds, episodes=n, seed=setup.seed,
@@ -668,6 +774,51 @@ class ComparisonDesign:
         head = (f"briq experiment {self.name}: {setup.seeds} seeds x {n} episodes per mode, "
                 f"root seed {setup.seed}, arena {name}")  # fmt: skip
         return [head, *table_lines(rows), verdict], json_lines_bytes(records(results))
+
+    def sweep_base(
+        self, arms: tuple[str, ...], setup: ExperimentSetup, *, params: SimParams | None,
+        configs: Any, arena: Arena | None, learner_keys: Sequence[str],
+    ) -> SweepBase:  # fmt: skip
+        problems = []
+        if configs is not None and (
+            not isinstance(configs, Mapping)
+            or not all(isinstance(c, (LearnerConfig, TeamConfig)) for c in configs.values())
+        ):
+            problems.append("configs must map modes to LearnerConfig or TeamConfig objects")
+        if arena is not None:
+            problems.append("arena is for scripted policies; a learner's arena is in its config")
+        _refuse(problems)
+        missing = [m for m in arms if configs is not None and m not in configs]
+        _refuse([f"configs has no config for mode {', '.join(missing)}"] if missing else [])
+        base = self._configs(arms, setup) if configs is None else {m: configs[m] for m in arms}
+        params = sim_over(mode_sim_params(arms[0]), setup) if params is None else params
+        return SweepBase(params, tuple(base.items()), tuple(base.items()))
+
+    def sweep_cell(
+        self, base: SweepBase, learner: Mapping[str, Any], params: SimParams
+    ) -> tuple[tuple[str, Any], ...]:
+        from briq.agents.tabular import config_from_dict
+        from briq.agents.team import team_config_from_dict
+
+        out = []
+        for mode, config in base.arms:
+            if learner:
+                from_dict = (
+                    team_config_from_dict if isinstance(config, TeamConfig) else config_from_dict
+                )
+                config = from_dict(dict(learner), config)
+            _refuse(robots_problems(controller_robots(config), params, config.task.arena))
+            out.append((mode, config))
+        return tuple(out)
+
+    def seed_job(
+        self, index: int, seed: np.random.SeedSequence, episodes: int, params: SimParams,
+        arms: tuple[tuple[str, Any], ...],
+    ) -> SeedJob:  # fmt: skip
+        return SeedJob(index, seed, episodes, params, arms)
+
+    def run_job(self, job: SeedJob) -> SeedRun:
+        return run_seed(job)
 
 
 CH3_DESIGN = PolicyDesign()

@@ -1,8 +1,11 @@
 """Parameter sweeps: the simulator's and the learner's values crossed, on paired seeds.
 
-A sweep runs one chapter's experiment (``ch3``: scripted policies; ``ch4``: one
-robot's learner; ``ch5``: the two-robot team) in every *cell* of a design over
-named parameters, each over ``seeds`` seeds:
+A sweep runs one experiment (a chapter's :class:`~briq.experiments.Sweepable` design:
+the thesis' ``ch3``, scripted policies, ``ch4``, one robot's learner, and ``ch5``, the
+two-robot team, or a plugin's) in every *cell* of a design over named parameters, each
+over ``seeds`` seeds. The design says what its arms are (``--mode``), builds the base
+every cell starts from, applies a cell's values and runs one seed; this module knows
+no chapter.
 
 - :class:`Axis`: a parameter and its values. A name under ``insect.``, ``odor.``,
   ``robot.`` or a top-level simulator key (``n_insects``, ``max_episode_s``, …)
@@ -46,47 +49,39 @@ from typing import Any, TypeAlias
 import numpy as np
 
 from briq._version import __version__
-from briq.agents.tabular import LearnerConfig, LearnerError, config_from_dict
-from briq.agents.team import TeamConfig, team_config_from_dict
-from briq.chapters import controller_params
+from briq.chapters import THESIS as THESIS_CHAPTERS
 from briq.codec import JsonError, dumps, loads, show
 from briq.experiments import (
-    THESIS,
-    PolicyJob,
-    SeedJob,
+    ExperimentSetup,
     SeedRun,
-    ch3_params,
-    controller_robots,
-    mode_sim_params,
+    Sweepable,
+    SweepBase,
     records,
-    robots_problems,
-    run_policy_seed,
-    run_seed,
     seed_children,
     success_cells,
 )
-from briq.geometry.arena import Arena, load_arena
 from briq.sim.model import SimError, SimParams, sim_params_from_dict
-from briq.sim.policies import POLICIES
 from briq.tasks.observation import RESULTS
 
 Scalar: TypeAlias = bool | int | float
-Config: TypeAlias = LearnerConfig | TeamConfig
 
-CHAPTERS: dict[str, tuple[str, ...]] = {
-    "ch3": tuple(POLICIES),
-    "ch4": ("ch4", "ch4-simple"),
-    "ch5": ("ch5", "ch5-noshare"),
-}
-"""Each chapter's modes (policies for ch3); the first is the default one."""
+
+def sweepable(chapters: Iterable[Any] | None = None) -> dict[str, Sweepable]:
+    """The experiments ``briq sweep`` can run, by name: each :class:`~briq.experiments.Sweepable`
+    design of ``chapters`` (default: the thesis', ``ch3``, ``ch4`` and ``ch5``)."""
+    found = THESIS_CHAPTERS.by_mode.values() if chapters is None else chapters
+    return {
+        name: d
+        for c in dict.fromkeys(found)
+        for name, d in c.experiments.items()
+        if isinstance(d, Sweepable)
+    }
+
+
 DESIGNS = ("grid", "one-at-a-time")
 SIM_GROUPS = ("insect", "odor", "robot")
 SIM_TOP = tuple(sorted({f.name for f in fields(SimParams)} - set(SIM_GROUPS)))
 """The simulator's top-level keys (``n_insects``, ``max_episode_s``, …)."""
-THESIS_EPISODES = {
-    ch: THESIS[ch if ch == "ch3" else modes[0]]["episodes"] for ch, modes in CHAPTERS.items()
-}
-"""Each chapter's episodes per run in the thesis (``briq/data/thesis.toml``): 10, 32, 30."""
 MAX_TASKS = 1_000_000
 UNTRAINED = 4
 """The first episodes of a seed's run that count as the untrained learner (target 2)."""
@@ -246,12 +241,13 @@ def cell_params(cell: Cell, base: SimParams) -> SimParams:
         raise SweepError(f"cell {cell.label}: {exc}") from None
 
 
-def cell_config(cell: Cell, base: Config) -> Config:
-    """A mode's learner config in ``cell``: ``base`` with the cell's learner values applied as
-    a ``--config`` file's keys (``alpha=0.5`` is a constant α)."""
+def cell_arms(
+    cell: Cell, experiment: Sweepable, base: SweepBase, params: SimParams
+) -> tuple[tuple[str, Any], ...]:
+    """Each arm's value in ``cell`` (a mode's learner config, a policy's arena): ``base``'s,
+    with the cell's learner values applied as a ``--config`` file's keys (``alpha=0.5`` is
+    a constant α), checked against the cell's simulator ``params``."""
     mine = {k: v for k, v in cell.values if side_of(k) == "learner"}
-    if not mine:
-        return base
     dotted = [k for k in mine if "." in k]
     if dotted:
         raise SweepError(
@@ -259,10 +255,8 @@ def cell_config(cell: Cell, base: Config) -> Config:
             f"{', '.join(SIM_TOP)}), and a learner's key has no dots"
         )
     try:
-        if isinstance(base, TeamConfig):
-            return team_config_from_dict(mine, base)
-        return config_from_dict(mine, base)
-    except LearnerError as exc:
+        return experiment.sweep_cell(base, mine, params)
+    except ValueError as exc:
         raise SweepError(f"cell {cell.label}: {exc}") from None
 
 
@@ -271,9 +265,10 @@ def cell_config(cell: Cell, base: Config) -> Config:
 
 @dataclass(frozen=True, slots=True)
 class SweepPlan:
-    """Everything a sweep runs, checked: its cells with their parameters, modes and seeds."""
+    """Everything a sweep runs, checked: its cells with their parameters, arms and seeds."""
 
-    chapter: str
+    chapter: str  # the experiment's name (``briq sweep NAME``)
+    experiment: Sweepable
     axes: tuple[Axis, ...]
     design: str
     modes: tuple[str, ...]
@@ -282,8 +277,7 @@ class SweepPlan:
     root_seed: int
     cells: tuple[Cell, ...]
     params: tuple[SimParams, ...]  # per cell
-    configs: tuple[tuple[tuple[str, Config], ...], ...]  # per cell: (mode, config), ch4/ch5
-    arena: Arena | None  # ch3: the policies' arena
+    arms: tuple[tuple[tuple[str, Any], ...], ...]  # per cell: (mode, its config or arena)
     fingerprint: str  # of everything but the seed count: briq's version, the axes, the bases
 
     @property
@@ -301,30 +295,40 @@ def plan_sweep(
     episodes: int | None = None,
     seed: int = 0,
     params: SimParams | None = None,
-    configs: Mapping[str, Config] | None = None,
-    arena: Arena | None = None,
+    configs: Mapping[str, Any] | None = None,
+    arena: Any = None,
+    setup: ExperimentSetup | None = None,
+    experiment: Sweepable | None = None,
 ) -> SweepPlan:
     """Check a sweep and build every cell's parameters before anything runs.
 
     Args:
-        chapter: ``"ch3"``, ``"ch4"`` or ``"ch5"``.
+        chapter: the experiment to sweep, by name: ``"ch3"`` (scripted policies),
+            ``"ch4"`` or ``"ch5"`` (:func:`sweepable`), or any name with ``experiment``
+            (a plugin's :class:`~briq.experiments.Sweepable` design).
         axes: :class:`Axis` values, or a mapping ``{name: values}``.
         design: ``"grid"`` or ``"one-at-a-time"``.
-        modes: the chapter's modes (policies for ch3) to run in each cell; default the
-            first of :data:`CHAPTERS` (``ch4``: Exp. 1; ``ch5``: Exp. B; ``ch3``: the
-            operator).
+        modes: the experiment's arms (modes; policies for ch3) to run in each cell;
+            default its first (``ch4``: Exp. 1; ``ch5``: Exp. B; ``ch3``: the operator).
         seeds: seeds per cell; episodes: per seed and mode (default: the thesis' count).
         seed: the root seed.
-        params: the simulator's base (default: the chapter's own, as ``briq experiment``).
+        params: the simulator's base (default: the experiment's own, as ``briq experiment``).
         configs: a base learner config per mode (default: each mode's shipped arena and
             rule base).
         arena: ch3 only, the policies' arena (default ``open_ch3``).
+        setup: the command line's options and files (``--arena``, ``--rulebase``,
+            ``--config``, ``--sim-config``), as ``briq experiment`` reads them; the
+            objects above override them.
 
     Raises:
         SweepError: naming the axis, cell or value that cannot run.
     """
-    if chapter not in CHAPTERS:
-        raise SweepError(f"chapter must be one of {', '.join(CHAPTERS)}, got {chapter!r}")
+    if experiment is None:
+        known = sweepable()
+        if chapter not in known:
+            raise SweepError(f"chapter must be one of {', '.join(known)}, got {chapter!r}")
+        experiment = known[chapter]
+    arms = experiment.arms
     axes = _axes(axes)
     if isinstance(modes, str):
         raise SweepError(f"modes must be a list of mode names, got the string {modes!r}")
@@ -338,11 +342,11 @@ def plan_sweep(
         for a in sorted(set(names)) for b in sorted(set(names))
         if isinstance(a, str) and isinstance(b, str) and b.startswith(a + ".")
     ]  # fmt: skip
-    modes = tuple(modes) if modes else (CHAPTERS[chapter][0],)
+    modes = tuple(modes) if modes else arms[:1]
     problems += [
-        f"mode {m!r} is not one of chapter {chapter}'s ({', '.join(CHAPTERS[chapter])})"
+        f"mode {m!r} is not one of chapter {chapter}'s ({', '.join(arms)})"
         for m in modes
-        if m not in CHAPTERS[chapter]
+        if m not in arms
     ]
     if len(set(modes)) != len(modes):
         problems.append(f"a mode is given twice in {', '.join(modes)}")
@@ -352,63 +356,32 @@ def plan_sweep(
             problems.append(f"{what} must be an integer in [{low}, 2^53), got {show(v)}")
     if params is not None and not isinstance(params, SimParams):
         problems.append(f"params must be a SimParams, got {type(params).__name__}")
-    if configs is not None and (
-        not isinstance(configs, Mapping)
-        or not all(isinstance(c, (LearnerConfig, TeamConfig)) for c in configs.values())
-    ):
-        problems.append("configs must map modes to LearnerConfig or TeamConfig objects")
-    if arena is not None and not isinstance(arena, Arena):
-        problems.append(f"arena must be an Arena, got {type(arena).__name__}")
-    if chapter == "ch3":
-        problems += [
-            f"{a.name}: chapter 3 runs scripted policies, which have no learner's keys"
-            for a in axes
-            if a.side == "learner"
-        ]
-    if configs is not None and chapter == "ch3":
-        problems.append("configs are a learner's: chapter 3 runs scripted policies")
-    if arena is not None and chapter != "ch3":
-        problems.append("arena is for ch3's policies; a learner's arena is in its config")
     if problems:
         raise SweepError("; ".join(problems))
     if design not in DESIGNS:
         raise SweepError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
+    learner_keys = [a.name for a in axes if a.side == "learner"]
+    try:
+        base = experiment.sweep_base(
+            modes, setup or ExperimentSetup(seeds), params=params, configs=configs, arena=arena,
+            learner_keys=learner_keys,
+        )  # fmt: skip
+    except ValueError as exc:
+        raise SweepError(str(exc)) from None
     sizes = [len(a.values) for a in axes]
     n_cells = math.prod(sizes) if design == "grid" else 1 + sum(sizes)
     if n_cells * seeds > MAX_TASKS:  # before the cells are built: 100^4 of them take minutes
         raise SweepError(f"{n_cells} cells x {seeds} seeds is more than {MAX_TASKS} tasks")
     cells = design_cells(axes, design)
-    if chapter == "ch3":
-        base_params = ch3_params(SimParams()) if params is None else params
-    else:
-        base_params = mode_sim_params(modes[0]) if params is None else params
-    by_cell_params = tuple(cell_params(c, base_params) for c in cells)
-    by_cell_configs: list[tuple[tuple[str, Config], ...]] = []
-    base_configs: tuple[tuple[str, Config], ...] = ()
-    if chapter == "ch3":
-        arena = load_arena("open_ch3") if arena is None else arena
-        for c, p in zip(cells, by_cell_params, strict=True):
-            _robots_ok(c, 1, p, arena)
-        by_cell_configs = [()] * len(cells)
-    else:
-        missing = [m for m in modes if configs is not None and m not in configs]
-        if missing:
-            raise SweepError(f"configs has no config for mode {', '.join(missing)}")
-        base = {
-            m: (configs[m] if configs is not None else controller_params(m).config) for m in modes
-        }
-        base_configs = tuple(base.items())
-        for c, p in zip(cells, by_cell_params, strict=True):
-            mine = tuple((m, cell_config(c, base[m])) for m in modes)
-            for _, cfg in mine:
-                _robots_ok(c, controller_robots(cfg), p, cfg.task.arena)
-            by_cell_configs.append(mine)
-    n = THESIS_EPISODES[chapter] if episodes is None else episodes
-    identity = (__version__, chapter, axes, design, modes, n, seed, base_params,
-                base_configs if chapter != "ch3" else arena)  # fmt: skip
+    by_cell_params = tuple(cell_params(c, base.params) for c in cells)
+    by_cell_arms = tuple(
+        cell_arms(c, experiment, base, p) for c, p in zip(cells, by_cell_params, strict=True)
+    )
+    n = experiment.episodes if episodes is None else episodes
+    identity = (__version__, chapter, axes, design, modes, n, seed, base.params, base.identity)
     fingerprint = hashlib.sha256(repr(identity).encode("utf-8")).hexdigest()[:16]
-    return SweepPlan(chapter, axes, design, modes, seeds, n, seed, cells, by_cell_params,
-                     tuple(by_cell_configs), arena, fingerprint)  # fmt: skip
+    return SweepPlan(chapter, experiment, axes, design, modes, seeds, n, seed, cells,
+                     by_cell_params, by_cell_arms, fingerprint)  # fmt: skip
 
 
 def _axes(axes: Any) -> tuple[Axis, ...]:
@@ -431,12 +404,6 @@ def _axes(axes: Any) -> tuple[Axis, ...]:
     return tuple(axes)
 
 
-def _robots_ok(cell: Cell, robots: int, params: SimParams, arena: Arena) -> None:
-    problems = robots_problems(robots, params, arena)
-    if problems:
-        raise SweepError(f"cell {cell.label}: {'; '.join(problems)}")
-
-
 # ----------------------------------------------------------------------------- tasks
 
 
@@ -448,7 +415,8 @@ class SweepTask:
     columns: tuple[tuple[str, Scalar | None], ...]
     fingerprint: str
     root_seed: int
-    job: SeedJob | PolicyJob
+    experiment: Sweepable
+    job: Any  # the experiment's seed_job
 
     @property
     def key(self) -> tuple[int, int]:
@@ -472,15 +440,12 @@ def sweep_tasks(plan: SweepPlan) -> list[SweepTask]:
     """Every (cell, seed) task of ``plan``, cell by cell; seed i is the same child in each."""
     children = seed_children(np.random.SeedSequence(plan.root_seed), plan.seeds)
     out = []
-    for cell, params, configs in zip(plan.cells, plan.params, plan.configs, strict=True):
+    for cell, params, arms in zip(plan.cells, plan.params, plan.arms, strict=True):
         columns = tuple(cell.columns(plan.axes).items())
         for i, child in enumerate(children):
-            job: SeedJob | PolicyJob
-            if plan.arena is not None:  # ch3: scripted policies (plan_sweep sets the arena)
-                job = PolicyJob(i, child, plan.episodes, params, plan.arena, plan.modes)
-            else:
-                job = SeedJob(i, child, plan.episodes, params, configs)
-            out.append(SweepTask(cell.index, columns, plan.fingerprint, plan.root_seed, job))
+            job = plan.experiment.seed_job(i, child, plan.episodes, params, arms)
+            out.append(SweepTask(cell.index, columns, plan.fingerprint, plan.root_seed,
+                                 plan.experiment, job))  # fmt: skip
     return out
 
 
@@ -495,9 +460,9 @@ def task_records(task: SweepTask, run: SeedRun) -> tuple[dict[str, Any], ...]:
 
 def run_task(task: SweepTask) -> TaskDone:
     """Run one (cell, seed): every mode on the seed's simulator stream (the paired design)."""
-    job = task.job
-    run = run_policy_seed(job) if isinstance(job, PolicyJob) else run_seed(job)
-    return TaskDone(task.cell, job.index, task_records(task, run))
+    return TaskDone(
+        task.cell, task.job.index, task_records(task, task.experiment.run_job(task.job))
+    )
 
 
 # ----------------------------------------------------------------------------- results

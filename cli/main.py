@@ -439,7 +439,7 @@ def experiment(**kwargs: Any) -> None:
 
 
 @cli.command(short_help="A parameter sweep: the simulator's and the learner's values crossed.")
-@click.argument("chapter", type=click.Choice(["ch3", "ch4", "ch5"]))
+@click.argument("name", metavar="NAME")
 @click.option(
     "--set",
     "sets",
@@ -518,8 +518,10 @@ def experiment(**kwargs: Any) -> None:
     "(cell, seed) pairs are kept, the rest run, and FILE is the output.",
 )
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def sweep(chapter: str, **kwargs: Any) -> None:
-    """A sweep of the simulator's (and the learner's) parameters on paired seeds.
+def sweep(name: str, **kwargs: Any) -> None:
+    """A sweep of the simulator's (and the learner's) parameters on paired seeds, for an
+    experiment NAME that has one: ch3 (scripted policies), ch4, ch5, or an installed
+    chapter's.
 
     \b
     briq sweep ch4 --set insect.follow_speed_mm_s=15,30,60 --set standoff_mm=200,230,260 \\
@@ -530,7 +532,7 @@ def sweep(chapter: str, **kwargs: Any) -> None:
     """
     from briq.cli.sweep import sweep_command
 
-    sys.exit(sweep_command(chapter, **kwargs))
+    sys.exit(sweep_command(name, **kwargs))
 
 
 @cli.command(short_help="Learning curves and paths from a run log or experiment records, as PNG.")

@@ -25,18 +25,13 @@ from typing import IO, Any
 
 import click
 
-from briq import codec, experiments, sim, sweeps
-from briq.cli.chapters import configure
+from briq import codec, sweeps
+from briq.cli.chapters import design_of, registry
 from briq.cli.executors import check_executor, open_executor
-from briq.cli.files import (
-    SetupError,
-    load_arena,
-    load_sim_params,
-    require_folder,
-)
+from briq.cli.files import SetupError, read_mapping, require_folder
 from briq.cli.run import reported
 from briq.cli.statefile import StateFileError, StateLock, StateLocked, write_atomic
-from briq.experiments import json_lines_bytes, table_lines
+from briq.experiments import ExperimentSetup, Sweepable, json_lines_bytes, table_lines
 
 EX_IOERR, EX_TEMPFAIL, EX_INTERRUPTED, EX_TERMINATED = 74, 75, 130, 143
 
@@ -121,41 +116,44 @@ def _terminate_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, old)
 
 
-def _plan(chapter: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
+def _plan(name: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
     """The sweep the options ask for, every cell checked (a SetupError otherwise)."""
+    experiment = design_of(name)
+    if not isinstance(experiment, Sweepable):
+        known = ", ".join(sweeps.sweepable(registry().by_mode.values()))
+        raise SetupError(f"sweep {name}: experiment {name} has no sweep (these do: {known})")
     axes = [sweeps.parse_axis(s) for s in kw["sets"]]
     modes = kw["modes"] or None
-    wrong = [m for m in modes or () if m not in sweeps.CHAPTERS[chapter]]
+    wrong = [m for m in modes or () if m not in experiment.arms]
     if wrong:
-        raise SetupError(
-            f"--mode {wrong[0]}: not a mode of {chapter} ({', '.join(sweeps.CHAPTERS[chapter])})"
+        raise SetupError(f"--mode {wrong[0]}: not a mode of {name} ({', '.join(experiment.arms)})")
+    given = {"arena": kw["arena"], "rulebase": kw["rulebase"], "config": kw["config_file"],
+             "sim-config": kw["sim_config"]}  # fmt: skip
+    refused = [f"--{k}" for k, v in given.items()
+               if v is not None and k.replace("sim-config", "sim") not in experiment.takes]  # fmt: skip
+    if refused:
+        takes = ", ".join(
+            f"--{k}" for k in given if k.replace("sim-config", "sim") in experiment.takes
         )
-    if chapter == "ch3":
-        for opt, key in (("--config", "config_file"), ("--rulebase", "rulebase")):
-            if kw[key] is not None:
-                raise SetupError(f"{opt} is a learner's: sweep ch3 runs scripted policies")
-        params = load_sim_params(kw["sim_config"], experiments.ch3_params(sim.SimParams()))
-        return sweeps.plan_sweep(
-            chapter, axes, design=kw["design"], modes=modes, seeds=kw["seeds"],
-            episodes=kw["episodes"], seed=kw["seed"], params=params,
-            arena=load_arena(kw["arena"] or "open_ch3"),
-        )  # fmt: skip
-    chosen = tuple(modes or sweeps.CHAPTERS[chapter][:1])
-    configs = {
-        m: configure(
-            m, arena=kw["arena"], rulebase=kw["rulebase"], config_file=kw["config_file"]
-        ).config
-        for m in chosen
-    }
-    params = load_sim_params(kw["sim_config"], experiments.mode_sim_params(chosen[0]))
+        raise SetupError(
+            f"{', '.join(refused)}: not an option of sweep {name} (it takes {takes or 'none'})"
+        )
+    config, sim_config = kw["config_file"], kw["sim_config"]
+    setup = ExperimentSetup(
+        kw["seeds"], kw["seed"], kw["episodes"], arena=kw["arena"], rulebase=kw["rulebase"],
+        config=None if config is None else read_mapping(config, "config"),
+        config_source=f"config {config}",
+        sim=None if sim_config is None else read_mapping(sim_config, "sim-config"),
+        sim_source=f"sim-config {sim_config}",
+    )  # fmt: skip
     return sweeps.plan_sweep(
-        chapter, axes, design=kw["design"], modes=chosen, seeds=kw["seeds"],
-        episodes=kw["episodes"], seed=kw["seed"], params=params, configs=configs,
+        name, axes, design=kw["design"], modes=modes, seeds=kw["seeds"],
+        episodes=kw["episodes"], seed=kw["seed"], setup=setup, experiment=experiment,
     )  # fmt: skip
 
 
-def sweep_command(chapter: str, **kw: Any) -> int:
-    """`briq sweep CHAPTER --set NAME=V1,V2 …`: run, journal, print the summary."""
+def sweep_command(name: str, **kw: Any) -> int:
+    """`briq sweep NAME --set NAME=V1,V2 …`: run, journal, print the summary."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
         path, resume = kw["json_path"], kw["resume"]
@@ -174,7 +172,7 @@ def sweep_command(chapter: str, **kw: Any) -> int:
             )
         check_executor(kw["executor"], kw["jobs"], kw["scheduler"])
         try:
-            plan = _plan(chapter, kw)
+            plan = _plan(name, kw)
         except sweeps.SweepError as exc:
             raise SetupError(str(exc)) from None
         what = "resume" if resume is not None else "json"
@@ -199,7 +197,7 @@ def sweep_command(chapter: str, **kw: Any) -> int:
             else ""
         )  # fmt: skip
         click.echo(
-            f"briq sweep {chapter}: {len(plan.cells)} cells ({plan.design}) x {plan.seeds} seeds "
+            f"briq sweep {name}: {len(plan.cells)} cells ({plan.design}) x {plan.seeds} seeds "
             f"x {plan.episodes} episodes, modes {', '.join(plan.modes)}, root seed {plan.root_seed}; "
             f"{todo} tasks to run{before}"
         )

@@ -229,3 +229,11 @@ def test_a_plugins_own_exception_is_named_as_the_plugins_not_briqs(tmp_path):
         f"internal error in {where.resolve() / 'bad_chapter.py'}, line 6 (not briq's code): RuntimeError: boom"
         in r.stderr
     )
+
+
+def test_briq_sweep_names_a_plugins_experiment_that_has_no_sweep():
+    """`briq sweep` reads the registry too: the toy's design is found, and said to have no
+    sweep (its world has no simulator parameters to cross), exit 2."""
+    r = briq("sweep", "toy", "--set", "alpha=0.5", "--seeds", "1", "--quiet")
+    assert r.returncode == 2
+    assert "sweep toy: experiment toy has no sweep (these do: ch3, ch4, ch5)" in r.stderr

@@ -207,7 +207,8 @@ def test_refusals(
 def test_ch3_refuses_a_learners_options() -> None:
     r = invoke("sweep", "ch3", "--set", "robot.react_s=6", "--config", "x.toml", "--quiet")
     assert (
-        r.exit_code == 2 and "--config is a learner's: sweep ch3 runs scripted policies" in r.output
+        r.exit_code == 2
+        and "--config: not an option of sweep ch3 (it takes --arena, --sim-config)" in r.output
     )
 
 

@@ -145,7 +145,7 @@ def test_cells_get_their_parameters_and_nothing_else() -> None:
         "ch4", {"insect.follow_speed_mm_s": [15, 60], "standoff_mm": [200]}, seeds=1, episodes=1
     )
     base_sim, base_task = sim.SimParams(), briq.Ch4Task()
-    for params, configs, speed in zip(plan.params, plan.configs, (15.0, 60.0), strict=True):
+    for params, configs, speed in zip(plan.params, plan.arms, (15.0, 60.0), strict=True):
         assert params.insect.follow_speed_mm_s == speed
         assert params.insect.walk_speed_mm_s == base_sim.insect.walk_speed_mm_s
         assert params.robot == base_sim.robot
@@ -159,8 +159,8 @@ def test_cells_get_their_parameters_and_nothing_else() -> None:
 def test_ch5_cells_start_from_chapter_5s_simulator() -> None:
     plan = plan_sweep("ch5", {"robot.react_s": [3]}, modes=["ch5", "ch5-noshare"], seeds=1)
     assert plan.params[0].n_robots == 2 and plan.params[0].robot.react_s == 3.0
-    assert [m for m, _ in plan.configs[0]] == ["ch5", "ch5-noshare"]
-    assert [c.share for _, c in plan.configs[0]] == [True, False]
+    assert [m for m, _ in plan.arms[0]] == ["ch5", "ch5-noshare"]
+    assert [c.share for _, c in plan.arms[0]] == [True, False]
     assert plan.episodes == 30  # the thesis' 30 episodes per experiment
 
 
@@ -221,7 +221,7 @@ def test_a_cell_is_an_experiment_on_the_same_seeds(small: Any) -> None:
     root seed, record for record (the paired design across cells)."""
     plan, result = small
     for c in plan.cells:
-        configs = dict(plan.configs[c.index])
+        configs = dict(plan.arms[c.index])
         runs = experiments.experiment(configs, plan.params[c.index], seeds=3, episodes=2, seed=5)
         theirs = experiments.records(runs)
         mine = [r for r in result.records if r["cell"] == c.index]
@@ -455,9 +455,24 @@ def test_a_ch5_sweep_runs_the_team() -> None:
     plan = plan_sweep("ch5", {"robot.react_s": [6]}, modes=["ch5", "ch5-noshare"], seeds=1,
                       episodes=2, seed=2)  # fmt: skip
     got = run_sweep(plan).records
-    runs = experiments.experiment(
-        dict(plan.configs[0]), plan.params[0], seeds=1, episodes=2, seed=2
-    )
+    runs = experiments.experiment(dict(plan.arms[0]), plan.params[0], seeds=1, episodes=2, seed=2)
     assert [{k: v for k, v in r.items() if k not in ("cell", "robot.react_s", "sweep", "root_seed")}
             for r in got] == experiments.records(runs)  # fmt: skip
     assert [r["mode"] for r in got] == ["ch5", "ch5", "ch5-noshare", "ch5-noshare"]
+
+
+def test_a_sweep_runs_any_sweepable_design_it_is_given() -> None:
+    """briq.sweeps knows no chapter: a design object (here chapter 4's comparison under
+    another name, as a plugin would declare it) is swept like the thesis' own, with the
+    same records but its own name in the fingerprint."""
+    mine = experiments.ComparisonDesign("mine", experiments.CH4)
+    assert isinstance(mine, experiments.Sweepable)
+    plan = plan_sweep("mine", {"standoff_mm": [230]}, seeds=1, episodes=2, experiment=mine)
+    thesis = plan_sweep("ch4", {"standoff_mm": [230]}, seeds=1, episodes=2)
+    assert plan.modes == ("ch4",) and plan.fingerprint != thesis.fingerprint
+    strip = [{k: v for k, v in r.items() if k != "sweep"} for r in run_sweep(plan).records]
+    assert strip == [
+        {k: v for k, v in r.items() if k != "sweep"} for r in run_sweep(thesis).records
+    ]
+    with pytest.raises(SweepError, match="chapter must be one of ch3, ch4, ch5, got 'ch6'"):
+        plan_sweep("ch6", {"standoff_mm": [230]})  # chapter 6's design has no sweep
