@@ -11,6 +11,7 @@ uses it too).
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -181,6 +182,19 @@ class TabularChapter:
 
         return SimParams() if base is None else base
 
+    def env_tasks(self, mode: str) -> dict[str, Any]:
+        """The task of each reward the environment offers, the mode's own first."""
+        raise NotImplementedError
+
+    def env_core(self, mode: str, options: Mapping[str, Any], n_robots: int) -> Any:
+        """Gymnasium's view of ``mode`` (:mod:`briq.envs`; needs the ``gym`` extra): an
+        :class:`~briq.envs._core.ArenaCore` over the mode's task and this chapter's
+        simulator defaults with ``n_robots`` robots; an EnvError names a bad option."""
+        from briq.envs._core import ArenaCore, make_setting
+
+        tasks = self.env_tasks(mode)
+        return ArenaCore(make_setting(mode, tasks, self.sim_base(), options, n_robots))
+
     def parse_observation(self, config: Any, obj: Mapping[str, Any]) -> ObservationMsg:
         return parse_observation(obj, self.n_robots(config))
 
@@ -296,6 +310,11 @@ class Ch4Chapter(TabularChapter):
 
         config: LearnerConfig = configured(setup, build, config_from_dict)
         return config
+
+    def env_tasks(self, mode: str) -> dict[str, Any]:
+        own = self.configure(mode, Setup()).task
+        other = replace(own, reward_mode="simple" if own.reward_mode == "fuzzy" else "fuzzy")
+        return {own.reward_mode: own, other.reward_mode: other, "none": own}
 
     def init(self, config: LearnerConfig) -> Learner:
         return init_learner(config)

@@ -76,6 +76,10 @@ class Ch5Chapter(TabularChapter):
         config: TeamConfig = configured(setup, build, team_config_from_dict)
         return config
 
+    def env_tasks(self, mode: str) -> dict[str, Any]:
+        own = self.configure(mode, Setup()).task
+        return {"fuzzy": own, "none": own}  # Algorithm 3 is chapter 4's
+
     def n_robots(self, config: TeamConfig) -> int:
         return config.n_robots
 

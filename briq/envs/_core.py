@@ -12,20 +12,21 @@ task's pure functions (``perceive``, ``reward``, ``terminal``, ``allowed_actions
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
 from briq.fuzzy.loading import load_rulebase
-from briq.fuzzy.rulebase import RuleBase
 from briq.geometry.arena import Arena, load_arena, location_cell
 from briq.sim.episode import (
     ENDS_AT_ONCE,
     Campaign,
     EpisodeRecord,
     EpisodeRun,
+    advance,
     begin_episode,
     close_episode,
     next_start,
@@ -33,7 +34,7 @@ from briq.sim.episode import (
     start_campaign,
     stop_result,
 )
-from briq.sim.model import SimParams, ch5_sim_params
+from briq.sim.model import SimParams
 from briq.sim.world import Pose, pose, start_problems
 from briq.tasks.ch4 import Ch4Task, Percept
 from briq.tasks.ch5 import Ch5Task
@@ -42,7 +43,6 @@ from briq.tasks.observation import Observation
 FloatArray = npt.NDArray[np.float64]
 Task = Ch4Task | Ch5Task
 
-TASKS = ("ch4", "ch5")
 REWARDS = ("fuzzy", "simple", "none")
 OBSERVATIONS = ("pose", "state")
 TRUNCATIONS = ("time-out", "max_seconds", "max_iterations")
@@ -54,8 +54,87 @@ class EnvError(ValueError):
 
 
 @dataclass(frozen=True, slots=True)
+class ObsSpace:
+    """An observation space without Gymnasium: ``Discrete(n)`` when ``n`` is set, else a
+    ``Box(low, high)`` of float64."""
+
+    n: int | None = None
+    low: FloatArray | None = None
+    high: FloatArray | None = None
+
+
+Step = tuple[Any, Any, float, bool, bool, dict[str, Any]]
+"""What :meth:`EnvCore.step` returns: (state, observation, reward, terminated, truncated, info)."""
+
+
+class EnvCore(Protocol):
+    """A chapter's environment as :class:`briq.envs.BeetleEnv` drives it (#22): pure
+    functions over the env's frozen state (the chapter's own type), Gymnasium's
+    spaces described by briq's types. A chapter offers one with
+    ``env_core(mode, options, n_robots)`` (:func:`env_core`); chapters 4 and 5's is
+    :class:`ArenaCore`.
+    """
+
+    @property
+    def task(self) -> Any:
+        """The task the env computes with (the chapter's own type)."""
+        ...
+
+    @property
+    def n_actions(self) -> int: ...
+
+    @property
+    def observation_space(self) -> ObsSpace: ...
+
+    def reset(
+        self, state: Any | None, rng: np.random.Generator, fresh: bool
+    ) -> tuple[Any, Any, dict[str, Any]]:
+        """(state, observation, info) of a new episode: of a new world if ``fresh`` (a
+        seed was given) or there is none yet, else the world after ``state``'s episode."""
+        ...
+
+    def step(self, state: Any, action: int, rng: np.random.Generator) -> Step:
+        """One action (checked: 0 ≤ action < n_actions) in the episode under way; an
+        EnvError if none is (no reset, or it has ended)."""
+        ...
+
+    def action_mask(self, state: Any) -> npt.NDArray[np.bool_]:
+        """The actions allowed now."""
+        ...
+
+    def render(self, state: Any) -> str:
+        """The world as text."""
+        ...
+
+
+def env_core(task: str, options: Mapping[str, Any], n_robots: int) -> EnvCore:
+    """The environment of mode ``task`` (a thesis mode or an installed chapter's,
+    :mod:`briq.chapters.installed`) with ``options`` (the env's keyword arguments that
+    were given) for ``n_robots`` robots; an EnvError names an unknown mode, a chapter
+    with no environment, or a bad option."""
+    from briq.chapters import installed
+    from briq.protocol.chapter import ChapterError
+
+    try:
+        chapter = installed.chapter_of(task, "task")
+    except ChapterError as exc:
+        raise EnvError(str(exc)) from None
+    if not hasattr(chapter, "env_core"):
+        offered = [m for m, c in installed.registry().items() if hasattr(c, "env_core")]
+        raise EnvError(
+            f"task {task!r}: chapter {chapter.name} has no environment (these do: "
+            f"{', '.join(offered)})"
+        )
+    try:
+        core: EnvCore = chapter.env_core(task, options, n_robots)
+    except ChapterError as exc:
+        raise EnvError(str(exc)) from None
+    return core
+
+
+@dataclass(frozen=True, slots=True)
 class Setting:
-    """What an environment was made with, resolved: the task, the simulator, the choices."""
+    """What an arena environment was made with, resolved: the task, the simulator, the choices."""
 
     task_name: str
     task: Task
@@ -77,31 +156,32 @@ class Setting:
 
 
 def make_setting(
-    task: str,
-    reward: str,
-    observation: str,
-    arena: Arena | str | None,
-    sim_params: SimParams | None,
-    rulebase: RuleBase | str | None,
+    task_name: str,
+    tasks: Mapping[str, Task],
+    default_params: SimParams,
+    options: Mapping[str, Any],
     n_robots: int,
 ) -> Setting:
-    """Resolve an environment's arguments; every bad one is named in one :class:`EnvError`.
+    """Resolve an arena environment's options; every bad one is named in one :class:`EnvError`.
 
-    ``task="ch4"``: chapter 4's maze, 8 action points, Table 4.1 (``reward="fuzzy"``)
-    or Algorithm 3 (``"simple"``), 25 minutes. ``task="ch5"``: chapter 5's arena, 24
-    action points, Table 5.1 (``"fuzzy"`` only: the thesis pairs Algorithm 3 with
-    chapter 4), 15 minutes (:func:`briq.sim.ch5_sim_params`, with ``n_robots`` robots).
-    ``sim_params`` replaces the simulator's defaults; its ``n_robots`` must be
-    ``n_robots``. ``"none"`` rewards 0 and still reports Δd and Δe.
+    ``tasks`` maps each reward the chapter offers to its task, the first the mode's own
+    (chapter 4: ``"fuzzy"``, Table 4.1, ``"simple"``, Algorithm 3, ``"none"``;
+    chapter 5: ``"fuzzy"``, Table 5.1, and ``"none"``: the thesis pairs Algorithm 3
+    with chapter 4). ``"none"`` rewards 0 and still reports Δd and Δe. ``options``:
+    ``reward``, ``observation`` (``"pose"``, ``"state"``), ``arena`` and ``rulebase``
+    (objects, names or files), ``sim_params`` (replaces ``default_params``, whose
+    ``n_robots`` is set to ``n_robots``; its ``n_robots`` must be ``n_robots``).
     """
-    problems = []
-    if task not in TASKS:
-        problems.append(f"task must be one of {', '.join(TASKS)}, got {task!r}")
+    known = ("reward", "observation", "arena", "sim_params", "rulebase")
+    problems = [f"task {task_name}: unknown option {k!r}" for k in options if k not in known]
+    reward = options.get("reward") or next(iter(tasks))
+    observation = options.get("observation") or OBSERVATIONS[0]
     if reward not in REWARDS:
         problems.append(f"reward must be one of {', '.join(REWARDS)}, got {reward!r}")
-    elif task == "ch5" and reward == "simple":
+    elif reward not in tasks:
         problems.append(
-            "reward 'simple' (Algorithm 3) is chapter 4's; task ch5 takes 'fuzzy' or 'none'"
+            f"reward {reward!r} is not task {task_name}'s: it takes {', '.join(tasks)}"
+            + (" (Algorithm 3, 'simple', is chapter 4's)" if reward == "simple" else "")
         )
     if observation not in OBSERVATIONS:
         problems.append(
@@ -109,20 +189,16 @@ def make_setting(
         )
     if problems:
         raise EnvError("; ".join(problems))
+    arena, rulebase = options.get("arena"), options.get("rulebase")
     the_arena = load_arena(arena) if isinstance(arena, str) else arena
     the_rb = load_rulebase(rulebase) if isinstance(rulebase, str) else rulebase
-    t: Task
-    if task == "ch4":
-        t = Ch4Task(reward_mode="simple" if reward == "simple" else "fuzzy")
-        default = SimParams()
-    else:
-        t = Ch5Task()
-        default = replace(ch5_sim_params(), n_robots=n_robots)
+    t = tasks[reward]
     if the_arena is not None:
         t = replace(t, arena=the_arena)
     if the_rb is not None:
         t = replace(t, rulebase=the_rb)
-    params = default if sim_params is None else sim_params
+    given = options.get("sim_params")
+    params = replace(default_params, n_robots=n_robots) if given is None else given
     problems = t.problems() + params.problems()
     if params.n_robots != n_robots:
         problems.append(
@@ -132,7 +208,7 @@ def make_setting(
         problems += start_problems(t.arena, params)
     if problems:
         raise EnvError("; ".join(problems))
-    return Setting(task, t, params, reward, observation)
+    return Setting(task_name, t, params, reward, observation)
 
 
 @dataclass(frozen=True, slots=True)
@@ -343,3 +419,65 @@ def render_text(setting: Setting, state: EnvState) -> str:
     if state.end is not None:
         status += f" end={state.end[0]} ({state.end[1]})"
     return "\n".join("".join(r) for r in reversed(rows)) + "\n" + status + "\n"
+
+
+@dataclass(frozen=True, slots=True)
+class ArenaCore:
+    """Chapters 4 and 5's environment for one robot (:class:`EnvCore`): the simulator's
+    loop pieces (:func:`briq.sim.episode.begin_episode`, :func:`~briq.sim.episode.advance`)
+    and the task's pure functions, over an :class:`EnvState`."""
+
+    setting: Setting
+
+    @property
+    def task(self) -> Task:
+        return self.setting.task
+
+    @property
+    def n_actions(self) -> int:
+        return self.setting.n_actions
+
+    @property
+    def observation_space(self) -> ObsSpace:
+        if self.setting.observation == "state":
+            return ObsSpace(n=self.task.n_states)
+        low, high = pose_bounds(self.setting.arena, self.setting.n_robots)
+        return ObsSpace(low=low, high=high)
+
+    def reset(
+        self, state: EnvState | None, rng: np.random.Generator, fresh: bool
+    ) -> tuple[EnvState, Any, dict[str, Any]]:
+        new = reset_state(state, self.setting, rng, fresh)
+        return new, observation_of(new, self.setting, 0), info_of(new, self.setting, None)
+
+    def step(self, state: EnvState | None, action: int, rng: np.random.Generator) -> Step:
+        if state is None or state.run is None or state.observation is None:
+            raise EnvError("step() before reset(): call reset() first")
+        if state.end is not None:
+            raise EnvError(
+                f"episode {state.run.episode} has ended ({state.end[0]}, {state.end[1]}): "
+                "call reset()"
+            )
+        s = self.setting
+        insect = state.observation.insect
+        target = s.task.action_target((insect[0], insect[1]), action)
+        run = advance(state.run, (target,), (True,), s.arena, s.params, rng)
+        new, rewards = observe(state, run, s)
+        tau, dd, de = rewards[0]
+        info = info_of(new, s, (dd, de))
+        info["action"] = action
+        info["target"] = target
+        terminated = truncated = False
+        if new.end is not None:
+            truncated = new.end[1] in TRUNCATIONS
+            terminated = not truncated
+        reward = 0.0 if s.reward == "none" else float(tau)
+        return new, observation_of(new, s, 0), reward, terminated, truncated, info
+
+    def action_mask(self, state: EnvState | None) -> npt.NDArray[np.bool_]:
+        """Every action (chapter 4 allows every point in every state, and one robot of
+        chapter 5 has no other robot's point to avoid)."""
+        return np.ones(self.setting.n_actions, dtype=np.bool_)
+
+    def render(self, state: EnvState) -> str:
+        return render_text(self.setting, state)

@@ -1,10 +1,12 @@
 """``BeetleEnv``: one robot enticing the simulated stag beetle, as a Gymnasium environment.
 
-A thin shell over the simulator's loop pieces and the task's pure functions
-(:mod:`briq.envs._core`): ``reset`` begins an episode of the insect pool
-(:func:`briq.sim.episode.begin_episode`), ``step`` is one iteration of the closed loop
-(:func:`briq.sim.episode.advance`: drive to the action point, spray, wait) and the
-task's perceive, reward and terminal. docs/envs.md says every choice.
+A thin shell over a chapter's :class:`briq.envs._core.EnvCore`, found through the
+registry by the mode's name (``task``). Chapters 4 and 5's is the simulator's loop
+pieces and the task's pure functions (:class:`briq.envs._core.ArenaCore`): ``reset``
+begins an episode of the insect pool (:func:`briq.sim.episode.begin_episode`), ``step``
+is one iteration of the closed loop (:func:`briq.sim.episode.advance`: drive to the
+action point, spray, wait) and the task's perceive, reward and terminal.
+docs/envs.md says every choice.
 """
 
 from __future__ import annotations
@@ -20,54 +22,45 @@ require("gymnasium", "briq.envs.BeetleEnv")
 import gymnasium as gym  # noqa: E402
 from gymnasium import spaces  # noqa: E402
 
-from briq.envs._core import (  # noqa: E402
-    TRUNCATIONS,
-    EnvError,
-    EnvState,
-    Setting,
-    Task,
-    check_action,
-    info_of,
-    make_setting,
-    observation_of,
-    observe,
-    pose_bounds,
-    render_text,
-    reset_state,
-)
-from briq.fuzzy.rulebase import RuleBase  # noqa: E402
-from briq.geometry.arena import Arena  # noqa: E402
-from briq.sim.episode import advance, sim_rng  # noqa: E402
-from briq.sim.model import SimParams  # noqa: E402
-from briq.tasks.ch4 import STATES  # noqa: E402
+from briq.envs._core import EnvCore, EnvError, check_action, env_core  # noqa: E402
+from briq.sim.episode import sim_rng  # noqa: E402
 
-Obs = npt.NDArray[np.float64] | np.int64
+Obs = Any
 Act = int | np.integer[Any]
 
 
 class BeetleEnv(gym.Env[Obs, Act]):
-    """One robot, one simulated stag beetle: chapter 4's task (or chapter 5's, one robot).
+    """One robot of a chapter's task: chapter 4's (or chapter 5's, one robot), or an
+    installed chapter's that offers an environment (#22).
 
     Args:
-        task: ``"ch4"`` (maze of Fig. 4.1, 8 action points at 230 mm, 25-minute
-            episodes) or ``"ch5"`` (chapter 5's arena, 24 action points, Table 5.1,
-            15-minute episodes, one robot).
+        task: a mode: ``"ch4"`` (maze of Fig. 4.1, 8 action points at 230 mm,
+            25-minute episodes, Table 4.1's reward), ``"ch4-simple"`` (the same with
+            Algorithm 3's), ``"ch5"`` or ``"ch5-noshare"`` (chapter 5's arena, 24 action
+            points, Table 5.1, 15-minute episodes, one robot), or an installed
+            chapter's mode (:mod:`briq.chapters.installed`) whose chapter has
+            ``env_core`` (:class:`briq.envs._core.EnvCore`).
         reward: ``"fuzzy"`` (Table 4.1 / 5.1, eq. 4.3–4.8), ``"simple"`` (Algorithm 3,
-            chapter 4 only) or ``"none"`` (0; Δd and Δe still in ``info``).
-        observation: ``"pose"``: a ``Box`` of the insect's (x, y, heading), the robot's
-            (x, y, heading) and the sub-goal's (x, y), mm and radians in [−π, π];
-            ``"state"``: the thesis' state index, ``Discrete(64)``.
+            chapter 4 only) or ``"none"`` (0; Δd and Δe still in ``info``); None: the
+            mode's own.
+        observation: ``"pose"`` (None: the default): a ``Box`` of the insect's (x, y,
+            heading), the robot's (x, y, heading) and the sub-goal's (x, y), mm and
+            radians in [−π, π]; ``"state"``: the thesis' state index, ``Discrete(64)``.
         arena: an :class:`~briq.geometry.Arena`, a shipped arena's name or a file;
             None: the task's.
         sim_params: the simulator's parameters (None: chapter 4's calibration, or
-            :func:`briq.sim.ch5_sim_params` with one robot for ``task="ch5"``).
+            :func:`briq.sim.ch5_sim_params` with one robot for chapter 5).
         rulebase: the reward's rule base (a :class:`~briq.fuzzy.RuleBase` or a name).
-        render_mode: None or ``"ansi"`` (the grid as text).
+        render_mode: None or ``"ansi"`` (the world as text).
+        options: an installed chapter's own keyword arguments.
+
+    Every argument but ``task`` and ``render_mode`` is the chapter's to take or refuse:
+    those given (not None) are passed to its ``env_core``, which names a bad one.
 
     ``reset(seed=S)`` sets ``self.np_random`` to :func:`briq.sim.sim_rng` ``(S, 0)``, the
-    stream ``briq run --seed S`` gives the simulator, and starts a new insect pool;
-    ``reset()`` without a seed goes on with the pool (the next episode, day,
-    habituation and clock), as :func:`briq.sim.run_episodes` does.
+    stream ``briq run --seed S`` gives the simulator, and starts a new world (chapters 4
+    and 5: a new insect pool); ``reset()`` without a seed goes on with it (the next
+    episode, day, habituation and clock), as :func:`briq.sim.run_episodes` does.
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012
@@ -75,35 +68,47 @@ class BeetleEnv(gym.Env[Obs, Act]):
     def __init__(
         self,
         task: str = "ch4",
-        reward: str = "fuzzy",
-        observation: str = "pose",
-        arena: Arena | str | None = None,
-        sim_params: SimParams | None = None,
-        rulebase: RuleBase | str | None = None,
+        reward: str | None = None,
+        observation: str | None = None,
+        arena: Any = None,
+        sim_params: Any = None,
+        rulebase: Any = None,
         render_mode: str | None = None,
+        **options: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise EnvError(f"render_mode must be None or 'ansi', got {render_mode!r}")
-        self.setting: Setting = make_setting(
-            task, reward, observation, arena, sim_params, rulebase, n_robots=1
+        given = {"reward": reward, "observation": observation, "arena": arena,
+                 "sim_params": sim_params, "rulebase": rulebase, **options}  # fmt: skip
+        self.core: EnvCore = env_core(
+            task, {k: v for k, v in given.items() if v is not None}, n_robots=1
         )
         self.render_mode = render_mode
-        self.action_space = spaces.Discrete(self.setting.n_actions)
-        if observation == "state":
-            self.observation_space: spaces.Space[Any] = spaces.Discrete(STATES.n)
+        self.action_space = spaces.Discrete(self.core.n_actions)
+        space = self.core.observation_space
+        if space.n is not None:
+            self.observation_space: spaces.Space[Any] = spaces.Discrete(space.n)
+        elif space.low is not None and space.high is not None:
+            self.observation_space = spaces.Box(space.low, space.high, dtype=np.float64)
         else:
-            low, high = pose_bounds(self.setting.arena, 1)
-            self.observation_space = spaces.Box(low, high, dtype=np.float64)
-        self._state: EnvState | None = None
+            raise EnvError(f"task {task!r}: its observation space has neither n nor low and high")
+        self._state: Any = None
 
     @property
-    def task(self) -> Task:
-        """The task the env computes with (:class:`~briq.tasks.Ch4Task` or ``Ch5Task``)."""
-        return self.setting.task
+    def task(self) -> Any:
+        """The task the env computes with (:class:`~briq.tasks.Ch4Task` or ``Ch5Task``,
+        or an installed chapter's)."""
+        return self.core.task
 
     @property
-    def env_state(self) -> EnvState | None:
-        """The env's whole state (frozen): the pool, the episode under way, its end."""
+    def setting(self) -> Any:
+        """What an arena env (chapters 4 and 5) was made with (:class:`briq.envs._core.Setting`)."""
+        return getattr(self.core, "setting", None)
+
+    @property
+    def env_state(self) -> Any:
+        """The env's whole state (frozen; chapters 4 and 5: an :class:`~briq.envs.EnvState`,
+        the pool, the episode under way, its end)."""
         return self._state
 
     def reset(
@@ -112,35 +117,15 @@ class BeetleEnv(gym.Env[Obs, Act]):
         super().reset(seed=seed)
         if seed is not None:
             self._np_random = sim_rng(seed, 0)
-        self._state = reset_state(self._state, self.setting, self.np_random, seed is not None)
-        return self._obs(), self._info(None)
+        self._state, obs, info = self.core.reset(self._state, self.np_random, seed is not None)
+        return obs, info
 
     def step(self, action: Act) -> tuple[Obs, SupportsFloat, bool, bool, dict[str, Any]]:
-        state = self._state
-        if state is None or state.run is None or state.observation is None:
-            raise EnvError("step() before reset(): call reset() first")
-        if state.end is not None:
-            raise EnvError(
-                f"episode {state.run.episode} has ended ({state.end[0]}, {state.end[1]}): "
-                "call reset()"
-            )
-        a = check_action(action, self.setting.n_actions)
-        insect = state.observation.insect
-        target = self.setting.task.action_target((insect[0], insect[1]), a)
-        s = self.setting
-        run = advance(state.run, (target,), (True,), s.arena, s.params, self.np_random)
-        new, rewards = observe(state, run, s)
-        self._state = new
-        tau, dd, de = rewards[0]
-        reward = 0.0 if s.reward == "none" else float(tau)
-        info = self._info((dd, de))
-        info["action"] = a
-        info["target"] = target
-        terminated = truncated = False
-        if new.end is not None:
-            truncated = new.end[1] in TRUNCATIONS
-            terminated = not truncated
-        return self._obs(), reward, terminated, truncated, info
+        a = check_action(action, self.core.n_actions)
+        self._state, obs, reward, terminated, truncated, info = self.core.step(
+            self._state, a, self.np_random
+        )
+        return obs, reward, terminated, truncated, info
 
     def render(self) -> str | None:
         if self.render_mode is None:
@@ -148,17 +133,8 @@ class BeetleEnv(gym.Env[Obs, Act]):
             return None
         if self._state is None:
             raise EnvError("render() before reset(): call reset() first")
-        return render_text(self.setting, self._state)
+        return self.core.render(self._state)
 
     def action_masks(self) -> npt.NDArray[np.bool_]:
-        """The allowed actions (all of them: chapter 4 allows every point in every state,
-        and one robot of chapter 5 has no other robot's point to avoid)."""
-        return np.ones(self.setting.n_actions, dtype=np.bool_)
-
-    # ------------------------------------------------------------------ helpers
-
-    def _obs(self) -> Obs:
-        return observation_of(self._state, self.setting, 0)
-
-    def _info(self, changes: tuple[float, float] | None) -> dict[str, Any]:
-        return info_of(self._state, self.setting, changes)
+        """The allowed actions now (chapters 4 and 5, one robot: all of them)."""
+        return self.core.action_mask(self._state)

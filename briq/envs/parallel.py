@@ -39,8 +39,8 @@ from briq.envs._core import (  # noqa: E402
     EnvState,
     Setting,
     check_action,
+    env_core,
     info_of,
-    make_setting,
     observation_of,
     observe,
     pose_bounds,
@@ -87,6 +87,9 @@ class BeetleParallelEnv(ParallelEnv):
             sub-goal's (x, y), mm and radians in [−π, π]; ``"state"``: ``Discrete(64)``.
         arena, sim_params, rulebase, render_mode: as :class:`briq.envs.BeetleEnv`'s
             (defaults: ``arena_ch5``, :func:`briq.sim.ch5_sim_params`, ``reward_ch5``).
+        n_robots: the team's size.
+        task: a mode whose chapter's environment is a team's (``ch5``, ``ch5-noshare``:
+            the same env, sharing being the learner's; or an installed chapter's).
 
     ``reset(seed=S)`` sets ``self.np_random`` to :func:`briq.sim.sim_rng` ``(S, 0)``, the
     simulator's stream of ``briq run --mode ch5 --seed S``; ``reset()`` goes on with
@@ -102,19 +105,24 @@ class BeetleParallelEnv(ParallelEnv):
 
     def __init__(
         self,
-        reward: str = "fuzzy",
-        observation: str = "pose",
+        reward: str | None = None,
+        observation: str | None = None,
         arena: Arena | str | None = None,
         sim_params: SimParams | None = None,
         rulebase: RuleBase | str | None = None,
         render_mode: str | None = None,
         n_robots: int = 2,
+        task: str = "ch5",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise EnvError(f"render_mode must be None or 'ansi', got {render_mode!r}")
-        self.setting: Setting = make_setting(
-            "ch5", reward, observation, arena, sim_params, rulebase, n_robots=n_robots
-        )
+        given = {"reward": reward, "observation": observation, "arena": arena,
+                 "sim_params": sim_params, "rulebase": rulebase}  # fmt: skip
+        core = env_core(task, {k: v for k, v in given.items() if v is not None}, n_robots)
+        setting = getattr(core, "setting", None)
+        if not isinstance(setting, Setting) or not isinstance(setting.task, Ch5Task):
+            raise EnvError(f"task {task!r} is no team's: the parallel env plays chapter 5's")
+        self.setting: Setting = setting
         self.render_mode = render_mode
         self.possible_agents: list[str] = list(robot_ids(n_robots))
         self.agents: list[str] = []
@@ -124,7 +132,7 @@ class BeetleParallelEnv(ParallelEnv):
         low, high = pose_bounds(self.setting.arena, n_robots)
         self.observation_spaces: dict[str, spaces.Space[Any]] = {
             a: spaces.Discrete(STATES.n)
-            if observation == "state"
+            if setting.observation == "state"
             else spaces.Box(low, high, dtype=np.float64)
             for a in self.possible_agents
         }

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+from briq.chapters import installed
 from briq.cli import chapters
 from briq.cli.main import cli
 from briq.testing._schema import reply_problem
@@ -31,11 +32,11 @@ MODES = (*THESIS_MODES, "toy")
 def plugins(monkeypatch):
     """The toy chapter's folder on the path, where the registry finds its entry point."""
     monkeypatch.syspath_prepend(str(PLUGINS))
-    chapters.registry.cache_clear()
-    chapters._plugins.cache_clear()
+    installed.registry.cache_clear()
+    installed.plugins.cache_clear()
     yield
-    chapters.registry.cache_clear()
-    chapters._plugins.cache_clear()
+    installed.registry.cache_clear()
+    installed.plugins.cache_clear()
     sys.modules.pop("toy_chapter", None)
 
 

@@ -245,10 +245,16 @@ def test_numpy_integers_are_actions():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"task": "ch6"}, "task must be one of ch4, ch5, got 'ch6'"),
+        ({"task": "ch6"},
+         "task 'ch6': chapter ch6 has no environment (these do: ch4, ch4-simple, ch5, "
+         "ch5-noshare)"),
+        ({"task": "x"}, "task: expected one of ch4, ch4-simple, ch5, ch5-noshare, ch6, got 'x'"),
         ({"reward": "dense"}, "reward must be one of fuzzy, simple, none, got 'dense'"),
         ({"observation": "pixels"}, "observation must be one of pose, state, got 'pixels'"),
-        ({"task": "ch5", "reward": "simple"}, "reward 'simple' (Algorithm 3) is chapter 4's"),
+        ({"task": "ch5", "reward": "simple"},
+         "reward 'simple' is not task ch5's: it takes fuzzy, none (Algorithm 3, 'simple', is "
+         "chapter 4's)"),
+        ({"colour": "red"}, "task ch4: unknown option 'colour'"),
         ({"sim_params": replace(SimParams(), n_robots=2)},
          "sim_params.n_robots must be 1 for this environment, got 2"),
         ({"render_mode": "human"}, "render_mode must be None or 'ansi', got 'human'"),
@@ -260,8 +266,17 @@ def test_bad_arguments_are_named(kwargs, message):
 
 
 def test_several_bad_arguments_are_named_at_once():
-    with pytest.raises(EnvError, match=r"task must be .*; reward must be .*; observation must be"):
-        BeetleEnv(task="x", reward="y", observation="z")
+    with pytest.raises(EnvError, match=r"reward must be .*; observation must be"):
+        BeetleEnv(task="ch5", reward="y", observation="z")
+
+
+def test_a_mode_is_a_task_with_its_own_reward():
+    """The env is found through the registry by mode: ``ch4-simple`` is chapter 4's task
+    with Algorithm 3's reward, and ``reward=`` overrides a mode's own."""
+    assert BeetleEnv(task="ch4-simple").task.reward_mode == "simple"
+    assert BeetleEnv(task="ch4-simple", reward="fuzzy").task.reward_mode == "fuzzy"
+    assert BeetleEnv(task="ch4", reward="simple").task == BeetleEnv(task="ch4-simple").task
+    assert BeetleEnv(task="ch5-noshare").task == BeetleEnv(task="ch5").task
 
 
 def test_arena_and_rulebase_by_name():

@@ -178,8 +178,91 @@ class LampExperiment:
         return lines, "".join(codec.dumps(r) + "\n" for r in rows).encode("utf-8")
 
 
+@dataclass(frozen=True, slots=True)
+class LampTask:
+    """The toy's task: the state is the lamp (2), the actions the buttons (2); a press is
+    rewarded 1 if it matched the lamp, and an episode ends after ``steps`` presses."""
+
+    steps: int = 4
+    n_states: int = 2
+    n_actions: int = 2
+
+    def perceive(self, lamp: int) -> int:
+        return lamp
+
+    def reward(self, lamp: int, button: int) -> float:
+        return float(button == lamp)
+
+    def terminal(self, presses: int) -> bool:
+        return presses >= self.steps
+
+
+@dataclass(frozen=True, slots=True)
+class LampEnvState:
+    run: LampRun
+    presses: int = 0
+    end: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class LampCore:
+    """The toy's environment (briq.envs._core.EnvCore), over the lamp stage."""
+
+    task: LampTask
+    stage: LampStage = LampStage()
+
+    n_actions: int = 2
+
+    @property
+    def observation_space(self) -> Any:
+        from briq.envs._core import ObsSpace
+
+        return ObsSpace(n=self.task.n_states)
+
+    def reset(self, state: LampEnvState | None, rng: np.random.Generator, fresh: bool) -> Any:
+        from briq.sim.episode import start_campaign
+
+        if fresh or state is None:
+            campaign, episode, t0 = start_campaign(self.stage.params, rng), 0, 0.0
+        else:
+            run = state.run
+            campaign, episode, t0 = run.campaign, run.episode + 1, run.world.insect.t
+        new = LampEnvState(self.stage.begin(campaign, episode, t0, rng))
+        return new, self.task.perceive(new.run.lamp), {"episode": episode}
+
+    def step(self, state: LampEnvState | None, action: int, rng: np.random.Generator) -> Any:
+        from briq.envs._core import EnvError
+
+        if state is None or state.end is not None:
+            raise EnvError("no episode under way: call reset() first")
+        reward = self.task.reward(state.run.lamp, action)
+        run = self.stage.act(state.run, {"type": "actions"}, rng)
+        presses = state.presses + 1
+        done = self.task.terminal(presses)
+        end = "presses" if done else run.stop
+        new = LampEnvState(run, presses, end)
+        info = {"episode": run.episode, "presses": presses, "end": end}
+        truncated = end == "time-out"
+        return new, self.task.perceive(run.lamp), reward, done, truncated, info
+
+    def action_mask(self, state: Any) -> Any:
+        return np.ones(2, dtype=np.bool_)
+
+    def render(self, state: LampEnvState) -> str:
+        return f"lamp {'on' if state.run.lamp else 'off'}, {state.presses} presses\n"
+
+
 class ToyChapter:
     """The toy chapter behind briq's protocol interface (:class:`briq.protocol.Chapter`)."""
+
+    def env_core(self, mode: str, options: Mapping[str, Any], n_robots: int) -> LampCore:
+        """Gymnasium's view of the toy: one robot; the option ``steps`` (presses an episode)."""
+        unknown = [k for k in options if k != "steps"]
+        if unknown or n_robots != 1:
+            raise ChapterError(
+                f"task toy: one robot and the option steps only, got {sorted(options)}"
+            )
+        return LampCore(LampTask(**options))
 
     name = "toy"
     modes: Mapping[str, str] = MappingProxyType({"toy": "a lamp to match (tests/plugins)"})
