@@ -30,7 +30,7 @@ from briq.geometry.track import Track
 from briq.geometry.trajectory import distances
 from briq.protocol.controller import Controller, ControllerParams, ControllerState
 from briq.sim.ch6 import CameraStage, Ch6SimParams
-from briq.sim.episode import EpisodeRecord, run_episodes
+from briq.sim.episode import ActPairs, EpisodeRecord, act_paths, run_episodes
 from briq.stats import bootstrap_mean_interval, sign_flip_p
 
 THESIS_CH6: dict[str, Any] = THESIS["ch6"]  # briq/data/thesis.toml
@@ -38,29 +38,6 @@ MODES_CH6 = ("learner", "baseline")
 """The learner, and the same agent with learning off (:attr:`briq.chapters.ch6.Ch6Config.learn`)."""
 
 baseline_config = learning_off  # the name before #22
-
-
-class ActPairs:
-    """Pairs each ``actions`` step of the loop's records (:func:`briq.sim.run_episode`) with
-    the insect's path over that action, which the record after it carries."""
-
-    def __init__(self) -> None:
-        self.acted: dict[str, Any] | None = None
-
-    def feed(self, rec: dict[str, Any]) -> tuple[dict[str, Any], list[list[float]]] | None:
-        """The next record; (the actions step, its path) once the path is known."""
-        pair = None
-        if self.acted is not None and "path" in rec:
-            pair, self.acted = (self.acted, rec["path"]), None
-        if rec["type"] == "step" and rec["reply"].get("type") == "actions":
-            self.acted = rec
-        return pair
-
-
-def act_paths(records: Iterable[dict[str, Any]]) -> list[list[list[float]]]:
-    """The insect's path over each action of a run, in order, from the loop's records."""
-    pairs = ActPairs()
-    return [pair[1] for rec in records if (pair := pairs.feed(rec)) is not None]
 
 
 def block_distances(paths: list[list[list[float]]], track: Track, block: int) -> list[float]:

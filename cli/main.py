@@ -331,9 +331,10 @@ def sim(**kwargs: Any) -> None:
 )
 @click.option(
     "--task",
-    default="ch4",
-    show_default=True,
-    help="The task whose lines to send: ch4 (one robot) or ch5 (two, briq step --mode ch5).",
+    default=None,
+    callback=options.default_mode,
+    help="The mode whose lines to send, as its chapter's simulator sends them: ch4 (one "
+    "robot), ch5 (two, briq step --mode ch5), ch6, or an installed chapter's.  [default: ch4]",
 )
 @click.option("--examples", type=click.IntRange(min=1), default=200, show_default=True)
 @click.option(

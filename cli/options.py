@@ -7,14 +7,25 @@ from typing import Any
 
 import click
 
+
+def default_mode(ctx: click.Context, param: click.Parameter, value: str | None) -> str:
+    """The mode given, else the registry's default (:data:`briq.chapters.DEFAULT_MODE`),
+    read when a command that takes a mode runs (and imports the chapters anyway)."""
+    if value is not None:
+        return value
+    from briq.chapters import DEFAULT_MODE
+
+    return DEFAULT_MODE
+
+
 mode = click.option(
     "--mode",
-    default="ch4",
-    show_default=True,
+    default=None,
+    callback=default_mode,
     help="ch4: fuzzy reward (Exp. 1); ch4-simple: Algorithm 3's reward (Exp. 2); "
     "ch5: two robots sharing knowledge (Exp. B); ch5-noshare: the control group (Exp. A); "
     "ch6: camera, hierarchical learning, trajectory (track_ch6); or a mode of an installed "
-    'chapter plugin (docs/architecture.md, "Adding a chapter").',
+    'chapter plugin (docs/architecture.md, "Adding a chapter").  [default: ch4]',
 )
 iterations = click.option(
     "--iterations",

@@ -30,8 +30,8 @@ def read_track_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """(the run header, one record per action: its number, the insect's path over it and,
     from a run with ``--explain``, the behaviour level's value sums after it) of a ch6
     log; only the first run is read. The actions and their paths are the loop's records
-    (:class:`briq.experiments_ch6.ActPairs`)."""
-    from briq.experiments_ch6 import ActPairs
+    (:class:`briq.sim.episode.ActPairs`)."""
+    from briq.sim.episode import ActPairs
 
     header: dict[str, Any] | None = None
     its: list[dict[str, Any]] = []

@@ -363,7 +363,8 @@ class Ch6Chapter:
         self, mode: str, config: Ch6Config, stage: Any, seed: int, first_episode: int,
         episodes: list[Any], brain: Ch6Brain, kept: list[dict[str, Any]],
     ) -> list[str]:  # fmt: skip
-        from briq.experiments_ch6 import act_paths, block_distances  # they use this chapter
+        from briq.experiments_ch6 import block_distances  # it uses this chapter
+        from briq.sim.episode import act_paths
 
         track, n, block = config.track, sum(e.iterations for e in episodes), self.block
         searches = sum(r["type"] == "step" and r["reply"].get("type") == "search" for r in kept)

@@ -33,7 +33,7 @@ own reactivity, used in blocks of ``episodes_per_day`` episodes that form one
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Any, Protocol, TypeVar
 
@@ -509,3 +509,26 @@ def run_episodes(
         if on_episode is not None:
             on_episode(rec)
     return out, state
+
+
+class ActPairs:
+    """Pairs each ``actions`` step of the loop's records (:func:`briq.sim.run_episode`) with
+    the insect's path over that action, which the record after it carries."""
+
+    def __init__(self) -> None:
+        self.acted: dict[str, Any] | None = None
+
+    def feed(self, rec: dict[str, Any]) -> tuple[dict[str, Any], list[list[float]]] | None:
+        """The next record; (the actions step, its path) once the path is known."""
+        pair = None
+        if self.acted is not None and "path" in rec:
+            pair, self.acted = (self.acted, rec["path"]), None
+        if rec["type"] == "step" and rec["reply"].get("type") == "actions":
+            self.acted = rec
+        return pair
+
+
+def act_paths(records: Iterable[dict[str, Any]]) -> list[list[list[float]]]:
+    """The insect's path over each action of a run, in order, from the loop's records."""
+    pairs = ActPairs()
+    return [pair[1] for rec in records if (pair := pairs.feed(rec)) is not None]
