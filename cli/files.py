@@ -176,3 +176,13 @@ def json_lines(path: str) -> Iterator[tuple[str, Any]]:
                 yield where, value
     except OSError as exc:
         raise LogError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def save_png(fig: Any, path: str) -> str:
+    """Write a matplotlib figure as the PNG ``path`` (tight layout, 100 dpi) and close it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

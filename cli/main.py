@@ -212,21 +212,18 @@ def _fuzzy_lines(
 )
 @options.state("Learner state file: loaded at start (created if absent), saved atomically.")
 @options.force_config
-@click.option(
+@options.count(
     "--save-every",
-    type=click.IntRange(min=1),
+    "Save the state after every N updates (episode ends and exit always save).",
     default=1,
     show_default=True,
-    help="Save the state after every N updates (episode ends and exit always save).",
 )
 @options.log("Write every line and reply as JSON lines (a new file; see --append).")
 @click.option("--explain", is_flag=True, help="Add the fuzzy firing table to each reply.")
-@click.option(
+@options.choice(
     "--on-error",
-    type=click.Choice(["continue", "stop"]),
-    default="continue",
-    show_default=True,
-    help="On a bad line: reply with an error and go on, or stop.",
+    ["continue", "stop"],
+    "On a bad line: reply with an error and go on, or stop.",
 )
 def step(**kwargs: Any) -> None:
     """The controller a hardware shim talks to: JSON lines in, one JSON line out each.
@@ -370,40 +367,31 @@ def check(**kwargs: Any) -> None:
 
 @cli.command(short_help="The thesis' experiments over many seeds: Table 3.1, 4.2, 5.3 or Fig. 6.4.")
 @click.argument("which")
-@click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
-@click.option(
+@options.seeds
+@options.count(
     "--episodes",
-    type=click.IntRange(min=1),
-    default=None,
-    help="ch3, ch4, ch5: episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4, "
+    "ch3, ch4, ch5: episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4, "
     "30 for ch5).",
 )
-@click.option(
+@options.count(
     "--iterations",
-    type=click.IntRange(min=1),
-    default=None,
-    help="ch6: actions to take (default: the thesis' experiment, 747).",
+    "ch6: actions to take (default: the thesis' experiment, 747).",
 )
-@click.option(
+@options.count(
     "--block",
-    type=click.IntRange(min=1),
-    default=None,
-    help="ch6: iterations per block of the distance table (default 50).",
+    "ch6: iterations per block of the distance table (default 50).",
 )
 @options.seed("Root seed; each seed is a SeedSequence child of it.", default=0)
-@click.option(
+@options.count(
     "--jobs",
-    type=click.IntRange(min=1),
+    "Worker processes (results do not depend on it).",
     default=os.cpu_count() or 1,
     show_default="the number of CPUs",
-    help="Worker processes (results do not depend on it).",
 )
-@click.option(
+@options.file(
     "--config",
     "config_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="ch4, ch5: a learner config (alpha, gamma, epsilon, ...); ch6: overrides of "
+    "ch4, ch5: a learner config (alpha, gamma, epsilon, ...); ch6: overrides of "
     "briq/data/ch6.toml.",
 )
 @options.sim_config
@@ -414,12 +402,10 @@ def check(**kwargs: Any) -> None:
     "track_ch6).",
 )
 @options.rulebase
-@click.option(
+@options.file(
     "--json",
     "json_path",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="ch3, ch4, ch5: one JSON record per mode, seed and episode (for pandas, jq, briq plot); "
+    "ch3, ch4, ch5: one JSON record per mode, seed and episode (for pandas, jq, briq plot); "
     "ch6: every seed's blocks and the summary. Written atomically; an existing file is replaced.",
 )
 def experiment(**kwargs: Any) -> None:
@@ -451,12 +437,10 @@ def experiment(**kwargs: Any) -> None:
     "robot.* and the simulator's top-level keys go to the simulator, any other name to the "
     "learner (a --config key such as standoff_mm or alpha).",
 )
-@click.option(
+@options.choice(
     "--design",
-    type=click.Choice(["grid", "one-at-a-time"]),
-    default="grid",
-    show_default=True,
-    help="grid: every combination of the values; one-at-a-time: the base, then each value "
+    ["grid", "one-at-a-time"],
+    "grid: every combination of the values; one-at-a-time: the base, then each value "
     "alone with the others at the base.",
 )
 @click.option(
@@ -466,27 +450,21 @@ def experiment(**kwargs: Any) -> None:
     help="The chapter's mode(s) to run in every cell (default ch4 / ch5 / operator); repeat "
     "for more, on the same seeds.",
 )
-@click.option("--seeds", type=click.IntRange(min=1), default=20, show_default=True)
-@click.option(
+@options.seeds
+@options.count(
     "--episodes",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4, 30 for ch5).",
+    "Episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4, 30 for ch5).",
 )
 @options.seed("Root seed; seed i is its i-th SeedSequence child in every cell.", default=0)
-@click.option(
+@options.choice(
     "--executor",
-    type=click.Choice(["process", "dask"]),
-    default="process",
-    show_default=True,
-    help="process: --jobs worker processes here; dask: dask.distributed at --scheduler "
+    ["process", "dask"],
+    "process: --jobs worker processes here; dask: dask.distributed at --scheduler "
     "(the dask extra). The results do not depend on it.",
 )
-@click.option(
+@options.count(
     "--jobs",
-    type=click.IntRange(min=1),
-    default=None,
-    help="--executor process: worker processes (default: the number of CPUs).",
+    "--executor process: worker processes (default: the number of CPUs).",
 )
 @click.option(
     "--scheduler",
@@ -503,19 +481,16 @@ def experiment(**kwargs: Any) -> None:
     help="Shipped arena name or file (default: open_ch3 / the mode's own).",
 )
 @options.rulebase
-@click.option(
+@options.file(
     "--json",
     "json_path",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="One JSON record per cell, mode, seed and episode; appended as tasks finish, then "
+    "One JSON record per cell, mode, seed and episode; appended as tasks finish, then "
     "rewritten atomically in a fixed order. An existing file is refused: --resume it.",
 )
-@click.option(
+@options.file(
     "--resume",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Go on with the records FILE of an interrupted run of the same sweep: its finished "
+    None,
+    "Go on with the records FILE of an interrupted run of the same sweep: its finished "
     "(cell, seed) pairs are kept, the rest run, and FILE is the output.",
 )
 @click.option("--quiet", is_flag=True, help="No progress bar.")

@@ -27,22 +27,38 @@ mode = click.option(
     "ch6: camera, hierarchical learning, trajectory (track_ch6); or a mode of an installed "
     'chapter plugin (docs/architecture.md, "Adding a chapter").  [default: ch4]',
 )
-iterations = click.option(
+Decorator = Callable[[Callable[..., Any]], Callable[..., Any]]
+
+
+def count(name: str, help: str, default: int | None = None, **kw: Any) -> Decorator:
+    """A positive count (``--episodes``, ``--block``, ``--jobs``) with the command's own help."""
+    return click.option(name, type=click.IntRange(min=1), default=default, help=help, **kw)
+
+
+def choice(name: str, choices: list[str], help: str) -> Decorator:
+    """One of ``choices``, the first the default, with the command's own help."""
+    return click.option(
+        name, type=click.Choice(choices), default=choices[0], show_default=True, help=help
+    )
+
+
+def file(name: str, dest: str | None, help: str) -> Decorator:
+    """A file option (``--json``, ``--config``), stored as ``dest`` (None: from ``name``)."""
+    names = (name,) if dest is None else (name, dest)
+    return click.option(*names, type=click.Path(dir_okay=False), default=None, help=help)
+
+
+iterations = count(
     "--iterations",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Run episodes until this many actions were taken in all (default: the mode's own "
+    "Run episodes until this many actions were taken in all (default: the mode's own "
     "length: 747 for ch6, the thesis' run).",
 )
-run_episodes = click.option(
-    "--episodes",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Episodes to run (default: the mode's own length: 32 for ch4 and ch5).",
+run_episodes = count(
+    "--episodes", "Episodes to run (default: the mode's own length: 32 for ch4 and ch5)."
 )
-arena = click.option(
-    "--arena", default="maze_ch4", show_default=True, help="Shipped arena name or .toml/.json file."
-)
+episodes = count("--episodes", "Episodes to run.", default=32, show_default=True)
+seeds = count("--seeds", "Paired seeds (seed i is the same in every arm).", default=20,
+              show_default=True)  # fmt: skip
 mode_arena = click.option(
     "--arena",
     default=None,
@@ -55,21 +71,15 @@ rulebase = click.option(
     help="Reward rule base: shipped name or .toml/.json/.fcl/.fll file (default: the mode's "
     "own: reward_ch4 for ch4, reward_ch5 for ch5).",
 )
-config = click.option(
+config = file(
     "--config",
     "config_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="TOML/JSON file: alpha, gamma, epsilon, max_iterations, max_seconds; ch4 also "
+    "TOML/JSON file: alpha, gamma, epsilon, max_iterations, max_seconds; ch4 also "
     "standoff_mm, simple_threshold; ch5 also delta, measures_over (docs/protocol.md).",
 )
-sim_config = click.option(
-    "--sim-config",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="TOML/JSON file overriding simulator parameters (docs/simulator.md).",
+sim_config = file(
+    "--sim-config", None, "TOML/JSON file overriding simulator parameters (docs/simulator.md)."
 )
-episodes = click.option("--episodes", type=click.IntRange(min=1), default=32, show_default=True)
 
 
 MAX_SEED = 2**53 - 1
@@ -89,7 +99,7 @@ def seed(
 
 def state(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--state``, with the command's own help."""
-    return click.option("--state", type=click.Path(dir_okay=False), default=None, help=help)
+    return file("--state", None, help)
 
 
 def log(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
@@ -99,7 +109,7 @@ def log(help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
         f = click.option(
             "--append", is_flag=True, help="Add to an existing --log file (refused otherwise)."
         )(f)
-        return click.option("--log", type=click.Path(dir_okay=False), default=None, help=help)(f)
+        return file("--log", None, help)(f)
 
     return both
 

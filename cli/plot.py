@@ -20,7 +20,7 @@ from typing import Any
 import click
 
 import briq
-from briq.cli.files import LogError, first_record, json_lines
+from briq.cli.files import LogError, first_record, json_lines, save_png
 from briq.cli.plot_experiment import is_experiment, plot_experiment, read_records
 from briq.codec import is_finite_number, show
 
@@ -165,9 +165,7 @@ def _draw_curves(plt: Any, runs: list[Run], curves: str) -> None:
     a1.set_title(
         f"successes  {tallies}" if len(runs) > 1 else f"{tallies.split(': ')[1]} successes"
     )
-    fig.tight_layout()
-    fig.savefig(curves, dpi=100)
-    plt.close(fig)
+    save_png(fig, curves)
 
 
 def plot_command(log: str, out: str | None, episode: int | None) -> int:
@@ -227,9 +225,6 @@ def plot_command(log: str, out: str | None, episode: int | None) -> int:
         f"episode {chosen['episode'] + 1}: {chosen['result']} ({chosen['reason']}), "
         f"{chosen['iterations']} iterations, {chosen['lap_s']:.0f} s"
     )
-    fig.tight_layout()
-    path_png = f"{prefix}-path.png"
-    fig.savefig(path_png, dpi=100)
-    plt.close(fig)
+    path_png = save_png(fig, f"{prefix}-path.png")
     click.echo(f"{curves}\n{path_png}")
     return 0

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from briq import codec
-from briq.cli.files import LogError, json_lines
+from briq.cli.files import LogError, json_lines, save_png
 
 KEYS = ("mode", "seed", "episode", "outcome", "iterations")
 
@@ -83,8 +83,5 @@ def plot_experiment(records: list[dict[str, Any]], prefix: str, plt: Any) -> str
         ax.grid(alpha=0.3)
     a1.legend()
     a1.set_title(f"mean over {n_seeds} seeds, 95% band")
-    fig.tight_layout()
-    name = f"{prefix}-curves.png"
-    fig.savefig(name, dpi=100)
-    plt.close(fig)
+    name = save_png(fig, f"{prefix}-curves.png")
     return name

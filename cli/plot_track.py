@@ -12,7 +12,7 @@ from typing import Any
 
 import click
 
-from briq.cli.files import LogError, first_record, json_lines
+from briq.cli.files import LogError, first_record, json_lines, save_png
 from briq.geometry.trajectory import distances
 
 EX_USAGE = 2
@@ -92,10 +92,7 @@ def plot_track_command(log: str, out: str | None) -> int:
     fig.suptitle(
         "insect's path per block of iterations (Fig. 6.4), mean distance to the trajectory"
     )
-    fig.tight_layout()
-    paths_png = f"{prefix}-paths.png"
-    fig.savefig(paths_png, dpi=100)
-    plt.close(fig)
+    paths_png = save_png(fig, f"{prefix}-paths.png")
 
     if any(r["value_sums"] is None for r in its):
         click.echo(f"{paths_png}\n(no value sums in the log: run with --explain for "
@@ -110,9 +107,6 @@ def plot_track_command(log: str, out: str | None) -> int:
     ax.set_title("behaviour level: summed values per state (Fig. 6.5-(a))")
     ax.legend(fontsize=8, ncol=4)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    values_png = f"{prefix}-values.png"
-    fig.savefig(values_png, dpi=100)
-    plt.close(fig)
+    values_png = save_png(fig, f"{prefix}-values.png")
     click.echo(f"{paths_png}\n{values_png}")
     return 0
