@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, runtime_check
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.common import LearnerError, tallied
+from briq.agents.common import LearnerError, Progress, tallied
 from briq.tasks.ch4 import Percept
 from briq.tasks.observation import Observation, Snapshot, check_observation
 
@@ -98,6 +98,24 @@ class Observed(Generic[L, K]):
     chosen: K | None  # the chapter's next action(s) (None: the episode ended)
     progress: dict[str, Any]  # the new state's counters and tallies
     decision: dict[str, Any]  # the decision's fields every chapter has
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BaseDecision:
+    """What every chapter's decision says of one observation: the percept (state, its
+    sectors, area and sub-goal) and where the episode stands (``outcome`` and ``reason``
+    when it ended here). :func:`observe` gives these fields; a chapter's decision adds
+    its actions. Keyword-only, as :func:`observe`'s ``decision`` fills them."""
+
+    state: int
+    heading_sector: int
+    goal_sector: int
+    area: int
+    subgoal: tuple[float, float]
+    outcome: str | None
+    reason: str | None
+    episode: int
+    iteration: int
 
 
 def observe(
@@ -166,12 +184,12 @@ def observe(
     return Observed(q, learned, chosen, progress, decision)
 
 
-def in_progress(agent: Learner | Team) -> bool:
+def in_progress(agent: Progress) -> bool:
     """Whether an observation has started an episode that has not been closed."""
     return agent.episode_start_t is not None
 
 
-def close(agent: Learner | Team, result: str, start_area: int) -> dict[str, Any]:
+def close(agent: Progress, result: str, start_area: int) -> dict[str, Any]:
     """The fields an episode's end changes: ``result`` tallied, the next episode's
     counters from 0 in ``start_area``, the action still pending (an aborted episode's)
     dropped unrewarded.

@@ -8,7 +8,7 @@ team refuse the same bad value with the same message.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -27,6 +27,28 @@ class LearnerError(ValueError):
     """A config, a saved state or a call the learner cannot take; says what and why."""
 
 
+@dataclass(frozen=True, slots=True, eq=False, kw_only=True)
+class Progress:
+    """Where a learner or a team stands in its episodes, and how they ended.
+
+    The counters of the episode under way (``outcome`` is set when a step ended it, and
+    cleared by its end) and the tallies over every episode ended: what
+    :func:`briq.agents.agent.observe` counts, :func:`briq.agents.agent.close` resets and
+    tallies, and a saved state holds (:func:`progress_dict`, :func:`progress_from`).
+    Keyword-only, so that a learner's own fields come first in its constructor.
+    """
+
+    episode: int = 0
+    iteration: int = 0
+    area: int = 1
+    episode_start_t: float | None = None
+    outcome: str | None = None
+    successes: int = 0
+    failures: int = 0
+    aborted: int = 0
+    total_iterations: int = 0
+
+
 def schedule_problems(schedules: Schedules) -> list[str]:
     """Every schedule that leaves [0, 1] (α, Γ, ε are rates)."""
     p = []
@@ -37,8 +59,8 @@ def schedule_problems(schedules: Schedules) -> list[str]:
     return p
 
 
-def tallied(counts: Any, result: str) -> dict[str, int]:
-    """The tallies after an episode that ended in ``result`` (``counts`` has them as fields)."""
+def tallied(counts: Progress, result: str) -> dict[str, int]:
+    """The tallies after an episode that ended in ``result``."""
     if result not in RESULTS:
         raise LearnerError(f"result must be one of {', '.join(RESULTS)}, got {result!r}")
     return {
@@ -225,7 +247,7 @@ def progress_from(d: dict[str, Any], arena: Arena, problems: list[str]) -> dict[
     }
 
 
-def tallies_dict(counts: Any) -> dict[str, int]:
+def tallies_dict(counts: Progress) -> dict[str, int]:
     """The tallies of a learner or a team as a saved state holds them."""
     return {k: getattr(counts, k) for k in COUNTS}
 

@@ -36,10 +36,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.agent import close, observe
+from briq.agents.agent import BaseDecision, close, observe
 from briq.agents.agent import in_progress as in_progress  # the agent interface's
 from briq.agents.common import LearnerError as LearnerError  # re-exported: its old home
 from briq.agents.common import (
+    Progress,
     index,
     progress_dict,
     progress_from,
@@ -82,45 +83,30 @@ class Pending:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class Learner:
+class Learner(Progress):
     """What a learner has learned and counted; ``q`` is a read-only float64 array.
 
     Shaped (task.n_states, task.n_actions). Holding an array, a learner compares
     by identity: compare ``learner_to_dict`` forms, or ``numpy.array_equal`` on ``q``.
+    Its episode counters and tallies are a :class:`~briq.agents.common.Progress`'s.
     """
 
     q: FloatArray
-    episode: int = 0
-    iteration: int = 0
-    area: int = 1
-    episode_start_t: float | None = None
     pending: Pending | None = None
-    outcome: str | None = None  # set when step ended the episode; cleared by end_episode
-    successes: int = 0
-    failures: int = 0
-    aborted: int = 0
-    total_iterations: int = 0
 
 
 @dataclass(frozen=True, slots=True)
-class Decision:
-    """What one observation led to (see the module docstring)."""
+class Decision(BaseDecision):
+    """What one observation led to (see the module docstring): the action chosen, and the
+    reward of the previous one, beside the percept of a
+    :class:`~briq.agents.agent.BaseDecision`."""
 
-    state: int
-    heading_sector: int
-    goal_sector: int
-    area: int
-    subgoal: tuple[float, float]
     action: int | None
     target: tuple[float, float] | None
     explored: bool
     reward: float | None
     dd: float | None
     de: float | None
-    outcome: str | None
-    reason: str | None
-    episode: int
-    iteration: int
 
 
 def alpha(config: LearnerConfig, learner: Learner) -> float:

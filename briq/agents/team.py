@@ -49,10 +49,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.agent import close, observe
+from briq.agents.agent import BaseDecision, close, observe
 from briq.agents.agent import in_progress as in_progress  # the agent interface's
 from briq.agents.common import (
     LearnerError,
+    Progress,
     index,
     progress_dict,
     progress_from,
@@ -129,38 +130,26 @@ Rewards = tuple[tuple[tuple[float, ...], ...], ...]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class Team:
+class Team(Progress):
     """What a team has learned and counted; ``q`` is a read-only float64 array shaped
-    (robots, fields, states, actions). Compare ``team_to_dict`` forms, not teams."""
+    (robots, fields, states, actions). Compare ``team_to_dict`` forms, not teams. Its
+    episode counters and tallies are a :class:`~briq.agents.common.Progress`'s."""
 
     q: FloatArray
     rewards: Rewards
-    episode: int = 0
-    iteration: int = 0
-    area: int = 1
-    episode_start_t: float | None = None
     pending: TeamPending | None = None
-    outcome: str | None = None
     scores: tuple[tuple[float, ...], ...] | None = (
         None  # the last episode end's, per robot and field
     )
     shared: bool = False  # whether the last episode end shared the tables
-    successes: int = 0
-    failures: int = 0
-    aborted: int = 0
-    total_iterations: int = 0
 
 
 @dataclass(frozen=True, slots=True)
-class TeamDecision:
-    """What one observation led to: per-robot tuples in the observation's robot order."""
+class TeamDecision(BaseDecision):
+    """What one observation led to: the field, and per-robot tuples in the observation's
+    robot order, beside the percept of a :class:`~briq.agents.agent.BaseDecision`."""
 
-    state: int
-    heading_sector: int
-    goal_sector: int
-    area: int
     field: int
-    subgoal: tuple[float, float]
     actions: tuple[int, ...] | None
     targets: tuple[tuple[float, float], ...] | None
     explored: tuple[bool, ...] | None
@@ -168,10 +157,6 @@ class TeamDecision:
     rewards: tuple[float, ...] | None
     dd: tuple[float, ...] | None
     de: tuple[float, ...] | None
-    outcome: str | None
-    reason: str | None
-    episode: int
-    iteration: int
 
 
 def _value(config: TeamConfig, name: str, team: Team) -> float:
