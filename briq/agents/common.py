@@ -27,6 +27,12 @@ class LearnerError(ValueError):
     """A config, a saved state or a call the learner cannot take; says what and why."""
 
 
+def refuse(problems: list[str]) -> None:
+    """Raise one :class:`LearnerError` naming every problem, if there is any."""
+    if problems:
+        raise LearnerError("; ".join(problems))
+
+
 @dataclass(frozen=True, slots=True, eq=False, kw_only=True)
 class Progress:
     """Where a learner or a team stands in its episodes, and how they ended.
@@ -71,6 +77,21 @@ def tallied(counts: Progress, result: str) -> dict[str, int]:
 
 
 # ----------------------------------------------------------------------------- config files
+
+
+def unknown_keys(d: Any, keys: tuple[str, ...], whose: str = "") -> list[str]:
+    """A problem for every key of a config file (dict form) that is not one of ``keys``.
+
+    Raises :class:`LearnerError` when ``d`` is not an object. ``whose`` follows the
+    key in the message (``" for a team"``).
+    """
+    if not isinstance(d, dict):
+        raise LearnerError(f"config must be an object/table, got {type(d).__name__}")
+    return [
+        f"unknown config key {k!r}{whose} (expected {', '.join(sorted(keys))})"
+        for k in d
+        if k not in keys
+    ]
 
 
 def schedule_from(where: str, v: Any, problems: list[str]) -> Schedule | None:

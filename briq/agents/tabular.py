@@ -46,9 +46,11 @@ from briq.agents.common import (
     progress_from,
     q_from,
     reals,
+    refuse,
     schedule_problems,
     schedules_from,
     snapshot_from,
+    unknown_keys,
 )
 from briq.codec import show
 from briq.rl.qtable import epsilon_greedy, q_update, zero_table
@@ -127,9 +129,7 @@ def epsilon(config: LearnerConfig, learner: Learner) -> float:
 def init_learner(config: LearnerConfig | None = None) -> Learner:
     """A fresh learner: Q = 0 (every action of every state a tie), episode 0."""
     cfg = LearnerConfig() if config is None else config
-    problems = cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(cfg.problems())
     task = cfg.task
     return Learner(q=zero_table(task.n_states, task.n_actions), area=task.arena.start_area)
 
@@ -247,8 +247,7 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
     q = q_from(d.get("q"), shape, problems)
     progress = progress_from(d, task.arena, problems)
     pending = _pending_from(d.get("pending"), shape, problems)
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems)
     return Learner(q=q, pending=pending, **progress)
 
 
@@ -266,19 +265,11 @@ def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
     ``standoff_mm``, ``simple_threshold``. Unknown keys and bad values are all
     reported at once.
     """
-    if not isinstance(d, dict):
-        raise LearnerError(f"config must be an object/table, got {type(d).__name__}")
-    problems = [
-        f"unknown config key {k!r} (expected {', '.join(sorted(CONFIG_KEYS))})"
-        for k in d
-        if k not in CONFIG_KEYS
-    ]
+    problems = unknown_keys(d, CONFIG_KEYS)
     schedules = schedules_from(d, base.schedules, problems)
     task = replace(base.task, **task_changes(d, problems))
     cfg = LearnerConfig(task, schedules)
-    problems += cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems + cfg.problems())
     return cfg
 
 

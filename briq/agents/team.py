@@ -60,9 +60,11 @@ from briq.agents.common import (
     q_from,
     real,
     reals,
+    refuse,
     schedule_problems,
     schedules_from,
     snapshot_from,
+    unknown_keys,
 )
 from briq.agents.expertise import scores_of, share_knowledge
 from briq.codec import is_finite_number, show
@@ -171,9 +173,7 @@ def _empty_rewards(config: TeamConfig) -> Rewards:
 def init_team(config: TeamConfig | None = None) -> Team:
     """A fresh team: every table 0 (every action a tie), no rewards, episode 0."""
     cfg = TeamConfig() if config is None else config
-    problems = cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(cfg.problems())
     t = cfg.task
     q = np.zeros((cfg.n_robots, t.n_fields, t.n_states, t.n_actions))
     q.setflags(write=False)
@@ -433,8 +433,7 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
     ):
         if d.get(key) != want or type(d.get(key)) is not type(want):
             problems.append(f"state was written for {key} {show(d.get(key))}, not {show(want)}")
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems)
     shape = (config.n_robots, task.n_fields, task.n_states, task.n_actions)
     q = q_from(d.get("q"), shape, problems)
     rewards = _rewards_from(d.get("rewards"), config, problems)
@@ -445,8 +444,7 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
         shared = False
     progress = progress_from(d, task.arena, problems)
     pending = _pending_from(d.get("pending"), config, problems)
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems)
     return Team(q=q, rewards=rewards, pending=pending, scores=scores, shared=shared, **progress)
 
 
@@ -465,13 +463,7 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
     for one robot), ``max_iterations``, ``max_seconds``, ``delta`` (δ of eq. 5.11,
     5.13) and ``measures_over`` (``"episode"`` or ``"run"``).
     """
-    if not isinstance(d, dict):
-        raise LearnerError(f"config must be an object/table, got {type(d).__name__}")
-    problems = [
-        f"unknown config key {k!r} for a team (expected {', '.join(sorted(TEAM_KEYS))})"
-        for k in d
-        if k not in TEAM_KEYS
-    ]
+    problems = unknown_keys(d, TEAM_KEYS, " for a team")
     schedules = schedules_from(d, base.schedules, problems)
     budget = {k: d[k] for k in ("max_iterations", "max_seconds") if k in d}
     task = replace(base.task, **task_changes(budget, problems))
@@ -489,9 +481,7 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
         schedules=schedules,
         **changes,
     )
-    problems += cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems + cfg.problems())
     return cfg
 
 
