@@ -45,8 +45,39 @@ MAX_SECONDS = 1500.0
 """The thesis' 25-minute limit per episode."""
 
 
+class AreaTask:
+    """What chapters 4 and 5 perceive and end alike, over a task's ``arena`` and budget.
+
+    The 64 states of (heading sector, goal sector), :func:`perceive` (the area and
+    sub-goal of Algorithm 1) and :func:`terminal` (the goal, a restricted cell, the
+    budget): :class:`Ch4Task` and :class:`briq.tasks.ch5.Ch5Task` take these stages
+    from here and give their own rewards and actions.
+    """
+
+    __slots__ = ()
+    arena: geometry.Arena
+    max_iterations: int | None
+    max_seconds: float | None
+
+    @property
+    def n_states(self) -> int:
+        return STATES.n
+
+    def perceive(self, area: int, insect: tuple[float, float, float]) -> Percept:
+        """The insect's cell, area (Algorithm 1 from ``area``), sub-goal and state (:func:`perceive`)."""
+        return perceive(self.arena, area, insect)
+
+    def terminal(
+        self, percept: Percept, iterations: int, elapsed_s: float
+    ) -> tuple[str, str] | None:
+        """(outcome, reason) if the episode ends at this percept, else None (:func:`terminal`)."""
+        return terminal(
+            self.arena, percept, iterations, elapsed_s, self.max_iterations, self.max_seconds
+        )
+
+
 @dataclass(frozen=True, slots=True)
-class Ch4Task:
+class Ch4Task(AreaTask):
     """Everything chapter 4's task is configured with (defaults: the thesis' Exp. 1)."""
 
     arena: geometry.Arena = field(default_factory=lambda: geometry.load_arena("maze_ch4"))
@@ -56,10 +87,6 @@ class Ch4Task:
     simple_threshold: float = 25.0
     max_iterations: int | None = None
     max_seconds: float | None = MAX_SECONDS
-
-    @property
-    def n_states(self) -> int:
-        return STATES.n
 
     @property
     def n_actions(self) -> int:
@@ -81,10 +108,6 @@ class Ch4Task:
             p.append(f"rulebase must take two inputs (dd, de), got {len(self.rulebase.inputs)}")
         return p
 
-    def perceive(self, area: int, insect: tuple[float, float, float]) -> Percept:
-        """The insect's cell, area (Algorithm 1 from ``area``), sub-goal and state."""
-        return perceive(self.arena, area, insect)
-
     def reward(
         self, start: Snapshot, end: Snapshot, goal: tuple[float, float]
     ) -> tuple[float, float, float]:
@@ -103,14 +126,6 @@ class Ch4Task:
         if self.reward_mode == "fuzzy":
             return evaluate(self.rulebase, dd, de), dd, de
         return simple_reward(dd, de, self.simple_threshold), dd, de
-
-    def terminal(
-        self, percept: Percept, iterations: int, elapsed_s: float
-    ) -> tuple[str, str] | None:
-        """(outcome, reason) if the episode ends at this percept, else None (:func:`terminal`)."""
-        return terminal(
-            self.arena, percept, iterations, elapsed_s, self.max_iterations, self.max_seconds
-        )
 
     def allowed_actions(self, percept: Percept) -> range:
         """Chapter 4 allows every action point in every state."""

@@ -39,7 +39,7 @@ from briq import geometry
 from briq.fuzzy.inference import evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
-from briq.tasks.ch4 import STATES, Percept, budget_problems, perceive, terminal
+from briq.tasks.ch4 import AreaTask, budget_problems
 from briq.tasks.observation import Snapshot, is_finite_number
 from briq.tasks.reaction import ReactionError, action_point, distance_changes
 
@@ -52,7 +52,7 @@ SEPARATION_MM = 74.0
 
 
 @dataclass(frozen=True, slots=True)
-class Ch5Task:
+class Ch5Task(AreaTask):
     """Everything chapter 5's task is configured with (defaults: the thesis' §5.3)."""
 
     arena: geometry.Arena = field(default_factory=lambda: geometry.load_arena("arena_ch5"))
@@ -61,10 +61,6 @@ class Ch5Task:
     separation_mm: float = SEPARATION_MM
     max_iterations: int | None = None
     max_seconds: float | None = MAX_SECONDS
-
-    @property
-    def n_states(self) -> int:
-        return STATES.n
 
     @property
     def n_actions(self) -> int:
@@ -91,10 +87,6 @@ class Ch5Task:
         if len(self.rulebase.inputs) != 2:
             p.append(f"rulebase must take two inputs (dd, de), got {len(self.rulebase.inputs)}")
         return p
-
-    def perceive(self, area: int, insect: tuple[float, float, float]) -> Percept:
-        """The insect's cell, area, sub-goal and state (:func:`briq.tasks.ch4.perceive`)."""
-        return perceive(self.arena, area, insect)
 
     def field_of(self, area: int) -> int:
         """The index of ``area``'s field in the tables (its place in :attr:`fields`)."""
@@ -127,14 +119,6 @@ class Ch5Task:
         )
         dd, de = float(dd), float(de)
         return evaluate(self.rulebase, dd, de), dd, de
-
-    def terminal(
-        self, percept: Percept, iterations: int, elapsed_s: float
-    ) -> tuple[str, str] | None:
-        """(outcome, reason) if the episode ends here (:func:`briq.tasks.ch4.terminal`)."""
-        return terminal(
-            self.arena, percept, iterations, elapsed_s, self.max_iterations, self.max_seconds
-        )
 
     def action_target(self, insect_xy: tuple[float, float], action: int) -> tuple[float, float]:
         """Where a robot goes to spray for ``action`` = 8 j + k: direction k at ``distances_mm[j]``."""
