@@ -36,18 +36,21 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.agent import close, observe
+from briq.agents.agent import BaseDecision, close, observe
 from briq.agents.agent import in_progress as in_progress  # the agent interface's
 from briq.agents.common import LearnerError as LearnerError  # re-exported: its old home
 from briq.agents.common import (
+    Progress,
     index,
     progress_dict,
     progress_from,
     q_from,
     reals,
+    refuse,
     schedule_problems,
     schedules_from,
     snapshot_from,
+    unknown_keys,
 )
 from briq.codec import show
 from briq.rl.qtable import epsilon_greedy, q_update, zero_table
@@ -82,45 +85,30 @@ class Pending:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class Learner:
+class Learner(Progress):
     """What a learner has learned and counted; ``q`` is a read-only float64 array.
 
     Shaped (task.n_states, task.n_actions). Holding an array, a learner compares
     by identity: compare ``learner_to_dict`` forms, or ``numpy.array_equal`` on ``q``.
+    Its episode counters and tallies are a :class:`~briq.agents.common.Progress`'s.
     """
 
     q: FloatArray
-    episode: int = 0
-    iteration: int = 0
-    area: int = 1
-    episode_start_t: float | None = None
     pending: Pending | None = None
-    outcome: str | None = None  # set when step ended the episode; cleared by end_episode
-    successes: int = 0
-    failures: int = 0
-    aborted: int = 0
-    total_iterations: int = 0
 
 
 @dataclass(frozen=True, slots=True)
-class Decision:
-    """What one observation led to (see the module docstring)."""
+class Decision(BaseDecision):
+    """What one observation led to (see the module docstring): the action chosen, and the
+    reward of the previous one, beside the percept of a
+    :class:`~briq.agents.agent.BaseDecision`."""
 
-    state: int
-    heading_sector: int
-    goal_sector: int
-    area: int
-    subgoal: tuple[float, float]
     action: int | None
     target: tuple[float, float] | None
     explored: bool
     reward: float | None
     dd: float | None
     de: float | None
-    outcome: str | None
-    reason: str | None
-    episode: int
-    iteration: int
 
 
 def alpha(config: LearnerConfig, learner: Learner) -> float:
@@ -141,9 +129,7 @@ def epsilon(config: LearnerConfig, learner: Learner) -> float:
 def init_learner(config: LearnerConfig | None = None) -> Learner:
     """A fresh learner: Q = 0 (every action of every state a tie), episode 0."""
     cfg = LearnerConfig() if config is None else config
-    problems = cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(cfg.problems())
     task = cfg.task
     return Learner(q=zero_table(task.n_states, task.n_actions), area=task.arena.start_area)
 
@@ -261,8 +247,7 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
     q = q_from(d.get("q"), shape, problems)
     progress = progress_from(d, task.arena, problems)
     pending = _pending_from(d.get("pending"), shape, problems)
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems)
     return Learner(q=q, pending=pending, **progress)
 
 
@@ -280,19 +265,11 @@ def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
     ``standoff_mm``, ``simple_threshold``. Unknown keys and bad values are all
     reported at once.
     """
-    if not isinstance(d, dict):
-        raise LearnerError(f"config must be an object/table, got {type(d).__name__}")
-    problems = [
-        f"unknown config key {k!r} (expected {', '.join(sorted(CONFIG_KEYS))})"
-        for k in d
-        if k not in CONFIG_KEYS
-    ]
+    problems = unknown_keys(d, CONFIG_KEYS)
     schedules = schedules_from(d, base.schedules, problems)
     task = replace(base.task, **task_changes(d, problems))
     cfg = LearnerConfig(task, schedules)
-    problems += cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems + cfg.problems())
     return cfg
 
 

@@ -49,19 +49,22 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from briq.agents.agent import close, observe
+from briq.agents.agent import BaseDecision, close, observe
 from briq.agents.agent import in_progress as in_progress  # the agent interface's
 from briq.agents.common import (
     LearnerError,
+    Progress,
     index,
     progress_dict,
     progress_from,
     q_from,
     real,
     reals,
+    refuse,
     schedule_problems,
     schedules_from,
     snapshot_from,
+    unknown_keys,
 )
 from briq.agents.expertise import scores_of, share_knowledge
 from briq.codec import is_finite_number, show
@@ -129,38 +132,26 @@ Rewards = tuple[tuple[tuple[float, ...], ...], ...]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class Team:
+class Team(Progress):
     """What a team has learned and counted; ``q`` is a read-only float64 array shaped
-    (robots, fields, states, actions). Compare ``team_to_dict`` forms, not teams."""
+    (robots, fields, states, actions). Compare ``team_to_dict`` forms, not teams. Its
+    episode counters and tallies are a :class:`~briq.agents.common.Progress`'s."""
 
     q: FloatArray
     rewards: Rewards
-    episode: int = 0
-    iteration: int = 0
-    area: int = 1
-    episode_start_t: float | None = None
     pending: TeamPending | None = None
-    outcome: str | None = None
     scores: tuple[tuple[float, ...], ...] | None = (
         None  # the last episode end's, per robot and field
     )
     shared: bool = False  # whether the last episode end shared the tables
-    successes: int = 0
-    failures: int = 0
-    aborted: int = 0
-    total_iterations: int = 0
 
 
 @dataclass(frozen=True, slots=True)
-class TeamDecision:
-    """What one observation led to: per-robot tuples in the observation's robot order."""
+class TeamDecision(BaseDecision):
+    """What one observation led to: the field, and per-robot tuples in the observation's
+    robot order, beside the percept of a :class:`~briq.agents.agent.BaseDecision`."""
 
-    state: int
-    heading_sector: int
-    goal_sector: int
-    area: int
     field: int
-    subgoal: tuple[float, float]
     actions: tuple[int, ...] | None
     targets: tuple[tuple[float, float], ...] | None
     explored: tuple[bool, ...] | None
@@ -168,10 +159,6 @@ class TeamDecision:
     rewards: tuple[float, ...] | None
     dd: tuple[float, ...] | None
     de: tuple[float, ...] | None
-    outcome: str | None
-    reason: str | None
-    episode: int
-    iteration: int
 
 
 def _value(config: TeamConfig, name: str, team: Team) -> float:
@@ -186,9 +173,7 @@ def _empty_rewards(config: TeamConfig) -> Rewards:
 def init_team(config: TeamConfig | None = None) -> Team:
     """A fresh team: every table 0 (every action a tie), no rewards, episode 0."""
     cfg = TeamConfig() if config is None else config
-    problems = cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(cfg.problems())
     t = cfg.task
     q = np.zeros((cfg.n_robots, t.n_fields, t.n_states, t.n_actions))
     q.setflags(write=False)
@@ -448,8 +433,7 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
     ):
         if d.get(key) != want or type(d.get(key)) is not type(want):
             problems.append(f"state was written for {key} {show(d.get(key))}, not {show(want)}")
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems)
     shape = (config.n_robots, task.n_fields, task.n_states, task.n_actions)
     q = q_from(d.get("q"), shape, problems)
     rewards = _rewards_from(d.get("rewards"), config, problems)
@@ -460,8 +444,7 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
         shared = False
     progress = progress_from(d, task.arena, problems)
     pending = _pending_from(d.get("pending"), config, problems)
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems)
     return Team(q=q, rewards=rewards, pending=pending, scores=scores, shared=shared, **progress)
 
 
@@ -480,13 +463,7 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
     for one robot), ``max_iterations``, ``max_seconds``, ``delta`` (δ of eq. 5.11,
     5.13) and ``measures_over`` (``"episode"`` or ``"run"``).
     """
-    if not isinstance(d, dict):
-        raise LearnerError(f"config must be an object/table, got {type(d).__name__}")
-    problems = [
-        f"unknown config key {k!r} for a team (expected {', '.join(sorted(TEAM_KEYS))})"
-        for k in d
-        if k not in TEAM_KEYS
-    ]
+    problems = unknown_keys(d, TEAM_KEYS, " for a team")
     schedules = schedules_from(d, base.schedules, problems)
     budget = {k: d[k] for k in ("max_iterations", "max_seconds") if k in d}
     task = replace(base.task, **task_changes(budget, problems))
@@ -504,9 +481,7 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
         schedules=schedules,
         **changes,
     )
-    problems += cfg.problems()
-    if problems:
-        raise LearnerError("; ".join(problems))
+    refuse(problems + cfg.problems())
     return cfg
 
 
