@@ -234,7 +234,7 @@ def _choose(
     chosen: dict[int, tuple[int, bool]] = {}
     taken: tuple[int, ...] = ()
     for k in order:
-        free = task.allowed_actions(taken) if taken else None  # None: every point
+        free = task.allowed_actions(seen, taken) if taken else None  # None: every point
         if free is not None and not free:
             raise LearnerError(
                 f"no action point is left for robot {k} after {list(taken)}: "

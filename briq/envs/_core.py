@@ -322,10 +322,7 @@ def observe(
     now = obs.snapshot()
     goal = state.percept.goal
     task = setting.task
-    rewards = tuple(
-        task.reward(t_s, now, goal) if isinstance(task, Ch4Task) else task.reward(t_s, now, goal, k)
-        for k in range(setting.n_robots)
-    )
+    rewards = tuple(task.reward(t_s, now, goal, k) for k in range(setting.n_robots))
     percept = task.perceive(state.percept.area, obs.insect)
     budget = task.terminal(percept, run.iterations, obs.t - run.t0)
     end = episode_end(run.stop, budget)

@@ -53,24 +53,25 @@ from briq.geometry.arena import Arena  # noqa: E402
 from briq.sim.episode import advance, robot_ids, sim_rng  # noqa: E402
 from briq.sim.model import SimParams  # noqa: E402
 from briq.sim.world import pose  # noqa: E402
-from briq.tasks.ch4 import STATES  # noqa: E402
+from briq.tasks.ch4 import STATES, Percept  # noqa: E402
 from briq.tasks.ch5 import Ch5Task  # noqa: E402
+from briq.tasks.task import Task  # noqa: E402
 
 Obs = npt.NDArray[np.float64] | np.int64
 
 
 def settle_points(
-    task: Ch5Task, chosen: tuple[int, ...], rng: np.random.Generator
+    task: Task, percept: Percept, chosen: tuple[int, ...], rng: np.random.Generator
 ) -> tuple[int, ...]:
     """The points the robots take for the points they ``chosen``: the same when no two
     clash (nothing drawn), else settled in a random order (module docstring)."""
     others = [tuple(b for j, b in enumerate(chosen) if j != k) for k in range(len(chosen))]
-    if all(a in task.allowed_actions(o) for a, o in zip(chosen, others, strict=True)):
+    if all(a in task.allowed_actions(percept, o) for a, o in zip(chosen, others, strict=True)):
         return chosen
     out = list(chosen)
     taken: list[int] = []
     for k in random_order(len(chosen), rng):
-        allowed = task.allowed_actions(tuple(taken))
+        allowed = task.allowed_actions(percept, tuple(taken))
         if out[k] not in allowed:
             out[k] = allowed[int(rng.integers(len(allowed)))]
         taken.append(out[k])
@@ -180,7 +181,7 @@ class BeetleParallelEnv(ParallelEnv):
         dict[str, dict[str, Any]],
     ]:
         state = self._state
-        if state is None or state.run is None or state.observation is None:
+        if state is None or state.run is None or state.observation is None or state.percept is None:
             raise EnvError("step() before reset(): call reset() first")
         if state.end is not None or not self.agents:
             raise EnvError(f"episode {state.run.episode} has ended ({state.end}): call reset()")
@@ -193,7 +194,7 @@ class BeetleParallelEnv(ParallelEnv):
             )
         n = self.setting.n_actions
         chosen = tuple(check_action(actions[a], n, f"actions[{a!r}]") for a in self.agents)
-        taken = settle_points(self.task, chosen, self.np_random)
+        taken = settle_points(self.task, state.percept, chosen, self.np_random)
         insect = state.observation.insect
         targets = tuple(self.task.action_target((insect[0], insect[1]), a) for a in taken)
         s = self.setting

@@ -25,6 +25,7 @@ one is configured (the thesis prints none, and one success took 129 iterations).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,7 +35,13 @@ from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
 from briq.rl.spaces import Discrete, Product
 from briq.tasks.observation import Snapshot, is_finite_number
-from briq.tasks.reaction import STANDOFF_MM, action_point, distance_changes, simple_reward
+from briq.tasks.reaction import (
+    STANDOFF_MM,
+    ReactionError,
+    action_point,
+    distance_changes,
+    simple_reward,
+)
 
 REWARD_MODES = ("fuzzy", "simple")
 STATES = Product((8, 8))
@@ -109,27 +116,34 @@ class Ch4Task(AreaTask):
         return p
 
     def reward(
-        self, start: Snapshot, end: Snapshot, goal: tuple[float, float]
+        self, start: Snapshot, end: Snapshot, goal: tuple[float, float], robot: int = 0
     ) -> tuple[float, float, float]:
         """(τ, Δd, Δe) of one action from t_s = ``start`` to t_e = ``end`` (eq. 4.1, 4.2).
 
-        ``goal`` is the sub-goal the action was chosen for, used at both ends.
+        ``goal`` is the sub-goal the action was chosen for, used at both ends; ``robot``
+        the robot of the snapshots whose position at t_s eq. 4.2 takes (chapter 4 has
+        one: 0).
         """
+        robots = start.robots
+        if not (type(robot) is int and 0 <= robot < len(robots)):
+            raise ReactionError(f"robot {robot!r}: the snapshot has {len(robots)} robot(s)")
         dd, de = distance_changes(
             (start.insect[0], start.insect[1]),
             (end.insect[0], end.insect[1]),
             goal,
             goal,
-            start.robot,
+            robots[robot],
         )
         dd, de = float(dd), float(de)  # (x, y) pairs in: floats out
         if self.reward_mode == "fuzzy":
             return evaluate(self.rulebase, dd, de), dd, de
         return simple_reward(dd, de, self.simple_threshold), dd, de
 
-    def allowed_actions(self, percept: Percept) -> range:
-        """Chapter 4 allows every action point in every state."""
-        return range(ACTIONS.n)
+    def allowed_actions(self, percept: Percept, taken: tuple[int, ...] = ()) -> Sequence[int]:
+        """Chapter 4 allows every action point in every state (but one already ``taken``)."""
+        if not taken:
+            return range(ACTIONS.n)
+        return [a for a in range(ACTIONS.n) if a not in taken]
 
     def action_target(self, insect_xy: tuple[float, float], action: int) -> tuple[float, float]:
         """Where the robot goes to spray for ``action``: the action point (SPEC.md §3)."""

@@ -39,7 +39,7 @@ from briq import geometry
 from briq.fuzzy.inference import evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
-from briq.tasks.ch4 import AreaTask, budget_problems
+from briq.tasks.ch4 import AreaTask, Percept, budget_problems
 from briq.tasks.observation import Snapshot, is_finite_number
 from briq.tasks.reaction import ReactionError, action_point, distance_changes
 
@@ -96,7 +96,7 @@ class Ch5Task(AreaTask):
             raise ReactionError(f"area {area!r} is not one of the fields {self.fields}") from None
 
     def reward(
-        self, start: Snapshot, end: Snapshot, goal: tuple[float, float], robot: int
+        self, start: Snapshot, end: Snapshot, goal: tuple[float, float], robot: int = 0
     ) -> tuple[float, float, float]:
         """(τ, Δd, Δe) of robot ``robot``'s action from t_s = ``start`` to t_e = ``end``.
 
@@ -129,8 +129,9 @@ class Ch5Task(AreaTask):
         j, k = divmod(action, 8)
         return action_point(insect_xy, k, self.distances_mm[j])
 
-    def allowed_actions(self, taken: tuple[int, ...]) -> list[int]:
-        """The action points a robot may choose when ``taken`` are already chosen this iteration.
+    def allowed_actions(self, percept: Percept, taken: tuple[int, ...] = ()) -> list[int]:
+        """The action points a robot may choose at ``percept`` when ``taken`` are already
+        chosen this iteration.
 
         A point is masked if it is one of ``taken`` or nearer than ``separation_mm`` to
         one (module docstring); the points move with the insect, so the mask does not

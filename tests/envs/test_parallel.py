@@ -20,6 +20,7 @@ from briq.tasks import Ch5Task
 
 PI = math.pi
 TASK = Ch5Task()
+PERCEPT = TASK.perceive(1, (1100.0, 900.0, 0.0))  # the mask does not depend on it
 
 
 def test_agents_spaces_and_first_observations_by_hand():
@@ -124,7 +125,7 @@ def test_more_robots_than_the_arena_starts_are_refused():
 def test_settle_points_changes_only_a_clash(chosen, clash):
     rng = np.random.default_rng(0)
     before = rng.bit_generator.state
-    out = settle_points(TASK, chosen, rng)
+    out = settle_points(TASK, PERCEPT, chosen, rng)
     if not clash:
         assert out == chosen and rng.bit_generator.state == before  # nothing drawn
     else:
@@ -132,25 +133,27 @@ def test_settle_points_changes_only_a_clash(chosen, clash):
         kept = [k for k in range(2) if out[k] == chosen[k]]
         assert len(kept) == 1
         moved = 1 - kept[0]
-        assert out[moved] in TASK.allowed_actions((out[kept[0]],))
+        assert out[moved] in TASK.allowed_actions(PERCEPT, (out[kept[0]],))
 
 
 def test_settle_points_with_the_literal_reading():
     literal = Ch5Task(separation_mm=0.0)
-    assert settle_points(literal, (0, 8), np.random.default_rng(0)) == (0, 8)
+    assert settle_points(literal, PERCEPT, (0, 8), np.random.default_rng(0)) == (0, 8)
 
 
 @given(a=st.integers(0, 23), b=st.integers(0, 23), seed=st.integers(0, 2**32 - 1))
 def test_settled_points_never_clash_and_keep_one_choice(a, b, seed):
-    out = settle_points(TASK, (a, b), np.random.default_rng(seed))
-    assert out[1] in TASK.allowed_actions((out[0],))
+    out = settle_points(TASK, PERCEPT, (a, b), np.random.default_rng(seed))
+    assert out[1] in TASK.allowed_actions(PERCEPT, (out[0],))
     assert out[0] == a or out[1] == b
-    if b in TASK.allowed_actions((a,)):
+    if b in TASK.allowed_actions(PERCEPT, (a,)):
         assert out == (a, b)
 
 
 def test_both_orders_happen_over_seeds():
-    firsts = {settle_points(TASK, (5, 5), np.random.default_rng(s))[0] == 5 for s in range(40)}
+    firsts = {
+        settle_points(TASK, PERCEPT, (5, 5), np.random.default_rng(s))[0] == 5 for s in range(40)
+    }
     assert firsts == {True, False}  # neither robot always has the first pick
 
 
@@ -162,4 +165,4 @@ def test_a_clash_in_the_env_is_reported():
     assert len(replaced) == 1
     other = "epuck2" if replaced == ["epuck1"] else "epuck1"
     assert infos[other]["action"] == (4 if other == "epuck1" else 12)
-    assert infos[replaced[0]]["action"] in TASK.allowed_actions((infos[other]["action"],))
+    assert infos[replaced[0]]["action"] in TASK.allowed_actions(PERCEPT, (infos[other]["action"],))

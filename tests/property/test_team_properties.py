@@ -50,7 +50,7 @@ def test_greedy_robots_take_their_best_free_point_in_the_drawn_order(seed):
     _, d = team_step(cfg, team, Observation(0.0, START, R1, None, None, (R2,)), rng)
     first, second = d.order
     assert d.actions[first] == int(np.argmax(q[first, 0, d.state]))
-    free = cfg.task.allowed_actions((d.actions[first],))
+    free = cfg.task.allowed_actions(cfg.task.perceive(1, START), (d.actions[first],))
     assert d.actions[second] == max(free, key=lambda a: q[second, 0, d.state, a])
 
 

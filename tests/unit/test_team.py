@@ -23,6 +23,7 @@ from briq.agents.expertise import expertise_score, measures_of
 
 ARENA = briq.load_arena("arena_ch5")
 TASK = Ch5Task()
+PERCEPT = TASK.perceive(1, (1100.0, 900.0, 0.0))  # the mask does not depend on it
 START = ARENA.insect_start
 R1, R2 = ARENA.robot_starts[0][:2], ARENA.robot_starts[1][:2]
 
@@ -59,11 +60,11 @@ def test_there_are_24_action_points_and_three_fields():
 def test_a_taken_point_masks_its_direction_at_every_distance_and_nothing_else():
     # d1, d2, d3 are 30 mm apart: closer than an e-puck's 74 mm, one place for two robots.
     # Neighbouring directions at d1 are 2 * 230 * sin(22.5 deg) = 176 mm apart: free.
-    assert TASK.allowed_actions(()) == list(range(24))
-    assert TASK.allowed_actions((8,)) == [a for a in range(24) if a % 8 != 0]
+    assert TASK.allowed_actions(PERCEPT, ()) == list(range(24))
+    assert TASK.allowed_actions(PERCEPT, (8,)) == [a for a in range(24) if a % 8 != 0]
     literal = replace(TASK, separation_mm=0.0)
-    assert literal.allowed_actions((8,)) == [a for a in range(24) if a != 8]
-    assert replace(TASK, separation_mm=177.0).allowed_actions((0,)) == [
+    assert literal.allowed_actions(PERCEPT, (8,)) == [a for a in range(24) if a != 8]
+    assert replace(TASK, separation_mm=177.0).allowed_actions(PERCEPT, (0,)) == [
         a for a in range(24) if a % 8 not in (0, 1, 7) or (a >= 8 and a % 8 in (1, 7))
     ]
 
