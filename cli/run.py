@@ -33,7 +33,15 @@ from briq.cli.files import (
 from briq.cli.pipe import ControllerError, PipeAgent
 from briq.cli.session import Session, StateNotSaved, fresh_seed, start_session
 from briq.cli.statefile import write_atomic
-from briq.protocol import ChapterError, Controller, ControllerState, EpisodeEnd, Hello, handle
+from briq.protocol import (
+    Chapter,
+    ChapterError,
+    Controller,
+    ControllerState,
+    EpisodeEnd,
+    Hello,
+    handle,
+)
 from briq.sim import EpisodeRecord, LoopError
 from briq.sim.episode import Record
 
@@ -159,13 +167,7 @@ def run_command(
                     seed=run_seed, first_episode=first, **length,
                     sim=sim.sim_params_to_dict(stage.params), **stage.header())  # fmt: skip
         kept: list[dict[str, Any]] = []
-
-        def on_record(rec: dict[str, Any]) -> None:
-            if record is not None:
-                record(rec)
-            if chapter.keeps(rec):
-                kept.append(rec)
-
+        on_record = _keeping(record, chapter, kept)
         with progress(budget or n_episodes or 0, quiet, by_actions=budget is not None) as tick:
             agent = Controller(session.params, session.rng)
             done, learned = sim.run_episodes(
@@ -197,11 +199,6 @@ def sim_command(
             raise SetupError(
                 "give the controller command after --, e.g. briq sim -- briq step --mode ch4"
             )
-        columns = [m for m, t in experiments.THESIS.items() if "per_insect" in t]
-        if mode_label != "none" and mode_label not in columns:
-            raise SetupError(
-                f"--compare: expected one of {', '.join(columns)} or none, got {mode_label!r}"
-            )
         pipe = PipeAgent(controller, reply_timeout)
         stack.callback(pipe.close)
         _, hello = pipe.respond(None, Hello())
@@ -232,6 +229,12 @@ def sim_command(
             stage = chapter.stage(ours.config, raw, f"sim-config {sim_config}")
         except ChapterError as exc:
             raise SetupError(str(exc)) from None
+        columns = chapter.thesis_columns
+        if mode_label != "none" and mode_label not in columns:
+            raise SetupError(
+                f"--compare: expected one of {', '.join([*columns, 'none'])} for a controller "
+                f"of mode {mode}, got {mode_label!r}"
+            )
         mine = chapter.hello(ours, chapter.init(ours.config)).get(platform or "arena", {})
         if their is not None and their != mine.get("name"):
             raise SetupError(
@@ -243,24 +246,42 @@ def sim_command(
         the_arena = stage.arena
         record = _log_writer(stack, log, append)
         _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name or the_arena.name,
-                    seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params))  # fmt: skip
+                    seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params),
+                    **stage.header())  # fmt: skip
+        kept: list[dict[str, Any]] = []
+        on_record = _keeping(record, chapter, kept)
         with progress(episodes, quiet=False) as tick:
             try:
                 done, _ = sim.run_episodes(
                     pipe, None, stage, episodes, sim.sim_rng(seed, 0),
-                    on_record=record, on_episode=tick,
+                    on_record=on_record, on_episode=tick,
                 )  # fmt: skip
             except LoopError as exc:  # over a pipe, a reply the loop cannot use is the controller's
                 raise ControllerError(str(exc)) from None
         code = pipe.close()
-        click.echo(f"briq sim: arena {the_arena.name}, seed {seed}, controller {' '.join(controller)} "
-                   f"(exit {code})")  # fmt: skip
-        for line in experiments.run_lines(mode_label, done, params.n_insects):
+        click.echo(f"briq sim: {platform or 'arena'} {the_arena.name}, seed {seed}, controller "
+                   f"{' '.join(controller)} (exit {code})")  # fmt: skip
+        compare = None if mode_label == "none" else mode_label
+        for line in chapter.sim_report(ours.config, stage, done, kept, compare):
             click.echo(line)
-        click.echo(experiments.halves_line(done))
         return 0 if code == 0 else EX_DATAERR  # the controller's failure, not briq's
 
     return reported("sim", body)
+
+
+def _keeping(
+    record: Callable[[dict[str, Any]], None] | None, chapter: Chapter, kept: list[dict[str, Any]]
+) -> Callable[[dict[str, Any]], None]:
+    """The loop's ``on_record``: each record to the log (if any), and into ``kept`` when the
+    chapter's report needs it (:meth:`~briq.protocol.Chapter.keeps`)."""
+
+    def on_record(rec: dict[str, Any]) -> None:
+        if record is not None:
+            record(rec)
+        if chapter.keeps(rec):
+            kept.append(rec)
+
+    return on_record
 
 
 def check_robots(robots: int, params: sim.SimParams, arena: briq.Arena) -> None:

@@ -236,14 +236,31 @@ class TabularChapter:
         self, mode: str, config: Any, stage: Any, seed: int, first_episode: int,
         episodes: list[Any], brain: Any, kept: list[dict[str, Any]],
     ) -> list[str]:  # fmt: skip
-        from briq import experiments  # experiments uses the chapters
 
         span = f"{first_episode + 1}-{first_episode + len(episodes)}"
         return [
             f"briq run: mode {mode}, arena {config.task.arena.name}, seed {seed}, episodes {span}",
-            *experiments.run_lines(mode, episodes, stage.params.n_insects),
+            *self.sim_report(config, stage, episodes, kept, mode),
+        ]
+
+    def sim_report(
+        self, config: Any, stage: Any, episodes: list[Any], kept: list[dict[str, Any]],
+        compare: str | None,
+    ) -> list[str]:  # fmt: skip
+        """Table 4.2's rows (Table 5.3's for chapter 5) beside the thesis' column
+        ``compare``, and the learning curve's halves."""
+        from briq import experiments  # experiments uses the chapters
+
+        return [
+            *experiments.run_lines(compare or "none", episodes, stage.params.n_insects),
             experiments.halves_line(episodes),
         ]
+
+    @property
+    def thesis_columns(self) -> tuple[str, ...]:
+        from briq import experiments  # experiments uses the chapters
+
+        return tuple(m for m, t in experiments.THESIS.items() if "per_insect" in t)
 
     def hello(self, params: ControllerParams, brain: Any) -> dict[str, Any]:
         return hello_reply(params.mode, params.config.task.arena, brain.episode, params.seed, None)

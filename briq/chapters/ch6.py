@@ -363,23 +363,34 @@ class Ch6Chapter:
         self, mode: str, config: Ch6Config, stage: Any, seed: int, first_episode: int,
         episodes: list[Any], brain: Ch6Brain, kept: list[dict[str, Any]],
     ) -> list[str]:  # fmt: skip
+        counts, *table = self.sim_report(config, stage, episodes, kept, None)
+        lines = [f"briq run: mode {mode}, track {config.track.name}, seed {seed}, {counts}", *table]
+        sums = behavior_value_sums(brain.hier)
+        lines.append(
+            "behaviour-state value sums (Fig. 6.5-(a)): " + " ".join(f"{v:.2f}" for v in sums)
+        )
+        return lines
+
+    def sim_report(
+        self, config: Ch6Config, stage: Any, episodes: list[Any], kept: list[dict[str, Any]],
+        compare: str | None,
+    ) -> list[str]:  # fmt: skip
+        """The run's counts, then the insect's mean distance to the trajectory per block of
+        :attr:`block` actions (Fig. 6.4), from each action's path in the loop's records."""
         from briq.experiments_ch6 import block_distances  # it uses this chapter
         from briq.sim.episode import act_paths
 
         track, n, block = config.track, sum(e.iterations for e in episodes), self.block
         searches = sum(r["type"] == "step" and r["reply"].get("type") == "search" for r in kept)
         lines = [
-            f"briq run: mode {mode}, track {track.name}, seed {seed}, {n} iterations, "
-            f"{len(episodes)} episodes, {searches} search commands",
+            f"{n} iterations, {len(episodes)} episodes, {searches} search commands",
             f"{'iterations':<12}mean distance of the insect's path to the trajectory (mm)",
         ]
         for b, d in enumerate(block_distances(act_paths(kept), track, block)):
             lines.append(f"{b * block + 1:>4}-{min((b + 1) * block, n):<7}{d:.0f}")
-        sums = behavior_value_sums(brain.hier)
-        lines.append(
-            "behaviour-state value sums (Fig. 6.5-(a)): " + " ".join(f"{v:.2f}" for v in sums)
-        )
         return lines
+
+    thesis_columns: tuple[str, ...] = ()  # Fig. 6.4 is a figure: no column to print beside
 
     def hello(self, params: ControllerParams, brain: Ch6Brain) -> dict[str, Any]:
         track, hier = params.config.track, params.config.hier

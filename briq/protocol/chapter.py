@@ -127,6 +127,21 @@ class Chapter(Protocol):
         learner after it, and the loop's records :meth:`keeps` asked for."""
         ...
 
+    def sim_report(
+        self, config: Any, stage: Any, episodes: list[Any], kept: list[dict[str, Any]],
+        compare: str | None,
+    ) -> list[str]:  # fmt: skip
+        """What ``briq sim`` prints after it played a controller of this chapter: what
+        the simulator saw (its episodes and the records :meth:`keeps` asked for; the
+        learner is the controller's, in another process), beside the thesis' column
+        ``compare`` (one of :attr:`thesis_columns`, or None)."""
+        ...
+
+    @property
+    def thesis_columns(self) -> tuple[str, ...]:
+        """The thesis' columns ``briq sim --compare`` may set this chapter's runs beside."""
+        ...
+
     def hello(self, params: ControllerParams, brain: Any) -> dict[str, Any]:
         """The reply to ``hello`` (:func:`briq.protocol.replies.hello_reply` and the
         chapter's platform)."""

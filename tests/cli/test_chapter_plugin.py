@@ -89,7 +89,14 @@ def test_briq_sim_plays_the_toy_stage_to_a_toy_controller_over_pipes():
              "--mode", "toy", "--seed", "2")  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("briq sim: arena lamp, seed 1, controller ")
-    assert "The number of whole iterations  12" in r.stdout  # 3 episodes of 4 presses
+    # the toy chapter's own report of what the simulator saw, not Table 4.2's layout
+    assert r.stdout.splitlines()[1:] == ["3 episodes, 12 presses"]  # 3 episodes of 4 presses
+    refused = briq("sim", "--episodes", "1", "--compare", "ch4", "--", sys.executable, "-m",
+                   "briq.cli.main", "step", "--mode", "toy")  # fmt: skip
+    assert refused.returncode == 2
+    assert (
+        "--compare: expected one of none for a controller of mode toy, got 'ch4'" in refused.stderr
+    )
 
 
 def test_briq_run_plays_the_toy_on_its_own_stage_and_learns_the_lamp(tmp_path):

@@ -120,6 +120,28 @@ def test_sim_over_pipes_equals_run_in_process(mode, arena):
     assert table(piped.stdout) == table(local.output)
 
 
+def test_sim_of_a_ch6_controller_prints_chapter_6s_report_as_run_does(tmp_path):
+    """`briq sim` speaks the controller's chapter and prints its report of what the
+    simulator saw (#22): for ch6 the distance to the trajectory per block, the same rows
+    as `briq run` in process on the same seeds (not Table 4.2's layout)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    piped = subprocess.run(
+        [sys.executable, "-m", "briq.cli", "sim", "--episodes", "1", "--seed", "5",
+         "--log", str(tmp_path / "sim.jsonl"),
+         "--", sys.executable, "-m", "briq.cli", "step", "--mode", "ch6", "--seed", "5"],
+        capture_output=True, text=True, env=env, timeout=120,
+    )  # fmt: skip
+    assert piped.returncode == 0, piped.stderr
+    head, counts, *rows = piped.stdout.splitlines()
+    assert head.startswith("briq sim: track track_ch6, seed 5, controller ")
+    local = invoke("run", "--mode", "ch6", "--episodes", "1", "--seed", "5", "--quiet")
+    first, *local_rows, sums = local.output.splitlines()
+    assert first.endswith(f"seed 5, {counts}") and rows == local_rows
+    assert rows[0].startswith("iterations  mean distance") and sums.startswith("behaviour-state")
+    header = json.loads((tmp_path / "sim.jsonl").read_text().splitlines()[0])
+    assert "trajectory" in header  # the stage's own header: `briq plot` draws it as a track run
+
+
 def test_sim_without_a_controller_is_a_usage_error():
     r = CliRunner().invoke(cli, ["sim", "--episodes", "1"])
     assert r.exit_code == 2

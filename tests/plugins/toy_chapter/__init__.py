@@ -338,6 +338,14 @@ class ToyChapter:
                 f"{sum(e.iterations for e in episodes)} presses",
                 f"the table presses the matching button for {matched} of 2 lamp states"]  # fmt: skip
 
+    def sim_report(
+        self, config: ToyConfig, stage: Any, episodes: list[Any], kept: list[dict[str, Any]],
+        compare: str | None,
+    ) -> list[str]:  # fmt: skip
+        return [f"{len(episodes)} episodes, {sum(e.iterations for e in episodes)} presses"]
+
+    thesis_columns: tuple[str, ...] = ()
+
     def hello(self, params: Any, brain: ToyBrain) -> dict[str, Any]:
         return hello_reply(params.mode, LAMP, brain.episode, params.seed, None)
 
