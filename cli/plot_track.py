@@ -27,21 +27,30 @@ def is_track_log(path: str) -> bool:
 
 
 def read_track_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """(the run header, one record per action: its number, the insect's path over it and,
-    from a run with ``--explain``, the behaviour level's value sums after it) of a ch6
-    log; only the first run is read. The actions and their paths are the loop's records
-    (:class:`briq.sim.episode.ActPairs`)."""
+    """(the first run's header, one record per action: its number, the insect's path over
+    it and, from a run with ``--explain``, the behaviour level's value sums after it) of
+    a log of runs on a track. The runs of an ``--append``ed log (a run resumed from its
+    ``--state``) are read in order and their actions numbered on, as the learner's go
+    on; a run on another trajectory is refused, naming it. The actions and their paths
+    are the loop's records (:class:`briq.sim.episode.ActPairs`)."""
     from briq.sim.episode import ActPairs
 
     header: dict[str, Any] | None = None
     its: list[dict[str, Any]] = []
     pairs = ActPairs()
-    for _, rec in json_lines(path):
+    runs = 0
+    for where, rec in json_lines(path):
         kind = rec.get("type") if isinstance(rec, dict) else None
         if kind == "run":
-            if header is not None:
-                break
-            header = rec
+            runs += 1
+            pairs = ActPairs()  # an action the last run did not finish has no path
+            if header is None:
+                header = rec
+            elif any(rec.get(k) != header.get(k) for k in ("trajectory", "closed", "size_mm")):
+                raise LogError(
+                    f"{where}: run {runs} of the log is on another track than run 1; "
+                    "plot each run's log alone"
+                )
         elif kind in ("step", "sim_end") and isinstance(rec.get("reply"), dict):
             pair = pairs.feed(rec)
             if pair is not None:
@@ -52,7 +61,7 @@ def read_track_log(path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         raise LogError(
             f"{path}: no ch6 actions in the log (is it a briq run --mode ch6 --log file?)"
         )
-    return header, its
+    return {**header, "runs": runs}, its
 
 
 def plot_track_command(log: str, out: str | None) -> int:
@@ -89,8 +98,9 @@ def plot_track_command(log: str, out: str | None) -> int:
         ax.set_aspect("equal")
         ax.set_xticks([])
         ax.set_yticks([])
+    runs = f" ({header['runs']} runs of the log, numbered on)" if header["runs"] > 1 else ""
     fig.suptitle(
-        "insect's path per block of iterations (Fig. 6.4), mean distance to the trajectory"
+        "insect's path per block of iterations (Fig. 6.4), mean distance to the trajectory" + runs
     )
     paths_png = save_png(fig, f"{prefix}-paths.png")
 

@@ -372,6 +372,30 @@ def test_plot_of_a_ch6_log_writes_paths_by_block_and_values(tmp_path):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_runs_of_an_appended_ch6_log_are_read_in_order_numbered_on(tmp_path):
+    """The probe of #22: a resumed ch6 run appended to its log was dropped by `briq plot`."""
+    from briq.cli.files import LogError
+    from briq.cli.plot_track import read_track_log
+
+    log, state = tmp_path / "ch6.jsonl", tmp_path / "s.json"
+    first = ["run", "--mode", "ch6", "--iterations", "30", "--seed", "3", "--quiet"]
+    assert invoke(*first, "--state", str(state), "--log", str(log)).exit_code == 0
+    alone = read_track_log(str(log))[1]
+    again = ["run", "--mode", "ch6", "--iterations", "30", "--quiet", "--state", str(state)]
+    assert invoke(*again, "--log", str(log), "--append").exit_code == 0
+    header, its = read_track_log(str(log))
+    assert header["runs"] == 2 and len(its) > len(alone)
+    assert [r["iteration"] for r in its] == list(range(len(its)))
+    assert its[: len(alone)] == alone  # the first run's actions, then the resumed run's
+    other = tmp_path / "other.jsonl"  # a run on another track appended: refused, named
+    lines = log.read_text().splitlines()
+    moved = json.loads(lines[0])
+    moved["trajectory"] = [[0.0, 0.0], [10.0, 10.0]]
+    other.write_text("\n".join([*lines, json.dumps(moved)]) + "\n")
+    with pytest.raises(LogError, match=r"run 3 of the log is on another track than run 1"):
+        read_track_log(str(other))
+
+
 def test_run_ch5_prints_table_5_3_beside_the_thesis_and_resumes(tmp_path):
     state = tmp_path / "team.json"
     a = invoke("run", "--mode", "ch5", "--episodes", "3", "--seed", "1", "--quiet",
