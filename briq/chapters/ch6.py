@@ -294,6 +294,15 @@ def _act_reply(d: Act, robot_id: Any, iterations: int) -> dict[str, Any]:
     return {"type": "actions", "iteration": iterations, "actions": [entry]}
 
 
+CAMERA_FIELDS = {
+    "cam_elevation_deg": "observation.camera.elevation",
+    "cam_azimuth_deg": "observation.camera.azimuth",
+    "robot_heading_deg": "observation.robots[0].heading",
+    "robot_xy": "observation.robots[0]",
+}
+"""The observation's field behind each argument of eq. 6.1–6.2 (:func:`briq.geometry.camera.insect_xy`)."""
+
+
 class Ch6Chapter:
     """Chapter 6 behind the protocol's interface (:class:`briq.protocol.chapter.Chapter`)."""
 
@@ -447,7 +456,12 @@ class Ch6Chapter:
                 hier, d = hier_step(learning_off(config.hier), brain.hier, obs, rng)
                 zeros = init_hier()
                 hier = replace(hier, tries=zeros.tries, successes=zeros.successes)
-        except (Ch6Error, CameraError, ContourError, TrajectoryError) as exc:
+        except CameraError as exc:  # the reading outside eq. 6.1–6.2's domain: its field named
+            field = CAMERA_FIELDS.get(exc.param or "")
+            raise ProtocolError(
+                f"observation: {exc}" if field is None else f"{field}: {exc.problem}"
+            ) from None
+        except (Ch6Error, ContourError, TrajectoryError) as exc:
             raise ProtocolError(f"observation: {exc}") from None
         new = replace(brain, hier=hier, t=obs.t)
         rid = msg.robot_ids[0]

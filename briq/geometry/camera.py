@@ -32,7 +32,17 @@ FloatArray = npt.NDArray[np.float64]
 
 
 class CameraError(ValueError):
-    """A camera reading or an aim outside eq. 6.1–6.2's domain, or bad dimensions."""
+    """A camera reading or an aim outside eq. 6.1–6.2's domain, or bad dimensions.
+
+    ``param`` names the argument at fault (None: the dimensions) and ``problem`` says
+    what is wrong with it, so that a caller can name its own field instead (the
+    protocol names ``observation.camera.elevation``, not ``cam_elevation_deg``).
+    """
+
+    def __init__(self, problem: str, param: str | None = None) -> None:
+        super().__init__(problem if param is None else f"{param} {problem}")
+        self.param = param
+        self.problem = problem
 
 
 def _dimensions(r1: float, l: float, h1: float) -> None:  # noqa: E741 (the thesis' l)
@@ -55,7 +65,7 @@ def _refuse_elevation(e0: float) -> None:
         if e0 > 90.0 or e0 < 0.0
         else "it is not a number"
     )
-    raise CameraError(f"cam_elevation_deg must be in (0, 90), got {e0!r}: {why}")
+    raise CameraError(f"must be in (0, 90), got {e0!r}: {why}", "cam_elevation_deg")
 
 
 def insect_xy(
@@ -87,7 +97,7 @@ def insect_xy(
         ("cam_azimuth_deg", t2),
     ):
         if not math.isfinite(v):
-            raise CameraError(f"{name} must be finite, got {v!r}")
+            raise CameraError(f"must be finite, got {v!r}", name)
     if not 0.0 < t3 < 90.0:
         _refuse_elevation(t3)
     t1, t2 = math.fmod(t1, 360.0), math.fmod(t2, 360.0)  # exact; θ1 + θ2 cannot overflow (#22)
@@ -129,7 +139,7 @@ def insect_position(
     t3 = np.asarray(cam_elevation_deg, dtype=np.float64)
     for name, v in (("robot_xy", r), ("robot_heading_deg", t1), ("cam_azimuth_deg", t2)):
         if not np.isfinite(v).all():
-            raise CameraError(f"{name} must be finite, got {float(v[~np.isfinite(v)].flat[0])!r}")
+            raise CameraError(f"must be finite, got {float(v[~np.isfinite(v)].flat[0])!r}", name)
     bad = ~((t3 > 0.0) & (t3 < 90.0))  # NaN is bad too
     if bad.any():
         _refuse_elevation(float(t3[bad].flat[0]))

@@ -140,7 +140,7 @@ def test_handle_acts_searches_and_ends():
         (
             obs(0.0),
             obs(1.0, {"azimuth": 0.0, "elevation": 95.0}),
-            "observation: cam_elevation_deg must be in (0, 90), got 95.0",
+            "observation.camera.elevation: must be in (0, 90), got 95.0",
         ),
         (
             obs(0.0),
