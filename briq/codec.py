@@ -32,6 +32,8 @@ from typing import Any
 
 MAX_DEPTH = 100
 """Deepest nesting of arrays and objects that :func:`loads` accepts (briq's own data needs 4)."""
+MAX_LINE_BYTES = 1 << 20
+"""The longest line of JSON-lines input briq reads (``briq step``'s protocol, ``briq fuzzy``)."""
 
 TOO_DEEP = "not JSON that briq reads: nested deeper than Python's recursion limit"
 """The error of a text whose nesting Python's decoder cannot follow (not a crash)."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Any
 
-from briq.protocol.messages import MAX_LINE_BYTES
+from briq.codec import MAX_LINE_BYTES
 
 
 def iter_line_batches(

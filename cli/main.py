@@ -20,8 +20,8 @@ import briq
 from briq import codec
 from briq.cli import options
 from briq.cli.lines import iter_raw_lines
+from briq.codec import MAX_LINE_BYTES
 from briq.fuzzy.inference import MAX_RESOLUTION
-from briq.protocol import MAX_LINE_BYTES, explanation_to_dict
 
 EX_DATAERR, EX_IOERR = 65, 74
 
@@ -189,6 +189,8 @@ def _fuzzy_lines(
                 raise ValueError(err or 'empty line (expected [dd, de] or {"dd": .., "de": ..})')
             xs = parse_input_line(text, names)
             if show_explain:
+                from briq.protocol import explanation_to_dict
+
                 reply = explanation_to_dict(briq.explain(crb, *xs), rb)
             else:
                 reply = {"output": briq.evaluate(crb, *xs, resolution=resolution)}

@@ -17,7 +17,6 @@ is a :class:`~briq.protocol.chapter.ChapterError` naming both.
 from __future__ import annotations
 
 import functools
-from importlib.metadata import entry_points
 
 from briq.chapters import BUILTIN, THESIS, Registry
 from briq.protocol.chapter import Chapter, ChapterError
@@ -31,6 +30,8 @@ NEEDS = ("name", "modes", "configure", "init", "parse_observation", "observe", "
 def plugins() -> tuple[tuple[Chapter, ...], tuple[str, ...]]:
     """Every installed plugin's chapter, and a message for each that cannot serve (it
     cannot be loaded, or is no chapter): one broken plugin hides no other."""
+    from importlib.metadata import entry_points  # 15 ms: only when a plugin is asked for
+
     found: list[Chapter] = []
     broken: list[str] = []
     for ep in entry_points(group=GROUP):

@@ -20,7 +20,7 @@ from briq import codec
 from briq.tasks.observation import RESULTS, Observation, Snapshot
 
 PROTOCOL_VERSION = 1
-MAX_LINE_BYTES = 1 << 20
+MAX_LINE_BYTES = codec.MAX_LINE_BYTES
 
 
 class ProtocolError(ValueError):
