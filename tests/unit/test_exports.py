@@ -67,3 +67,20 @@ def test_an_unknown_name_is_an_attribute_error():
         briq.nope  # noqa: B018
     with pytest.raises(ImportError, match="cannot import name 'nope' from 'briq'"):
         exec("from briq import nope", {})
+
+
+def test_the_cli_parses_its_commands_without_the_protocol_or_the_plugins():
+    """`briq --version` and every command's option parsing import neither the protocol
+    nor importlib.metadata (#22's start-up); the registry reads entry points only when
+    a plugin is asked for."""
+    code = (
+        "import sys, briq.cli.main, briq.chapters.installed\n"
+        "print('briq.protocol' in sys.modules, 'importlib.metadata' in sys.modules)\n"
+        "briq.chapters.installed.chapter_of('ch4')\n"
+        "print('importlib.metadata' in sys.modules)\n"
+        "briq.chapters.installed.registry()\n"
+        "print('importlib.metadata' in sys.modules)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["False", "False", "False", "True"]
