@@ -74,8 +74,9 @@ def test_the_cli_parses_its_commands_without_the_protocol_or_the_plugins():
     nor importlib.metadata (#22's start-up); the registry reads entry points only when
     a plugin is asked for."""
     code = (
-        "import sys, briq.cli.main, briq.chapters.installed\n"
+        "import sys, briq.cli.main\n"
         "print('briq.protocol' in sys.modules, 'importlib.metadata' in sys.modules)\n"
+        "import briq.chapters.installed\n"
         "briq.chapters.installed.chapter_of('ch4')\n"
         "print('importlib.metadata' in sys.modules)\n"
         "briq.chapters.installed.registry()\n"
