@@ -1,5 +1,8 @@
 import os
+import sys
+from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 _QUIET = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
@@ -14,3 +17,21 @@ settings.register_profile(
     print_blob=True,
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+PLUGINS = Path(__file__).resolve().parent / "plugins"
+
+
+@pytest.fixture
+def toy_plugin(monkeypatch):
+    """The toy chapter's folder (tests/plugins) on the path, where the registry finds its
+    entry point; the registry's caches cleared before and after."""
+    from briq.chapters import installed
+
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    installed.registry.cache_clear()
+    installed.plugins.cache_clear()
+    yield
+    installed.registry.cache_clear()
+    installed.plugins.cache_clear()
+    sys.modules.pop("toy_chapter", None)

@@ -11,13 +11,11 @@ file that resumes the same stream, and every reply as strict as the mode's own r
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
-from briq.chapters import installed
 from briq.cli import chapters
 from briq.cli.main import cli
 from briq.testing._schema import reply_problem
@@ -29,15 +27,8 @@ MODES = (*THESIS_MODES, "toy")
 
 
 @pytest.fixture(autouse=True)
-def plugins(monkeypatch):
-    """The toy chapter's folder on the path, where the registry finds its entry point."""
-    monkeypatch.syspath_prepend(str(PLUGINS))
-    installed.registry.cache_clear()
-    installed.plugins.cache_clear()
-    yield
-    installed.registry.cache_clear()
-    installed.plugins.cache_clear()
-    sys.modules.pop("toy_chapter", None)
+def plugins(toy_plugin):
+    """The toy chapter installed (tests/conftest.py)."""
 
 
 def observations(mode: str, n: int = 3) -> list[dict]:

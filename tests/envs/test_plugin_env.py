@@ -4,7 +4,6 @@ asks the mode's chapter for its ``env_core``."""
 
 from __future__ import annotations
 
-import sys
 import warnings
 from pathlib import Path
 
@@ -16,22 +15,14 @@ gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import briq.envs  # noqa: E402
-from briq.chapters import installed  # noqa: E402
 from briq.envs import ENV_ID, BeetleEnv, EnvError  # noqa: E402
 
 PLUGINS = Path(__file__).resolve().parents[1] / "plugins"
 
 
 @pytest.fixture(autouse=True)
-def toy(monkeypatch):
-    """The toy chapter's folder on the path, where the registry finds its entry point."""
-    monkeypatch.syspath_prepend(str(PLUGINS))
-    installed.registry.cache_clear()
-    installed.plugins.cache_clear()
-    yield
-    installed.registry.cache_clear()
-    installed.plugins.cache_clear()
-    sys.modules.pop("toy_chapter", None)
+def toy(toy_plugin):
+    """The toy chapter installed (tests/conftest.py)."""
 
 
 def test_the_toy_is_made_by_gymnasium_and_passes_its_checker():
