@@ -21,7 +21,6 @@ from briq.cli.main import cli
 from briq.testing._schema import reply_problem
 
 TRANSCRIPTS = Path(__file__).resolve().parents[1] / "golden" / "transcripts"
-PLUGINS = Path(__file__).resolve().parents[1] / "plugins"
 THESIS_MODES = ("ch4", "ch4-simple", "ch5", "ch5-noshare", "ch6")
 MODES = (*THESIS_MODES, "toy")
 

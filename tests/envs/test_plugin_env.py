@@ -5,7 +5,6 @@ asks the mode's chapter for its ``env_core``."""
 from __future__ import annotations
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +15,6 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import briq.envs  # noqa: E402
 from briq.envs import ENV_ID, BeetleEnv, EnvError  # noqa: E402
-
-PLUGINS = Path(__file__).resolve().parents[1] / "plugins"
 
 
 @pytest.fixture(autouse=True)
