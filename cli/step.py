@@ -51,13 +51,47 @@ def _silence(stdout: IO[bytes]) -> None:
         os.dup2(devnull, stdout.fileno())
 
 
-class _Stop(Exception):
+class _Stop(BaseException):
+    """SIGTERM or SIGINT: stop with exit code 128 + the signal. Not an ``Exception``, so
+    that the per-line ``except Exception`` (briq's own bug) never takes it (#25)."""
+
     def __init__(self, code: int) -> None:
         self.code = code
 
 
-def _on_signal(signum: int, frame: FrameType | None) -> None:
-    raise _Stop(128 + signum)
+class _Signals:
+    """SIGTERM and SIGINT while `briq step` runs (#25).
+
+    While it waits (reading a line, writing replies) a signal stops it at once. While
+    it answers a line (the learner's update, the state's save, the log), the signal is
+    kept until that line's reply is queued: the reply is then written and the process
+    stops, so the saved state is never ahead of the replies the shim got. A second
+    signal while one is kept stops at once.
+    """
+
+    def __init__(self) -> None:
+        self.busy = False
+        self.pending: int | None = None
+
+    def handler(self, signum: int, frame: FrameType | None) -> None:
+        if self.busy and self.pending is None:
+            self.pending = 128 + signum
+            return
+        raise _Stop(self.pending or 128 + signum)
+
+    def check(self) -> None:
+        """Stop now if a signal came while the last line was answered."""
+        if self.pending is not None:
+            raise _Stop(self.pending)
+
+    def flush(self, stdout: IO[bytes], unsent: list[bytes]) -> None:
+        """:func:`_flush`, a first signal kept until the write is whole (no half a reply)."""
+        self.busy = True
+        try:
+            _flush(stdout, unsent)
+        finally:
+            self.busy = False
+        self.check()
 
 
 def _encode(reply: dict[str, Any]) -> bytes:
@@ -168,13 +202,15 @@ def run(
         session, lock = start_session(params, state, save_every, force_config)
         if log is not None:
             log_file = Log(open_log(log, append), log, stderr)
+        signals = _Signals()
         for sig in (signal.SIGTERM, signal.SIGINT):
-            old_handlers[sig] = signal.signal(sig, _on_signal)
+            old_handlers[sig] = signal.signal(sig, signals.handler)
         n = 0
         stop_now = False
         for batch in iter_line_batches(stdin):
             for raw in batch:
                 n += 1
+                signals.busy = True
                 try:
                     reply = _answer_line(session, raw, n, log_file, stdout, unsent, stderr)
                 except OSError:
@@ -191,12 +227,15 @@ def run(
                     code = EX_SOFTWARE
                     stop_now = True
                     break
+                finally:
+                    signals.busy = False
+                signals.check()  # a signal during the line: its reply is queued, now stop
                 if reply["type"] == "error" and on_error == "stop":
                     stop_now = True
                     break
                 if len(unsent) >= FLUSH_LINES:
-                    _flush(stdout, unsent)
-            _flush(stdout, unsent)  # before the next read, which may block
+                    signals.flush(stdout, unsent)
+            signals.flush(stdout, unsent)  # before the next read, which may block
             if stop_now:
                 break
     except SetupError as exc:
