@@ -6,6 +6,7 @@ naming the file and the problem (exit 2 at start-up).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from collections.abc import Iterator
@@ -22,7 +23,7 @@ if TYPE_CHECKING:
     from briq.sim import SimParams
     from briq.sim.episode import Record
 
-EX_USAGE, EX_TEMPFAIL = 2, 75
+EX_USAGE, EX_IOERR, EX_TEMPFAIL = 2, 74, 75
 
 
 class SetupError(Exception):
@@ -77,6 +78,55 @@ def load_arena(name_or_path: str) -> briq.Arena:
         return briq.load_arena(name_or_path)
     except briq.ArenaError as exc:
         raise SetupError(str(exc)) from None
+
+
+SHARED_HARM = "two briq processes writing one file would mix or lose each other's data"
+
+
+def hold_output(stack: contextlib.ExitStack[Any], path: str, what: str, who: str) -> None:
+    """Hold an output file's lock for the command's run (#25): ``FILE.lock`` beside the
+    real file, the state file's rule (cli/statefile.StateLock), so that no other briq
+    process writes it meanwhile. A file another briq process holds is a SetupError
+    naming it and its holder, exit 75."""
+    from briq.cli.statefile import StateFileError, StateLock, StateLocked
+
+    lock = StateLock(Path(path), what, who, SHARED_HARM)
+    try:
+        lock.acquire()
+    except StateLocked as exc:
+        raise SetupError(str(exc), EX_TEMPFAIL) from None
+    except StateFileError as exc:
+        raise SetupError(str(exc)) from None
+    stack.callback(lock.release)
+
+
+def refuse_held(path: str, what: str) -> None:
+    """A file another briq process holds (its lock taken, :func:`hold_output`) is not
+    written: a SetupError naming it and its holder, exit 75. For a write done at once
+    (a plot), which takes no lock of its own."""
+    from briq.cli.statefile import StateLock
+
+    holder = StateLock(Path(path)).holder()
+    if holder is not None:
+        raise SetupError(f"{what} {path} is in use by {holder}; {SHARED_HARM}", EX_TEMPFAIL)
+
+
+def distinct_outputs(outputs: dict[str, str | None]) -> None:
+    """One command's outputs, by option, on one file are refused (exit 2), naming both:
+    ``--state x.json --log x.json`` would write log lines into the file the next save
+    replaces."""
+    seen: dict[Any, str] = {}
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        try:  # an existing file is known by its inode (hard links), a new one by its real path
+            st = os.stat(path)
+            key: Any = (st.st_dev, st.st_ino)
+        except OSError:
+            key = os.path.realpath(path)
+        if key in seen:
+            raise SetupError(f"{seen[key]} and {option} name one file ({path}): give each its own")
+        seen[key] = option
 
 
 def open_log(path: str, append: bool = False) -> IO[str]:
@@ -179,10 +229,27 @@ def json_lines(path: str) -> Iterator[tuple[str, Any]]:
 
 
 def save_png(fig: Any, path: str) -> str:
-    """Write a matplotlib figure as the PNG ``path`` (tight layout, 100 dpi) and close it."""
+    """Write a matplotlib figure as the PNG ``path`` (tight layout, 100 dpi) and close it.
+
+    Written atomically (cli/statefile.write_atomic: a failure leaves no half a PNG), and
+    never over a file another briq process holds (:func:`refuse_held`). A write that
+    fails is a SetupError naming the file, exit 74.
+    """
+    import io
+
     import matplotlib.pyplot as plt
 
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    from briq.cli.statefile import write_atomic
+
+    refuse_held(path, "plot")
+    buf = io.BytesIO()
+    try:
+        fig.tight_layout()
+        fig.savefig(buf, dpi=100, format="png")
+    finally:
+        plt.close(fig)
+    try:
+        write_atomic(Path(path), buf.getvalue())
+    except OSError as exc:
+        raise SetupError(f"plot {path}: cannot write: {exc.strerror or exc}", EX_IOERR) from None
     return path

@@ -19,6 +19,7 @@ import click
 import briq
 from briq import codec
 from briq.cli import options
+from briq.cli.files import SetupError
 from briq.cli.lines import iter_raw_lines
 from briq.codec import MAX_LINE_BYTES
 from briq.fuzzy.inference import MAX_RESOLUTION
@@ -587,6 +588,9 @@ def main() -> None:
         sys.exit(0)
     except SystemExit:
         raise
+    except SetupError as exc:  # a command's file or option (a command that does not say it itself)
+        click.echo(f"briq: {exc}", err=True)
+        sys.exit(exc.code)
     except OSError as exc:  # the system refused a read or a write (a full disk, /dev/full)
         if debug:
             raise

@@ -25,6 +25,8 @@ from briq.chapters import DEFAULT_MODE
 from briq.cli.chapters import chapter_of, configure, design_of
 from briq.cli.files import (
     SetupError,
+    distinct_outputs,
+    hold_output,
     jsonl_writer,
     open_log,
     read_mapping,
@@ -100,8 +102,14 @@ def reported(name: str, body: Callable[[contextlib.ExitStack[Any]], int]) -> int
         return EX_IOERR
 
 
-def _log_writer(stack: contextlib.ExitStack[Any], log: str | None, append: bool) -> Record | None:
-    return None if log is None else jsonl_writer(stack.enter_context(open_log(log, append)))
+def _log_writer(
+    stack: contextlib.ExitStack[Any], log: str | None, append: bool, who: str
+) -> Record | None:
+    """The ``--log`` file's writer, its lock held for the run (no other briq writes it)."""
+    if log is None:
+        return None
+    hold_output(stack, log, "log", who)
+    return jsonl_writer(stack.enter_context(open_log(log, append)))
 
 
 def _for_the_simulator(session: Session) -> ControllerState:
@@ -137,6 +145,7 @@ def run_command(
     the exit code."""
 
     def body(stack: contextlib.ExitStack[Any]) -> int:
+        distinct_outputs({"--state": state, "--log": log})
         controller = configure(
             mode, arena=arena, rulebase=rulebase, config_file=config_file, seed=seed,
             explain=explain,
@@ -155,7 +164,7 @@ def run_command(
         session, lock = start_session(controller, state, 10**9, force_config)
         if lock is not None:
             stack.callback(lock.release)
-        record = _log_writer(stack, log, append)
+        record = _log_writer(stack, log, append, "briq run")
         run_seed = session.params.seed
         if run_seed is None:  # a state saved without a seed: draw one, and say it
             run_seed = fresh_seed()
@@ -244,7 +253,7 @@ def sim_command(
         check_robots(ours.n_robots, params, stage.arena)
         pipe.speaks(chapter, ours.config)
         the_arena = stage.arena
-        record = _log_writer(stack, log, append)
+        record = _log_writer(stack, log, append, "briq sim")
         _run_header(record, controller=list(controller), arena=the_arena.name, arena_source=name or the_arena.name,
                     seed=seed, episodes=episodes, sim=sim.sim_params_to_dict(params),
                     **stage.header())  # fmt: skip
@@ -292,11 +301,17 @@ def check_robots(robots: int, params: sim.SimParams, arena: briq.Arena) -> None:
 
 
 def _write_bytes(path: str, data: bytes) -> None:
-    """``--json FILE``, written atomically (a failure leaves no half file)."""
+    """``--json FILE``, written atomically (a failure leaves no half file, and the old
+    one, if any, as it was): a failure is exit 74, and says what is where."""
     try:
         write_atomic(Path(path), data)
     except OSError as exc:
-        raise SetupError(f"json {path}: cannot write: {exc.strerror or exc}") from None
+        raise SetupError(
+            f"json {path}: cannot write the records: {exc.strerror or exc}; the table above "
+            f"is whole, the records are not in {path} (free some space and run again: the "
+            "same seeds give the same records)",
+            EX_IOERR,
+        ) from None
 
 
 def experiment_command(
@@ -317,6 +332,8 @@ def experiment_command(
                        err=True)  # fmt: skip
             return 2
         require_folder(json_path, "json")
+        if json_path is not None:  # held from the start: the run may take minutes
+            hold_output(stack, json_path, "json", "briq experiment")
         setup = experiments.ExperimentSetup(
             seeds, seed, episodes, iterations, block, arena, rulebase,
             None if config_file is None else read_mapping(config_file, "config"),

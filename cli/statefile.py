@@ -82,18 +82,34 @@ class StateLock:
             fh.close()
             raise StateFileError(f"lock {self.path}: cannot lock: {exc.strerror or exc}") from None
         with contextlib.suppress(OSError):  # the holder's pid is a courtesy, not the lock
-            fh.seek(0)
-            fh.truncate()
-            fh.write(f"{self.who} pid {os.getpid()}\n")
-            fh.flush()
+            os.ftruncate(fh.fileno(), 0)  # unbuffered: a full disk leaves nothing to flush
+            os.write(fh.fileno(), f"{self.who} pid {os.getpid()}\n".encode())
         self._fh = fh
         _remove_stale_temporaries(real_path(self.path.with_suffix("")))
+
+    def holder(self) -> str | None:
+        """Who holds the lock now (its ``who pid N``), without taking it; None if nobody
+        does (or there is no lock file: nobody ever took it)."""
+        try:
+            fh = open(self.path, encoding="utf-8", errors="replace")  # noqa: SIM115 - probed
+        except OSError:
+            return None
+        with fh:
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return fh.read().strip() or "another process"
+            except OSError:
+                return None
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+            return None
 
     def release(self) -> None:
         if self._fh is not None:
             with contextlib.suppress(OSError):
                 fcntl.flock(self._fh.fileno(), fcntl.LOCK_UN)
-            self._fh.close()
+            with contextlib.suppress(OSError):  # nothing of ours is buffered in it
+                self._fh.close()
             self._fh = None
 
 

@@ -19,7 +19,7 @@ from typing import IO, Any
 
 from briq import codec
 from briq.cli.chapters import configure
-from briq.cli.files import SetupError, culprit, open_log
+from briq.cli.files import SetupError, culprit, distinct_outputs, hold_output, open_log
 from briq.cli.lines import iter_line_batches
 from briq.cli.session import Session, StateNotSaved, start_session
 from briq.cli.statefile import StateLock
@@ -194,13 +194,16 @@ def run(
     unsent: list[bytes] = []  # replies computed but not yet written
     code = EX_OK
     old_handlers = {}
+    outputs = contextlib.ExitStack()  # the locks of the outputs beside the state
     try:
         params = configure(
             mode, arena=arena, rulebase=rulebase, config_file=config_file, explain=explain,
             seed=seed,
         )  # fmt: skip
+        distinct_outputs({"--state": state, "--log": log})
         session, lock = start_session(params, state, save_every, force_config)
         if log is not None:
+            hold_output(outputs, log, "log", "briq step")
             log_file = Log(open_log(log, append), log, stderr)
         signals = _Signals()
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -265,6 +268,7 @@ def run(
         finally:
             if log_file is not None:
                 log_file.close()
+            outputs.close()
             if lock is not None:
                 lock.release()
     if code == EX_OK and session is not None:

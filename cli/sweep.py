@@ -13,6 +13,7 @@ the rest, journalling into FILE as before.
 from __future__ import annotations
 
 import contextlib
+import errno
 import io
 import os
 import signal
@@ -79,10 +80,24 @@ def _write(path: str, data: bytes, what: str) -> None:
 
 
 def _journal(stack: contextlib.ExitStack[Any], path: str, what: str) -> IO[bytes]:
+    """The journal, unbuffered: a task's records go to the file in :func:`_append`'s
+    writes, and closing it never writes again (on a full disk the close would fail
+    too, and hide the message that says what was kept, #25)."""
     try:
-        return stack.enter_context(open(path, "ab"))
+        return stack.enter_context(open(path, "ab", buffering=0))
     except OSError as exc:
         raise SetupError(f"{what} {path}: cannot open: {exc.strerror or exc}") from None
+
+
+def _append(journal: IO[bytes], data: bytes) -> None:
+    """Write all of ``data`` to the unbuffered journal, then sync it."""
+    view = memoryview(data)
+    while view:
+        n = journal.write(view)
+        if not n:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        view = view[n:]
+    os.fsync(journal.fileno())
 
 
 def _lock(stack: contextlib.ExitStack[Any], path: str, what: str) -> None:
@@ -210,13 +225,12 @@ def sweep_command(name: str, **kw: Any) -> int:
         def on_task(d: sweeps.TaskDone) -> None:
             if journal is not None:
                 try:
-                    journal.write(json_lines_bytes(list(d.records)))
-                    journal.flush()
-                    os.fsync(journal.fileno())
+                    _append(journal, json_lines_bytes(list(d.records)))
                 except OSError as exc:
                     raise SetupError(
                         f"{what} {path}: cannot append a finished task: {exc.strerror or exc}; "
-                        f"the tasks before it are there: --resume {path} goes on",
+                        f"the {bar.pos} tasks before it are there: free some space, then "
+                        f"--resume {path} goes on",
                         EX_IOERR,
                     ) from None
             wins[0] += sum(r["outcome"] == "success" for r in d.records)
