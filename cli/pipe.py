@@ -47,6 +47,7 @@ class PipeAgent:
             raise SetupError(f"cannot start {argv[0]!r}: {exc.strerror or exc}") from None
         self.argv = list(argv)
         self.timeout_s = timeout_s
+        self.lines = 0  # the lines sent so far (each gets one reply)
         self.chapter: Chapter | None = None
         self.config: Any = None
         self._buf = b""
@@ -99,6 +100,7 @@ class PipeAgent:
         stdin = self.proc.stdin
         if stdin is None:  # unreachable: Popen(PIPE) sets it
             raise LoopError("controller has no pipes")
+        self.lines += 1
         try:
             stdin.write(codec.dumps(self._encode(message)).encode("utf-8") + b"\n")
             stdin.flush()

@@ -266,7 +266,9 @@ def sim_command(
                     on_record=on_record, on_episode=tick,
                 )  # fmt: skip
             except LoopError as exc:  # over a pipe, a reply the loop cannot use is the controller's
-                raise ControllerError(str(exc)) from None
+                raise ControllerError(
+                    f"the controller's reply to line {pipe.lines}: {exc}"
+                ) from None
         code = pipe.close()
         click.echo(f"briq sim: {platform or 'arena'} {the_arena.name}, seed {seed}, controller "
                    f"{' '.join(controller)} (exit {code})")  # fmt: skip

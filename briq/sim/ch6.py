@@ -295,3 +295,13 @@ class CameraStage:
         sim, stop, path = run_act(run.sim, target, arena, self.sp, rng)
         return replace(run, world=sim.world, pointing=sim.pointing, tracking=sim.tracking,
                        path=path, stop=stop, lost=0, iterations=run.iterations + 1)  # fmt: skip
+
+    def judge(self, run: CameraRun, result: str, reason: str) -> str | None:
+        """A track has no goal: no agent's end is a success; a collision, the time-out and
+        a lost insect are the simulator's to see. The agent's own end (its operator's
+        abort, a budget) it may make."""
+        if result == "success":
+            return "a run on a track has no goal to reach"
+        if reason in self.ends_at_once:
+            return f"a {reason} is the simulator's to see, and it saw none"
+        return None

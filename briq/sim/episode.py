@@ -43,7 +43,7 @@ from briq.codec import show
 from briq.geometry.arena import Arena
 from briq.protocol.messages import EpisodeEnd, ObservationMsg
 from briq.sim.model import SimParams, day_factor, draw_reactivity
-from briq.sim.world import Pose, World, pose, run_actions, start_world
+from briq.sim.world import Pose, World, cell_stop, pose, run_actions, start_world
 from briq.tasks.observation import Observation, Snapshot
 
 ROBOT_ID = "epuck1"
@@ -135,6 +135,12 @@ class Stage(Protocol[R]):
 
     def act(self, run: R, reply: dict[str, Any], rng: np.random.Generator) -> R:
         """Carry out the agent's reply (LoopError if it cannot be); ``stop`` says why it ended early."""
+        ...
+
+    def judge(self, run: R, result: str, reason: str) -> str | None:
+        """Why the simulator cannot take an agent's end of the episode now (``result``
+        for ``reason``), or None when it agrees: the simulator keeps the score (#25), so
+        a success it does not see, or an end only it gives, is the agent's error."""
         ...
 
 
@@ -242,24 +248,12 @@ def _action(action: Any) -> tuple[tuple[float, float], bool]:
     return (x, y), bool(action.get("spray", True))
 
 
-def _target(reply: dict[str, Any]) -> tuple[tuple[float, float], bool]:
-    try:
-        return _action(reply["actions"][0])
-    except (KeyError, IndexError, TypeError, ValueError) as exc:
-        raise LoopError(f"controller's actions reply has no usable target ({exc!r})") from None
-
-
 def _targets(
     reply: dict[str, Any], ids: Sequence[str]
 ) -> tuple[tuple[tuple[float, float], ...], tuple[bool, ...]]:
-    """Each robot's (target, spray) from an ``actions`` reply, in the order of ``ids``.
-
-    One robot takes the reply's first action, whatever its id (chapter 4, as
-    before); several need exactly one action per id.
-    """
-    if len(ids) == 1:
-        target, spray = _target(reply)
-        return (target,), (spray,)
+    """Each robot's (target, spray) from an ``actions`` reply, in the order of ``ids``:
+    exactly one action per robot the simulator has, one robot or several (#25: an
+    action for a robot it does not have is the controller's error, in every chapter)."""
     actions = reply.get("actions")
     if not isinstance(actions, list):
         raise LoopError(f"controller's actions reply has no actions list, got {show(actions)}")
@@ -411,6 +405,26 @@ class ArenaStage:
         targets, sprays = _targets(reply, robot_ids(self.params.n_robots))
         return advance(run, targets, sprays, self.arena, self.params, rng)
 
+    def judge(self, run: EpisodeRun, result: str, reason: str) -> str | None:
+        """A success needs the insect in the goal, a ``restricted`` end in a restricted
+        cell, as the simulator sees it now; a collision and the time-out are the
+        simulator's to say. Another end (the agent's own budget, ``max_iterations``,
+        ``max_seconds``, or its operator's abort) is the agent's to make, never a success."""
+        where = cell_stop(run.world.insect, self.arena)
+        insect = run.world.insect
+        at = f"the simulator's insect at ({insect.x:.0f}, {insect.y:.0f}) mm"
+        if result == "success" and where != "goal":
+            return f"{at} is not in the goal"
+        if reason in ("goal", "restricted") and where != reason:
+            return (
+                f"{at} is not in a {reason} cell"
+                if reason == "restricted"
+                else f"{at} is not in the goal"
+            )
+        if reason in self.ends_at_once:
+            return f"a {reason} is the simulator's to see, and it saw none"
+        return None
+
 
 BUDGET = "budget"
 """Why :func:`run_episode` ended an episode when its ``budget`` of actions was spent."""
@@ -451,6 +465,12 @@ def run_episode(
             on_record(stage.step_record(run, reply))
         if reply.get("type") == "episode_end":
             result, reason = str(reply.get("result")), str(reply.get("reason"))
+            problem = stage.judge(run, result, reason)
+            if problem is not None:
+                raise LoopError(
+                    f"the agent ended episode {episode + 1} as {result} ({reason}) after "
+                    f"{run.iterations} iteration(s), but {problem}"
+                )
             break
         stop = run.stop
         if stop is not None or not stage.acts(reply):

@@ -137,6 +137,9 @@ class LampStage:
     def header(self) -> dict[str, Any]:
         return {}
 
+    def judge(self, run: LampRun, result: str, reason: str) -> str | None:
+        return None  # the lamp has no goal: the toy's controller ends its episodes itself
+
     def act(self, run: LampRun, reply: dict[str, Any], rng: np.random.Generator) -> LampRun:
         clock = run.world.insect
         world = run.world._replace(insect=clock._replace(t=clock.t + 1.0))
