@@ -52,6 +52,66 @@ def _local_workers(scheduler: str) -> int:
     return int(text)
 
 
+def _worker_init(parent: int) -> None:
+    """A pool worker's start (#25 item 9): Ctrl-C is the parent's to handle (a terminal
+    sends it to the whole group: the workers would each print a traceback), and the
+    worker dies with its parent, even one killed with ``kill -9`` (Linux: the parent's
+    death signal; elsewhere, and as a backstop, a thread that watches the parent)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler, which a fork copies
+    with contextlib.suppress(Exception):  # Linux's prctl(PR_SET_PDEATHSIG, SIGKILL)
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            threading.Event().wait(0.5)
+        os._exit(1)  # the parent is gone: nobody waits for this worker's results
+
+    if os.getppid() != parent:
+        os._exit(1)
+    threading.Thread(target=watch, name="briq-parent-watch", daemon=True).start()
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored while child processes start: they inherit the ignoring (a Python
+    started with SIGINT ignored keeps it so), and a terminal's Ctrl-C, which reaches the
+    whole process group, no longer prints a traceback from each of them (#25 item 9)."""
+    import signal
+
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+class WorkerPool(ProcessPoolExecutor):
+    """A process pool whose workers ignore Ctrl-C and die with the parent
+    (:func:`_worker_init`), and which :meth:`stop` ends at once."""
+
+    def __init__(self, max_workers: int) -> None:
+        super().__init__(max_workers=max_workers, initializer=_worker_init,
+                         initargs=(os.getpid(),))  # fmt: skip
+
+    def stop(self) -> None:
+        """Cancel what has not started and end the workers now, the running tasks too
+        (Python 3.14's ``terminate_workers``; 3.11's pool has only a joining shutdown,
+        which would wait for every running task)."""
+        procs = list((getattr(self, "_processes", None) or {}).values())
+        manager = getattr(self, "_executor_manager_thread", None)
+        for proc in procs:
+            with contextlib.suppress(Exception):
+                proc.terminate()
+        if manager is not None:  # it marks every future broken: none is cancelled under it
+            manager.join(timeout=2.0)
+        self.shutdown(wait=False)
+
+
 def check_executor(kind: str, jobs: int | None, scheduler: str | None) -> None:
     """Refuse options that do not go together, before anything is opened or run."""
     if kind == "process":
@@ -118,7 +178,7 @@ def open_executor(kind: str, jobs: int | None, scheduler: str | None) -> Iterato
         if n == 1:
             yield None
             return
-        with ProcessPoolExecutor(max_workers=n) as pool:
+        with WorkerPool(n) as pool:
             yield pool
         return
     try:
@@ -131,11 +191,12 @@ def open_executor(kind: str, jobs: int | None, scheduler: str | None) -> Iterato
         client: Any
         if scheduler.startswith("local:"):
             n = _local_workers(scheduler)
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+            with _sigint_ignored():  # the workers start with Ctrl-C ignored: it is ours to handle
+                cluster = stack.enter_context(
+                    LocalCluster(
+                        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+                    )
                 )
-            )
             client = stack.enter_context(Client(cluster))
         else:
             client = stack.enter_context(_connect(scheduler))

@@ -11,7 +11,6 @@ import contextlib
 import io
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -23,6 +22,7 @@ from briq import experiments, sim
 from briq.agents.common import LearnerError
 from briq.chapters import DEFAULT_MODE
 from briq.cli.chapters import chapter_of, configure, design_of
+from briq.cli.executors import WorkerPool
 from briq.cli.files import (
     SetupError,
     distinct_outputs,
@@ -344,7 +344,7 @@ def experiment_command(
             f"sim-config {sim_config}",
         )  # fmt: skip
         pool_map = (
-            stack.enter_context(ProcessPoolExecutor(max_workers=jobs)).map if jobs > 1 else map
+            stack.enter_context(WorkerPool(jobs)).map if jobs > 1 else map
         )
         try:
             lines, doc = design.run(setup, pool_map)

@@ -19,7 +19,6 @@ import os
 import signal
 import sys
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import IO, Any
@@ -28,7 +27,7 @@ import click
 
 from briq import codec, sweeps
 from briq.cli.chapters import design_of, registry
-from briq.cli.executors import check_executor, open_executor
+from briq.cli.executors import WorkerPool, check_executor, open_executor
 from briq.cli.files import SetupError, read_mapping, require_folder
 from briq.cli.run import reported
 from briq.cli.statefile import StateFileError, StateLock, StateLocked, write_atomic
@@ -118,17 +117,23 @@ class Terminated(Exception):
 
 
 @contextlib.contextmanager
-def _terminate_as_interrupt() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` in the main thread while the sweep runs."""
+def _stop_on_signals(executor: Any) -> Iterator[None]:
+    """While the sweep runs, SIGINT raises KeyboardInterrupt and SIGTERM
+    :class:`Terminated` in the main thread, after a process pool's workers were stopped
+    (:meth:`~briq.cli.executors.WorkerPool.stop`: the running tasks too, so the exit
+    does not wait for them, #25 item 9)."""
 
     def handler(signum: int, frame: Any) -> None:
-        raise Terminated
+        if isinstance(executor, WorkerPool):
+            executor.stop()
+        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
-    old = signal.signal(signal.SIGTERM, handler)
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGINT)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for sig, h in old.items():
+            signal.signal(sig, h)
 
 
 def _plan(name: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
@@ -239,14 +244,12 @@ def sweep_command(name: str, **kw: Any) -> int:
             bar.update(1)
 
         try:
-            with _terminate_as_interrupt():
+            with _stop_on_signals(executor):
                 result = sweeps.run_sweep(plan, executor=executor, done=done, on_task=on_task)
         except (KeyboardInterrupt, Terminated) as exc:
             where = f"; the finished tasks are in {path}: --resume {path} goes on" if path else ""
             how = "terminated" if isinstance(exc, Terminated) else "interrupted"
             click.echo(f"\nbriq sweep: {how} after {bar.pos} of {todo} tasks{where}", err=True)
-            if isinstance(executor, ProcessPoolExecutor):  # no waiting for running tasks
-                executor.shutdown(wait=False, cancel_futures=True)
             return EX_TERMINATED if isinstance(exc, Terminated) else EX_INTERRUPTED
         except Exception as exc:
             if not _lost_worker(exc):
