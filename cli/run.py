@@ -343,9 +343,7 @@ def experiment_command(
             None if sim_config is None else read_mapping(sim_config, "sim-config"),
             f"sim-config {sim_config}",
         )  # fmt: skip
-        pool_map = (
-            stack.enter_context(WorkerPool(jobs)).map if jobs > 1 else map
-        )
+        pool_map = stack.enter_context(WorkerPool(jobs)).map if jobs > 1 else map
         try:
             lines, doc = design.run(setup, pool_map)
         except (ChapterError, LearnerError) as exc:
