@@ -6,7 +6,10 @@ the insect's current area). After an episode, Algorithm 5:
 1. :func:`expertise_measures` (eq. 5.10–5.14): over the M^{k,l} rewards τ of robot
    k in field l, ``avg`` = mean τ, ``cnt`` = mean of 1[τ > δ], ``pst`` = mean of
    τ·1[τ > δ]; ``M = 0`` gives all three 0 (Algorithm 5's else branch).
-   :func:`measures_of` takes ragged ``[robot][field] -> rewards`` lists.
+   :func:`measures_of` takes ragged ``[robot][field] -> rewards`` lists; a
+   :class:`RewardSums` summarises rewards in constant size (:func:`add_rewards`), and
+   :func:`measures_with` gives the measures of a summary followed by lists, for
+   measures over a whole run.
 2. :func:`expertise_score` (eq. 5.19–5.21): S^{k,l} = the exact centroid of the
    shipped rule base ``expertise_ch5`` (Table 5.2) at (avg, cnt, pst).
 3. :func:`share_knowledge` (eq. 5.22–5.23): S^l = Σ_k S^{k,l} and every robot's
@@ -27,6 +30,7 @@ import itertools
 import math
 import numbers
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import overload
 
 import numpy as np
@@ -226,6 +230,119 @@ def measures_of(
     padded = np.zeros(mask.shape)
     padded[mask] = flat  # row-major order: lists[k][l][i] lands at [k, l, i]
     return _measures(padded, counts, mask, d, "lists", nested=True)
+
+
+Sum2 = tuple[float, float]
+"""A sum kept as (hi, lo): hi + lo is the exact sum to about 2^-106 relative, hi that
+rounded to a float (a double-double)."""
+
+
+@dataclass(frozen=True, slots=True)
+class RewardSums:
+    """Rewards summarised per (robot, field) in constant size: what eq. 5.10–5.14 need.
+
+    For robot k in field l, over its M rewards τ: ``count[k][l]`` = M, ``total[k][l]`` =
+    Σ τ, ``above[k][l]`` = Σ 1[τ > δ] and ``positive[k][l]`` = Σ τ·1[τ > δ], the sums as
+    :data:`Sum2` pairs (exact to about 2^-106, so a run of any length loses nothing to
+    rounding); ``delta`` is the δ they were counted with. :func:`add_rewards` folds
+    reward lists in, :func:`measures_with` gives the measures of the summary followed by
+    more lists. A summary is as large after a million rewards as after one.
+    """
+
+    delta: float
+    count: tuple[tuple[int, ...], ...]
+    total: tuple[tuple[Sum2, ...], ...]
+    above: tuple[tuple[int, ...], ...]
+    positive: tuple[tuple[Sum2, ...], ...]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(robots, fields)."""
+        return len(self.count), len(self.count[0]) if self.count else 0
+
+
+def empty_sums(n_robots: int, n_fields: int, delta: float = 0.0) -> RewardSums:
+    """A summary of no reward for ``n_robots`` x ``n_fields`` (every M = 0)."""
+    d = _check_delta(delta)
+    zeros = tuple((0,) * n_fields for _ in range(n_robots))
+    pairs = tuple(((0.0, 0.0),) * n_fields for _ in range(n_robots))
+    return RewardSums(d, zeros, pairs, zeros, pairs)
+
+
+def _fold(pair: Sum2, values: Sequence[float]) -> Sum2:
+    """(hi, lo) of the exact sum of ``pair`` and ``values`` (``math.fsum`` twice)."""
+    parts = [pair[0], pair[1], *values]
+    hi = math.fsum(parts)
+    parts.append(-hi)
+    return hi, math.fsum(parts)  # the exact remainder, rounded once
+
+
+def _cells(sums: RewardSums, lists: Sequence[Sequence[Sequence[float]]]) -> list[list[list[float]]]:
+    """``lists`` (checked by :func:`measures_of` first) as floats, of the summary's shape."""
+    cells = [[[float(v) for v in cell] for cell in row] for row in lists]
+    shape = (len(cells), len(cells[0]) if cells else 0)
+    if shape != sums.shape:
+        raise ExpertiseError(
+            f"lists has {shape[0]} robots x {shape[1]} fields, the summary {sums.shape[0]} x "
+            f"{sums.shape[1]}"
+        )
+    return cells
+
+
+def add_rewards(sums: RewardSums, lists: Sequence[Sequence[Sequence[float]]]) -> RewardSums:
+    """The summary with robot k's rewards ``lists[k][l]`` in field l added (eq. 5.10–5.14).
+
+    ``lists`` must be shaped as the summary (robots x fields) and hold rewards in
+    [−1, 1] (:func:`measures_of`'s checks and errors). The result's measures
+    (:func:`measures_with`) are those of every reward summarised and added, in any
+    order, to about 1e-16.
+
+    >>> s = add_rewards(empty_sums(1, 2), [[[0.5, -0.25], []]])
+    >>> s.count, s.total[0][0], s.above, s.positive[0][0]
+    (((2, 0),), (0.25, 0.0), ((1, 0),), (0.5, 0.0))
+    """
+    measures_of(lists, sums.delta)  # every reward checked, errors naming lists[k][l][i]
+    cells = _cells(sums, lists)
+    d = sums.delta
+    count, total, above, positive = [], [], [], []
+    for k, row in enumerate(cells):
+        count.append(tuple(m + len(c) for m, c in zip(sums.count[k], row, strict=True)))
+        total.append(tuple(_fold(t, c) for t, c in zip(sums.total[k], row, strict=True)))
+        ups = [[v for v in c if v > d] for c in row]
+        above.append(tuple(n + len(u) for n, u in zip(sums.above[k], ups, strict=True)))
+        positive.append(tuple(_fold(p, u) for p, u in zip(sums.positive[k], ups, strict=True)))
+    return RewardSums(d, tuple(count), tuple(total), tuple(above), tuple(positive))
+
+
+def measures_with(
+    sums: RewardSums, lists: Sequence[Sequence[Sequence[float]]]
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(avg, cnt, pst), shaped (robots, fields), of the rewards summarised then ``lists``.
+
+    The measures of eq. 5.10–5.14 over every reward of ``sums`` and of ``lists[k][l]``
+    (with the summary's δ). Where the summary holds no reward of (k, l) they are
+    :func:`measures_of`'s, float for float; elsewhere avg and pst divide the exact sums
+    rounded once (equal to :func:`measures_of` over all the rewards to about 1e-15: it
+    sums them pairwise), and cnt, a count over M, is the same float.
+
+    >>> s = add_rewards(empty_sums(1, 1), [[[0.5, -0.2]]])
+    >>> [float(x[0, 0]) for x in measures_with(s, [[[0.0, 0.9]]])]
+    [0.3, 0.5, 0.35]
+    """
+    avg, cnt, pst = measures_of(lists, sums.delta)
+    cells = _cells(sums, lists)
+    d = sums.delta
+    for k, row in enumerate(cells):
+        for ell, c in enumerate(row):
+            m0 = sums.count[k][ell]
+            if m0 == 0:
+                continue
+            n = m0 + len(c)
+            ups = [v for v in c if v > d]
+            avg[k, ell] = math.fsum([*sums.total[k][ell], *c]) / n
+            cnt[k, ell] = (sums.above[k][ell] + len(ups)) / n
+            pst[k, ell] = math.fsum([*sums.positive[k][ell], *ups]) / n
+    return avg, cnt, pst
 
 
 def _bad_reward(cells: Sequence[Sequence[object]], n_fields: int) -> ExpertiseError:

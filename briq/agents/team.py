@@ -33,9 +33,11 @@ robots' tables per field (Algorithm 5, eq. 5.22–5.23); without it (Experiment 
 control group) the scores are computed and reported but the tables stay apart.
 The measures cover the episode just ended (``measures_over = "episode"``: "During
 each episode, the expertise measurement part stores every robot's specific
-criteria", §5.2.1) or, with ``"run"``, every reward since the team was created
-(which the state file then keeps too: it grows by one float per robot and iteration,
-and so does every save).
+criteria", §5.2.1) or, with ``"run"``, every reward since the team was created: the
+episode's rewards as with ``"episode"``, and the earlier episodes' summed per robot and
+field (:class:`~briq.agents.expertise.RewardSums`, ``Team.history``), so that a step,
+an episode's end and the state file cost as much after a long run as after one
+episode.
 α, Γ, ε follow chapter 5's schedules by episode (eq. 5.24, 5.25; SPEC.md §2).
 The module is an agent of :class:`briq.agents.agent.Agent` (``team.step`` is
 :func:`team_step`, ``team.end_episode`` :func:`end_team_episode`, …).
@@ -66,7 +68,16 @@ from briq.agents.common import (
     snapshot_from,
     unknown_keys,
 )
-from briq.agents.expertise import scores_of, share_knowledge
+from briq.agents.expertise import (
+    ExpertiseError,
+    RewardSums,
+    add_rewards,
+    empty_sums,
+    expertise_score,
+    measures_with,
+    scores_of,
+    share_knowledge,
+)
 from briq.codec import is_finite_number, show
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
@@ -77,7 +88,9 @@ from briq.tasks.ch5 import Ch5Task
 from briq.tasks.observation import MAX_ROBOTS, Observation, Snapshot
 
 FloatArray = npt.NDArray[np.float64]
-SCHEMA = "briq.team/1"
+SCHEMA = "briq.team/2"
+OLD_SCHEMAS = ("briq.team/1",)
+"""Earlier schemas :func:`team_from_dict` still reads (``briq.team/1``: no ``history``)."""
 MEASURES_OVER = ("episode", "run")
 
 
@@ -135,7 +148,11 @@ Rewards = tuple[tuple[tuple[float, ...], ...], ...]
 class Team(Progress):
     """What a team has learned and counted; ``q`` is a read-only float64 array shaped
     (robots, fields, states, actions). Compare ``team_to_dict`` forms, not teams. Its
-    episode counters and tallies are a :class:`~briq.agents.common.Progress`'s."""
+    episode counters and tallies are a :class:`~briq.agents.common.Progress`'s.
+
+    ``rewards`` are the episode's; ``history`` sums the earlier episodes' rewards when
+    the measures cover the run (``measures_over = "run"``), None when there are none.
+    """
 
     q: FloatArray
     rewards: Rewards
@@ -144,6 +161,7 @@ class Team(Progress):
         None  # the last episode end's, per robot and field
     )
     shared: bool = False  # whether the last episode end shared the tables
+    history: RewardSums | None = None  # the earlier episodes' rewards, summed
 
 
 @dataclass(frozen=True, slots=True)
@@ -262,7 +280,7 @@ def team_step(
     pending, targets, explored, order = (None, None, None, None) if o.chosen is None else o.chosen
     new = Team(  # not dataclasses.replace: this is the hot path, and replace costs 20 us
         q=o.q, rewards=rewards, pending=pending, scores=team.scores, shared=team.shared,
-        **o.progress,
+        history=team.history, **o.progress,
     )  # fmt: skip
     decision = TeamDecision(
         **o.decision, field=config.task.field_of(o.decision["area"]),
@@ -285,9 +303,25 @@ def random_order(n: int, rng: np.random.Generator) -> tuple[int, ...]:
 def team_scores(config: TeamConfig, team: Team) -> FloatArray:
     """Every robot's expertise score per field from the rewards recorded (eq. 5.10–5.21).
 
-    Shaped (robots, fields); a (k, l) with no reward has measures 0 (Algorithm 5).
+    Shaped (robots, fields); a (k, l) with no reward has measures 0 (Algorithm 5). The
+    rewards are the episode's and, with a ``history``, the earlier ones it sums.
     """
-    return scores_of(team.rewards, config.delta, config.expertise)
+    if team.history is None:
+        return scores_of(team.rewards, config.delta, config.expertise)
+    if team.history.delta != config.delta:
+        raise LearnerError(
+            f"the team's summed rewards were counted with delta {team.history.delta!r}, "
+            f"the config has {config.delta!r}"
+        )
+    avg, cnt, pst = measures_with(team.history, team.rewards)
+    return np.asarray(expertise_score(avg, cnt, pst, config.expertise), dtype=np.float64)
+
+
+def _run_history(config: TeamConfig, team: Team) -> RewardSums:
+    """The team's history with the episode's rewards added."""
+    n, f = config.n_robots, config.task.n_fields
+    start = empty_sums(n, f, config.delta) if team.history is None else team.history
+    return add_rewards(start, team.rewards)
 
 
 def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
@@ -299,11 +333,12 @@ def end_team_episode(config: TeamConfig, team: Team, result: str) -> Team:
     closed = close(team, result, config.task.arena.start_area)
     scores = team_scores(config, team)
     q = share_knowledge(team.q, scores) if config.share else team.q
-    rewards = _empty_rewards(config) if config.measures_over == "episode" else team.rewards
+    run = config.measures_over == "run"
     return replace(
         team,
         q=q,
-        rewards=rewards,
+        rewards=_empty_rewards(config),
+        history=_run_history(config, team) if run else None,
         scores=tuple(tuple(float(v) for v in row) for row in scores),
         shared=config.share,
         **closed,
@@ -330,6 +365,7 @@ def team_to_dict(team: Team, config: TeamConfig) -> dict[str, Any]:
         "rewards": [[list(r) for r in rk] for rk in team.rewards],
         "scores": None if team.scores is None else [list(r) for r in team.scores],
         "shared": team.shared,
+        "history": None if team.history is None else _history_dict(team.history),
         **progress_dict(team),
     }
 
@@ -358,6 +394,71 @@ def _rewards_from(raw: Any, config: TeamConfig, problems: list[str]) -> Rewards:
             f"rewards must be {n} x {f} lists of rewards in [-1, 1] (robots x fields), got {show(raw)}"
         )
         return _empty_rewards(config)
+
+
+def _history_dict(h: RewardSums) -> dict[str, Any]:
+    return {
+        "delta": h.delta,
+        "count": [list(r) for r in h.count],
+        "total": [[list(p) for p in r] for r in h.total],
+        "above": [list(r) for r in h.above],
+        "positive": [[list(p) for p in r] for r in h.positive],
+    }
+
+
+def _history_from(raw: Any, config: TeamConfig, problems: list[str]) -> RewardSums | None:
+    """A saved :func:`_history_dict`: counts, sums within their bounds, δ the config's."""
+    if raw is None:
+        return None
+    n, f = config.n_robots, config.task.n_fields
+
+    def grid(v: Any, read: Any) -> tuple[tuple[Any, ...], ...]:
+        if not (isinstance(v, list) and len(v) == n):
+            raise TypeError
+        rows = tuple(tuple(read(x) for x in r) if isinstance(r, list) else () for r in v)
+        if any(len(r) != f for r in rows):
+            raise TypeError
+        return rows
+
+    def pair(v: Any) -> tuple[float, float]:
+        a, b = reals(v, 2)
+        return a, b
+
+    try:
+        if not (isinstance(raw, dict) and set(raw) == set(HISTORY_KEYS)):
+            raise TypeError
+        h = RewardSums(
+            real(raw["delta"]), grid(raw["count"], index), grid(raw["total"], pair),
+            grid(raw["above"], index), grid(raw["positive"], pair),
+        )  # fmt: skip
+    except (TypeError, ValueError):
+        problems.append(
+            f"history must be null or {{{', '.join(HISTORY_KEYS)}}} with {n} x {f} counts "
+            f"and (hi, lo) sums, got {show(raw)}"
+        )
+        return None
+    for k in range(n):
+        for ell in range(f):
+            m, c = h.count[k][ell], h.above[k][ell]
+            t, p = sum(h.total[k][ell]), sum(h.positive[k][ell])
+            if not (m >= 0 and 0 <= c <= m and abs(t) <= m and abs(p) <= m):
+                problems.append(
+                    f"history[{k}][{ell}]: count {m}, above {c}, total {t!r}, positive {p!r} "
+                    "are not the sums of rewards in [-1, 1]"
+                )
+                return None
+    if not any(any(r) for r in h.count):
+        return empty_sums(n, f, config.delta)  # no reward: δ does not matter
+    if h.delta != config.delta:
+        problems.append(
+            f"history was counted with delta {h.delta!r}, not {config.delta!r}: its summed "
+            "rewards cannot be counted again (resume with the same delta)"
+        )
+        return None
+    return h
+
+
+HISTORY_KEYS = ("delta", "count", "total", "above", "positive")
 
 
 def _scores_from(
@@ -414,14 +515,16 @@ def _pending_from(p: Any, config: TeamConfig, problems: list[str]) -> TeamPendin
 def team_from_dict(d: Any, config: TeamConfig) -> Team:
     """Rebuild a team saved by :func:`team_to_dict`; every problem is named.
 
-    The state must have this schema and have been written for the same sharing,
+    The state must have this schema (or ``briq.team/1``, whose reward lists become the
+    summary with ``measures_over = "run"``) and have been written for the same sharing,
     arena, team size and rule bases as ``config``; the tables must have the task's
     shape and be finite.
     """
     if not isinstance(d, dict):
         raise LearnerError(f"team state must be an object, got {type(d).__name__}")
-    if d.get("schema") != SCHEMA:
-        raise LearnerError(f"schema must be {SCHEMA!r}, got {show(d.get('schema'))}")
+    schema = d.get("schema")
+    if schema != SCHEMA and schema not in OLD_SCHEMAS:
+        raise LearnerError(f"schema must be {SCHEMA!r}, got {show(schema)}")
     task = config.task
     problems: list[str] = []
     for key, want in (
@@ -442,10 +545,32 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
     if not isinstance(shared, bool):
         problems.append(f"shared must be true or false, got {show(shared)}")
         shared = False
+    if schema == SCHEMA:
+        history = _history_from(d.get("history"), config, problems)
+    else:
+        rewards, history = _migrated(config, rewards)
     progress = progress_from(d, task.arena, problems)
     pending = _pending_from(d.get("pending"), config, problems)
     refuse(problems)
-    return Team(q=q, rewards=rewards, pending=pending, scores=scores, shared=shared, **progress)
+    return Team(
+        q=q, rewards=rewards, pending=pending, scores=scores, shared=shared, history=history,
+        **progress,
+    )  # fmt: skip
+
+
+def _migrated(config: TeamConfig, rewards: Rewards) -> tuple[Rewards, RewardSums | None]:
+    """A ``briq.team/1``'s rewards (every one since the start, with ``"run"``) as /2 keeps them.
+
+    With ``measures_over = "run"`` they become the summary (the measures are the same, to
+    about 1e-15); with ``"episode"`` they are the episode's, as they were.
+    """
+    if config.measures_over != "run":
+        return rewards, None
+    try:
+        sums = add_rewards(empty_sums(config.n_robots, config.task.n_fields, config.delta), rewards)
+    except ExpertiseError:  # pragma: no cover - _rewards_from has checked them
+        return rewards, None
+    return _empty_rewards(config), sums
 
 
 team_episode_in_progress = in_progress

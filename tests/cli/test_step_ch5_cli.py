@@ -49,7 +49,7 @@ def test_the_state_holds_every_robots_tables_and_resumes(tmp_path):
     saved = json.loads(state.read_text())
     team = saved["learner"]
     assert (saved["mode"], team["schema"], team["robots"], team["episode"]) == (
-        "ch5", "briq.team/1", 2, 1,
+        "ch5", "briq.team/2", 2, 1,
     )  # fmt: skip
     assert [len(team["q"]), len(team["q"][0]), len(team["q"][0][0]), len(team["q"][0][0][0])] == [
         2, 3, 64, 24,

@@ -189,7 +189,10 @@ def test_the_control_group_scores_but_keeps_its_tables_apart():
     out = end_team_episode(cfg, team, "success")
     np.testing.assert_array_equal(out.q, q)
     assert out.scores[0][0] > out.scores[1][0] and not out.shared
-    assert out.rewards == rewards  # measures_over = "run" keeps them
+    # measures_over = "run" keeps them, summed: the next episode's measures count them.
+    assert out.rewards == (((), (), ()), ((), (), ())) and out.history.count == ((1, 0, 0),) * 2
+    assert (out.history.total[0][0], out.history.total[1][0]) == ((0.5, 0.0), (-0.6, 0.0))
+    np.testing.assert_array_equal(briq.team_scores(cfg, out), briq.team_scores(cfg, team))
 
 
 def test_schedules_follow_chapter_5_by_episode():
@@ -246,7 +249,7 @@ def test_a_team_round_trips_through_its_json_form():
     [
         ({"share": False}, "state was written for share false, not true"),
         ({"robots": 3}, "state was written for robots 3, not 2"),
-        ({"schema": "briq.learner/1"}, "schema must be 'briq.team/1', got \"briq.learner/1\""),
+        ({"schema": "briq.learner/1"}, "schema must be 'briq.team/2', got \"briq.learner/1\""),
     ],
 )
 def test_a_team_state_for_another_setup_is_refused(change, message):
