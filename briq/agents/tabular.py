@@ -52,6 +52,7 @@ from briq.agents.common import (
     snapshot_from,
     unknown_keys,
 )
+from briq.arguments import instance
 from briq.codec import show
 from briq.rl.qtable import epsilon_greedy, q_update, zero_table
 from briq.rl.schedules import PRESETS, Schedules
@@ -128,7 +129,11 @@ def epsilon(config: LearnerConfig, learner: Learner) -> float:
 
 def init_learner(config: LearnerConfig | None = None) -> Learner:
     """A fresh learner: Q = 0 (every action of every state a tie), episode 0."""
-    cfg = LearnerConfig() if config is None else config
+    cfg = (
+        LearnerConfig()
+        if config is None
+        else instance("config", config, LearnerConfig, LearnerError)
+    )
     refuse(cfg.problems())
     task = cfg.task
     return Learner(q=zero_table(task.n_states, task.n_actions), area=task.arena.start_area)
@@ -231,6 +236,7 @@ def learner_from_dict(d: Any, config: LearnerConfig) -> Learner:
     reward mode and arena as ``config``; the Q-table must have the task's shape and
     be finite.
     """
+    instance("config", config, LearnerConfig, LearnerError)
     if not isinstance(d, dict):
         raise LearnerError(f"learner state must be an object, got {type(d).__name__}")
     if d.get("schema") != SCHEMA:
@@ -265,6 +271,7 @@ def config_from_dict(d: Any, base: LearnerConfig) -> LearnerConfig:
     ``standoff_mm``, ``simple_threshold``. Unknown keys and bad values are all
     reported at once.
     """
+    instance("base", base, LearnerConfig, LearnerError)
     problems = unknown_keys(d, CONFIG_KEYS)
     schedules = schedules_from(d, base.schedules, problems)
     task = replace(base.task, **task_changes(d, problems))

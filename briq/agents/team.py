@@ -78,6 +78,7 @@ from briq.agents.expertise import (
     scores_of,
     share_knowledge,
 )
+from briq.arguments import instance
 from briq.codec import is_finite_number, show
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
@@ -190,7 +191,7 @@ def _empty_rewards(config: TeamConfig) -> Rewards:
 
 def init_team(config: TeamConfig | None = None) -> Team:
     """A fresh team: every table 0 (every action a tie), no rewards, episode 0."""
-    cfg = TeamConfig() if config is None else config
+    cfg = TeamConfig() if config is None else instance("config", config, TeamConfig, LearnerError)
     refuse(cfg.problems())
     t = cfg.task
     q = np.zeros((cfg.n_robots, t.n_fields, t.n_states, t.n_actions))
@@ -520,6 +521,7 @@ def team_from_dict(d: Any, config: TeamConfig) -> Team:
     arena, team size and rule bases as ``config``; the tables must have the task's
     shape and be finite.
     """
+    instance("config", config, TeamConfig, LearnerError)
     if not isinstance(d, dict):
         raise LearnerError(f"team state must be an object, got {type(d).__name__}")
     schema = d.get("schema")
@@ -588,6 +590,7 @@ def team_config_from_dict(d: Any, base: TeamConfig) -> TeamConfig:
     for one robot), ``max_iterations``, ``max_seconds``, ``delta`` (δ of eq. 5.11,
     5.13) and ``measures_over`` (``"episode"`` or ``"run"``).
     """
+    instance("base", base, TeamConfig, LearnerError)
     problems = unknown_keys(d, TEAM_KEYS, " for a team")
     schedules = schedules_from(d, base.schedules, problems)
     budget = {k: d[k] for k in ("max_iterations", "max_seconds") if k in d}

@@ -23,7 +23,16 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from briq.fuzzy.rulebase import Rule, RuleBase, RuleBaseError, Term, Variable, check
+from briq.fuzzy.rulebase import (
+    Rule,
+    RuleBase,
+    RuleBaseError,
+    Term,
+    Variable,
+    check,
+    spec_of,
+    text_of,
+)
 
 _TOKEN = re.compile(
     r"(?P<num>[+-]?(?:\d+(?:\.\d+)?|\.\d+)(?:[eE][+-]?\d+)?)"
@@ -403,7 +412,7 @@ _RB_WORDS = ("AND", "ACT", "ACCU", "OR", "RULE", "END_RULEBLOCK")
 
 def from_fcl(text: str, source: str = "<fcl>") -> RuleBase:
     """Parse FCL text into a validated :class:`RuleBase` (see the module docstring)."""
-    return _Parser(text, source).parse()
+    return _Parser(text_of(text), source).parse()
 
 
 def _num(v: float) -> str:
@@ -415,6 +424,7 @@ def to_fcl(rb: RuleBase) -> str:
 
     Raises :class:`FclError` if a name is not an FCL identifier.
     """
+    spec_of(rb)
     check(rb)
     if rb.name and not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", rb.name):
         raise FclError([f"rule base name {rb.name!r} is not an FCL identifier"])

@@ -19,7 +19,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from briq.fuzzy.rulebase import Rule, RuleBase, RuleBaseError, Term, Variable, check
+from briq.fuzzy.rulebase import (
+    Rule,
+    RuleBase,
+    RuleBaseError,
+    Term,
+    Variable,
+    check,
+    spec_of,
+    text_of,
+)
 
 _RESOLUTION = 10000
 
@@ -48,7 +57,7 @@ def _term_fll(t: Term) -> str:
 
 def to_fll(rb: RuleBase) -> str:
     """The rule base in FLL, readable by fuzzylite and pyfuzzylite (``Centroid 10000``)."""
-    check(rb)
+    check(spec_of(rb))
     lines = [f"Engine: {rb.name}"]
     if rb.description:
         lines.append(f"  description: {rb.description}")
@@ -302,4 +311,4 @@ class _Reader:
 
 def from_fll(text: str, source: str = "<fll>") -> RuleBase:
     """Parse FLL text into a validated :class:`RuleBase` (see the module docstring)."""
-    return _Reader(source).read(text)
+    return _Reader(source).read(text_of(text))

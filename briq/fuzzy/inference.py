@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from briq._memo import IdentityMemo
+from briq.arguments import real
 from briq.codec import is_finite_number, show
 from briq.fuzzy.rulebase import RuleBase, Term, check
 
@@ -82,7 +83,13 @@ def _value_at(
 
 def evaluate_points(pts: Sequence[tuple[float, float]], u: float) -> float:
     """μ(u) of an FCL point list: linear between points, constant beyond, left-continuous."""
-    return _value_at(pts, float(u))
+    x = real("u", u, InferenceError, finite=False)  # ±inf: the constant beyond the points
+    try:
+        return _value_at(pts, x)
+    except (TypeError, ValueError, IndexError):
+        raise InferenceError(
+            f"pts must be a non-empty sequence of (x, mu) number pairs, got {show(pts)}"
+        ) from None
 
 
 class _Fuzzifier:
@@ -548,6 +555,10 @@ def compile_rulebase(rb: RuleBase | CompiledRuleBase) -> CompiledRuleBase:
     """
     if isinstance(rb, CompiledRuleBase):
         return rb
+    if not isinstance(rb, RuleBase):
+        raise InferenceError(
+            f"rb must be a RuleBase or a CompiledRuleBase, got {type(rb).__name__} {show(rb)}"
+        )
     return _BY_ID(rb)
 
 

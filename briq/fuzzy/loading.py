@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from briq.data import Kind, from_text, load
-from briq.fuzzy.rulebase import RuleBase, RuleBaseError, rulebase_from_dict
+from briq.fuzzy.rulebase import RuleBase, RuleBaseError, rulebase_from_dict, text_of
 
 SHIPPED = ("reward_ch4", "reward_ch5", "expertise_ch5")
 """Names of the rule bases that ship with briq."""
@@ -52,7 +52,8 @@ RULEBASES: Kind[RuleBase] = Kind(
 
 def parse_rulebase_text(text: str, fmt: str, source: str = "<text>") -> RuleBase:
     """Parse rule-base text in one of the formats ``toml``, ``json``, ``fcl``, ``fll``."""
-    if f".{fmt}" not in RULEBASES.suffixes:
+    text_of(text)
+    if not isinstance(fmt, str) or f".{fmt}" not in RULEBASES.suffixes:
         raise RuleBaseError([f"unknown format {fmt!r} (expected toml, json, fcl or fll)"], source)
     return from_text(RULEBASES, text, f".{fmt}", source)
 

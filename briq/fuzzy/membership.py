@@ -13,10 +13,14 @@ integral, and one rule for all shapes keeps point lists (FCL) and shapes equal.
 
 from __future__ import annotations
 
+import math
+import numbers
 from typing import overload
 
 import numpy as np
 import numpy.typing as npt
+
+from briq.codec import show
 
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = float | int | npt.ArrayLike
@@ -28,7 +32,13 @@ class MembershipError(ValueError):
 
 def _check_order(shape: str, names: str, values: tuple[float, ...]) -> None:
     for v, n in zip(values, names, strict=True):
-        if not np.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            raise MembershipError(f"{shape}: parameter {n} must be a finite number, got {show(v)}")
+        try:
+            finite = math.isfinite(v)
+        except OverflowError:  # an int beyond the largest float
+            finite = False
+        if not finite:
             raise MembershipError(f"{shape}: parameter {n} must be finite, got {v!r}")
     for i in range(len(values) - 1):
         if values[i] > values[i + 1]:
@@ -39,7 +49,10 @@ def _check_order(shape: str, names: str, values: tuple[float, ...]) -> None:
 
 
 def _as_input(u: ArrayLike) -> tuple[FloatArray, bool]:
-    arr = np.asarray(u, dtype=np.float64)
+    try:
+        arr = np.asarray(u, dtype=np.float64)
+    except (ValueError, TypeError, OverflowError):
+        raise MembershipError(f"membership input u must be numbers, got {show(u)}") from None
     if np.isnan(arr).any():
         raise MembershipError("membership input u contains NaN")
     return arr, arr.ndim == 0

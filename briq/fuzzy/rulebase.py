@@ -254,8 +254,23 @@ def _validate_variable(where: str, var: Variable) -> list[str]:
     return problems
 
 
+def spec_of(rb: object, name: str = "rb") -> RuleBase:
+    """``rb`` itself when it is a :class:`RuleBase`, else a :class:`RuleBaseError` naming it."""
+    if not isinstance(rb, RuleBase):
+        raise RuleBaseError([f"{name} must be a RuleBase, got {type(rb).__name__} {show(rb)}"])
+    return rb
+
+
+def text_of(text: object, name: str = "text") -> str:
+    """``text`` itself when it is a str, else a :class:`RuleBaseError` naming it."""
+    if not isinstance(text, str):
+        raise RuleBaseError([f"{name} must be a str, got {type(text).__name__} {show(text)}"])
+    return text
+
+
 def validate(rb: RuleBase) -> list[str]:
     """Every problem of a rule base spec, as messages; an empty list means valid."""
+    spec_of(rb)
     problems: list[str] = []
     if not rb.inputs:
         problems.append("rule base has no input variables")
@@ -422,6 +437,7 @@ def _variable_to_dict(v: Variable) -> dict[str, Any]:
 
 def rulebase_to_dict(rb: RuleBase) -> dict[str, Any]:
     """The JSON-ready dict form; ``rulebase_from_dict(rulebase_to_dict(rb)) == rb``."""
+    spec_of(rb)
     return {
         "name": rb.name,
         "description": rb.description,

@@ -28,6 +28,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from briq.codec import show
+
 MIN_POINTS = 8
 
 
@@ -46,7 +48,12 @@ def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
     ...                             [-15, -8], [0, -10]]), 6)
     0.0
     """
-    p = np.asarray(points, dtype=np.float64)
+    try:
+        p = np.asarray(points, dtype=np.float64)
+    except (ValueError, TypeError, OverflowError):
+        raise ContourError(
+            f"points must be an (n, 2) array of numbers, got {show(points)}"
+        ) from None
     if p.ndim != 2 or p.shape[1] != 2:
         raise ContourError(f"points must have shape (n, 2), got {p.shape}")
     n = p.shape[0]
@@ -54,7 +61,7 @@ def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
         raise ContourError(f"a contour needs at least {MIN_POINTS} points, got {n}")
     if not np.isfinite(p).all():
         raise ContourError("contour points must be finite, got a NaN or an infinity")
-    if not 0.0 < top < 1.0:
+    if isinstance(top, bool) or not isinstance(top, float | int) or not 0.0 < top < 1.0:
         raise ContourError(f"top must be in (0, 1), got {top!r}")
     x, y = _in_range(p).T
     cx = math.fsum(x.tolist()) / n

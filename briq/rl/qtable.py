@@ -13,6 +13,9 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from briq.arguments import instance, real
+from briq.codec import show
+
 FloatArray = npt.NDArray[np.float64]
 
 
@@ -21,6 +24,7 @@ class QLearningError(ValueError):
 
 
 def _rate(name: str, v: float) -> float:
+    v = real(name, v, QLearningError, finite=False)
     if not (math.isfinite(v) and 0.0 <= v <= 1.0):
         raise QLearningError(f"{name} must be in [0, 1], got {v!r}")
     return float(v)
@@ -45,14 +49,15 @@ def q_update(
     >>> q.tolist()
     [[0.0, 0.5], [0.0, 0.0]]
     """
+    if not isinstance(q, np.ndarray):
+        raise QLearningError(f"q must be a 2-D numpy array (states x actions), got {show(q)}")
     if q.ndim != 2:
         raise QLearningError(f"q must be a 2-D table (states x actions), got shape {q.shape}")
     n_s, n_a = q.shape
     for name, v, n in (("s", s, n_s), ("s_next", s_next, n_s), ("a", a, n_a)):
         if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and 0 <= v < n):
             raise QLearningError(f"{name} must be an integer in [0, {n}), got {v!r}")
-    if not math.isfinite(reward):
-        raise QLearningError(f"reward must be finite, got {reward!r}")
+    reward = real("reward", reward, QLearningError)
     alpha, gamma = _rate("alpha", alpha), _rate("gamma", gamma)
     future = 0.0 if terminal else max(q[s_next].tolist())
     out = q.copy()
@@ -66,7 +71,12 @@ def zero_table(n_states: int, n_actions: int) -> FloatArray:
     for name, v in (("n_states", n_states), ("n_actions", n_actions)):
         if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
             raise QLearningError(f"{name} must be a positive integer, got {v!r}")
-    q = np.zeros((n_states, n_actions))
+    try:
+        q = np.zeros((n_states, n_actions))
+    except (ValueError, MemoryError):
+        raise QLearningError(
+            f"n_states x n_actions = {show(n_states)} x {show(n_actions)} is too large a table"
+        ) from None
     q.setflags(write=False)
     return q
 
@@ -90,17 +100,34 @@ def epsilon_greedy(
     is the one of Algorithm 2 (explore when a uniform draw is below ε); Algorithm 4
     prints it the other way round, a typo (SPEC.md §2).
     """
-    vals = np.asarray(q_row, dtype=np.float64).tolist()
+    try:
+        vals = np.asarray(q_row, dtype=np.float64).tolist()
+    except (ValueError, TypeError, OverflowError):
+        vals = None
     if not isinstance(vals, list) or not vals or isinstance(vals[0], list):
-        raise QLearningError(f"q_row must be a non-empty 1-D array, got {q_row!r}")
+        raise QLearningError(f"q_row must be a non-empty 1-D array of numbers, got {show(q_row)}")
+    if not math.isfinite(sum(vals)) and not all(map(math.isfinite, vals)):
+        raise QLearningError(f"q_row must hold finite values, got {show(vals)}")
     eps = _rate("epsilon", epsilon)
+    instance("rng", rng, np.random.Generator, QLearningError)
     n = len(vals)
-    acts = list(range(n)) if allowed is None else [int(k) for k in allowed]
+    if allowed is None:
+        acts = list(range(n))
+    elif isinstance(allowed, str | bytes) or not hasattr(allowed, "__iter__"):
+        raise QLearningError(f"allowed must be a sequence of action indices, got {show(allowed)}")
+    else:
+        acts = [_action(k) for k in allowed]
     if not acts:
         raise QLearningError("allowed is empty: no action can be chosen")
     if min(acts) < 0 or max(acts) >= n:
         raise QLearningError(f"allowed actions must lie in [0, {n}), got {sorted(set(acts))}")
     return _choose(vals, acts, eps, rng)
+
+
+def _action(k: object) -> int:
+    if isinstance(k, bool) or not isinstance(k, int | np.integer):
+        raise QLearningError(f"allowed must hold integer action indices, got {show(k)}")
+    return int(k)
 
 
 def _choose(

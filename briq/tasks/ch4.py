@@ -25,11 +25,13 @@ one is configured (the thesis prints none, and one success took 129 iterations).
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from briq import geometry
+from briq.codec import show
 from briq.fuzzy.inference import evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
@@ -218,6 +220,9 @@ def budget_problems(max_iterations: int | None, max_seconds: float | None) -> li
 
 def state_index(heading_sector: int, goal_sector: int) -> int:
     """(heading sector, goal sector), each 1…8 → state 0…63 = 8 (h − 1) + (g − 1)."""
+    for name, v in (("heading_sector", heading_sector), ("goal_sector", goal_sector)):
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+            raise ReactionError(f"{name} must be an integer in 1..8, got {show(v)}")
     return STATES.encode(heading_sector - 1, goal_sector - 1)
 
 

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from briq.arguments import real
+from briq.codec import show
 from briq.fuzzy.inference import CompiledRuleBase, evaluate
 from briq.fuzzy.loading import load_rulebase
 from briq.fuzzy.rulebase import RuleBase
@@ -118,8 +120,7 @@ def simple_reward(dd: float, de: float, threshold: float = 25.0) -> float:
     (1.0, -1.0, 0.0)
     """
     for n, v in (("dd", dd), ("de", de), ("threshold", threshold)):
-        if not math.isfinite(v):
-            raise ReactionError(f"{n} must be finite, got {v!r}")
+        real(n, v, ReactionError)
     if de > threshold:
         if dd > threshold:
             return 1.0
@@ -139,7 +140,7 @@ def fuzzy_reward(
     -0.587804878049
     """
     rb = load_rulebase("reward_ch4") if rulebase is None else rulebase
-    return evaluate(rb, float(dd), float(de))
+    return evaluate(rb, real("dd", dd, ReactionError), real("de", de, ReactionError))
 
 
 STANDOFF_MM = 230.0
@@ -154,10 +155,19 @@ def action_point(
     insect_xy: tuple[float, float], action: int, standoff_mm: float = STANDOFF_MM
 ) -> tuple[float, float]:
     """The target of action 0…7 (sector ``action + 1``): ``action_points(insect_xy)[action]``."""
-    if not (isinstance(action, int) and 0 <= action < 8):
-        raise ReactionError(f"action must be an integer in 0..7, got {action!r}")
+    if not (isinstance(action, int) and not isinstance(action, bool) and 0 <= action < 8):
+        raise ReactionError(f"action must be an integer in 0..7, got {show(action)}")
     c, s = _UNIT8[action]
-    return insect_xy[0] + standoff_mm * c, insect_xy[1] + standoff_mm * s
+    try:
+        x, y = insect_xy[0] + standoff_mm * c, insect_xy[1] + standoff_mm * s
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError
+    except (TypeError, ValueError, IndexError, KeyError):
+        raise ReactionError(
+            f"insect_xy must be an (x, y) pair of finite numbers and standoff_mm a finite "
+            f"number, got {show(insect_xy)} and {show(standoff_mm)}"
+        ) from None
+    return x, y
 
 
 def action_points(

@@ -1,0 +1,59 @@
+"""Checks of a public function's arguments: each names the argument and shows the value.
+
+Every room raises its own error (a ``ValueError`` subclass: ``QLearningError``,
+``AngleError``, …), so each check takes the error class to raise. A check returns the
+value as the function uses it (a float, an int, a tuple of floats); valid values pass
+unchanged, so results do not change (#25, item 7).
+
+>>> real("alpha", 0.5, ValueError)
+0.5
+>>> real("alpha", "0.5", ValueError)
+Traceback (most recent call last):
+...
+ValueError: alpha must be a finite real number, got "0.5"
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any, TypeVar
+
+from briq.codec import show
+
+T = TypeVar("T")
+
+
+def real(name: str, value: Any, error: type[Exception], *, finite: bool = True) -> float:
+    """``value`` as a float: a real number (int, float, numpy scalar), not a bool; finite
+    unless ``finite=False`` (NaN is refused either way)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise error(f"{name} must be a{' finite' if finite else ''} real number, got {show(value)}")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise error(f"{name} must be a finite real number, got {show(value)}") from None
+    if math.isnan(v) or (finite and math.isinf(v)):
+        raise error(f"{name} must be {'finite' if finite else 'a number'}, got {v!r}")
+    return v
+
+
+def integer(name: str, value: Any, error: type[Exception]) -> int:
+    """``value`` as an int: an integer (int or numpy integer), not a bool."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise error(f"{name} must be an integer, got {show(value)}")
+    return int(value)
+
+
+def point(name: str, value: Any, error: type[Exception], n: int = 2) -> tuple[float, ...]:
+    """``value`` as ``n`` finite floats: a sequence (tuple, list, 1-D array) of n real numbers."""
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != n:
+        raise error(f"{name} must be {n} finite real numbers, got {show(value)}")
+    return tuple(real(f"{name}[{i}]", v, error) for i, v in enumerate(value))
+
+
+def instance(name: str, value: Any, cls: type[T], error: type[Exception]) -> T:
+    """``value`` itself when it is a ``cls``."""
+    if not isinstance(value, cls):
+        raise error(f"{name} must be a {cls.__name__}, got {type(value).__name__} {show(value)}")
+    return value

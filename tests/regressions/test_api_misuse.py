@@ -1,0 +1,179 @@
+"""Issue #25 item 7: the Python API given wrong types and values answers with briq's errors.
+
+Each call below once raised a raw ``IndexError``, ``KeyError``, ``AttributeError`` or a
+bare ``TypeError`` / ``ValueError`` that did not say which argument was wrong. Every
+one now raises its module's own ``ValueError`` subclass, naming the argument.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+import briq
+from briq.agents.common import LearnerError
+from briq.fuzzy.inference import InferenceError
+from briq.fuzzy.membership import MembershipError
+from briq.fuzzy.rulebase import RuleBaseError
+from briq.geometry.angles import AngleError
+from briq.geometry.contour import ContourError, heading_from_contour
+from briq.rl.qtable import QLearningError
+from briq.tasks.reaction import ReactionError
+
+NAN, INF = math.nan, math.inf
+RB = briq.load_rulebase("reward_ch4")
+
+
+def rng():
+    return np.random.default_rng(0)
+
+
+class Weird:
+    pass
+
+
+CASES = [
+    # the issue's example, verbatim
+    (lambda: briq.epsilon_greedy([NAN, 1], 0, rng()), QLearningError, "q_row"),
+    (lambda: briq.epsilon_greedy([INF, 1], 0, rng()), QLearningError, "q_row"),
+    (lambda: briq.epsilon_greedy("ab", 0, rng()), QLearningError, "q_row"),
+    (lambda: briq.epsilon_greedy([0, 1], "x", rng()), QLearningError, "epsilon"),
+    (lambda: briq.epsilon_greedy([0, 1], None, rng()), QLearningError, "epsilon"),
+    (lambda: briq.epsilon_greedy([0, 1], 0, None), QLearningError, "rng"),
+    (lambda: briq.epsilon_greedy([0, 1], 0, 7), QLearningError, "rng"),
+    (lambda: briq.epsilon_greedy([0, 1], 0, rng(), [0.5]), QLearningError, "allowed"),
+    (lambda: briq.epsilon_greedy([0, 1], 0, rng(), [True]), QLearningError, "allowed"),
+    (lambda: briq.epsilon_greedy([0, 1], 0, rng(), 3), QLearningError, "allowed"),
+    (lambda: briq.q_update([[0, 0]], 0, 0, 1.0, 0, alpha=0.5, gamma=0.9), QLearningError, "q"),
+    (lambda: briq.q_update(None, 0, 0, 1.0, 0, alpha=0.5, gamma=0.9), QLearningError, "q"),
+    (
+        lambda: briq.q_update(np.zeros((2, 2)), 0, 0, "1", 0, alpha=0.5, gamma=0.9),
+        QLearningError,
+        "reward",
+    ),
+    (
+        lambda: briq.q_update(np.zeros((2, 2)), 0, 0, NAN, 0, alpha=0.5, gamma=0.9),
+        QLearningError,
+        "reward",
+    ),
+    (
+        lambda: briq.q_update(np.zeros((2, 2)), True, 0, 1.0, 0, alpha=0.5, gamma=0.9),
+        QLearningError,
+        "s must",
+    ),
+    (
+        lambda: briq.q_update(np.zeros((2, 2)), 0, 0, 1.0, 0, alpha="a", gamma=0.9),
+        QLearningError,
+        "alpha",
+    ),
+    (
+        lambda: briq.q_update(np.zeros((2, 2)), 0, 0, 1.0, 0, alpha=0.5, gamma=[1]),
+        QLearningError,
+        "gamma",
+    ),
+    (lambda: briq.zero_table(10**20, 2), QLearningError, "n_states"),
+    (lambda: briq.zero_table(True, 2), QLearningError, "n_states"),
+    # fuzzy: evaluate, explain, membership functions, rule bases
+    (lambda: briq.evaluate(None, 1.0, 2.0), InferenceError, "rb must be"),
+    (lambda: briq.evaluate([1, 2], 1.0, 2.0), InferenceError, "rb must be"),
+    (lambda: briq.evaluate(RB, NAN, 2.0), InferenceError, "input"),
+    (lambda: briq.evaluate(RB, "x", 2.0), InferenceError, "input"),
+    (lambda: briq.explain("reward_ch4", 1.0, 2.0), InferenceError, "rb must be"),
+    (lambda: briq.explain(RB, None, 2.0), InferenceError, "input"),
+    (lambda: briq.firing_strengths(Weird(), 1.0), InferenceError, "rb must be"),
+    (lambda: briq.compile_rulebase(np.zeros(2)), InferenceError, "rb must be"),
+    (lambda: briq.evaluate_points([(0, 0), (1, 1)], "x"), InferenceError, "u must"),
+    (lambda: briq.evaluate_points(None, 0.5), InferenceError, "pts must"),
+    (lambda: briq.evaluate_points([], 0.5), InferenceError, "pts must"),
+    (lambda: briq.triangle("x", 0, 0.5, 1), MembershipError, "input u"),
+    (lambda: briq.triangle(NAN, 0, 0.5, 1), MembershipError, "input u"),
+    (lambda: briq.triangle(0.5, "0", 0.5, 1), MembershipError, "parameter a"),
+    (lambda: briq.trapezoid(0.5, 0, None, 0.8, 1), MembershipError, "parameter b"),
+    (lambda: briq.l_shoulder(0.5, 0, 10**400), MembershipError, "parameter b"),
+    (lambda: briq.r_shoulder(0.5, True, 1), MembershipError, "parameter a"),
+    (lambda: briq.r_shoulder(0.5, 0, INF), MembershipError, "parameter b"),
+    (lambda: briq.validate(None), RuleBaseError, "rb must be a RuleBase"),
+    (lambda: briq.rulebase_to_dict({}), RuleBaseError, "rb must be a RuleBase"),
+    (lambda: briq.to_fcl("reward_ch4"), RuleBaseError, "rb must be a RuleBase"),
+    (lambda: briq.to_fll(3), RuleBaseError, "rb must be a RuleBase"),
+    (lambda: briq.from_fcl(None), RuleBaseError, "text must be a str"),
+    (lambda: briq.from_fll(["FUNCTION_BLOCK"]), RuleBaseError, "text must be a str"),
+    (lambda: briq.parse_rulebase_text(b"x", "fcl"), RuleBaseError, "text must be a str"),
+    (lambda: briq.parse_rulebase_text("x", None), RuleBaseError, "unknown format"),
+    # geometry
+    (lambda: briq.wrap_angle("90"), AngleError, "angle_deg"),
+    (lambda: briq.wrap_angle(None), AngleError, "angle_deg"),
+    (lambda: briq.wrap_angle(True), AngleError, "angle_deg"),
+    (lambda: briq.wrap_angle(NAN), AngleError, "angle_deg"),
+    (lambda: briq.sector8([1, 2]), AngleError, "angle_deg"),
+    (lambda: briq.sector_center_deg(True), AngleError, "sector"),
+    (lambda: briq.direction_deg((0, 0), "ab"), AngleError, "to_xy"),
+    (lambda: briq.direction_deg(None, (1, 1)), AngleError, "from_xy"),
+    (lambda: briq.direction_deg((0, 0), []), AngleError, "to_xy"),
+    (lambda: heading_from_contour("points"), ContourError, "points"),
+    (lambda: heading_from_contour([[0, 0]] * 3), ContourError, "points"),
+    # tasks
+    (lambda: briq.simple_reward("1", 2.0), ReactionError, "dd"),
+    (lambda: briq.simple_reward(1.0, None), ReactionError, "de"),
+    (lambda: briq.simple_reward(1.0, 2.0, [25]), ReactionError, "threshold"),
+    (lambda: briq.fuzzy_reward(None, 2.0), ReactionError, "dd"),
+    (lambda: briq.fuzzy_reward(1.0, "2"), ReactionError, "de"),
+    (lambda: briq.fuzzy_reward(1.0, NAN), ReactionError, "de"),
+    (lambda: briq.action_point((0.0, 0.0), True), ReactionError, "action"),
+    (lambda: briq.action_point(None, 3), ReactionError, "insect_xy"),
+    (lambda: briq.action_point([], 3), ReactionError, "insect_xy"),
+    (lambda: briq.action_point((NAN, 0.0), 3), ReactionError, "insect_xy"),
+    (lambda: briq.state_index("1", 2), ReactionError, "heading_sector"),
+    (lambda: briq.state_index(1, None), ReactionError, "goal_sector"),
+    (lambda: briq.state_index(1, True), ReactionError, "goal_sector"),
+    # agents
+    (lambda: briq.init_team("ch5"), LearnerError, "config must be a TeamConfig"),
+    (lambda: briq.init_team(briq.LearnerConfig()), LearnerError, "config must be a TeamConfig"),
+    (lambda: briq.init_learner([]), LearnerError, "config must be a LearnerConfig"),
+    (lambda: briq.team_config_from_dict({}, None), LearnerError, "base must be a TeamConfig"),
+    (lambda: briq.config_from_dict({}, 1.0), LearnerError, "base must be a LearnerConfig"),
+    (lambda: briq.team_from_dict({}, None), LearnerError, "config must be a TeamConfig"),
+    (lambda: briq.learner_from_dict({}, "x"), LearnerError, "config must be a LearnerConfig"),
+    (lambda: briq.measures_of([[["a"]]]), briq.ExpertiseError, "lists[0][0][0]"),
+    (lambda: briq.expertise_score(NAN, 0.5, 0.5), briq.ExpertiseError, "avg"),
+    (lambda: briq.sharing_weights("x"), briq.ExpertiseError, "scores"),
+]
+
+
+@pytest.mark.parametrize(("call", "error", "names"), CASES)
+def test_misuse_raises_briqs_error_naming_the_argument(call, error, names):
+    with pytest.raises(error, match=re.escape(names)) as info:
+        call()
+    assert isinstance(info.value, ValueError | TypeError)
+    assert type(info.value) not in (ValueError, TypeError)  # briq's own subclass
+
+
+def test_the_valid_calls_answer_as_before():
+    assert briq.epsilon_greedy([0.0, 1.0], 0.0, rng()) == (1, False)
+    assert briq.epsilon_greedy(np.array([2.0, 1.0]), 0.0, rng(), [np.int64(1)]) == (1, False)
+    assert briq.wrap_angle(np.float64(-90.0)) == 270.0 and briq.wrap_angle(725) == 5.0
+    assert briq.state_index(2, 3) == 10
+    assert briq.triangle(0.25, 0, 0.5, 1) == 0.5
+    assert briq.action_point(np.array([0.0, 0.0]), 0) == (230.0, 0.0)
+
+
+# ----------------------------------------------------------------------------- contour scale
+
+BEETLE = np.array(
+    [[30, 0], [28, 3], [28, -3], [0, 10], [-15, 8], [-20, 0], [-15, -8], [0, -10]], float
+)
+
+
+@pytest.mark.parametrize("offset", [(0.0, 0.0), (1000.0, 800.0)])
+@pytest.mark.parametrize("heading_deg", [0.0, 37.0, 200.0])
+@pytest.mark.parametrize("scale", [1e-300, 1e150])
+def test_a_scaled_silhouette_gives_the_same_heading(scale, heading_deg, offset):
+    c, s = math.cos(math.radians(heading_deg)), math.sin(math.radians(heading_deg))
+    points = BEETLE @ np.array([[c, s], [-s, c]]) + offset
+    want = heading_from_contour(points)
+    assert abs((want - heading_deg + 180.0) % 360.0 - 180.0) < 1e-9
+    got = heading_from_contour(points * scale)  # not "degenerate"
+    assert abs((got - want + 180.0) % 360.0 - 180.0) < 1e-9
