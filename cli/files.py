@@ -7,6 +7,7 @@ naming the file and the problem (exit 2 at start-up).
 from __future__ import annotations
 
 import os
+import stat
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -16,6 +17,8 @@ import click
 
 import briq
 from briq import codec
+from briq.cli.lines import iter_raw_lines
+from briq.codec import MAX_LINE_BYTES
 from briq.data import DataFileError, read_data
 
 if TYPE_CHECKING:
@@ -23,6 +26,12 @@ if TYPE_CHECKING:
     from briq.sim.episode import Record
 
 EX_USAGE, EX_TEMPFAIL = 2, 75
+
+MAX_RECORDS_BYTES = 1 << 30
+"""Largest log, records file or sweep journal briq reads: 1 GiB. A `briq run --log` takes
+about 10 kB an episode in chapter 4, 40 kB in chapter 5, and under 1 MB for chapter 6's
+747 actions, so a thesis run of 32 episodes is 0.3 to 1.3 MB and 1 GiB holds hundreds of
+them; a larger file is refused rather than read into memory."""
 
 
 class SetupError(Exception):
@@ -146,6 +155,98 @@ class LogError(click.ClickException):
     exit_code = 2
 
 
+def _sizes(n: int) -> str:
+    """``1048576 bytes (1 MiB)``: a limit as the messages say it."""
+    for shift, unit in ((30, "GiB"), (20, "MiB")):
+        if n >= 1 << shift and n % (1 << shift) == 0:
+            return f"{n} bytes ({n >> shift} {unit})"
+    return f"{n} bytes"
+
+
+def too_large(limit: int, what: str) -> str:
+    """The problem of a file over its size ``limit``, ``what`` naming the kind of file."""
+    return f"larger than {_sizes(limit)}, the most briq reads of {what}"
+
+
+def too_long(n: int) -> str:
+    """The problem of line ``n`` over :data:`briq.codec.MAX_LINE_BYTES`."""
+    return f"line {n} is longer than {_sizes(MAX_LINE_BYTES)}, the most briq reads in a line"
+
+
+def open_regular(path: str, limit: int, what: str) -> IO[bytes]:
+    """``path`` opened for reading if it is a regular file of at most ``limit`` bytes.
+
+    Opened without blocking, so a FIFO with no writer is refused, not waited on; a folder,
+    a FIFO, a device (``/dev/zero`` never ends) or a socket is refused.
+
+    Raises:
+        DataFileError: naming ``path`` and the problem (``what`` names the file's kind
+            in the size message): cannot open, not a regular file, larger than ``limit``.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise DataFileError(path, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise DataFileError(path, "cannot read: a folder, not a file")
+        if not stat.S_ISREG(st.st_mode):
+            raise DataFileError(
+                path, "cannot read: not a regular file (a FIFO or a device may never end)"
+            )
+        if st.st_size > limit:
+            raise DataFileError(path, too_large(limit, what))
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+class _Capped:
+    """A binary file read through ``read1`` that refuses to give more than ``limit`` bytes
+    in all (a file growing while it is read), and knows whether it has reached its end."""
+
+    def __init__(self, fh: IO[bytes], path: str, limit: int, what: str) -> None:
+        self.fh, self.path, self.limit, self.what = fh, path, limit, what
+        self.total = 0
+        self.at_end = False
+
+    def read1(self, n: int) -> bytes:
+        data = self.fh.read1(n)  # type: ignore[attr-defined]
+        self.total += len(data)
+        if self.total > self.limit:
+            raise DataFileError(self.path, too_large(self.limit, self.what))
+        self.at_end = not data
+        return bytes(data)
+
+
+def bounded_lines(
+    path: str, limit: int = MAX_RECORDS_BYTES, what: str = "a log"
+) -> Iterator[tuple[int, bytes, bool]]:
+    """``(n, line, last)`` for each line of the regular file ``path``, numbered from 1, read
+    with the bounded line reader (:func:`briq.cli.lines.iter_raw_lines`); ``last`` is True
+    for a last line without its newline.
+
+    Memory stays bounded by the line limit whatever the file holds.
+
+    Raises:
+        DataFileError: naming ``path``: what :func:`open_regular` refuses, a line longer
+            than :data:`briq.codec.MAX_LINE_BYTES` (1 MiB), more than ``limit`` bytes in
+            all, or a failed read.
+    """
+    fh = open_regular(path, limit, what)
+    with fh:
+        capped = _Capped(fh, path, limit, what)
+        try:
+            for n, raw in enumerate(iter_raw_lines(capped, MAX_LINE_BYTES), start=1):
+                if len(raw) > MAX_LINE_BYTES:
+                    raise DataFileError(path, too_long(n))
+                yield n, raw, capped.at_end
+        except OSError as exc:
+            raise DataFileError(path, f"cannot read: {exc.strerror or exc}") from None
+
+
 def first_record(path: str) -> Any:
     """The first JSON value of a JSON-lines file, or None if there is none or it is not JSON
     (the reader of the file's kind then says what is wrong)."""
@@ -161,21 +262,22 @@ def json_lines(path: str) -> Iterator[tuple[str, Any]]:
     """``(where, value)`` for each non-blank line of a JSON-lines file, read as bytes.
 
     ``where`` is ``"PATH: line N"``; a line that is not JSON (non-UTF-8 included) or a
-    file that cannot be read is a :class:`LogError` naming it.
+    file that cannot be read is a :class:`LogError` naming it, and so is what
+    :func:`bounded_lines` refuses: no regular file (a FIFO, ``/dev/zero``), a line over
+    1 MiB (:data:`briq.codec.MAX_LINE_BYTES`), a file over :data:`MAX_RECORDS_BYTES` (1 GiB).
     """
     try:
-        with open(path, "rb") as fh:
-            for n, raw in enumerate(fh, start=1):
-                if not raw.strip():
-                    continue
-                where = f"{path}: line {n}"
-                try:
-                    value = codec.loads(raw)
-                except codec.JsonError as exc:
-                    raise LogError(f"{where} is not JSON ({exc})") from None
-                yield where, value
-    except OSError as exc:
-        raise LogError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        for n, raw, _ in bounded_lines(path):
+            if not raw.strip():
+                continue
+            where = f"{path}: line {n}"
+            try:
+                value = codec.loads(raw)
+            except codec.JsonError as exc:
+                raise LogError(f"{where} is not JSON ({exc})") from None
+            yield where, value
+    except DataFileError as exc:
+        raise LogError(str(exc)) from None
 
 
 def save_png(fig: Any, path: str) -> str:

@@ -47,27 +47,31 @@ def read_journal(path: str) -> list[Any] | None:
 
     A last line without its newline that is not JSON, after at least one record, is a
     write cut short and is dropped; any other line that is not JSON is refused, naming
-    it (so a file that never was a journal is never taken for one and replaced).
+    it (so a file that never was a journal is never taken for one and replaced). FILE is
+    read as :func:`briq.cli.files.bounded_lines` reads a log: a regular file (a FIFO or a
+    device is refused, not waited on) of at most 1 GiB (``MAX_RECORDS_BYTES``), each
+    line at most 1 MiB (``briq.codec.MAX_LINE_BYTES``).
     """
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
+    from briq.cli.files import MAX_RECORDS_BYTES, bounded_lines
+    from briq.data import DataFileError
+
+    if not os.path.exists(path):  # a link to no file too, as before
         return None
-    except OSError as exc:
-        raise SetupError(f"resume {path}: cannot read: {exc.strerror or exc}") from None
-    lines = data.split(b"\n")
     out = []
-    for n, raw in enumerate(lines, 1):
-        if not raw.strip():
-            continue
-        try:
-            out.append(codec.loads(raw))
-        except codec.JsonError as exc:
-            if n == len(lines) and out:  # the last line, no newline after it: cut short
-                break
-            raise SetupError(
-                f"resume {path}: line {n} is not JSON ({exc}): not the records of a sweep"
-            ) from None
+    try:
+        for n, raw, last in bounded_lines(path, MAX_RECORDS_BYTES, "a sweep's records"):
+            if not raw.strip():
+                continue
+            try:
+                out.append(codec.loads(raw))
+            except codec.JsonError as exc:
+                if last and out:  # the last line, no newline after it: cut short
+                    break
+                raise SetupError(
+                    f"resume {path}: line {n} is not JSON ({exc}): not the records of a sweep"
+                ) from None
+    except DataFileError as exc:
+        raise SetupError(f"resume {exc}") from None
     return out
 
 
