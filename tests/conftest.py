@@ -35,3 +35,24 @@ def toy_plugin(monkeypatch):
     installed.registry.cache_clear()
     installed.plugins.cache_clear()
     sys.modules.pop("toy_chapter", None)
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the groups
+def pytest_collection_modifyitems(config, items):
+    """Keep the tests that share one of this suite's module- or class-scoped fixtures on one
+    xdist worker (``-n 2 --dist loadgroup``, the README's command), so that the fixture (a
+    calibration run, a reference sweep) is computed once, as in a serial run; every other
+    test is handed to whichever worker is free."""
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info is None:
+            continue
+        shared = sorted(
+            {
+                defs[-1].baseid
+                for defs in info.name2fixturedefs.values()
+                if defs and defs[-1].scope in ("module", "class") and defs[-1].baseid
+            }
+        )
+        if shared:
+            item.add_marker(pytest.mark.xdist_group(shared[0]))
