@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import stat
 from pathlib import Path
 from typing import Any
 
@@ -11,40 +9,19 @@ import click
 
 from briq import codec
 from briq.cli.chapters import chapter_of
-from briq.cli.files import SetupError, too_large
+from briq.cli.files import SetupError
 from briq.cli.statefile import StateFileError, load_state
 from briq.codec import show
 from briq.protocol.state import StateError, resume
-
-MAX_STATE_BYTES = 64 << 20
-"""Largest state file `briq state show` reads: 64 MiB (briq's own are under 50 kB; a
-chapter plugin's table of a million values fits)."""
-
-
-def _check_file(path: Path) -> None:
-    """Refuse what would block or never end before it is read: no regular file (a FIFO, a
-    device such as /dev/zero, a folder) or one over :data:`MAX_STATE_BYTES` (#22, #25)."""
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        return  # load_state says so
-    except OSError as exc:
-        raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise StateFileError(
-            f"state file {path} is not a regular file (a FIFO or a device may never end)"
-        )
-    if st.st_size > MAX_STATE_BYTES:
-        raise StateFileError(f"state file {path}: {too_large(MAX_STATE_BYTES, 'a state file')}")
 
 
 def state_summary(path: Path) -> dict[str, Any]:
     """A state file's summary: its file, mode, seed and update count, then what its
     chapter reports of the learner (:meth:`briq.protocol.chapter.Chapter.summary`).
 
-    The file must be a regular file of at most :data:`MAX_STATE_BYTES` (64 MiB)."""
+    The file must be a regular file of at most
+    :data:`briq.cli.statefile.MAX_STATE_BYTES` (64 MiB)."""
     try:
-        _check_file(path)
         saved = load_state(path)
     except StateFileError as exc:
         raise SetupError(str(exc)) from None

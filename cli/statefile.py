@@ -152,14 +152,43 @@ def check_links(path: Path) -> None:
         )
 
 
-def load_state(path: Path) -> dict[str, Any] | None:
-    """The saved object, or None if the file does not exist; anything else unusable raises."""
+MAX_STATE_BYTES = 64 << 20
+"""Largest state file briq reads: 64 MiB (briq's own are under 50 kB; a chapter plugin's
+table of a million values fits)."""
+
+
+def _read_state(path: Path) -> bytes | None:
+    """The file's bytes, or None if it does not exist. Opened without blocking, and
+    checked on the open file: a FIFO or a device (which may never end) and a file over
+    :data:`MAX_STATE_BYTES` are refused before anything is read (#25)."""
+    from briq.cli.files import too_large
+
     try:
-        raw = path.read_bytes()
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except FileNotFoundError:
         return None
     except OSError as exc:
         raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
+    with os.fdopen(fd, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise StateFileError(
+                f"state file {path} is not a regular file (a FIFO or a device may never end)"
+            )
+        try:
+            raw = fh.read(MAX_STATE_BYTES + 1)
+        except OSError as exc:
+            raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_STATE_BYTES:
+        raise StateFileError(f"state file {path}: {too_large(MAX_STATE_BYTES, 'a state file')}")
+    return raw
+
+
+def load_state(path: Path) -> dict[str, Any] | None:
+    """The saved object, or None if the file does not exist; anything else unusable raises."""
+    raw = _read_state(path)
+    if raw is None:
+        return None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

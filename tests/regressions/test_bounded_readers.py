@@ -16,7 +16,7 @@ import sys
 import pytest
 
 from briq.cli.files import MAX_RECORDS_BYTES, LogError, SetupError, bounded_lines, json_lines
-from briq.cli.state import MAX_STATE_BYTES
+from briq.cli.statefile import MAX_STATE_BYTES
 from briq.cli.sweep import read_journal
 from briq.codec import MAX_LINE_BYTES
 from briq.data import DataFileError
@@ -124,17 +124,21 @@ def test_state_show_of_a_fifo_does_not_wait_for_a_writer(tmp_path):
     assert_refused(r, f"state file {fifo} is {NOT_REGULAR}", tmp_path)
 
 
-def test_state_show_of_a_file_over_the_size_limit_names_the_limit(tmp_path):
+@pytest.mark.parametrize("command", [["state", "show"], ["step", "--state"], ["run", "--state"]])
+def test_a_state_file_over_the_size_limit_names_the_limit(tmp_path, command):
+    """Every reader of a state file (`briq state show`, and `briq step`/`briq run`
+    resuming one) reads it through one bounded reader (cli/statefile.load_state)."""
     state = tmp_path / "s.json"
     with open(state, "wb") as fh:
         fh.truncate(MAX_STATE_BYTES + 1)
-    r = briq("state", "show", str(state), cwd=tmp_path)
-    assert_refused(
-        r,
-        f"state file {state}: larger than 67108864 bytes (64 MiB), the most briq reads of a "
-        "state file",
-        tmp_path,
-    )
+    before = os.stat(state)
+    r = briq(*command, str(state), cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert (f"state file {state}: larger than 67108864 bytes (64 MiB), the most briq reads "
+            "of a state file") in r.stderr  # fmt: skip
+    assert "Traceback" not in r.stderr
+    after = os.stat(state)
+    assert (after.st_size, after.st_mtime_ns) == (before.st_size, before.st_mtime_ns)
 
 
 # ----------------------------------------------------------------------------- briq sweep --resume
