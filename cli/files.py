@@ -92,14 +92,16 @@ def load_arena(name_or_path: str) -> briq.Arena:
 SHARED_HARM = "two briq processes writing one file would mix or lose each other's data"
 
 
-def hold_output(stack: contextlib.ExitStack[Any], path: str, what: str, who: str) -> None:
+def hold_output(
+    stack: contextlib.ExitStack[Any], path: str, what: str, who: str, why: str = ""
+) -> None:
     """Hold an output file's lock for the command's run (#25): ``FILE.lock`` beside the
     real file, the state file's rule (cli/statefile.StateLock), so that no other briq
     process writes it meanwhile. A file another briq process holds is a SetupError
-    naming it and its holder, exit 75."""
+    naming it and its holder (and ``why``: the harm, default :data:`SHARED_HARM`), exit 75."""
     from briq.cli.statefile import StateFileError, StateLock, StateLocked
 
-    lock = StateLock(Path(path), what, who, SHARED_HARM)
+    lock = StateLock(Path(path), what, who, why or SHARED_HARM)
     try:
         lock.acquire()
     except StateLocked as exc:

@@ -28,9 +28,9 @@ import click
 from briq import codec, sweeps
 from briq.cli.chapters import design_of, registry
 from briq.cli.executors import WorkerPool, check_executor, open_executor
-from briq.cli.files import SetupError, read_mapping, require_folder
+from briq.cli.files import SetupError, hold_output, read_mapping, require_folder
 from briq.cli.run import reported
-from briq.cli.statefile import StateFileError, StateLock, StateLocked, write_atomic
+from briq.cli.statefile import write_atomic
 from briq.experiments import ExperimentSetup, Sweepable, json_lines_bytes, table_lines
 
 EX_IOERR, EX_TEMPFAIL, EX_INTERRUPTED, EX_TERMINATED = 74, 75, 130, 143
@@ -101,19 +101,6 @@ def _append(journal: IO[bytes], data: bytes) -> None:
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         view = view[n:]
     os.fsync(journal.fileno())
-
-
-def _lock(stack: contextlib.ExitStack[Any], path: str, what: str) -> None:
-    """Hold ``PATH.lock`` for the run: two sweeps on one file would mix their records."""
-    lock = StateLock(Path(path), f"{what} file", "briq sweep",
-                     "two sweeps on one file would mix or lose each other's records")  # fmt: skip
-    try:
-        lock.acquire()
-    except StateLocked as exc:
-        raise SetupError(str(exc), EX_TEMPFAIL) from None
-    except StateFileError as exc:
-        raise SetupError(str(exc)) from None
-    stack.callback(lock.release)
 
 
 class Terminated(Exception):
@@ -201,7 +188,8 @@ def sweep_command(name: str, **kw: Any) -> int:
             raise SetupError(str(exc)) from None
         what = "resume" if resume is not None else "json"
         if path is not None:
-            _lock(stack, path, what)
+            hold_output(stack, path, f"{what} file", "briq sweep",
+                        "two sweeps on one file would mix or lose each other's records")  # fmt: skip
         done: dict[tuple[int, int], tuple[dict[str, Any], ...]] = {}
         earlier = None
         if resume is not None:
