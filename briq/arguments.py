@@ -27,6 +27,8 @@ T = TypeVar("T")
 def real(name: str, value: Any, error: type[Exception], *, finite: bool = True) -> float:
     """``value`` as a float: a real number (int, float, numpy scalar), not a bool; finite
     unless ``finite=False`` (NaN is refused either way)."""
+    if type(value) is float and value - value == 0.0:  # finite: the common case, cheaply
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise error(f"{name} must be a{' finite' if finite else ''} real number, got {show(value)}")
     try:
@@ -40,6 +42,8 @@ def real(name: str, value: Any, error: type[Exception], *, finite: bool = True) 
 
 def integer(name: str, value: Any, error: type[Exception]) -> int:
     """``value`` as an int: an integer (int or numpy integer), not a bool."""
+    if type(value) is int:
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise error(f"{name} must be an integer, got {show(value)}")
     return int(value)
@@ -47,13 +51,38 @@ def integer(name: str, value: Any, error: type[Exception]) -> int:
 
 def point(name: str, value: Any, error: type[Exception], n: int = 2) -> tuple[float, ...]:
     """``value`` as ``n`` finite floats: a sequence (tuple, list, 1-D array) of n real numbers."""
-    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != n:
+    if not _has_length(value, n):
         raise error(f"{name} must be {n} finite real numbers, got {show(value)}")
-    return tuple(real(f"{name}[{i}]", v, error) for i, v in enumerate(value))
+    out = []
+    for i, v in enumerate(value):
+        if type(v) is not float or v - v != 0.0:  # else finite already (hot paths pass floats)
+            v = real(f"{name}[{i}]", v, error)
+        out.append(v)
+    return tuple(out)
 
 
 def instance(name: str, value: Any, cls: type[T], error: type[Exception]) -> T:
     """``value`` itself when it is a ``cls``."""
     if not isinstance(value, cls):
-        raise error(f"{name} must be a {cls.__name__}, got {type(value).__name__} {show(value)}")
+        a = "an" if cls.__name__[:1] in "AEIOU" else "a"
+        raise error(f"{name} must be {a} {cls.__name__}, got {type(value).__name__} {show(value)}")
     return value
+
+
+def cell(name: str, value: Any, error: type[Exception]) -> tuple[int, int]:
+    """``value`` as a grid cell ``(ix, iy)``: a pair (tuple, list, 1-D array) of integers."""
+    if not _has_length(value, 2):
+        raise error(f"{name} must be a pair of integers (ix, iy), got {show(value)}")
+    return integer(f"{name}[0]", value[0], error), integer(f"{name}[1]", value[1], error)
+
+
+def _has_length(value: Any, n: int) -> bool:
+    """``value`` is a sequence of ``n`` items, not a string (a 0-d array has no length)."""
+    if type(value) is tuple:
+        return len(value) == n
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__"):
+        return False
+    try:
+        return len(value) == n
+    except TypeError:
+        return False

@@ -177,3 +177,29 @@ def test_a_scaled_silhouette_gives_the_same_heading(scale, heading_deg, offset):
     assert abs((want - heading_deg + 180.0) % 360.0 - 180.0) < 1e-9
     got = heading_from_contour(points * scale)  # not "degenerate"
     assert abs((got - want + 180.0) % 360.0 - 180.0) < 1e-9
+
+
+# ----------------------------------------------------------------------------- the checks
+
+
+def test_the_checks_pass_valid_values_and_name_the_rest():
+    from briq.arguments import cell, integer, point, real
+
+    assert real("v", 0.1, ValueError) == 0.1 and real("v", np.float64(2), ValueError) == 2.0
+    assert (
+        real("v", INF, ValueError, finite=False) == INF
+        and integer("n", np.int8(3), ValueError) == 3
+    )
+    assert point("p", np.array([1, 2.5]), ValueError) == (1.0, 2.5)
+    assert cell("c", [np.int64(1), 2], ValueError) == (1, 2)
+    for call, message in (
+        (
+            lambda: point("p", np.array(1.0), ValueError),
+            "p must be 2 finite real numbers, got array(1.)",
+        ),
+        (lambda: cell("c", np.array(1), ValueError), "c must be a pair of integers (ix, iy)"),
+        (lambda: cell("c", (1, 2.0), ValueError), "c[1] must be an integer, got 2.0"),
+        (lambda: real("v", -INF, ValueError), "v must be finite, got -inf"),
+    ):
+        with pytest.raises(ValueError, match=re.escape(message)):
+            call()
