@@ -32,6 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from briq.arguments import cell as cell_arg
+from briq.arguments import instance, integer, real
 from briq.codec import is_finite_number, show
 from briq.data import Kind, load
 
@@ -101,6 +103,10 @@ def location_cell(x: float, y: float, arena: Arena) -> tuple[int, int]:
     >>> location_cell(0.0, 0.0, load_arena("maze_ch4")), location_cell(2200.0, 1800.0, load_arena("maze_ch4"))
     ((0, 0), (23, 15))
     """
+    if type(x) is not float or type(y) is not float or type(arena) is not Arena:
+        real("x", x, ArenaError, finite=False)  # (the simulator's floats skip the calls)
+        real("y", y, ArenaError, finite=False)
+        instance("arena", arena, Arena, ArenaError)
     w, h = arena.size_mm
     if not (0.0 <= x <= w and 0.0 <= y <= h):  # NaN fails these comparisons too
         if not (math.isfinite(x) and math.isfinite(y)):
@@ -114,6 +120,16 @@ def location_cell(x: float, y: float, arena: Arena) -> tuple[int, int]:
 
 def next_area(area: int, cell: tuple[int, int], arena: Arena) -> int:
     """Algorithm 1: the area after the insect is seen in ``cell`` (arena transitions, in order)."""
+    if not (
+        type(area) is int
+        and type(arena) is Arena
+        and type(cell) is tuple
+        and len(cell) == 2
+        and type(cell[0]) is int
+        and type(cell[1]) is int
+    ):
+        integer("area", area, ArenaError)
+        cell = _checked(cell, arena)
     ix, iy = cell
     for t in arena.transitions:  # Transition.holds, inlined: this runs once per step
         if t.from_area == area:
@@ -125,6 +141,9 @@ def next_area(area: int, cell: tuple[int, int], arena: Arena) -> int:
 
 def subgoal(area: int, arena: Arena) -> tuple[float, float]:
     """The guiding point (sub-goal) of an area, mm."""
+    if type(area) is not int or type(arena) is not Arena:
+        integer("area", area, ArenaError)
+        instance("arena", arena, Arena, ArenaError)
     for a, x, y in arena.subgoals:
         if a == area:
             return x, y
@@ -135,12 +154,37 @@ def subgoal(area: int, arena: Arena) -> tuple[float, float]:
 
 def is_restricted(cell: tuple[int, int], arena: Arena) -> bool:
     """A cell next to a wall: reaching it ends the episode as a failure."""
+    if not (
+        type(arena) is Arena
+        and type(cell) is tuple
+        and len(cell) == 2
+        and type(cell[0]) is int
+        and type(cell[1]) is int
+    ):
+        cell = _checked(cell, arena)
     return cell in arena.restricted
 
 
 def in_goal(cell: tuple[int, int], arena: Arena) -> bool:
     """A cell of the goal area: reaching it ends the episode as a success."""
+    if not (
+        type(arena) is Arena
+        and type(cell) is tuple
+        and len(cell) == 2
+        and type(cell[0]) is int
+        and type(cell[1]) is int
+    ):
+        cell = _checked(cell, arena)
     return cell in arena.goal
+
+
+def _checked(cell: Any, arena: Any) -> tuple[int, int]:
+    """The cell as :func:`briq.arguments.cell` reads it (a list, numpy integers), once
+    ``arena`` is an Arena; else an ArenaError naming the argument. (:func:`in_goal`,
+    :func:`is_restricted` and :func:`next_area` run once per step: they call this only
+    when ``cell`` is not a tuple of two ints, as :func:`location_cell` gives.)"""
+    instance("arena", arena, Arena, ArenaError)
+    return cell_arg("cell", cell, ArenaError)
 
 
 # ----------------------------------------------------------------------------- validation
@@ -148,6 +192,7 @@ def in_goal(cell: tuple[int, int], arena: Arena) -> bool:
 
 def validate_arena(a: Arena) -> list[str]:
     """Every problem of an arena spec."""
+    instance("a", a, Arena, ArenaError)
     p: list[str] = []
     w, h = a.size_mm
     if not (0 < w <= MAX_SIZE_MM and 0 < h <= MAX_SIZE_MM):

@@ -19,6 +19,7 @@ from briq.fuzzy.inference import InferenceError
 from briq.fuzzy.membership import MembershipError
 from briq.fuzzy.rulebase import RuleBaseError
 from briq.geometry.angles import AngleError
+from briq.geometry.arena import ArenaError
 from briq.geometry.contour import ContourError, heading_from_contour
 from briq.rl.qtable import QLearningError
 from briq.tasks.reaction import ReactionError
@@ -203,3 +204,50 @@ def test_the_checks_pass_valid_values_and_name_the_rest():
     ):
         with pytest.raises(ValueError, match=re.escape(message)):
             call()
+
+
+# ----------------------------------------------------------------------------- arena helpers
+
+ARENA = briq.load_arena("maze_ch4")
+
+ARENA_CASES = [
+    (lambda: briq.location_cell("1", 2.0, ARENA), 'x must be a real number, got "1"'),
+    (lambda: briq.location_cell(1.0, True, ARENA), "y must be a real number, got true"),
+    (lambda: briq.location_cell(1.0, None, ARENA), "y must be a real number, got null"),
+    (lambda: briq.location_cell(np.zeros((2, 2)), 2.0, ARENA), "x must be a real number"),
+    (
+        lambda: briq.location_cell(1.0, 2.0, "maze_ch4"),
+        'arena must be an Arena, got str "maze_ch4"',
+    ),
+    (lambda: briq.location_cell(1.0, 2.0, None), "arena must be an Arena, got NoneType null"),
+    (lambda: briq.in_goal([1], ARENA), "cell must be a pair of integers (ix, iy), got [1]"),
+    (lambda: briq.in_goal((1, 2.5), ARENA), "cell[1] must be an integer, got 2.5"),
+    (lambda: briq.in_goal((1, 2), math.nan), "arena must be an Arena, got float nan"),
+    (lambda: briq.is_restricted(np.zeros((2, 2)), ARENA), "cell[0] must be an integer"),
+    (lambda: briq.is_restricted("ab", ARENA), 'cell must be a pair of integers (ix, iy), got "ab"'),
+    (lambda: briq.is_restricted((1, 2), [1, 2]), "arena must be an Arena, got list [1,2]"),
+    (lambda: briq.next_area(np.zeros((2, 2)), (1, 2), ARENA), "area must be an integer"),
+    (lambda: briq.next_area(True, (1, 2), ARENA), "area must be an integer, got true"),
+    (lambda: briq.next_area(1, None, ARENA), "cell must be a pair of integers (ix, iy), got null"),
+    (lambda: briq.next_area(1, (1, 2), {}), "arena must be an Arena, got dict {}"),
+    (lambda: briq.subgoal("1", ARENA), 'area must be an integer, got "1"'),
+    (lambda: briq.subgoal(1, Weird()), "arena must be an Arena, got Weird"),
+    (lambda: briq.validate_arena(None), "a must be an Arena, got NoneType null"),
+    (lambda: briq.validate_arena("maze_ch4"), 'a must be an Arena, got str "maze_ch4"'),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), ARENA_CASES)
+def test_the_arena_helpers_name_the_argument(call, message):
+    with pytest.raises(ArenaError, match=re.escape(message)):
+        call()
+
+
+def test_the_arena_helpers_read_numpy_and_list_cells_as_before():
+    cell = briq.location_cell(np.float64(2000.0), 300, ARENA)
+    assert cell == briq.location_cell(2000.0, 300.0, ARENA) == (21, 2)
+    assert briq.in_goal((np.int64(21), np.int64(2)), ARENA) and briq.in_goal([21, 2], ARENA)
+    assert not briq.is_restricted(np.array([21, 2]), ARENA)
+    assert briq.next_area(np.int64(1), [3, 4], ARENA) == briq.next_area(1, (3, 4), ARENA)
+    assert briq.subgoal(np.int64(1), ARENA) == briq.subgoal(1, ARENA)
+    assert briq.validate_arena(ARENA) == []
