@@ -28,6 +28,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from briq.arguments import point, real
+
 FloatArray = npt.NDArray[np.float64]
 
 
@@ -47,11 +49,10 @@ class CameraError(ValueError):
 
 def _dimensions(r1: float, l: float, h1: float) -> None:  # noqa: E741 (the thesis' l)
     for name, v, positive in (("r1", r1, False), ("l", l, True), ("h1", h1, True)):
-        if not (np.isfinite(v) and (v > 0 if positive else v >= 0)):
+        v = real(f"camera dimension {name}", v, CameraError, finite=False)
+        if not (math.isfinite(v) and (v > 0 if positive else v >= 0)):
             want = "> 0" if positive else ">= 0"
-            raise CameraError(
-                f"camera dimension {name} must be a finite number {want}, got {float(v)!r}"
-            )
+            raise CameraError(f"camera dimension {name} must be a finite number {want}, got {v!r}")
 
 
 def _refuse_elevation(e0: float) -> None:
@@ -177,12 +178,8 @@ def aim(
     (0.0, 45.0)
     """
     _dimensions(r1, l, h1)
-    x, y, h = (float(v) for v in robot_pose)
-    bx, by = (float(v) for v in insect_xy)
-    if not all(math.isfinite(v) for v in (x, y, h, bx, by)):
-        raise CameraError(
-            f"robot_pose and insect_xy must be finite, got {(x, y, h)!r}, {(bx, by)!r}"
-        )
+    x, y, h = point("robot_pose", robot_pose, CameraError, 3)
+    bx, by = point("insect_xy", insect_xy, CameraError)
     a1 = math.radians(h)
     px, py = x + r1 * math.cos(a1), y + r1 * math.sin(a1)
     dx, dy = bx - px, by - py

@@ -20,6 +20,7 @@ from briq.fuzzy.membership import MembershipError
 from briq.fuzzy.rulebase import RuleBaseError
 from briq.geometry.angles import AngleError
 from briq.geometry.arena import ArenaError
+from briq.geometry.camera import CameraError
 from briq.geometry.contour import ContourError, heading_from_contour
 from briq.rl.qtable import QLearningError
 from briq.tasks.reaction import ReactionError
@@ -251,3 +252,33 @@ def test_the_arena_helpers_read_numpy_and_list_cells_as_before():
     assert briq.next_area(np.int64(1), [3, 4], ARENA) == briq.next_area(1, (3, 4), ARENA)
     assert briq.subgoal(np.int64(1), ARENA) == briq.subgoal(1, ARENA)
     assert briq.validate_arena(ARENA) == []
+
+
+# ----------------------------------------------------------------------------- camera
+
+DIMS = {"r1": 50.0, "l": 30.0, "h1": 200.0}
+
+CAMERA_CASES = [
+    (
+        lambda: briq.aim(None, (1.0, 2.0), **DIMS),
+        "robot_pose must be 3 finite real numbers, got null",
+    ),
+    (lambda: briq.aim((0.0, 0.0), (1.0, 2.0), **DIMS), "robot_pose must be 3 finite real numbers"),
+    (lambda: briq.aim((0.0, "0", 0.0), (1.0, 2.0), **DIMS), "robot_pose[1] must be a finite real"),
+    (
+        lambda: briq.aim((0.0, 0.0, 0.0), [], **DIMS),
+        "insect_xy must be 2 finite real numbers, got []",
+    ),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (NAN, 2.0), **DIMS), "insect_xy[0] must be finite, got nan"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), np.zeros((2, 2)), **DIMS), "insect_xy[0] must be"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1="5", l=30.0, h1=200.0), "dimension r1"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1=5.0, l=None, h1=200.0), "dimension l"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1=5.0, l=30.0, h1=[1]), "dimension h1"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1=5.0, l=30.0, h1=10**400), "dimension h1"),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), CAMERA_CASES)
+def test_aim_names_the_argument(call, message):
+    with pytest.raises(CameraError, match=re.escape(message)):
+        call()
