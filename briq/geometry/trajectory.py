@@ -27,6 +27,10 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from briq.arguments import point as point_arg
+from briq.arguments import real
+from briq.codec import show
+
 FloatArray = npt.NDArray[np.float64]
 
 
@@ -60,7 +64,12 @@ def as_polyline(polyline: npt.ArrayLike, closed: bool = False) -> FloatArray:
     At least two points, all finite, no two consecutive ones equal (nor, when
     ``closed``, the last and the first: the closing segment is implied).
     """
-    p = np.array(polyline, dtype=np.float64)
+    try:
+        p = np.array(polyline, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise TrajectoryError(
+            f"polyline must be at least 2 points of (x, y) numbers, got {show(polyline)}"
+        ) from None
     if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
         raise TrajectoryError(
             f"a trajectory must be at least 2 points of (x, y), got shape {p.shape}"
@@ -102,9 +111,7 @@ def distances(points: npt.ArrayLike, polyline: npt.ArrayLike, closed: bool = Fal
 
 def nearest(point: tuple[float, float], polyline: npt.ArrayLike, closed: bool = False) -> Nearest:
     """The trajectory point nearest ``point``: where, how far, on which segment, at what arc length."""
-    x, y = float(point[0]), float(point[1])
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise TrajectoryError(f"point must be finite, got {point!r}")
+    x, y = point_arg("point", point, TrajectoryError)
     a, d, ls = _segments(as_polyline(polyline, closed), closed)
     rx, ry = x - a[:, 0], y - a[:, 1]
     t = np.clip((rx * d[:, 0] + ry * d[:, 1]) / ls[:, 0] ** 2, 0.0, 1.0)
@@ -131,10 +138,11 @@ def goal(
     >>> goal((0.0, 10.0), [(-100.0, 0.0), (100.0, 0.0)], 20.0).x.__round__(6)
     17.320508
     """
+    real("m", m, TrajectoryError, finite=False)
     if not (math.isfinite(m) and m > 0.0):
         raise TrajectoryError(f"m must be a positive number, got {m!r}")
+    cx, cy = point_arg("insect_xy", insect_xy, TrajectoryError)
     p = as_polyline(polyline, closed)
-    cx, cy = float(insect_xy[0]), float(insect_xy[1])
     near = nearest((cx, cy), p, closed)
     if near.distance >= m:
         k = m / near.distance

@@ -22,6 +22,7 @@ from briq.geometry.angles import AngleError
 from briq.geometry.arena import ArenaError
 from briq.geometry.camera import CameraError
 from briq.geometry.contour import ContourError, heading_from_contour
+from briq.geometry.trajectory import TrajectoryError
 from briq.rl.qtable import QLearningError
 from briq.tasks.reaction import ReactionError
 
@@ -281,4 +282,35 @@ CAMERA_CASES = [
 @pytest.mark.parametrize(("call", "message"), CAMERA_CASES)
 def test_aim_names_the_argument(call, message):
     with pytest.raises(CameraError, match=re.escape(message)):
+        call()
+
+
+# ----------------------------------------------------------------------------- trajectory
+
+LINE = [(0.0, 0.0), (100.0, 0.0)]
+
+TRAJECTORY_CASES = [
+    (lambda: briq.nearest_point("ab", LINE), 'point must be 2 finite real numbers, got "ab"'),
+    (lambda: briq.nearest_point(None, LINE), "point must be 2 finite real numbers, got null"),
+    (lambda: briq.nearest_point((1.0, INF), LINE), "point[1] must be finite, got inf"),
+    (
+        lambda: briq.nearest_point((0, 0), "ab"),
+        'polyline must be at least 2 points of (x, y) numbers, got "ab"',
+    ),
+    (lambda: briq.nearest_point((0, 0), [(0, 0), (1, Weird())]), "polyline must be"),
+    (lambda: briq.trajectory_goal((0, 0), LINE, "5"), 'm must be a real number, got "5"'),
+    (lambda: briq.trajectory_goal((0, 0), LINE, NAN), "m must be a number, got nan"),
+    (lambda: briq.trajectory_goal((0, 0), LINE, [5.0]), "m must be a real number, got [5.0]"),
+    (
+        lambda: briq.trajectory_goal(None, LINE, 5.0),
+        "insect_xy must be 2 finite real numbers, got null",
+    ),
+    (lambda: briq.trajectory_goal((True, 0.0), LINE, 5.0), "insect_xy[0] must be a finite real"),
+    (lambda: briq.trajectory_goal((0, 0), None, 5.0), "a trajectory must be at least 2 points"),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), TRAJECTORY_CASES)
+def test_the_trajectory_functions_name_the_argument(call, message):
+    with pytest.raises(TrajectoryError, match=re.escape(message)):
         call()
