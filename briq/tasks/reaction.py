@@ -7,7 +7,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from briq.arguments import real
+from briq.arguments import integer, point, real
 from briq.codec import show
 from briq.fuzzy.inference import CompiledRuleBase, evaluate
 from briq.fuzzy.loading import load_rulebase
@@ -26,7 +26,12 @@ def _dist(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def _pts(name: str, p: npt.ArrayLike) -> FloatArray:
-    arr = np.asarray(p, dtype=np.float64)
+    try:
+        arr = np.asarray(p, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise ReactionError(
+            f"{name} must be an (x, y) pair or an array of them, got {show(p)}"
+        ) from None
     if arr.shape[-1:] != (2,):
         raise ReactionError(
             f"{name} must be an (x, y) pair or an array of them, got shape {arr.shape}"
@@ -56,7 +61,8 @@ def distance_changes(
     insect came nearer the robot's spraying position. With ``robot_end`` (eq. 5.3):
     |q_b(t_s) − q_k(t_s)| − |q_b(t_e) − q_k(t_e)|.
 
-    Positions are (x, y) pairs (floats out) or arrays of shape (..., 2) (arrays out).
+    Positions are (x, y) pairs (floats out) or arrays of shape (..., 2) (arrays out),
+    broadcast together: one insect and k robot positions give Δd a float, Δe k values.
 
     >>> distance_changes((0, 0), (30, 0), (100, 0), (100, 0), (50, 0))
     (30.0, 30.0)
@@ -68,15 +74,26 @@ def distance_changes(
     gs, ge = _pts("goal_start", goal_start), _pts("goal_end", goal_end)
     ks = _pts("robot_start", robot_start)
     ke = ks if robot_end is None else _pts("robot_end", robot_end)
-    with np.errstate(over="ignore", invalid="ignore"):
-        dd = _dist(bs, gs) - _dist(be, ge)
-        de = _dist(ks, bs) - _dist(ke, be)
-    if dd.ndim == 0:
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            dd = _dist(bs, gs) - _dist(be, ge)
+            de = _dist(ks, bs) - _dist(ke, be)
+    except ValueError:
+        shapes = ", ".join(
+            f"{n} {a.shape}"
+            for n, a in zip(_NAMES, (bs, be, gs, ge, ks, ke), strict=True)
+            if n != "robot_end" or robot_end is not None
+        )
+        raise ReactionError(f"the positions' shapes do not broadcast together: {shapes}") from None
+    if dd.ndim == 0 and de.ndim == 0:
         return _finite_changes(float(dd), float(de))
     if not (np.isfinite(dd).all() and np.isfinite(de).all()):
         i = int(np.flatnonzero(~(np.isfinite(dd) & np.isfinite(de)))[0])
         raise ReactionError(f"distances overflow at flat index {i}: positions too far apart")
     return dd, de
+
+
+_NAMES = ("insect_start", "insect_end", "goal_start", "goal_end", "robot_start", "robot_end")
 
 
 def _scalar_changes(
@@ -182,13 +199,13 @@ def action_points(
     >>> [tuple(round(v, 6) for v in p) for p in action_points((0.0, 0.0))[:3]]
     [(230.0, 0.0), (162.63456, 162.63456), (0.0, 230.0)]
     """
-    if not (isinstance(n, int) and n >= 1):
+    n = integer("n", n, ReactionError)
+    if n < 1:
         raise ReactionError(f"n must be a positive integer, got {n!r}")
+    real("standoff_mm", standoff_mm, ReactionError, finite=False)
     if not (math.isfinite(standoff_mm) and standoff_mm > 0):
         raise ReactionError(f"standoff_mm must be positive, got {standoff_mm!r}")
-    x, y = float(insect_xy[0]), float(insect_xy[1])
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ReactionError(f"insect_xy must be finite, got {insect_xy!r}")
+    x, y = point("insect_xy", insect_xy, ReactionError)
     if n == 8:
         return tuple((x + standoff_mm * c, y + standoff_mm * s) for c, s in _UNIT8)
     return tuple(

@@ -314,3 +314,48 @@ TRAJECTORY_CASES = [
 def test_the_trajectory_functions_name_the_argument(call, message):
     with pytest.raises(TrajectoryError, match=re.escape(message)):
         call()
+
+
+# ----------------------------------------------------------------------------- reaction
+
+P2 = (5.0, 5.0)
+
+REACTION_CASES = [
+    (lambda: briq.action_points(None), "insect_xy must be 2 finite real numbers, got null"),
+    (lambda: briq.action_points([]), "insect_xy must be 2 finite real numbers, got []"),
+    (lambda: briq.action_points((NAN, 0.0)), "insect_xy[0] must be finite, got nan"),
+    (lambda: briq.action_points((0.0, 0.0), True), "n must be an integer, got true"),
+    (lambda: briq.action_points((0.0, 0.0), 0), "n must be a positive integer, got 0"),
+    (
+        lambda: briq.action_points((0.0, 0.0), 8, "230"),
+        'standoff_mm must be a real number, got "230"',
+    ),
+    (
+        lambda: briq.distance_changes("x", P2, P2, P2, P2),
+        'insect_start must be an (x, y) pair or an array of them, got "x"',
+    ),
+    (
+        lambda: briq.distance_changes(P2, [Weird(), 1], P2, P2, P2),
+        "insect_end must be an (x, y) pair",
+    ),
+    (lambda: briq.distance_changes(P2, P2, None, P2, P2), "goal_start must be an (x, y) pair"),
+    (lambda: briq.distance_changes(P2, P2, P2, (1.0, "y"), P2), "goal_end must be an (x, y) pair"),
+    (lambda: briq.distance_changes(P2, P2, P2, P2, Weird()), "robot_start must be an (x, y) pair"),
+    (lambda: briq.distance_changes(P2, P2, P2, P2, P2, "xy"), "robot_end must be an (x, y) pair"),
+    (
+        lambda: briq.distance_changes(np.zeros((3, 2)), np.zeros((4, 2)), P2, P2, P2),
+        "do not broadcast together: insect_start (3, 2), insect_end (4, 2)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), REACTION_CASES)
+def test_the_reaction_functions_name_the_argument(call, message):
+    with pytest.raises(ReactionError, match=re.escape(message)):
+        call()
+
+
+def test_distance_changes_of_one_insect_and_many_robots():
+    dd, de = briq.distance_changes((0.0, 0.0), (1.0, 0.0), (5.0, 0.0), (5.0, 0.0), np.zeros((3, 2)))
+    assert dd == 1.0 and np.array_equal(de, [-1.0, -1.0, -1.0])
+    assert briq.action_points(np.array([0.0, 0.0]), np.int64(8)) == briq.action_points((0.0, 0.0))
