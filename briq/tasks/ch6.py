@@ -30,6 +30,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from briq.arguments import instance, point, real
 from briq.data import Kind, load
 from briq.rl.qtable import FloatArray, epsilon_greedy, q_update
 
@@ -232,6 +233,10 @@ def behavior_state(
     >>> behavior_state(0.0, 10.0, 30.0, p), behavior_state(0.0, 10.0, 80.0, p), behavior_state(0.0, 300.0, 9.0, p)
     (1, 2, 7)
     """
+    real("insect_heading_deg", insect_heading_deg, Ch6Error)
+    real("goal_dir_deg", goal_dir_deg, Ch6Error)
+    real("goal_dist", goal_dist, Ch6Error, finite=False)
+    instance("params", params, Ch6Params, Ch6Error)
     if not (math.isfinite(goal_dist) and goal_dist >= 0.0):
         raise Ch6Error(f"goal_dist must be a finite distance >= 0, got {goal_dist!r}")
     d = _rel(goal_dir_deg - insect_heading_deg)
@@ -262,10 +267,10 @@ def classify_motion(
     >>> classify_motion((0, 0, 0), (50, 2, 0), p), classify_motion((0, 0, 0), (0, 0, 40), p)
     (2, 0)
     """
+    point("before", before, Ch6Error, 3)
+    point("after", after, Ch6Error, 3)
+    instance("params", params, Ch6Params, Ch6Error)
     (x0, y0, h0), (x1, y1, h1) = before, after
-    for v in (x0, y0, h0, x1, y1, h1):
-        if not math.isfinite(v):
-            raise Ch6Error(f"poses must be finite, got {before!r} -> {after!r}")
     dx, dy = x1 - x0, y1 - y0
     if math.hypot(dx, dy) >= params.go_mm:
         rel = _rel(math.degrees(math.atan2(dy, dx)) - h0)
@@ -298,6 +303,9 @@ def action_cell(
     heading; the range index j (0…2) is the interval [edge_j, edge_j+1) of
     ``ranges_mm`` holding the distance (the last one closed). Cell = 3 k + j.
     """
+    point("insect_pose", insect_pose, Ch6Error, 3)
+    point("robot_xy", robot_xy, Ch6Error)
+    instance("params", params, Ch6Params, Ch6Error)
     x, y, h = insect_pose
     dx, dy = robot_xy[0] - x, robot_xy[1] - y
     dist = math.hypot(dx, dy)
@@ -319,6 +327,7 @@ def cell_centre(cell: int, params: Ch6Params) -> tuple[float, float]:
         isinstance(cell, int | np.integer) and not isinstance(cell, bool) and 0 <= cell < N_CELLS
     ):
         raise Ch6Error(f"cell must be an integer in [0, {N_CELLS}), got {cell!r}")
+    instance("params", params, Ch6Params, Ch6Error)
     k, j = divmod(int(cell), N_RANGES)
     e = params.ranges_mm
     return k * _section_width(), 0.5 * (e[j] + e[j + 1])
@@ -420,8 +429,8 @@ def search_command(k: int, start_heading_deg: float, params: Ch6Params) -> Searc
     """
     if isinstance(k, bool) or not isinstance(k, int) or k < 0:
         raise Ch6Error(f"k must be an integer >= 0, got {k!r}")
-    if not math.isfinite(start_heading_deg):
-        raise Ch6Error(f"start_heading_deg must be finite, got {start_heading_deg!r}")
+    real("start_heading_deg", start_heading_deg, Ch6Error)
+    instance("params", params, Ch6Params, Ch6Error)
     per_turn, n_elev = _search_grid(params)
     turn, level = k % per_turn, (k // per_turn) % n_elev
     return SearchCommand(

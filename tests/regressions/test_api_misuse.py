@@ -24,6 +24,7 @@ from briq.geometry.camera import CameraError
 from briq.geometry.contour import ContourError, heading_from_contour
 from briq.geometry.trajectory import TrajectoryError
 from briq.rl.qtable import QLearningError
+from briq.tasks.ch6 import Ch6Error
 from briq.tasks.reaction import ReactionError
 
 NAN, INF = math.nan, math.inf
@@ -359,3 +360,75 @@ def test_distance_changes_of_one_insect_and_many_robots():
     dd, de = briq.distance_changes((0.0, 0.0), (1.0, 0.0), (5.0, 0.0), (5.0, 0.0), np.zeros((3, 2)))
     assert dd == 1.0 and np.array_equal(de, [-1.0, -1.0, -1.0])
     assert briq.action_points(np.array([0.0, 0.0]), np.int64(8)) == briq.action_points((0.0, 0.0))
+
+
+# ----------------------------------------------------------------------------- chapter 6
+
+CH6 = briq.load_ch6_params()
+
+CH6_CASES = [
+    (
+        lambda: briq.behavior_state("0", 10.0, 30.0, CH6),
+        'insect_heading_deg must be a finite real number, got "0"',
+    ),
+    (
+        lambda: briq.behavior_state(NAN, 10.0, 30.0, CH6),
+        "insect_heading_deg must be finite, got nan",
+    ),
+    (
+        lambda: briq.behavior_state(0.0, None, 30.0, CH6),
+        "goal_dir_deg must be a finite real number, got null",
+    ),
+    (
+        lambda: briq.behavior_state(0.0, 10.0, [30.0], CH6),
+        "goal_dist must be a real number, got [30.0]",
+    ),
+    (lambda: briq.behavior_state(0.0, 10.0, 30.0, {}), "params must be a Ch6Params, got dict {}"),
+    (lambda: briq.cell_centre(3, None), "params must be a Ch6Params, got NoneType null"),
+    (lambda: briq.cell_centre(True, CH6), "cell must be an integer in [0, 21), got True"),
+    (
+        lambda: briq.classify_motion((0, 0), (1, 1, 1), CH6),
+        "before must be 3 finite real numbers, got [0,0]",
+    ),
+    (
+        lambda: briq.classify_motion(None, (1, 1, 1), CH6),
+        "before must be 3 finite real numbers, got null",
+    ),
+    (lambda: briq.classify_motion((0, 0, 0), (1, INF, 1), CH6), "after[1] must be finite, got inf"),
+    (
+        lambda: briq.classify_motion((0, 0, 0), "abc", CH6),
+        'after must be 3 finite real numbers, got "abc"',
+    ),
+    (
+        lambda: briq.classify_motion((0, 0, 0), (1, 1, 1), "ch6"),
+        'params must be a Ch6Params, got str "ch6"',
+    ),
+    (
+        lambda: briq.search_command(1, "0", CH6),
+        'start_heading_deg must be a finite real number, got "0"',
+    ),
+    (lambda: briq.search_command(1, INF, CH6), "start_heading_deg must be finite, got inf"),
+    (lambda: briq.search_command(1, 0.0, None), "params must be a Ch6Params, got NoneType null"),
+    (
+        lambda: briq.action_cell(5, (1.0, 2.0), CH6),
+        "insect_pose must be 3 finite real numbers, got 5",
+    ),
+    (
+        lambda: briq.action_cell((0.0, 0.0, NAN), (1.0, 2.0), CH6),
+        "insect_pose[2] must be finite, got nan",
+    ),
+    (
+        lambda: briq.action_cell((0.0, 0.0, 0.0), [], CH6),
+        "robot_xy must be 2 finite real numbers, got []",
+    ),
+    (
+        lambda: briq.action_cell((0.0, 0.0, 0.0), (100.0, 0.0), 3),
+        "params must be a Ch6Params, got int 3",
+    ),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), CH6_CASES)
+def test_chapter_6s_task_functions_name_the_argument(call, message):
+    with pytest.raises(Ch6Error, match=re.escape(message)):
+        call()
