@@ -19,8 +19,12 @@ from briq.fuzzy.inference import InferenceError
 from briq.fuzzy.membership import MembershipError
 from briq.fuzzy.rulebase import RuleBaseError
 from briq.geometry.angles import AngleError
+from briq.geometry.arena import ArenaError
+from briq.geometry.camera import CameraError
 from briq.geometry.contour import ContourError, heading_from_contour
+from briq.geometry.trajectory import TrajectoryError
 from briq.rl.qtable import QLearningError
+from briq.tasks.ch6 import Ch6Error
 from briq.tasks.reaction import ReactionError
 
 NAN, INF = math.nan, math.inf
@@ -177,3 +181,254 @@ def test_a_scaled_silhouette_gives_the_same_heading(scale, heading_deg, offset):
     assert abs((want - heading_deg + 180.0) % 360.0 - 180.0) < 1e-9
     got = heading_from_contour(points * scale)  # not "degenerate"
     assert abs((got - want + 180.0) % 360.0 - 180.0) < 1e-9
+
+
+# ----------------------------------------------------------------------------- the checks
+
+
+def test_the_checks_pass_valid_values_and_name_the_rest():
+    from briq.arguments import cell, integer, point, real
+
+    assert real("v", 0.1, ValueError) == 0.1 and real("v", np.float64(2), ValueError) == 2.0
+    assert (
+        real("v", INF, ValueError, finite=False) == INF
+        and integer("n", np.int8(3), ValueError) == 3
+    )
+    assert point("p", np.array([1, 2.5]), ValueError) == (1.0, 2.5)
+    assert cell("c", [np.int64(1), 2], ValueError) == (1, 2)
+    for call, message in (
+        (
+            lambda: point("p", np.array(1.0), ValueError),
+            "p must be 2 finite real numbers, got array(1.)",
+        ),
+        (lambda: cell("c", np.array(1), ValueError), "c must be a pair of integers (ix, iy)"),
+        (lambda: cell("c", (1, 2.0), ValueError), "c[1] must be an integer, got 2.0"),
+        (lambda: real("v", -INF, ValueError), "v must be finite, got -inf"),
+    ):
+        with pytest.raises(ValueError, match=re.escape(message)):
+            call()
+
+
+# ----------------------------------------------------------------------------- arena helpers
+
+ARENA = briq.load_arena("maze_ch4")
+
+ARENA_CASES = [
+    (lambda: briq.location_cell("1", 2.0, ARENA), 'x must be a real number, got "1"'),
+    (lambda: briq.location_cell(1.0, True, ARENA), "y must be a real number, got true"),
+    (lambda: briq.location_cell(1.0, None, ARENA), "y must be a real number, got null"),
+    (lambda: briq.location_cell(np.zeros((2, 2)), 2.0, ARENA), "x must be a real number"),
+    (
+        lambda: briq.location_cell(1.0, 2.0, "maze_ch4"),
+        'arena must be an Arena, got str "maze_ch4"',
+    ),
+    (lambda: briq.location_cell(1.0, 2.0, None), "arena must be an Arena, got NoneType null"),
+    (lambda: briq.in_goal([1], ARENA), "cell must be a pair of integers (ix, iy), got [1]"),
+    (lambda: briq.in_goal((1, 2.5), ARENA), "cell[1] must be an integer, got 2.5"),
+    (lambda: briq.in_goal((1, 2), math.nan), "arena must be an Arena, got float nan"),
+    (lambda: briq.is_restricted(np.zeros((2, 2)), ARENA), "cell[0] must be an integer"),
+    (lambda: briq.is_restricted("ab", ARENA), 'cell must be a pair of integers (ix, iy), got "ab"'),
+    (lambda: briq.is_restricted((1, 2), [1, 2]), "arena must be an Arena, got list [1,2]"),
+    (lambda: briq.next_area(np.zeros((2, 2)), (1, 2), ARENA), "area must be an integer"),
+    (lambda: briq.next_area(True, (1, 2), ARENA), "area must be an integer, got true"),
+    (lambda: briq.next_area(1, None, ARENA), "cell must be a pair of integers (ix, iy), got null"),
+    (lambda: briq.next_area(1, (1, 2), {}), "arena must be an Arena, got dict {}"),
+    (lambda: briq.subgoal("1", ARENA), 'area must be an integer, got "1"'),
+    (lambda: briq.subgoal(1, Weird()), "arena must be an Arena, got Weird"),
+    (lambda: briq.validate_arena(None), "a must be an Arena, got NoneType null"),
+    (lambda: briq.validate_arena("maze_ch4"), 'a must be an Arena, got str "maze_ch4"'),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), ARENA_CASES)
+def test_the_arena_helpers_name_the_argument(call, message):
+    with pytest.raises(ArenaError, match=re.escape(message)):
+        call()
+
+
+def test_the_arena_helpers_read_numpy_and_list_cells_as_before():
+    cell = briq.location_cell(np.float64(2000.0), 300, ARENA)
+    assert cell == briq.location_cell(2000.0, 300.0, ARENA) == (21, 2)
+    assert briq.in_goal((np.int64(21), np.int64(2)), ARENA) and briq.in_goal([21, 2], ARENA)
+    assert not briq.is_restricted(np.array([21, 2]), ARENA)
+    assert briq.next_area(np.int64(1), [3, 4], ARENA) == briq.next_area(1, (3, 4), ARENA)
+    assert briq.subgoal(np.int64(1), ARENA) == briq.subgoal(1, ARENA)
+    assert briq.validate_arena(ARENA) == []
+
+
+# ----------------------------------------------------------------------------- camera
+
+DIMS = {"r1": 50.0, "l": 30.0, "h1": 200.0}
+
+CAMERA_CASES = [
+    (
+        lambda: briq.aim(None, (1.0, 2.0), **DIMS),
+        "robot_pose must be 3 finite real numbers, got null",
+    ),
+    (lambda: briq.aim((0.0, 0.0), (1.0, 2.0), **DIMS), "robot_pose must be 3 finite real numbers"),
+    (lambda: briq.aim((0.0, "0", 0.0), (1.0, 2.0), **DIMS), "robot_pose[1] must be a finite real"),
+    (
+        lambda: briq.aim((0.0, 0.0, 0.0), [], **DIMS),
+        "insect_xy must be 2 finite real numbers, got []",
+    ),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (NAN, 2.0), **DIMS), "insect_xy[0] must be finite, got nan"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), np.zeros((2, 2)), **DIMS), "insect_xy[0] must be"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1="5", l=30.0, h1=200.0), "dimension r1"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1=5.0, l=None, h1=200.0), "dimension l"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1=5.0, l=30.0, h1=[1]), "dimension h1"),
+    (lambda: briq.aim((0.0, 0.0, 0.0), (300.0, 2.0), r1=5.0, l=30.0, h1=10**400), "dimension h1"),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), CAMERA_CASES)
+def test_aim_names_the_argument(call, message):
+    with pytest.raises(CameraError, match=re.escape(message)):
+        call()
+
+
+# ----------------------------------------------------------------------------- trajectory
+
+LINE = [(0.0, 0.0), (100.0, 0.0)]
+
+TRAJECTORY_CASES = [
+    (lambda: briq.nearest_point("ab", LINE), 'point must be 2 finite real numbers, got "ab"'),
+    (lambda: briq.nearest_point(None, LINE), "point must be 2 finite real numbers, got null"),
+    (lambda: briq.nearest_point((1.0, INF), LINE), "point[1] must be finite, got inf"),
+    (
+        lambda: briq.nearest_point((0, 0), "ab"),
+        'polyline must be at least 2 points of (x, y) numbers, got "ab"',
+    ),
+    (lambda: briq.nearest_point((0, 0), [(0, 0), (1, Weird())]), "polyline must be"),
+    (lambda: briq.trajectory_goal((0, 0), LINE, "5"), 'm must be a real number, got "5"'),
+    (lambda: briq.trajectory_goal((0, 0), LINE, NAN), "m must be a number, got nan"),
+    (lambda: briq.trajectory_goal((0, 0), LINE, [5.0]), "m must be a real number, got [5.0]"),
+    (
+        lambda: briq.trajectory_goal(None, LINE, 5.0),
+        "insect_xy must be 2 finite real numbers, got null",
+    ),
+    (lambda: briq.trajectory_goal((True, 0.0), LINE, 5.0), "insect_xy[0] must be a finite real"),
+    (lambda: briq.trajectory_goal((0, 0), None, 5.0), "a trajectory must be at least 2 points"),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), TRAJECTORY_CASES)
+def test_the_trajectory_functions_name_the_argument(call, message):
+    with pytest.raises(TrajectoryError, match=re.escape(message)):
+        call()
+
+
+# ----------------------------------------------------------------------------- reaction
+
+P2 = (5.0, 5.0)
+
+REACTION_CASES = [
+    (lambda: briq.action_points(None), "insect_xy must be 2 finite real numbers, got null"),
+    (lambda: briq.action_points([]), "insect_xy must be 2 finite real numbers, got []"),
+    (lambda: briq.action_points((NAN, 0.0)), "insect_xy[0] must be finite, got nan"),
+    (lambda: briq.action_points((0.0, 0.0), True), "n must be an integer, got true"),
+    (lambda: briq.action_points((0.0, 0.0), 0), "n must be a positive integer, got 0"),
+    (
+        lambda: briq.action_points((0.0, 0.0), 8, "230"),
+        'standoff_mm must be a real number, got "230"',
+    ),
+    (
+        lambda: briq.distance_changes("x", P2, P2, P2, P2),
+        'insect_start must be an (x, y) pair or an array of them, got "x"',
+    ),
+    (
+        lambda: briq.distance_changes(P2, [Weird(), 1], P2, P2, P2),
+        "insect_end must be an (x, y) pair",
+    ),
+    (lambda: briq.distance_changes(P2, P2, None, P2, P2), "goal_start must be an (x, y) pair"),
+    (lambda: briq.distance_changes(P2, P2, P2, (1.0, "y"), P2), "goal_end must be an (x, y) pair"),
+    (lambda: briq.distance_changes(P2, P2, P2, P2, Weird()), "robot_start must be an (x, y) pair"),
+    (lambda: briq.distance_changes(P2, P2, P2, P2, P2, "xy"), "robot_end must be an (x, y) pair"),
+    (
+        lambda: briq.distance_changes(np.zeros((3, 2)), np.zeros((4, 2)), P2, P2, P2),
+        "do not broadcast together: insect_start (3, 2), insect_end (4, 2)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), REACTION_CASES)
+def test_the_reaction_functions_name_the_argument(call, message):
+    with pytest.raises(ReactionError, match=re.escape(message)):
+        call()
+
+
+def test_distance_changes_of_one_insect_and_many_robots():
+    dd, de = briq.distance_changes((0.0, 0.0), (1.0, 0.0), (5.0, 0.0), (5.0, 0.0), np.zeros((3, 2)))
+    assert dd == 1.0 and np.array_equal(de, [-1.0, -1.0, -1.0])
+    assert briq.action_points(np.array([0.0, 0.0]), np.int64(8)) == briq.action_points((0.0, 0.0))
+
+
+# ----------------------------------------------------------------------------- chapter 6
+
+CH6 = briq.load_ch6_params()
+
+CH6_CASES = [
+    (
+        lambda: briq.behavior_state("0", 10.0, 30.0, CH6),
+        'insect_heading_deg must be a finite real number, got "0"',
+    ),
+    (
+        lambda: briq.behavior_state(NAN, 10.0, 30.0, CH6),
+        "insect_heading_deg must be finite, got nan",
+    ),
+    (
+        lambda: briq.behavior_state(0.0, None, 30.0, CH6),
+        "goal_dir_deg must be a finite real number, got null",
+    ),
+    (
+        lambda: briq.behavior_state(0.0, 10.0, [30.0], CH6),
+        "goal_dist must be a real number, got [30.0]",
+    ),
+    (lambda: briq.behavior_state(0.0, 10.0, 30.0, {}), "params must be a Ch6Params, got dict {}"),
+    (lambda: briq.cell_centre(3, None), "params must be a Ch6Params, got NoneType null"),
+    (lambda: briq.cell_centre(True, CH6), "cell must be an integer in [0, 21), got True"),
+    (
+        lambda: briq.classify_motion((0, 0), (1, 1, 1), CH6),
+        "before must be 3 finite real numbers, got [0,0]",
+    ),
+    (
+        lambda: briq.classify_motion(None, (1, 1, 1), CH6),
+        "before must be 3 finite real numbers, got null",
+    ),
+    (lambda: briq.classify_motion((0, 0, 0), (1, INF, 1), CH6), "after[1] must be finite, got inf"),
+    (
+        lambda: briq.classify_motion((0, 0, 0), "abc", CH6),
+        'after must be 3 finite real numbers, got "abc"',
+    ),
+    (
+        lambda: briq.classify_motion((0, 0, 0), (1, 1, 1), "ch6"),
+        'params must be a Ch6Params, got str "ch6"',
+    ),
+    (
+        lambda: briq.search_command(1, "0", CH6),
+        'start_heading_deg must be a finite real number, got "0"',
+    ),
+    (lambda: briq.search_command(1, INF, CH6), "start_heading_deg must be finite, got inf"),
+    (lambda: briq.search_command(1, 0.0, None), "params must be a Ch6Params, got NoneType null"),
+    (
+        lambda: briq.action_cell(5, (1.0, 2.0), CH6),
+        "insect_pose must be 3 finite real numbers, got 5",
+    ),
+    (
+        lambda: briq.action_cell((0.0, 0.0, NAN), (1.0, 2.0), CH6),
+        "insect_pose[2] must be finite, got nan",
+    ),
+    (
+        lambda: briq.action_cell((0.0, 0.0, 0.0), [], CH6),
+        "robot_xy must be 2 finite real numbers, got []",
+    ),
+    (
+        lambda: briq.action_cell((0.0, 0.0, 0.0), (100.0, 0.0), 3),
+        "params must be a Ch6Params, got int 3",
+    ),
+]
+
+
+@pytest.mark.parametrize(("call", "message"), CH6_CASES)
+def test_chapter_6s_task_functions_name_the_argument(call, message):
+    with pytest.raises(Ch6Error, match=re.escape(message)):
+        call()
