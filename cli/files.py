@@ -18,7 +18,7 @@ import click
 
 import briq
 from briq import codec
-from briq.cli.lines import iter_raw_lines
+from briq.cli.lines import iter_raw_lines, too_large, too_long
 from briq.codec import MAX_LINE_BYTES
 from briq.data import DataFileError, read_data
 
@@ -205,24 +205,6 @@ class LogError(click.ClickException):
     """A log or records file briq plot cannot read: exit 2, naming the line."""
 
     exit_code = 2
-
-
-def _sizes(n: int) -> str:
-    """``1048576 bytes (1 MiB)``: a limit as the messages say it."""
-    for shift, unit in ((30, "GiB"), (20, "MiB")):
-        if n >= 1 << shift and n % (1 << shift) == 0:
-            return f"{n} bytes ({n >> shift} {unit})"
-    return f"{n} bytes"
-
-
-def too_large(limit: int, what: str) -> str:
-    """The problem of a file over its size ``limit``, ``what`` naming the kind of file."""
-    return f"larger than {_sizes(limit)}, the most briq reads of {what}"
-
-
-def too_long(n: int) -> str:
-    """The problem of line ``n`` over :data:`briq.codec.MAX_LINE_BYTES`."""
-    return f"line {n} is longer than {_sizes(MAX_LINE_BYTES)}, the most briq reads in a line"
 
 
 def open_regular(path: str, limit: int, what: str) -> IO[bytes]:

@@ -60,3 +60,21 @@ def iter_raw_lines(stream: Any, limit: int = MAX_LINE_BYTES) -> Iterator[bytes]:
     """The lines of :func:`iter_line_batches`, one at a time."""
     for batch in iter_line_batches(stream, limit):
         yield from batch
+
+
+def _sizes(n: int) -> str:
+    """``1048576 bytes (1 MiB)``: a limit as the messages say it."""
+    for shift, unit in ((30, "GiB"), (20, "MiB")):
+        if n >= 1 << shift and n % (1 << shift) == 0:
+            return f"{n} bytes ({n >> shift} {unit})"
+    return f"{n} bytes"
+
+
+def too_large(limit: int, what: str) -> str:
+    """The problem of a file over its size ``limit``, ``what`` naming the kind of file."""
+    return f"larger than {_sizes(limit)}, the most briq reads of {what}"
+
+
+def too_long(n: int) -> str:
+    """The problem of line ``n`` over :data:`briq.codec.MAX_LINE_BYTES`."""
+    return f"line {n} is longer than {_sizes(MAX_LINE_BYTES)}, the most briq reads in a line"

@@ -161,7 +161,7 @@ def _read_state(path: Path) -> bytes | None:
     """The file's bytes, or None if it does not exist. Opened without blocking, and
     checked on the open file: a FIFO or a device (which may never end) and a file over
     :data:`MAX_STATE_BYTES` are refused before anything is read (#25)."""
-    from briq.cli.files import too_large
+    from briq.cli.lines import too_large
 
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
