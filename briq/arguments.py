@@ -86,3 +86,15 @@ def _has_length(value: Any, n: int) -> bool:
         return len(value) == n
     except TypeError:
         return False
+
+
+def float_array(value: Any, error: type[Exception], expected: str, *, copy: bool = False) -> Any:
+    """``value`` as a float64 array (a copy with ``copy``, else possibly ``value`` itself);
+    what numpy cannot read as numbers is ``error`` saying what was ``expected`` and showing
+    the value (the shape is the caller's to check)."""
+    import numpy as np
+
+    try:
+        return np.array(value, dtype=np.float64) if copy else np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{expected}, got {show(value)}") from None

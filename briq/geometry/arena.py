@@ -152,30 +152,28 @@ def subgoal(area: int, arena: Arena) -> tuple[float, float]:
     )
 
 
-def is_restricted(cell: tuple[int, int], arena: Arena) -> bool:
-    """A cell next to a wall: reaching it ends the episode as a failure."""
-    if not (
+def _cell_of(cell: tuple[int, int], arena: Arena) -> tuple[int, int]:
+    """``cell`` as a tuple of two ints, checked with ``arena`` (:func:`_checked`); what the
+    simulator passes (a tuple of ints, an Arena) goes through at once (a per-step call)."""
+    if (
         type(arena) is Arena
         and type(cell) is tuple
         and len(cell) == 2
         and type(cell[0]) is int
         and type(cell[1]) is int
     ):
-        cell = _checked(cell, arena)
-    return cell in arena.restricted
+        return cell
+    return _checked(cell, arena)
+
+
+def is_restricted(cell: tuple[int, int], arena: Arena) -> bool:
+    """A cell next to a wall: reaching it ends the episode as a failure."""
+    return _cell_of(cell, arena) in arena.restricted
 
 
 def in_goal(cell: tuple[int, int], arena: Arena) -> bool:
     """A cell of the goal area: reaching it ends the episode as a success."""
-    if not (
-        type(arena) is Arena
-        and type(cell) is tuple
-        and len(cell) == 2
-        and type(cell[0]) is int
-        and type(cell[1]) is int
-    ):
-        cell = _checked(cell, arena)
-    return cell in arena.goal
+    return _cell_of(cell, arena) in arena.goal
 
 
 def _checked(cell: Any, arena: Any) -> tuple[int, int]:

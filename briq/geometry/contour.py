@@ -28,7 +28,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from briq.codec import show
+from briq.arguments import float_array
 
 MIN_POINTS = 8
 
@@ -48,12 +48,7 @@ def heading_from_contour(points: npt.ArrayLike, *, top: float = 0.85) -> float:
     ...                             [-15, -8], [0, -10]]), 6)
     0.0
     """
-    try:
-        p = np.asarray(points, dtype=np.float64)
-    except (ValueError, TypeError, OverflowError):
-        raise ContourError(
-            f"points must be an (n, 2) array of numbers, got {show(points)}"
-        ) from None
+    p = float_array(points, ContourError, "points must be an (n, 2) array of numbers")
     if p.ndim != 2 or p.shape[1] != 2:
         raise ContourError(f"points must have shape (n, 2), got {p.shape}")
     n = p.shape[0]

@@ -27,9 +27,8 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from briq.arguments import float_array, real
 from briq.arguments import point as point_arg
-from briq.arguments import real
-from briq.codec import show
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -64,12 +63,10 @@ def as_polyline(polyline: npt.ArrayLike, closed: bool = False) -> FloatArray:
     At least two points, all finite, no two consecutive ones equal (nor, when
     ``closed``, the last and the first: the closing segment is implied).
     """
-    try:
-        p = np.array(polyline, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError):
-        raise TrajectoryError(
-            f"polyline must be at least 2 points of (x, y) numbers, got {show(polyline)}"
-        ) from None
+    p = float_array(
+        polyline, TrajectoryError, "polyline must be at least 2 points of (x, y) numbers",
+        copy=True,
+    )  # fmt: skip
     if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
         raise TrajectoryError(
             f"a trajectory must be at least 2 points of (x, y), got shape {p.shape}"

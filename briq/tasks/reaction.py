@@ -7,7 +7,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from briq.arguments import integer, point, real
+from briq.arguments import float_array, integer, point, real
 from briq.codec import show
 from briq.fuzzy.inference import CompiledRuleBase, evaluate
 from briq.fuzzy.loading import load_rulebase
@@ -26,12 +26,7 @@ def _dist(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def _pts(name: str, p: npt.ArrayLike) -> FloatArray:
-    try:
-        arr = np.asarray(p, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError):
-        raise ReactionError(
-            f"{name} must be an (x, y) pair or an array of them, got {show(p)}"
-        ) from None
+    arr = float_array(p, ReactionError, f"{name} must be an (x, y) pair or an array of them")
     if arr.shape[-1:] != (2,):
         raise ReactionError(
             f"{name} must be an (x, y) pair or an array of them, got shape {arr.shape}"
