@@ -19,6 +19,9 @@ import math
 import numbers
 from typing import Any, TypeVar
 
+import numpy as np
+import numpy.typing as npt
+
 from briq.codec import show
 
 T = TypeVar("T")
@@ -88,12 +91,12 @@ def _has_length(value: Any, n: int) -> bool:
         return False
 
 
-def float_array(value: Any, error: type[Exception], expected: str, *, copy: bool = False) -> Any:
+def float_array(
+    value: Any, error: type[Exception], expected: str, *, copy: bool = False
+) -> npt.NDArray[np.float64]:
     """``value`` as a float64 array (a copy with ``copy``, else possibly ``value`` itself);
     what numpy cannot read as numbers is ``error`` saying what was ``expected`` and showing
     the value (the shape is the caller's to check)."""
-    import numpy as np
-
     try:
         return np.array(value, dtype=np.float64) if copy else np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError, OverflowError):
