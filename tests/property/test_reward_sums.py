@@ -6,6 +6,8 @@ episodes; these properties pin its measures to the old computation (``_reference
 whole run's lists, summed as numpy sums them) on random rewards and episode splits.
 """
 
+import math
+
 import numpy as np
 from hypothesis import example, given
 from hypothesis import strategies as st
@@ -63,6 +65,12 @@ def test_the_summary_gives_the_measures_of_every_reward_kept(episodes, delta):
 
 @given(episodes=runs(), delta=deltas)
 @example(episodes=[[[[-2.472951618594322e-109, -1.0, 0.3]]], [[[]]], [[[]]]], delta=0.0)  # a tie
+@example(  # CI's find: a sum of about 2.3 whose hi differs by its ulp between groupings
+    episodes=[[[[], [], [1.0]]], [[[], [], [1.0]]],
+              [[[], [], [0.3451170982559655, 2.703251508985782e-283]]], [[[], [], []]],
+              [[[], [], []]]],
+    delta=0.0,
+)  # fmt: skip
 def test_the_summary_has_one_size_and_folds_in_any_grouping(episodes, delta):
     sums = _summarised(episodes, delta)
     at_once = add_rewards(empty_sums(len(episodes[0]), len(episodes[0][0]), delta),
@@ -72,8 +80,11 @@ def test_the_summary_has_one_size_and_folds_in_any_grouping(episodes, delta):
     for mine, theirs in ((sums.total, at_once.total), (sums.positive, at_once.positive)):
         for row_a, row_b in zip(mine, theirs, strict=True):
             for (hi_a, lo_a), (hi_b, lo_b) in zip(row_a, row_b, strict=True):
-                # both hi + lo are the exact sum to ~2^-106 (hi may differ by a tie's ulp)
-                assert abs(hi_a - hi_b) <= 2.3e-16 and abs((hi_a - hi_b) + (lo_a - lo_b)) <= 1e-30
+                # both hi + lo are the exact sum to ~2^-106 of its size (hi may differ by
+                # one ulp of the sum: a tie rounded the other way in another grouping)
+                size = max(abs(hi_a), abs(hi_b))
+                assert abs(hi_a - hi_b) <= math.ulp(size)
+                assert abs((hi_a - hi_b) + (lo_a - lo_b)) <= 2.0**-100 * max(1.0, size)
 
 
 @given(episodes=runs(), delta=deltas)
