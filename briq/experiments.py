@@ -527,6 +527,8 @@ def run_lines(mode: str, episodes: Sequence[EpisodeRecord], n_insects: int) -> l
     th = THESIS.get(mode)
     head = ("", "briq (simulated)", th["label"] if th else "")
     w0 = max(len(r[0]) for r in rows)
+    if th is None:  # no thesis column to set beside it (briq sim without --compare)
+        return [f"{a:<{w0}}  {b}".rstrip() for a, b, _ in [head, *rows]]
     w1 = max(len(r[1]) for r in [*rows, head])
     return [f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in [head, *rows]]
 

@@ -101,6 +101,9 @@ def hold_output(
     naming it and its holder (and ``why``: the harm, default :data:`SHARED_HARM`), exit 75."""
     from briq.cli.statefile import StateFileError, StateLock, StateLocked
 
+    with contextlib.suppress(OSError):  # a device or a FIFO (/dev/stdout, /dev/null) is no
+        if not stat.S_ISREG(os.stat(path).st_mode):  # file to clobber: nothing to lock, and
+            return  # its folder is not ours to write a lock into
     lock = StateLock(Path(path), what, who, why or SHARED_HARM)
     try:
         lock.acquire()

@@ -1,4 +1,4 @@
-"""A hardware shim for `briq step`: copy this file and replace the two hardware functions.
+"""A hardware shim for `briq step`: copy this file and replace the three hardware functions.
 
 A shim owns the camera and the robot; `briq step` owns the learning. The shim
 starts `briq step` as a child process and speaks the protocol of docs/protocol.md

@@ -178,3 +178,14 @@ def test_on_a_real_full_disk_the_message_survives_closing(tiny):
              "--json", str(tiny / "ex.jsonl"))  # fmt: skip
     assert r.returncode == 74, r.stderr
     assert "cannot write the records" in r.stderr and "briq: No space left" not in r.stderr
+
+
+def test_a_device_given_as_an_output_takes_no_lock_beside_it(tmp_path):
+    """`--log /dev/stdout` (or /dev/null, /dev/full): a device is no file to clobber, and
+    its folder is not briq's to write a lock into (a user could not, and would be refused)."""
+    for dev in ("/dev/null", "/dev/full"):
+        lock = Path(dev + ".lock")
+        assert not lock.exists()
+        r = briq("step", "--log", dev, "--append", input='{"type":"hello"}\n')
+        assert r.returncode in (0, 74), r.stderr  # /dev/full: the log fails, the replies go on
+        assert not lock.exists()
