@@ -77,6 +77,9 @@ def test_a_controllers_own_end_is_taken_and_scored_by_the_simulator(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "max_iterations 5" in r.stdout
     assert "Success episodes (Rate)         0 (0%)" in r.stdout
+    # without --compare no thesis column is printed, not a column of bare "-" (#27)
+    table = r.stdout.splitlines()[1:-1]
+    assert table and not [line for line in table if line.endswith(" -")]
 
 
 @pytest.mark.parametrize(("mode", "arena", "robots"),
