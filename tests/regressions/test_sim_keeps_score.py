@@ -78,8 +78,9 @@ def test_a_controllers_own_end_is_taken_and_scored_by_the_simulator(tmp_path):
     assert "max_iterations 5" in r.stdout
     assert "Success episodes (Rate)         0 (0%)" in r.stdout
     # without --compare no thesis column is printed, not a column of bare "-" (#27)
-    table = r.stdout.splitlines()[1:-1]
-    assert table and not [line for line in table if line.endswith(" -")]
+    rows = {line[:30].strip(): line[30:].split() for line in r.stdout.splitlines()[2:-1]}
+    assert rows["The number of episodes"] == ["5"]  # briq's value alone, no "-" beside it
+    assert rows["Success episodes (Rate)"] == ["0", "(0%)"]
 
 
 @pytest.mark.parametrize(("mode", "arena", "robots"),
