@@ -18,9 +18,10 @@ import click
 
 import briq
 from briq import codec
+from briq import data as briq_data
 from briq.cli.lines import iter_raw_lines, too_large, too_long
 from briq.codec import MAX_LINE_BYTES
-from briq.data import DataFileError, read_data
+from briq.data import DataFileError, NotRegularFile, read_data
 
 if TYPE_CHECKING:
     from briq.sim import SimParams
@@ -211,33 +212,27 @@ class LogError(click.ClickException):
 
 
 def open_regular(path: str, limit: int, what: str) -> IO[bytes]:
-    """``path`` opened for reading if it is a regular file of at most ``limit`` bytes.
-
-    Opened without blocking, so a FIFO with no writer is refused, not waited on; a folder,
-    a FIFO, a device (``/dev/zero`` never ends) or a socket is refused.
+    """``path`` opened for reading if it is a regular file of at most ``limit`` bytes
+    (:func:`briq.data.open_regular`: without blocking, so a FIFO with no writer is
+    refused, not waited on; a folder, a FIFO, a device such as ``/dev/zero``, a socket
+    are refused).
 
     Raises:
         DataFileError: naming ``path`` and the problem (``what`` names the file's kind
             in the size message): cannot open, not a regular file, larger than ``limit``.
     """
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except OSError as exc:
+        fh = briq_data.open_regular(path)
+    except FileNotFoundError as exc:
         raise DataFileError(path, f"cannot read: {exc.strerror or exc}") from None
-    try:
-        st = os.fstat(fd)
-        if stat.S_ISDIR(st.st_mode):
-            raise DataFileError(path, "cannot read: a folder, not a file")
-        if not stat.S_ISREG(st.st_mode):
-            raise DataFileError(
-                path, "cannot read: not a regular file (a FIFO or a device may never end)"
-            )
-        if st.st_size > limit:
-            raise DataFileError(path, too_large(limit, what))
-        return os.fdopen(fd, "rb")
-    except BaseException:
-        os.close(fd)
-        raise
+    except NotRegularFile as exc:
+        if exc.folder:
+            raise
+        raise DataFileError(path, f"{exc.problem} (a FIFO or a device may never end)") from None
+    if os.fstat(fh.fileno()).st_size > limit:
+        fh.close()
+        raise DataFileError(path, too_large(limit, what))
+    return fh
 
 
 class _Capped:

@@ -158,27 +158,26 @@ table of a million values fits)."""
 
 
 def _read_state(path: Path) -> bytes | None:
-    """The file's bytes, or None if it does not exist. Opened without blocking, and
-    checked on the open file: a FIFO or a device (which may never end) and a file over
-    :data:`MAX_STATE_BYTES` are refused before anything is read (#25)."""
+    """The file's bytes, or None if it does not exist. Opened as every user's file is
+    (:func:`briq.data.open_regular`: without blocking, a regular file only, so a FIFO or a
+    device, which may never end, is refused) and read bounded: a file over
+    :data:`MAX_STATE_BYTES` is refused (#25)."""
     from briq.cli.lines import too_large
+    from briq.data import DataFileError, NotRegularFile, open_regular
 
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with open_regular(path) as fh:
+            raw = fh.read(MAX_STATE_BYTES + 1)
     except FileNotFoundError:
         return None
+    except NotRegularFile:
+        raise StateFileError(
+            f"state file {path} is not a regular file (a FIFO or a device may never end)"
+        ) from None
+    except DataFileError as exc:
+        raise StateFileError(f"state file {path}: {exc.problem}") from None
     except OSError as exc:
         raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
-    with os.fdopen(fd, "rb") as fh:
-        st = os.fstat(fh.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise StateFileError(
-                f"state file {path} is not a regular file (a FIFO or a device may never end)"
-            )
-        try:
-            raw = fh.read(MAX_STATE_BYTES + 1)
-        except OSError as exc:
-            raise StateFileError(f"state file {path}: cannot read: {exc.strerror or exc}") from None
     if len(raw) > MAX_STATE_BYTES:
         raise StateFileError(f"state file {path}: {too_large(MAX_STATE_BYTES, 'a state file')}")
     return raw

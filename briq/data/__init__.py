@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import Any, Generic, TypeVar
+from typing import Any, BinaryIO, Generic, TypeVar
 
 from briq.codec import JsonError, loads, loads_toml
 
@@ -82,10 +82,49 @@ def _alternatives(items: tuple[str, ...]) -> str:
     return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} or {items[-1]}"
 
 
-def read_text(path: str | Path) -> str:
-    """The UTF-8 text of a regular file of at most :data:`MAX_FILE_BYTES`.
+class NotRegularFile(DataFileError):
+    """A path that names no regular file: a folder (``folder``), a FIFO, a device or a
+    socket (a FIFO or ``/dev/zero`` may never end)."""
 
-    Opened without blocking (a FIFO with no writer is refused, not waited on).
+    def __init__(self, source: str, folder: bool) -> None:
+        super().__init__(
+            source,
+            "cannot read: a folder, not a file" if folder else "cannot read: not a regular file",
+        )
+        self.folder = folder
+
+
+def open_regular(path: str | Path) -> BinaryIO:
+    """``path`` opened for binary reading, if it is a regular file: the one way briq opens
+    a user's file to read (this loader, and the CLI's logs, records and state files).
+
+    Opened without blocking, so a FIFO with no writer is refused, not waited on.
+
+    Raises:
+        FileNotFoundError: there is none (the caller says what that means).
+        NotRegularFile: a folder, a FIFO, a device, a socket.
+        DataFileError: naming ``path``, when it cannot be opened otherwise.
+    """
+    source = str(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise DataFileError(source, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise NotRegularFile(source, folder=stat.S_ISDIR(mode))
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_text(path: str | Path) -> str:
+    """The UTF-8 text of a regular file of at most :data:`MAX_FILE_BYTES`
+    (:func:`open_regular`).
 
     Raises:
         DataFileError: naming ``path``: not found, not a regular file, unreadable,
@@ -93,21 +132,10 @@ def read_text(path: str | Path) -> str:
     """
     source = str(path)
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except OSError as exc:
-        raise DataFileError(source, f"cannot read: {exc.strerror or exc}") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if stat.S_ISDIR(mode):
-            raise DataFileError(source, "cannot read: a folder, not a file")
-        if not stat.S_ISREG(mode):
-            raise DataFileError(source, "cannot read: not a regular file")
-        with os.fdopen(fd, "rb", closefd=False) as fh:
+        with open_regular(path) as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise DataFileError(source, f"cannot read: {exc.strerror or exc}") from None
-    finally:
-        os.close(fd)
     if len(raw) > MAX_FILE_BYTES:
         raise DataFileError(
             source, f"too large: more than {MAX_FILE_BYTES} bytes (1 MiB), the most briq reads"
@@ -190,8 +218,10 @@ __all__ = [
     "MAX_FILE_BYTES",
     "DataFileError",
     "Kind",
+    "NotRegularFile",
     "from_text",
     "load",
+    "open_regular",
     "parse_text",
     "read_data",
     "read_text",
