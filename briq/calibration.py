@@ -1,0 +1,700 @@
+"""The pure core of issue #24's calibration: priors, held-in statistics, distance (groundwork).
+
+The calibration (docs/calibration.md) identifies the simulator's beetle and maze from
+the thesis' held-in data only (``briq/data/heldin.toml``): Table 3.1, the untrained
+episodes 1–8 of Tables 4.3–4.4, the failed episodes' lengths as quantiles, the seconds
+per iteration, and the reliability sentences read as a constraint on one puff. This
+module holds what that needs and nothing that runs an inference library:
+
+- :class:`Priors` (``briq/data/calibration_priors.toml``): each parameter's dotted key
+  (``insect.c_half``, ``robot.react_s``, ``maze.band_mm``, …), bounds, prior shape and
+  source; :func:`validate` reports every problem at once; :func:`split_values` turns a
+  drawn point into :class:`~briq.sim.model.SimParams` and a
+  :class:`~briq.geometry.maze.MazeGeometry`.
+- :func:`heldin_statistics`: the held-in summary statistics (:data:`STATISTICS`) of
+  simulated episodes; :func:`observed_statistics`: the same names from the thesis'
+  data, each a :class:`Target` (a value, or a bound for the one-puff constraint);
+  :func:`puff_probe`: the one-puff response probabilities of the insect model.
+- :func:`robust_scales` and :func:`distance`: the distance between a simulated set of
+  statistics and the thesis', each statistic scaled by its robust spread over prior
+  predictive runs.
+- :func:`simulate`: one evaluation at a point (an operator run on ``open_ch3``, both
+  chapter-4 learners on the maze variant, the probe), seeded, as a sampler calls it.
+
+Pure: no I/O beyond :mod:`briq.data`'s loader of shipped data, numpy only, no global
+state; randomness comes in as a seed or a ``numpy.random.Generator``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, fields, replace
+from typing import Any, Final
+
+import numpy as np
+
+from briq.codec import is_finite_number, show
+from briq.data import Kind, load
+from briq.geometry.arena import Arena
+from briq.geometry.maze import GEOMETRY_KEYS, MazeGeometry, maze_ch4, maze_problems
+from briq.sim.model import (
+    FOLLOW,
+    REST,
+    WALK,
+    Insect,
+    Puff,
+    Robot,
+    SimError,
+    SimParams,
+    insect_step,
+    interior_walls,
+    sim_params_from_dict,
+    spray_point,
+)
+
+MODES = ("ch4", "ch4-simple")
+"""Chapter 4's two experiments (Tables 4.3 and 4.4), as briq names their modes."""
+QUANTILES = (0.10, 0.25, 0.50, 0.75, 0.90)
+"""The failed episodes' iteration quantiles kept (heldin.toml's ``failures.quantiles``)."""
+QUANTILE_METHOD: Final = "inverted_cdf"
+"""Quantiles are observed values (numpy's ``inverted_cdf``), for the thesis and the simulator
+alike: an interpolated quantile of the thesis' failures would hint at their number."""
+FIRST = 8
+"""The untrained phase: episodes 1–8 of each chapter-4 experiment."""
+
+_PCT = {0.10: "q10", 0.25: "q25", 0.50: "q50", 0.75: "q75", 0.90: "q90"}
+
+
+def _statistic_names() -> tuple[str, ...]:
+    names = ["ch3.success_rate", "ch3.lap_q10_s", "ch3.lap_q50_s", "ch3.lap_q90_s"]
+    for m in MODES:
+        names += [f"{m}.first8_success_rate"]
+        names += [f"{m}.first8_iterations_{q}" for q in ("q25", "q50", "q75")]
+    for m in MODES:
+        names += [f"{m}.failure_iterations_{_PCT[q]}" for q in QUANTILES]
+        names += [f"{m}.failure_share_short", f"{m}.failure_share_at_limit"]
+    names += [f"{m}.s_per_iteration" for m in MODES]
+    names += ["probe.head_follow_p", "probe.rear_follow_p"]
+    return tuple(names)
+
+
+STATISTICS = _statistic_names()
+"""Every held-in statistic the simulator can produce (:func:`heldin_statistics`), by name."""
+
+MISSING_TERM = 10.0
+"""A statistic's scaled deviation is capped here, and a statistic the run could not give
+(no failure, no operator success) counts this much: ten robust spreads (our choice)."""
+
+
+class CalibrationError(ValueError):
+    """Priors, held-in data or statistics that cannot be used; says which and why."""
+
+
+# ----------------------------------------------------------------------------- priors
+
+
+PRIOR_SHAPES = ("uniform", "log-uniform")
+
+
+@dataclass(frozen=True, slots=True)
+class Prior:
+    """One calibrated parameter: a dotted key, its shipped default, bounds, shape and source."""
+
+    name: str
+    default: float
+    low: float
+    high: float
+    shape: str
+    source: str
+
+
+@dataclass(frozen=True, slots=True)
+class Priors:
+    """The parameter space and the statistics a calibration uses."""
+
+    params: tuple[Prior, ...]
+    statistics: tuple[str, ...]
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+
+def priors_from_dict(d: Any, source: str = "priors") -> Priors:
+    """The priors of a ``calibration_priors.toml``-shaped mapping (types checked here,
+    meaning checked by :func:`validate`); a :class:`CalibrationError` lists every problem."""
+    if not isinstance(d, Mapping):
+        raise CalibrationError(f"{source}: expected a table, got {show(d)}")
+    problems: list[str] = []
+    head = d.get("calibration", {})
+    stats = head.get("statistics", []) if isinstance(head, Mapping) else None
+    if not (isinstance(stats, list) and all(isinstance(s, str) for s in stats)):
+        problems.append("calibration.statistics: expected a list of names")
+        stats = []
+    params = []
+    for name, entry in d.items():
+        if name == "calibration":
+            continue
+        if not isinstance(entry, Mapping):
+            problems.append(f"{name}: expected a table, got {show(entry)}")
+            continue
+        unknown = sorted(set(entry) - {"default", "low", "high", "prior", "source"})
+        if unknown:
+            problems.append(f"{name}: unknown field(s) {', '.join(unknown)}")
+        nums: dict[str, float] = {}
+        for k in ("default", "low", "high"):
+            v: Any = entry.get(k)
+            if not is_finite_number(v):
+                problems.append(f"{name}.{k}: expected a finite number, got {show(v)}")
+            else:
+                nums[k] = float(v)
+        shape, text = entry.get("prior"), entry.get("source")
+        if not isinstance(shape, str):
+            problems.append(f"{name}.prior: expected one of {', '.join(PRIOR_SHAPES)}")
+        if not (isinstance(text, str) and text.strip()):
+            problems.append(f"{name}.source: every bound needs its source (a non-empty string)")
+        if len(nums) == 3 and isinstance(shape, str) and isinstance(text, str):
+            params.append(Prior(name, nums["default"], nums["low"], nums["high"], shape, text))
+    if problems:
+        raise CalibrationError(f"{source}: " + "; ".join(problems))
+    return Priors(tuple(params), tuple(stats))
+
+
+def _priors_error(source: str, problem: str) -> CalibrationError:
+    return CalibrationError(f"{source}: {problem}")
+
+
+PRIORS: Kind[Priors] = Kind(
+    "calibration priors", "briq.data", ("calibration_priors",), (".toml", ".json"),
+    priors_from_dict, _priors_error,
+)  # fmt: skip
+"""The priors as shipped-or-file data (:func:`briq.data.load`)."""
+
+
+def load_priors(name_or_path: str = "calibration_priors") -> Priors:
+    """The shipped priors, or a file's; unchecked (call :func:`validate`)."""
+    return load(PRIORS, name_or_path)
+
+
+def _sim_keys() -> dict[str, frozenset[str]]:
+    """The simulator's dotted keys by group ('' for the top-level ones)."""
+    base = SimParams()
+    out = {
+        g: frozenset(f.name for f in fields(getattr(base, g))) for g in ("insect", "odor", "robot")
+    }
+    out[""] = frozenset(f.name for f in fields(SimParams)) - {"insect", "odor", "robot"}
+    return out
+
+
+def unknown_parameter(name: str) -> str | None:
+    """Why ``name`` is no parameter a calibration can set (None when it is one)."""
+    group, _, field = name.rpartition(".")
+    if group == "maze":
+        return None if field in GEOMETRY_KEYS else (
+            f"{name}: unknown maze parameter (known: {', '.join(GEOMETRY_KEYS)})"
+        )  # fmt: skip
+    keys = _sim_keys()
+    if group not in keys or field not in keys[group]:
+        return f"{name}: unknown parameter (not a field of SimParams, nor maze.<{'|'.join(GEOMETRY_KEYS)}>)"
+    if group == "" and field in ("n_insects", "episodes_per_day", "n_robots", "swap_unreactive"):
+        return f"{name}: a count or switch of the protocol, not a continuous parameter"
+    return None
+
+
+def split_values(
+    values: Mapping[str, float], base: SimParams | None = None
+) -> tuple[SimParams, MazeGeometry]:
+    """A point of the parameter space as the simulator's parameters and the maze's geometry.
+
+    Raises:
+        CalibrationError: an unknown key, or values the simulator refuses (naming them).
+    """
+    problems = [u for u in (unknown_parameter(k) for k in values) if u]
+    if problems:
+        raise CalibrationError("; ".join(problems))
+    nested: dict[str, Any] = {}
+    maze: dict[str, float] = {}
+    for k, v in values.items():
+        group, _, field = k.rpartition(".")
+        if group == "maze":
+            maze[field] = float(v)
+        elif group:
+            nested.setdefault(group, {})[field] = v
+        else:
+            nested[field] = v
+    try:
+        params = sim_params_from_dict(nested, base)
+    except SimError as exc:
+        raise CalibrationError(str(exc)) from None
+    return params, replace(MazeGeometry(), **maze)
+
+
+def _corners(priors: Sequence[Prior]) -> Iterable[dict[str, float]]:
+    n = len(priors)
+    for k in range(2**n):
+        yield {p.name: (p.high if k >> i & 1 else p.low) for i, p in enumerate(priors)}
+
+
+def validate(priors: Priors) -> list[str]:
+    """Every problem of ``priors`` at once (empty when none), each naming the parameter.
+
+    Checked: a known parameter (a field of :class:`~briq.sim.model.SimParams`, as
+    ``sim_params_from_dict`` names it, or ``maze.<field>``), given once; ``low < high``;
+    the default inside the bounds; a log-uniform prior on positive bounds; each bound
+    accepted by the simulator with the other parameters at their defaults; bounds that
+    contradict one another: the maze at every corner of its parameters' box (start in
+    the band, band over the goal, …) and the simulator at its two all-low / all-high
+    corners; and every statistic a name of :data:`STATISTICS`.
+    """
+    p: list[str] = []
+    seen: set[str] = set()
+    good: list[Prior] = []
+    for q in priors.params:
+        if q.name in seen:
+            p.append(f"{q.name}: given twice")
+            continue
+        seen.add(q.name)
+        bad = unknown_parameter(q.name)
+        if bad:
+            p.append(bad)
+            continue
+        ok = True
+        if q.shape not in PRIOR_SHAPES:
+            p.append(f"{q.name}: prior must be one of {', '.join(PRIOR_SHAPES)}, got {q.shape!r}")
+            ok = False
+        if not q.low < q.high:
+            p.append(f"{q.name}: bounds out of order, low {q.low!r} is not below high {q.high!r}")
+            ok = False
+        elif not q.low <= q.default <= q.high:
+            p.append(f"{q.name}: default {q.default!r} outside its bounds [{q.low!r}, {q.high!r}]")
+        if q.shape == "log-uniform" and q.low <= 0.0:
+            p.append(f"{q.name}: a log-uniform prior needs positive bounds, got low {q.low!r}")
+            ok = False
+        if ok:
+            good.append(q)
+    sim = [q for q in good if not q.name.startswith("maze.")]
+    maze = [q for q in good if q.name.startswith("maze.")]
+    for q in sim:
+        for end, v in (("low", q.low), ("high", q.high)):
+            try:
+                split_values({q.name: v})
+            except CalibrationError as exc:
+                p.append(f"{q.name}: its {end} bound {v!r} is refused by the simulator: {exc}")
+    if len(sim) > 1:
+        for end in ("low", "high"):
+            corner = {q.name: getattr(q, end) for q in sim}
+            try:
+                split_values(corner)
+            except CalibrationError as exc:
+                p.append(
+                    f"the simulator's bounds contradict one another, all at their {end}: {exc}"
+                )
+    found: dict[str, dict[str, float]] = {}
+    for corner in _corners(maze):
+        geometry = replace(
+            MazeGeometry(), **{k.removeprefix("maze."): v for k, v in corner.items()}
+        )
+        for problem in maze_problems(geometry):
+            found.setdefault(problem, corner)
+    for problem, corner in found.items():
+        at = ", ".join(f"{k} = {v:g}" for k, v in corner.items())
+        p.append(f"the maze's bounds contradict one another (at {at}): {problem}")
+    for s in priors.statistics:
+        if s not in STATISTICS:
+            p.append(
+                f"statistic {s!r}: the simulator cannot produce it (known: {', '.join(STATISTICS)})"
+            )
+    return p
+
+
+# ----------------------------------------------------------------------------- statistics
+
+
+@dataclass(frozen=True, slots=True)
+class Episode:
+    """What a statistic reads of an episode: its outcome, iterations and lap (None: unknown)."""
+
+    outcome: str
+    iterations: int | None = None
+    lap_s: float | None = None
+
+
+def episodes_of(records: Iterable[Any]) -> tuple[Episode, ...]:
+    """:class:`~briq.sim.episode.EpisodeRecord` objects (or plain dicts of ``--json``)
+    as :class:`Episode` values."""
+    out = []
+    for r in records:
+        if isinstance(r, Mapping):
+            outcome, its, lap = r["outcome"], r["iterations"], r["lap_s"]
+        else:
+            outcome, its, lap = r.result, r.iterations, r.lap_s
+        out.append(Episode(str(outcome), int(its), float(lap)))
+    return tuple(out)
+
+
+def quantile(values: Sequence[float], q: float) -> float | None:
+    """The ``q`` quantile of ``values`` by :data:`QUANTILE_METHOD` (an observed value);
+    None for no values.
+
+    >>> quantile([11, 13, 20, 31, 57], 0.5)
+    20.0
+    >>> quantile([], 0.5) is None
+    True
+    """
+    if not values:
+        return None
+    return float(np.percentile(np.asarray(values, dtype=float), 100.0 * q, method=QUANTILE_METHOD))
+
+
+def _share(flags: Sequence[bool]) -> float | None:
+    return sum(flags) / len(flags) if flags else None
+
+
+def operator_statistics(episodes: Sequence[Episode]) -> dict[str, float | None]:
+    """Table 3.1's statistics of operator episodes: success rate, successes' lap quantiles."""
+    laps = [e.lap_s for e in episodes if e.outcome == "success" and e.lap_s is not None]
+    return {
+        "ch3.success_rate": _share([e.outcome == "success" for e in episodes]),
+        "ch3.lap_q10_s": quantile(laps, 0.10),
+        "ch3.lap_q50_s": quantile(laps, 0.50),
+        "ch3.lap_q90_s": quantile(laps, 0.90),
+    }
+
+
+def first_statistics(mode: str, runs: Sequence[Sequence[Episode]]) -> dict[str, float | None]:
+    """The untrained phase's statistics: episodes 1–8 of every run of ``mode``, pooled."""
+    first = [e for run in runs for e in run[:FIRST]]
+    its = [float(e.iterations) for e in first if e.iterations is not None]
+    return {
+        f"{mode}.first8_success_rate": _share([e.outcome == "success" for e in first]),
+        f"{mode}.first8_iterations_q25": quantile(its, 0.25),
+        f"{mode}.first8_iterations_q50": quantile(its, 0.50),
+        f"{mode}.first8_iterations_q75": quantile(its, 0.75),
+    }
+
+
+def failure_statistics(
+    mode: str,
+    runs: Sequence[Sequence[Episode]],
+    *,
+    max_episode_s: float,
+    short_iterations: int = 15,
+) -> dict[str, float | None]:
+    """The failed episodes' lengths over every episode of every run of ``mode``, pooled:
+    their iterations' :data:`QUANTILES`, the share within ``short_iterations`` and the share
+    that lasted to the episode limit (a lap of at least ``max_episode_s``). Their number
+    is not a statistic (it would give the success rate away)."""
+    failed = [e for run in runs for e in run if e.outcome != "success"]
+    its = [float(e.iterations) for e in failed if e.iterations is not None]
+    out: dict[str, float | None] = {
+        f"{mode}.failure_iterations_{_PCT[q]}": quantile(its, q) for q in QUANTILES
+    }
+    out[f"{mode}.failure_share_short"] = _share([v <= short_iterations for v in its])
+    laps = [e.lap_s for e in failed if e.lap_s is not None]
+    out[f"{mode}.failure_share_at_limit"] = _share([v >= max_episode_s for v in laps])
+    return out
+
+
+def pace_statistic(mode: str, runs: Sequence[Sequence[Episode]]) -> dict[str, float | None]:
+    """Seconds per iteration of ``mode``: all laps over all iterations (Tables 4.3–4.4's totals)."""
+    eps = [e for run in runs for e in run if e.iterations is not None and e.lap_s is not None]
+    n = sum(e.iterations or 0 for e in eps)
+    return {f"{mode}.s_per_iteration": sum(e.lap_s or 0.0 for e in eps) / n if n else None}
+
+
+def heldin_statistics(
+    operator: Sequence[Episode],
+    learners: Mapping[str, Sequence[Sequence[Episode]]],
+    probe: Mapping[str, float],
+    *,
+    max_episode_s: float = 1500.0,
+    short_iterations: int = 15,
+) -> dict[str, float | None]:
+    """Every statistic of :data:`STATISTICS` from simulated episodes.
+
+    Args:
+        operator: chapter 3's scripted operator on ``open_ch3`` under chapter 3's
+            protocol (Table 3.1: 10 episodes per run).
+        learners: for each of :data:`MODES`, runs of an untrained chapter-4 learner,
+            each its episodes in order (the thesis': 32); episodes 1–8 make the
+            untrained phase, all of them the failure lengths and the pace.
+        probe: :func:`puff_probe`'s ``probe.head_follow_p`` and ``probe.rear_follow_p``.
+
+    Returns:
+        name -> value, None where the run gives none (no success to time, no failure).
+    """
+    missing = [m for m in MODES if m not in learners]
+    if missing:
+        raise CalibrationError(f"learners: no runs of mode {', '.join(missing)}")
+    out = operator_statistics(operator)
+    for m in MODES:
+        out |= first_statistics(m, learners[m])
+    for m in MODES:
+        out |= failure_statistics(
+            m, learners[m], max_episode_s=max_episode_s, short_iterations=short_iterations
+        )
+    for m in MODES:
+        out |= pace_statistic(m, learners[m])
+    for k in ("probe.head_follow_p", "probe.rear_follow_p"):
+        out[k] = float(probe[k]) if k in probe else None
+    return {k: out[k] for k in STATISTICS}
+
+
+# ----------------------------------------------------------------------------- the thesis'
+
+
+@dataclass(frozen=True, slots=True)
+class Target:
+    """An observed statistic: ``value`` to match (``kind`` "point"), or a bound the
+    simulator must keep (``"at_least"``, ``"at_most"``: the one-puff constraint, ours)."""
+
+    value: float
+    kind: str = "point"
+
+
+TARGET_KINDS = ("point", "at_least", "at_most")
+
+
+def _thesis_episodes(table: Mapping[str, Any]) -> tuple[Episode, ...]:
+    return tuple(
+        Episode(str(e["outcome"]), e.get("iterations"), e.get("lap_s")) for e in table["episodes"]
+    )
+
+
+def observed_statistics(heldin: Mapping[str, Any]) -> dict[str, Target]:
+    """The thesis' held-in statistics (``briq/data/heldin.toml``'s content), by the names of
+    :data:`STATISTICS`, each computed as :func:`heldin_statistics` computes the simulator's
+    where the episodes are kept (Table 3.1, episodes 1–8) and read off the file where only
+    the summary is (failure quantiles and shares, seconds per iteration)."""
+    try:
+        out: dict[str, float | None] = operator_statistics(_thesis_episodes(heldin["table_3_1"]))
+        tables = {"ch4": heldin["table_4_3"], "ch4-simple": heldin["table_4_4"]}
+        for m in MODES:
+            out |= first_statistics(m, [_thesis_episodes(tables[m])])
+        fail = heldin["failures"]
+        if tuple(fail["quantiles"]) != QUANTILES or fail["quantile_method"] != QUANTILE_METHOD:
+            raise CalibrationError(
+                f"held-in failures: expected quantiles {QUANTILES} by {QUANTILE_METHOD}, got "
+                f"{fail['quantiles']} by {fail['quantile_method']}"
+            )
+        for m in MODES:
+            f = fail[m]
+            for q, v in zip(QUANTILES, f["iterations_quantiles"], strict=True):
+                out[f"{m}.failure_iterations_{_PCT[q]}"] = float(v)
+            out[f"{m}.failure_share_short"] = float(f["share_within_short"])
+            out[f"{m}.failure_share_at_limit"] = float(f["share_at_limit"])
+            out[f"{m}.s_per_iteration"] = float(
+                heldin["seconds_per_iteration"][m]["s_per_iteration"]
+            )
+        rel = heldin["reliability"]
+        targets = {k: Target(v) for k, v in out.items() if v is not None}
+        targets["probe.head_follow_p"] = Target(float(rel["head_follow_min"]), "at_least")
+        targets["probe.rear_follow_p"] = Target(float(rel["rear_follow_max"]), "at_most")
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, CalibrationError):
+            raise
+        raise CalibrationError(f"held-in data: missing or ill-typed {exc}") from None
+    missing = [s for s in STATISTICS if s not in targets]
+    if missing:
+        raise CalibrationError(f"held-in data gives no {', '.join(missing)}")
+    return {k: targets[k] for k in STATISTICS}
+
+
+def _heldin_from_dict(d: Any, source: str) -> dict[str, Any]:
+    if not isinstance(d, dict):
+        raise CalibrationError(f"{source}: expected a table")
+    return d
+
+
+HELDIN: Kind[dict[str, Any]] = Kind(
+    "held-in data", "briq.data", ("heldin",), (".toml", ".json"), _heldin_from_dict, _priors_error
+)
+"""The thesis' held-in data as shipped-or-file data (:func:`briq.data.load`)."""
+
+
+def load_heldin(name_or_path: str = "heldin") -> dict[str, Any]:
+    """The shipped held-in data (``briq/data/heldin.toml``), or a file's."""
+    return load(HELDIN, name_or_path)
+
+
+# ----------------------------------------------------------------------------- distance
+
+
+def robust_scales(samples: Sequence[Mapping[str, float | None]]) -> dict[str, float]:
+    """Each statistic's robust spread over ``samples`` (prior predictive runs): the median
+    absolute deviation × 1.4826 (the standard deviation for normal data), or, when that
+    is 0, the interquartile range / 1.349, or, when that is 0 too, the standard deviation.
+    A statistic constant over the samples (or given by fewer than two) gets ``inf``: it
+    cannot tell parameters apart, and :func:`distance` weighs it 0.
+
+    >>> robust_scales([{"a": 1.0}, {"a": 2.0}, {"a": 3.0}])["a"]
+    1.4826
+    """
+    names = sorted({k for s in samples for k in s})
+    out = {}
+    for k in names:
+        v = np.asarray([s[k] for s in samples if s.get(k) is not None], dtype=float)
+        spread = 0.0
+        if v.size >= 2:
+            spread = 1.4826 * float(np.median(np.abs(v - np.median(v))))
+            if spread == 0.0:
+                q1, q3 = np.percentile(v, [25.0, 75.0])
+                spread = float(q3 - q1) / 1.349
+            if spread == 0.0:
+                spread = float(np.std(v))
+        out[k] = spread if spread > 0.0 else math.inf
+    return out
+
+
+def deviation(sim: float | None, target: Target, scale: float) -> float:
+    """One statistic's scaled deviation, capped at :data:`MISSING_TERM`: ``|sim − value| /
+    scale`` for a point, ``max(0, value − sim) / scale`` for "at_least", ``max(0, sim −
+    value) / scale`` for "at_most"; a statistic the run could not give counts the cap.
+
+    >>> deviation(3.0, Target(1.0), 2.0), deviation(0.9, Target(0.8, "at_least"), 0.1)
+    (1.0, 0.0)
+    """
+    if target.kind not in TARGET_KINDS:
+        raise CalibrationError(
+            f"target kind must be one of {', '.join(TARGET_KINDS)}, got {target.kind!r}"
+        )
+    if not scale > 0.0:
+        raise CalibrationError(f"a scale must be positive, got {scale!r}")
+    if sim is None or not math.isfinite(sim):
+        return MISSING_TERM
+    if math.isinf(scale):
+        return 0.0
+    gap = {"point": abs(sim - target.value), "at_least": target.value - sim,
+           "at_most": sim - target.value}[target.kind]  # fmt: skip
+    return min(max(gap, 0.0) / scale, MISSING_TERM)
+
+
+def distance(
+    sim: Mapping[str, float | None],
+    observed: Mapping[str, Target],
+    scales: Mapping[str, float],
+    names: Sequence[str] | None = None,
+) -> float:
+    """The distance between simulated and observed statistics: the root mean square of
+    their scaled deviations (:func:`deviation`) over ``names`` (default: every observed one).
+
+    The scale of each is :func:`robust_scales` over prior predictive runs, so that each
+    statistic counts in units of how much it varies across the prior, whatever its unit
+    (seconds, iterations, a rate). The root mean square keeps the distance's size
+    independent of how many statistics are used.
+
+    Raises:
+        CalibrationError: a name without an observed value or without a scale.
+    """
+    use = list(observed) if names is None else list(names)
+    bad = [n for n in use if n not in observed or n not in scales]
+    if bad or not use:
+        raise CalibrationError(
+            f"distance: no observed value or scale for {', '.join(bad) or 'any statistic'}"
+        )
+    terms = [deviation(sim.get(n), observed[n], scales[n]) for n in use]
+    return math.sqrt(sum(t * t for t in terms) / len(terms))
+
+
+# ----------------------------------------------------------------------------- the probe
+
+
+def puff_probe(
+    params: SimParams,
+    arena: Arena,
+    rng: np.random.Generator,
+    *,
+    trials: int = 200,
+    standoff_mm: float = 230.0,
+) -> dict[str, float]:
+    """How often ONE puff starts a following bout, at the head and at the rear.
+
+    ``trials`` times per side: an insect at the centre of ``arena`` (``open_ch3``: no wall
+    near), facing a uniform random direction, resting in even trials and walking in
+    odd ones, its reactivity drawn as chapter 4 draws it (the insect's and the day's
+    log-normal factors; unreactive days swapped, as that protocol does); the robot
+    ``standoff_mm`` away straight ahead of it ("head") or straight behind ("rear")
+    sprays once (:func:`~briq.sim.model.spray_point`), and the insect is stepped for
+    the reaction window, ``robot.react_s``. A trial counts when the insect is following
+    at some step of it. The thesis' sentences (lines 3001–3007) bound these; the
+    numbers 0.8 and 0.3 are ours (``briq/data/heldin.toml``).
+
+    Returns:
+        ``{"probe.head_follow_p": ..., "probe.rear_follow_p": ...}``.
+    """
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise CalibrationError(f"trials must be a positive integer, got {show(trials)}")
+    ip = params.insect
+    walls = interior_walls(arena)
+    cx, cy = arena.size_mm[0] / 2.0, arena.size_mm[1] / 2.0
+    steps = max(1, round(params.robot.react_s / ip.dt_s))
+    out = {}
+    for side, turn in (("head", 0.0), ("rear", 180.0)):
+        hits = 0
+        for i in range(trials):
+            react = math.exp(rng.normal(0.0, ip.reactivity_sd_insect)) * math.exp(
+                rng.normal(0.0, ip.reactivity_sd_day)
+            )
+            heading = float(rng.uniform(0.0, 360.0))
+            insect = Insect(cx, cy, heading, (REST, WALK)[i % 2], 0.0, react, 0.0, 0.0)
+            a = math.radians(heading + turn)
+            robot = Robot(cx + standoff_mm * math.cos(a), cy + standoff_mm * math.sin(a), 0.0)
+            px, py = spray_point(robot, insect, params, walls)
+            puffs = (Puff(px, py, 0.0, params.odor.amount),)
+            for _ in range(steps):
+                insect = insect_step(insect, puffs, arena, params, rng, walls, (robot.x, robot.y))
+                if insect.mode == FOLLOW:
+                    hits += 1
+                    break
+        out[f"probe.{side}_follow_p"] = hits / trials
+    return out
+
+
+# ----------------------------------------------------------------------------- one evaluation
+
+
+def simulate(
+    values: Mapping[str, float],
+    seed: int,
+    *,
+    base: SimParams | None = None,
+    runs: int = 1,
+    episodes: int = 32,
+    operator_episodes: int = 10,
+    probe_trials: int = 200,
+    open_arena: Arena | None = None,
+) -> dict[str, float | None]:
+    """The held-in statistics at one point of the parameter space: one evaluation.
+
+    ``runs`` seeds (children of ``seed``, as ``briq experiment`` spawns them) of: chapter
+    3's operator on ``open_ch3`` under chapter 3's protocol (``operator_episodes``, Table
+    3.1's 10), both chapter-4 learners, untrained at the start, on the maze variant of
+    ``values`` (``episodes``, the thesis' 32), and the probe. The learners are the
+    shipped ones (SPEC.md: α, Γ, ε, schedules, rewards and rule bases unchanged); only
+    the simulator and the maze come from ``values``.
+    """
+    from briq import experiments
+    from briq.chapters import THESIS as CHAPTERS
+    from briq.geometry.arena import load_arena
+    from briq.protocol.chapter import Setup
+
+    params, geometry = split_values(values, base)
+    maze = maze_ch4(geometry)
+    arena = load_arena("open_ch3") if open_arena is None else open_arena
+    ops = experiments.policy_experiment(
+        ("operator",), arena, experiments.ch3_params(params),
+        seeds=runs, episodes=operator_episodes, seed=seed,
+    )  # fmt: skip
+    configs = {}
+    for m in MODES:
+        c = CHAPTERS[m].configure(m, Setup())
+        configs[m] = replace(c, task=replace(c.task, arena=maze))
+    learned = experiments.experiment(configs, params, seeds=runs, episodes=episodes, seed=seed)
+    probe_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
+    probe = puff_probe(params, arena, probe_rng, trials=probe_trials)
+    return heldin_statistics(
+        [e for r in ops for e in episodes_of(r.by_mode["operator"])],
+        {m: [episodes_of(r.by_mode[m]) for r in learned] for m in MODES},
+        probe,
+        max_episode_s=params.max_episode_s,
+    )
