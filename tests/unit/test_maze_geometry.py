@@ -1,0 +1,103 @@
+"""briq.geometry.maze builds chapter 4's maze from its free numbers (#24's groundwork):
+the shipped maze_ch4 at the defaults, and a refusal naming what is wrong otherwise."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import fields, replace
+
+import pytest
+
+import briq
+from briq.geometry.maze import (
+    GOAL_CELLS,
+    MazeError,
+    MazeGeometry,
+    cell_centre,
+    maze_ch4,
+    maze_problems,
+    restricted_cells,
+)
+
+SHIPPED = briq.load_arena("maze_ch4")
+
+
+def test_defaults_give_the_shipped_maze_field_by_field():
+    built = maze_ch4()
+    for f in fields(type(SHIPPED)):
+        assert getattr(built, f.name) == getattr(SHIPPED, f.name), f.name
+    assert built == SHIPPED
+
+
+def test_band_reads_one_cell_between_56_and_72_mm():
+    # A cell touching a wall along a side has its centre 45.8 or 56.25 mm from it; one
+    # touching it only at a corner, 72.5 mm: any band in between gives the shipped set.
+    for band in (56.3, 60.0, 72.4):
+        assert restricted_cells(MazeGeometry(band_mm=band)) == SHIPPED.restricted
+    assert (14, 7) in restricted_cells(MazeGeometry(band_mm=73.0))  # the wall end's corner cell
+    assert (14, 7) not in SHIPPED.restricted
+
+
+@pytest.mark.parametrize(
+    ("geometry", "cells_in", "cells_out"),
+    [
+        # the wall one cell shorter: its band starts one column earlier
+        (MazeGeometry(wall_left_mm=1283.3333333333333), [(14, 7), (14, 8)], []),
+        # the wall a row higher: the band moves up with it
+        (MazeGeometry(wall_y_mm=1012.5), [(16, 8), (16, 9)], [(16, 7)]),
+        # the block a column wider: the band right of it moves right
+        (MazeGeometry(block_right_mm=825.0), [(9, 11), (8, 9)], [(10, 11)]),
+    ],
+)
+def test_the_band_follows_the_walls(geometry, cells_in, cells_out):
+    got = maze_ch4(geometry)
+    for c in cells_in:
+        assert c in got.restricted, c
+    for c in cells_out:
+        assert c not in got.restricted, c
+
+
+def test_start_moves_the_insect_only():
+    g = MazeGeometry(start_x_mm=1512.5, start_y_mm=1293.75)
+    got = maze_ch4(g)
+    assert got.insect_start == (1512.5, 1293.75, 180.0)
+    assert replace(got, insect_start=SHIPPED.insect_start) == SHIPPED
+
+
+def test_cell_centre():
+    assert cell_centre((12, 12)) == pytest.approx(SHIPPED.insect_start[:2])
+
+
+@pytest.mark.parametrize(
+    ("geometry", "message"),
+    [
+        (MazeGeometry(band_mm=140.0), "maze.band_mm = 140 restricts goal cells [(22, 1)"),
+        (
+            MazeGeometry(block_right_mm=1400.0),
+            "maze.block_right_mm must lie between 0 and maze.wall_left_mm = 1375.0",
+        ),
+        (
+            MazeGeometry(start_y_mm=843.75),
+            "the insect's start must lie in area 1: above the maze wall and right of the block",
+        ),
+        (
+            MazeGeometry(start_y_mm=1750.0),
+            "the insect's start (1145.83, 1750) mm lies in cell (12, 15), a restricted cell",
+        ),
+        (MazeGeometry(band_mm=-1.0), "maze.band_mm must be positive, got -1.0"),
+        (MazeGeometry(wall_y_mm=float("nan")), "maze.wall_y_mm must be a finite number, got nan"),
+    ],
+)
+def test_refused_with_the_reason(geometry, message):
+    assert any(message in p for p in maze_problems(geometry)), maze_problems(geometry)
+    with pytest.raises(MazeError, match=re.escape(message)):
+        maze_ch4(geometry)
+
+
+def test_every_problem_at_once():
+    p = maze_problems(MazeGeometry(band_mm=140.0, start_y_mm=1750.0))
+    assert len(p) >= 2
+
+
+def test_goal_cells_are_the_shipped_goal():
+    assert SHIPPED.goal == GOAL_CELLS
