@@ -653,6 +653,31 @@ def puff_probe(
 # ----------------------------------------------------------------------------- one evaluation
 
 
+def particle_seed(values: Mapping[str, float], root: int) -> int:
+    """The seed of one evaluation: a function of the run's ``root`` seed and the point.
+
+    pyabc's parallel samplers reseed numpy's global generator from the OS in every
+    worker, so their draws cannot seed a simulation reproducibly; this seed is the
+    first 128 bits of the SHA-256 of ``root`` and the point's keys and float bits
+    instead (an int for :func:`simulate`): the same point of the same run always
+    simulates the same episodes, on any sampler or executor.
+
+    >>> particle_seed({"insect.c_half": 0.3}, 0) == particle_seed({"insect.c_half": 0.3}, 0)
+    True
+    >>> particle_seed({"insect.c_half": 0.3}, 0) == particle_seed({"insect.c_half": 0.3}, 1)
+    False
+    """
+    import hashlib
+    import struct
+
+    if isinstance(root, bool) or not isinstance(root, int) or root < 0:
+        raise CalibrationError(f"root must be a non-negative integer, got {show(root)}")
+    h = hashlib.sha256(str(root).encode("ascii") + b"|")
+    for k in sorted(values):
+        h.update(k.encode("utf-8") + b"=" + struct.pack("<d", float(values[k])) + b";")
+    return int.from_bytes(h.digest()[:16], "little")
+
+
 def simulate(
     values: Mapping[str, float],
     seed: int,
@@ -666,12 +691,14 @@ def simulate(
 ) -> dict[str, float | None]:
     """The held-in statistics at one point of the parameter space: one evaluation.
 
-    ``runs`` seeds (children of ``seed``, as ``briq experiment`` spawns them) of: chapter
-    3's operator on ``open_ch3`` under chapter 3's protocol (``operator_episodes``, Table
-    3.1's 10), both chapter-4 learners, untrained at the start, on the maze variant of
-    ``values`` (``episodes``, the thesis' 32), and the probe. The learners are the
+    ``runs`` seeds (children of ``seed``, as ``briq experiment`` spawns them; a sampler
+    passes :func:`particle_seed`) of: chapter 3's operator on ``open_ch3`` under chapter
+    3's protocol (``operator_episodes``, Table 3.1's 10), both chapter-4 learners,
+    untrained at the start, on the maze variant of ``values`` (``episodes``, the
+    thesis' 32), and the probe (its own child of ``seed``). The learners are the
     shipped ones (SPEC.md: α, Γ, ε, schedules, rewards and rule bases unchanged); only
-    the simulator and the maze come from ``values``.
+    the simulator and the maze come from ``values``. The operator and the learners
+    draw from the same seed's children, on different arenas and agents.
     """
     from briq import experiments
     from briq.chapters import THESIS as CHAPTERS

@@ -321,3 +321,26 @@ def test_puff_probe_head_beats_rear_and_silence_gives_nothing():
         CalibrationError, match=re.escape("trials must be a positive integer, got 0")
     ):
         cal.puff_probe(p, arena, np.random.default_rng(0), trials=0)
+
+
+# ----------------------------------------------------------------------------- one evaluation
+
+
+def test_particle_seed_is_a_function_of_the_point_and_the_root():
+    a = cal.particle_seed({"insect.c_half": 0.3, "maze.band_mm": 60.0}, 7)
+    assert a == cal.particle_seed({"maze.band_mm": 60.0, "insect.c_half": 0.3}, 7)  # key order
+    assert a != cal.particle_seed({"insect.c_half": 0.3, "maze.band_mm": 60.0}, 8)
+    assert a != cal.particle_seed({"insect.c_half": 0.3, "maze.band_mm": 60.000000001}, 7)
+    assert 0 <= a < 2**128
+    with pytest.raises(CalibrationError, match=re.escape("root must be a non-negative integer")):
+        cal.particle_seed({}, -1)
+
+
+def test_simulate_gives_every_statistic_and_repeats_itself():
+    point = {"maze.band_mm": 70.0, "robot.react_s": 5.0}
+    kw = {"episodes": 2, "operator_episodes": 2, "probe_trials": 4}
+    got = cal.simulate(point, 3, **kw)
+    assert tuple(got) == cal.STATISTICS
+    assert cal.simulate(point, 3, **kw) == got
+    with pytest.raises(CalibrationError, match=re.escape("insect.wings: unknown parameter")):
+        cal.simulate({"insect.wings": 2.0}, 3, **kw)
