@@ -39,7 +39,7 @@ SUBGOALS = (
     (2, 1604.1666666666667, 506.25),  # centre of cell (17, 4)
     (3, 1925.0, 337.5),  # centre of the goal area
 )
-TRANSITIONS = (  # Algorithm 1, in order (thesis lines 1571-1599)
+TRANSITIONS = (  # Algorithm 1, in order (thesis lines 1571-1615)
     Transition(1, 2, "x", "<", 8),
     Transition(2, 3, "x", ">", 15),
     Transition(2, 1, "y", ">", 9),
