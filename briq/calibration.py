@@ -725,3 +725,222 @@ def simulate(
         probe,
         max_episode_s=params.max_episode_s,
     )
+
+
+# ----------------------------------------------------------------------------- coordinates and the posterior
+
+
+def coordinate(prior: Prior, value: float) -> float:
+    """``value`` in the coordinate the inference samples ``prior`` in: the value itself for
+    a uniform prior, its natural logarithm for a log-uniform one (so that a perturbation
+    kernel moves a rate from 0.003 to 0.1 in even steps; the prior is then uniform on
+    [ln low, ln high], the same distribution).
+
+    >>> coordinate(Prior("x", 1.0, 0.1, 10.0, "log-uniform", "s"), 1.0)
+    0.0
+    """
+    return math.log(value) if prior.shape == "log-uniform" else float(value)
+
+
+def value_of(prior: Prior, coord: float) -> float:
+    """The inverse of :func:`coordinate`, clipped into ``[low, high]`` (``exp`` of a bound's
+    logarithm can miss it by an ulp)."""
+    v = math.exp(coord) if prior.shape == "log-uniform" else float(coord)
+    return min(max(v, prior.low), prior.high)
+
+
+def values_of(priors: Priors, coords: Mapping[str, float]) -> dict[str, float]:
+    """A point in sampling coordinates (:func:`coordinate`) as parameter values, by name."""
+    return {p.name: value_of(p, float(coords[p.name])) for p in priors.params}
+
+
+def draw_prior(priors: Priors, rng: np.random.Generator) -> dict[str, float]:
+    """One point from the priors (uniform in each parameter's coordinate), as values."""
+    return values_of(
+        priors,
+        {p.name: float(rng.uniform(coordinate(p, p.low), coordinate(p, p.high)))
+         for p in priors.params},
+    )  # fmt: skip
+
+
+def weighted_quantile(values: Sequence[float], weights: Sequence[float], q: float) -> float:
+    """The ``q``-quantile of a weighted sample: the smallest value whose cumulative
+    normalised weight reaches ``q`` (``inverted_cdf`` with weights; equal weights give
+    numpy's ``inverted_cdf``).
+
+    >>> weighted_quantile([3.0, 1.0, 2.0], [1.0, 1.0, 2.0], 0.5)
+    2.0
+    """
+    v = np.asarray(values, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    if v.shape != w.shape or v.size == 0:
+        raise CalibrationError(f"weighted_quantile: {v.size} values and {w.size} weights")
+    if not (np.all(np.isfinite(w)) and np.all(w >= 0.0) and w.sum() > 0.0):
+        raise CalibrationError("weighted_quantile: weights must be finite, >= 0, not all 0")
+    if not 0.0 <= q <= 1.0:
+        raise CalibrationError(f"weighted_quantile: q must be in [0, 1], got {q!r}")
+    order = np.argsort(v, kind="stable")
+    cum = np.cumsum(w[order]) / w.sum()
+    return float(v[order][min(int(np.searchsorted(cum, q - 1e-12)), v.size - 1)])
+
+
+@dataclass(frozen=True, slots=True)
+class Posterior:
+    """A weighted sample of parameter values: ``points[i]`` (name -> value) with weight
+    ``weights[i]`` (normalised to sum 1)."""
+
+    names: tuple[str, ...]
+    points: tuple[dict[str, float], ...]
+    weights: tuple[float, ...]
+
+    def ess(self) -> float:
+        """Kish's effective sample size, 1 / Σ w²."""
+        return 1.0 / sum(w * w for w in self.weights)
+
+    def quantile(self, name: str, q: float) -> float:
+        return weighted_quantile([p[name] for p in self.points], self.weights, q)
+
+    def point_estimate(self) -> dict[str, float]:
+        """Each parameter's weighted marginal median: the simulator's defaults after a
+        calibration (inside the priors' box, so a valid maze: :func:`validate` checks the
+        box's corners)."""
+        return {n: self.quantile(n, 0.5) for n in self.names}
+
+    def draw(self, rng: np.random.Generator, k: int) -> list[dict[str, float]]:
+        """``k`` points drawn with replacement by weight (posterior-predictive runs)."""
+        idx = rng.choice(len(self.points), size=k, replace=True, p=np.asarray(self.weights))
+        return [dict(self.points[i]) for i in idx]
+
+
+def posterior_from_dict(d: Any, source: str = "posterior") -> Posterior:
+    """A :class:`Posterior` from its JSON form ``{"names", "points", "weights"}``
+    (``briq calibrate``'s ``posterior.json``), every field checked."""
+    if not isinstance(d, Mapping):
+        raise CalibrationError(f"{source}: expected a table, got {show(d)}")
+    names, points, weights = d.get("names"), d.get("points"), d.get("weights")
+    if not (isinstance(names, list) and names and all(isinstance(n, str) for n in names)):
+        raise CalibrationError(f"{source}.names: expected a non-empty list of names")
+    if not (isinstance(points, list) and isinstance(weights, list) and points
+            and len(points) == len(weights)):  # fmt: skip
+        raise CalibrationError(f"{source}: points and weights must be lists of one length > 0")
+    pts = []
+    for i, p in enumerate(points):
+        if not (isinstance(p, Mapping) and set(p) == set(names)
+                and all(is_finite_number(p[n]) for n in names)):  # fmt: skip
+            raise CalibrationError(f"{source}.points[{i}]: expected a finite value for each name")
+        pts.append({n: float(p[n]) for n in names})
+    if not all(is_finite_number(w) and w >= 0 for w in weights) or sum(weights) <= 0:
+        raise CalibrationError(f"{source}.weights: expected finite numbers >= 0, not all 0")
+    total = float(sum(weights))
+    return Posterior(tuple(names), tuple(pts), tuple(float(w) / total for w in weights))
+
+
+def posterior_to_dict(post: Posterior) -> dict[str, Any]:
+    """The JSON form :func:`posterior_from_dict` reads."""
+    return {"names": list(post.names), "points": [dict(p) for p in post.points],
+            "weights": list(post.weights)}  # fmt: skip
+
+
+# ----------------------------------------------------------------------------- predictions
+
+
+SIMPLE_THRESHOLDS_MM = {"mm": 25.0, "cm": 250.0}
+"""Algorithm 3's "25" (lines 1891–1895, no unit) read as mm (briq's default) and as cm."""
+
+
+def _rates(records: Sequence[Any], n_insects: int) -> tuple[float, list[float]]:
+    wins = [r.result == "success" for r in records]
+    per = []
+    for k in range(n_insects):
+        mine = [w for w, r in zip(wins, records, strict=True) if r.insect == k]
+        per.append(sum(mine) / len(mine) if mine else math.nan)
+    return sum(wins) / len(wins), per
+
+
+def predict(
+    values: Mapping[str, float], seed: int, *, base: SimParams | None = None,
+    simple_threshold_mm: float = 25.0,
+) -> dict[str, float]:  # fmt: skip
+    """The held-out results at one point of the parameter space, as one run of the
+    thesis' experiments: Table 4.2 (Exp. 1 ``ch4`` and Exp. 2 ``ch4-simple``, 32 episodes
+    each on the point's maze, their difference, Table 4.3's per-insect rates) and Table
+    5.3 (Exp. B ``ch5`` and A ``ch5-noshare``, 30 episodes each on ``arena_ch5`` under
+    chapter 5's preset of the point's insect and robot). ``simple_threshold_mm`` is
+    Algorithm 3's threshold (:data:`SIMPLE_THRESHOLDS_MM`). Nothing here reads the
+    thesis' held-out numbers; :func:`prediction_lines` puts them beside.
+    """
+    from briq import experiments
+    from briq.chapters import THESIS as CHAPTERS
+    from briq.protocol.chapter import Setup
+    from briq.sim.model import ch5_sim_params
+
+    params, geometry = split_values(values, base)
+    maze = maze_ch4(geometry)
+    c4 = {}
+    for m in MODES:
+        c = CHAPTERS[m].configure(m, Setup())
+        task = replace(c.task, arena=maze)
+        if m == "ch4-simple":
+            task = replace(task, simple_threshold=float(simple_threshold_mm))
+        c4[m] = replace(c, task=task)
+    out: dict[str, float] = {}
+    (run4,) = experiments.experiment(c4, params, seeds=1, episodes=32, seed=seed)
+    for m in MODES:
+        rate, per = _rates(run4.by_mode[m], params.n_insects)
+        out[f"{m}.success_rate"] = rate
+        out |= {f"{m}.insect_{k + 1}_rate": v for k, v in enumerate(per)}
+    out["ch4.difference"] = out["ch4.success_rate"] - out["ch4-simple.success_rate"]
+    p5 = ch5_sim_params(params)
+    c5 = {m: CHAPTERS[m].configure(m, Setup()) for m in ("ch5", "ch5-noshare")}
+    (run5,) = experiments.experiment(c5, p5, seeds=1, episodes=30, seed=seed)
+    for m in c5:
+        rate, per = _rates(run5.by_mode[m], p5.n_insects)
+        out[f"{m}.success_rate"] = rate
+        out |= {f"{m}.insect_{k + 1}_rate": v for k, v in enumerate(per)}
+    out["ch5.difference"] = out["ch5.success_rate"] - out["ch5-noshare.success_rate"]
+    return out
+
+
+def thesis_heldout(thesis: Mapping[str, Mapping[str, Any]]) -> dict[str, float]:
+    """The thesis' held-out numbers under :func:`predict`'s names, from ``briq/data/thesis.toml``'s
+    content (``briq.experiments.THESIS``): read only to print them beside the predictions."""
+    out: dict[str, float] = {}
+    for m in ("ch4", "ch4-simple", "ch5", "ch5-noshare"):
+        t = thesis[m]
+        out[f"{m}.success_rate"] = t["successes"] / t["episodes"]
+        out |= {f"{m}.insect_{k + 1}_rate": float(v) for k, v in enumerate(t["per_insect"])}
+    out["ch4.difference"] = out["ch4.success_rate"] - out["ch4-simple.success_rate"]
+    out["ch5.difference"] = out["ch5.success_rate"] - out["ch5-noshare.success_rate"]
+    return out
+
+
+def interval_lines(
+    title: str, rows: Sequence[tuple[str, Sequence[float], float | None, float | None]],
+    level: float = 0.9,
+) -> list[str]:  # fmt: skip
+    """A table of statistics: each ``(name, samples, thesis, extra)`` as its median and central
+    ``level`` interval over the finite samples beside the thesis' value (``extra``: a value
+    shown in a last column, e.g. the shipped defaults', or None)."""
+    lo, hi = (1.0 - level) / 2.0, 1.0 - (1.0 - level) / 2.0
+    head = (
+        f"{'statistic':36}  {'median':>9}  {f'{level:.0%} interval':>21}  {'thesis':>9}  {'in':>3}"
+    )
+    out = [title, head]
+    for name, samples, thesis, _ in rows:
+        v = [s for s in samples if s is not None and math.isfinite(s)]
+        if not v:
+            out.append(f"{name:36}  {'-':>9}  {'(no value)':>21}  {_fmt(thesis):>9}  {'-':>3}")
+            continue
+        w = [1.0] * len(v)
+        a, m, b = (weighted_quantile(v, w, q) for q in (lo, 0.5, hi))
+        inside = "-" if thesis is None else ("yes" if a <= thesis <= b else "no")
+        out.append(
+            f"{name:36}  {_fmt(m):>9}  {f'[{_fmt(a)}, {_fmt(b)}]':>21}  {_fmt(thesis):>9}  {inside:>3}"
+        )
+    return out
+
+
+def _fmt(v: float | None) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.3f}" if abs(v) < 10 else f"{v:.1f}"

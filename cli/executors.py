@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import threading
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -216,3 +217,27 @@ def open_executor(kind: str, jobs: int | None, scheduler: str | None) -> Iterato
                 err=True,
             )
         yield client.get_executor(pure=False, retries=RETRIES)
+
+
+class Terminated(Exception):
+    """SIGTERM arrived: stop as for Ctrl-C, keeping the finished tasks."""
+
+
+@contextlib.contextmanager
+def stop_on_signals(executor: Any) -> Iterator[None]:
+    """While a sweep or a calibration runs, SIGINT raises KeyboardInterrupt and SIGTERM
+    :class:`Terminated` in the main thread, after a process pool's workers were stopped
+    (:meth:`~briq.cli.executors.WorkerPool.stop`: the running tasks too, so the exit
+    does not wait for them, #25 item 9)."""
+
+    def handler(signum: int, frame: Any) -> None:
+        if isinstance(executor, WorkerPool):
+            executor.stop()
+        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)

@@ -461,23 +461,7 @@ def experiment(**kwargs: Any) -> None:
     "Episodes per seed (default: the thesis' own, 10 for ch3, 32 for ch4, 30 for ch5).",
 )
 @options.seed("Root seed; seed i is its i-th SeedSequence child in every cell.", default=0)
-@options.choice(
-    "--executor",
-    ["process", "dask"],
-    "process: --jobs worker processes here; dask: dask.distributed at --scheduler "
-    "(the dask extra). The results do not depend on it.",
-)
-@options.count(
-    "--jobs",
-    "--executor process: worker processes (default: the number of CPUs).",
-)
-@click.option(
-    "--scheduler",
-    default=None,
-    metavar="local:N|ADDRESS",
-    help="--executor dask: local:N starts a LocalCluster of N workers here; any other value "
-    "is a running scheduler's address, such as tcp://host:8786.",
-)
+@options.executors
 @options.config
 @options.sim_config
 @click.option(
@@ -722,6 +706,87 @@ def state_show(file: str, as_json: bool) -> None:
     from briq.cli.state import show_command
 
     sys.exit(show_command(file, as_json))
+
+
+@cli.group(
+    invoke_without_command=True,
+    short_help="Calibrate the simulator on the thesis' held-in data (ABC-SMC).",
+)
+@click.option(
+    "--out",
+    default="calibration",
+    show_default=True,
+    metavar="DIR",
+    help="The run's folder: begun, or gone on with (the same options, or refused).",
+)
+@options.seed("Root seed: the pilot's draws, every proposal and every simulation.", default=0)
+@click.option(
+    "--quick",
+    is_flag=True,
+    help="Every step in about a minute (tiny pilot, population, episodes): a check, not a posterior.",
+)
+@options.count("--pilot", "Prior predictive runs for the scales (default 100).")
+@options.count("--population", "Particles per generation (default 100).")
+@options.count("--generations", "At most this many generations (default 8).")
+@options.count(
+    "--max-simulations", "No new generation expected to pass this many evaluations (default 1800)."
+)
+@options.executors
+@options.quiet
+@click.pass_context
+def calibrate(ctx: click.Context, **kwargs: Any) -> None:
+    """Identify the simulated beetle, robot and maze from the thesis' held-in data only
+    (Table 3.1, the untrained episodes 1-8 of Tables 4.3-4.4, the failures' lengths as
+    quantiles, the pace, the one-puff sentences) by ABC-SMC (pyabc, the calibrate extra).
+
+    \b
+    briq calibrate --out calibration            the run (about an hour on 2 cores)
+    briq calibrate report calibration --plots plots
+    briq calibrate predict calibration --draws 40
+
+    Reproducible from --seed on any executor; interrupted, the same command goes on.
+    docs/calibration.md says what is held in, what is held out, and why.
+    """
+    if ctx.invoked_subcommand is not None:
+        return
+    from briq.cli.calibrate import run_command
+
+    sys.exit(run_command(**kwargs))
+
+
+@calibrate.command("report")
+@click.argument("folder", type=click.Path(exists=True, file_okay=False))
+@click.option(
+    "--plots",
+    default=None,
+    metavar="DIR",
+    help="Also draw the marginals and the predictive checks here (the plot extra).",
+)
+def calibrate_report(folder: str, plots: str | None) -> None:
+    """The held-in statistics (posterior and prior predictive) beside the thesis', and each
+    parameter's prior, posterior interval and point estimate."""
+    from briq.cli.calibrate import report_command
+
+    sys.exit(report_command(folder, plots))
+
+
+@calibrate.command("predict")
+@click.argument("folder", type=click.Path(exists=True, file_okay=False))
+@options.count(
+    "--draws",
+    "Posterior draws, one thesis-sized run of each experiment each.",
+    default=40,
+    show_default=True,
+)
+@options.seed("Root seed of the draws and their runs.", default=0)
+@options.executors
+@options.quiet
+def calibrate_predict(folder: str, **kwargs: Any) -> None:
+    """The held-out tables (4.2, 4.3's per-insect rates, 5.3) predicted over posterior draws,
+    under both readings of Algorithm 3's threshold (25 mm, 25 cm), beside the thesis'."""
+    from briq.cli.calibrate import predict_command
+
+    sys.exit(predict_command(folder, **kwargs))
 
 
 def _quiet_stdout() -> None:

@@ -134,3 +134,21 @@ force_config = click.option(
     is_flag=True,
     help="Resume a --state under a --seed or rule base other than the saved one.",
 )
+
+
+def executors(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--executor``, ``--jobs`` and ``--scheduler`` (cli/executors.py), as `briq sweep` and
+    `briq calibrate` take them."""
+    for deco in reversed((
+        choice("--executor", ["process", "dask"],
+               "process: --jobs worker processes here; dask: dask.distributed at --scheduler "
+               "(the dask extra). The results do not depend on it."),
+        count("--jobs", "--executor process: worker processes (default: the number of CPUs)."),
+        click.option(
+            "--scheduler", default=None, metavar="local:N|ADDRESS",
+            help="--executor dask: local:N starts a LocalCluster of N workers here; any other "
+            "value is a running scheduler's address, such as tcp://host:8786.",
+        ),
+    )):  # fmt: skip
+        f = deco(f)
+    return f

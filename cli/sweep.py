@@ -15,8 +15,6 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
-import signal
-from collections.abc import Iterator
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import IO, Any
@@ -25,7 +23,7 @@ import click
 
 from briq import codec, sweeps
 from briq.cli.chapters import design_of, registry
-from briq.cli.executors import WorkerPool, check_executor, open_executor
+from briq.cli.executors import Terminated, check_executor, open_executor, stop_on_signals
 from briq.cli.files import SetupError, hold_output, read_mapping, require_folder
 from briq.cli.progress import bar as progress_bar
 from briq.cli.run import reported
@@ -100,30 +98,6 @@ def _append(journal: IO[bytes], data: bytes) -> None:
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         view = view[n:]
     os.fsync(journal.fileno())
-
-
-class Terminated(Exception):
-    """SIGTERM arrived: stop as for Ctrl-C, keeping the finished tasks."""
-
-
-@contextlib.contextmanager
-def _stop_on_signals(executor: Any) -> Iterator[None]:
-    """While the sweep runs, SIGINT raises KeyboardInterrupt and SIGTERM
-    :class:`Terminated` in the main thread, after a process pool's workers were stopped
-    (:meth:`~briq.cli.executors.WorkerPool.stop`: the running tasks too, so the exit
-    does not wait for them, #25 item 9)."""
-
-    def handler(signum: int, frame: Any) -> None:
-        if isinstance(executor, WorkerPool):
-            executor.stop()
-        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
-
-    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        yield
-    finally:
-        for sig, h in old.items():
-            signal.signal(sig, h)
 
 
 def _plan(name: str, kw: dict[str, Any]) -> sweeps.SweepPlan:
@@ -232,7 +206,7 @@ def sweep_command(name: str, **kw: Any) -> int:
             bar.update(1)
 
         try:
-            with _stop_on_signals(executor):
+            with stop_on_signals(executor):
                 result = sweeps.run_sweep(plan, executor=executor, done=done, on_task=on_task)
         except (KeyboardInterrupt, Terminated) as exc:
             where = f"; the finished tasks are in {path}: --resume {path} goes on" if path else ""

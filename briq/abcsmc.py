@@ -1,0 +1,563 @@
+"""The calibration run of issue #24: pyabc's ABC-SMC over :mod:`briq.calibration`.
+
+The ``calibrate`` extra (pyabc), outside the pure core like :mod:`briq.hw`: nothing in
+``briq/`` imports this module, ``import briq`` does not, and ``briq.calibrate`` and
+``briq calibrate`` (cli/calibrate.py) import it when called. It writes one folder:
+
+- ``manifest.json``: the :class:`Plan`, briq's version, the SHA-256 of the priors and
+  the held-in data; a second call on the folder refuses a different one, naming the field;
+- ``pilot.jsonl``: the prior predictive pilot, one evaluation a line, appended as each
+  finishes (a cut-off last line is dropped and run again); the distance's scales
+  (:func:`briq.calibration.robust_scales`) and the first tolerance (the pilot's median
+  distance) are computed from it, so a resumed run computes the same;
+- ``abc.db``: pyabc's history (SQLite), one generation a transaction;
+- ``posterior.json``: the last generation's weighted particles, their statistics and the
+  run's figures, rewritten atomically after each generation.
+
+**Reproducible from the seed, on any executor.** pyabc's own parallel samplers take
+whichever proposal finishes first and reseed numpy from the OS, so a run is not a
+function of its seed. :class:`StaticSampler` is: proposal ``i`` of generation ``t`` is
+drawn and simulated with numpy's global generator seeded from ``(seed, t, i)`` (in the
+worker, or saved and restored here), and a generation is the proposals ``0, 1, …`` up
+to the ``n``-th accepted, in that order, however many run at once (the few that run
+past it are discarded). Every generation is one ``ABCSMC.load`` and ``run`` of one
+population, so an uninterrupted run and one resumed after an interruption take the
+same steps: a generation cut off is sampled again from the same seeds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import json
+import logging
+import math
+import os
+import random
+from collections import deque
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import Executor, Future
+from dataclasses import asdict, dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from briq import calibration as cal
+from briq._version import __version__
+
+try:
+    import cloudpickle
+    import pyabc
+    from pyabc.sampler import Sampler
+except ImportError as exc:  # pragma: no cover - the extra's absence is tested by message
+    raise ImportError(
+        'briq calibrate needs pyabc, which is not installed: pip install "briq[calibrate]" '
+        "(the optional extra 'calibrate')"
+    ) from exc
+
+FORMAT = "briq.calibration/1"
+"""The folder's format, in ``manifest.json`` and ``posterior.json``."""
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """How much a calibration runs. The default fits the issue's budget (about 60 minutes
+    on 2 cores at 3 s an evaluation: docs/calibration.md gives the measured run).
+
+    Attributes:
+        seed: the root seed (the pilot's draws, every proposal's, every simulation's).
+        pilot: prior predictive evaluations for the scales and the first tolerance.
+        population: particles per generation.
+        generations: at most this many generations.
+        max_simulations: no new generation when the pilot's and the generations'
+            evaluations, plus the next one's expected (the population over the last
+            acceptance), would pass this.
+        min_acceptance: no new generation after one accepting fewer than this share.
+        episodes, operator_episodes, probe_trials: one evaluation's size
+            (:func:`briq.calibration.simulate`): the thesis' 32 and 10, 200 trials a side.
+    """
+
+    seed: int = 0
+    pilot: int = 100
+    population: int = 100
+    generations: int = 8
+    max_simulations: int = 1800
+    min_acceptance: float = 0.02
+    episodes: int = 32
+    operator_episodes: int = 10
+    probe_trials: int = 200
+
+    def problems(self) -> list[str]:
+        """Every field out of range, named."""
+        out = []
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "min_acceptance":
+                if not (isinstance(v, float | int) and 0.0 <= v < 1.0):
+                    out.append(f"plan.min_acceptance: expected a share in [0, 1), got {v!r}")
+            elif (
+                isinstance(v, bool) or not isinstance(v, int) or v < (0 if f.name == "seed" else 1)
+            ):
+                what = "non-negative" if f.name == "seed" else "positive"
+                out.append(f"plan.{f.name}: expected a {what} integer, got {v!r}")
+        if not out and self.pilot < 2:
+            out.append(f"plan.pilot: at least 2 evaluations to measure a spread, got {self.pilot}")
+        if not out and self.episodes < cal.FIRST:
+            out.append(
+                f"plan.episodes: at least {cal.FIRST} (the untrained phase), got {self.episodes}"
+            )
+        return out
+
+
+QUICK = Plan(pilot=4, population=3, generations=2, max_simulations=200, episodes=8,
+             operator_episodes=2, probe_trials=10)  # fmt: skip
+"""``briq calibrate --quick``: every step of a run, in about a minute on one core
+(8-episode learners, 3 operator episodes): a check that it works, not a posterior."""
+
+
+class CalibrationRunError(cal.CalibrationError):
+    """A folder that belongs to another run, or a run that cannot go on."""
+
+
+@dataclass(frozen=True, slots=True)
+class Progress:
+    """What a run reports as it goes: ``stage`` "pilot" or "generation t"; ``done`` of
+    ``total`` (pilot evaluations, or the generation's accepted particles); ``evaluated``,
+    the stage's evaluations so far."""
+
+    stage: str
+    done: int
+    total: int
+    evaluated: int
+
+
+@dataclass(frozen=True, slots=True)
+class Generation:
+    """One finished generation: its tolerance, evaluations, acceptance and effective size."""
+
+    t: int
+    epsilon: float
+    evaluations: int
+    acceptance: float
+    ess: float
+
+
+@dataclass(frozen=True, slots=True)
+class Result:
+    """A finished (or stopped) run: the posterior, its generations, why it stopped."""
+
+    posterior: cal.Posterior
+    generations: tuple[Generation, ...]
+    stopped: str
+    simulations: int
+    scales: dict[str, float]
+    folder: Path
+
+
+# ----------------------------------------------------------------------------- one evaluation
+
+
+def evaluate(
+    values: Mapping[str, float], plan: Plan, names: Sequence[str] | None = None
+) -> dict[str, float]:
+    """The held-in statistics at ``values`` (the pilot's and pyabc's model): seeded by the
+    point (:func:`briq.calibration.particle_seed`), NaN where the run gives none."""
+    stats = cal.simulate(
+        values, cal.particle_seed(values, plan.seed), episodes=plan.episodes,
+        operator_episodes=plan.operator_episodes, probe_trials=plan.probe_trials,
+    )  # fmt: skip
+    return {k: (math.nan if v is None else float(v)) for k, v in stats.items()}
+
+
+def _model(par: Mapping[str, float], *, priors: cal.Priors, plan: Plan) -> dict[str, float]:
+    return evaluate(cal.values_of(priors, par), plan)
+
+
+def _none(stats: Mapping[str, float]) -> dict[str, float | None]:
+    return {k: (None if not math.isfinite(v) else v) for k, v in stats.items()}
+
+
+def _distance(
+    x: Mapping[str, float], x0: Mapping[str, float], *, observed: Mapping[str, cal.Target],
+    scales: Mapping[str, float], names: Sequence[str],
+) -> float:  # fmt: skip
+    return cal.distance(_none(x), observed, scales, names)
+
+
+# ----------------------------------------------------------------------------- the sampler
+
+
+def _seed_words(root: int, t: int, i: int) -> np.ndarray:
+    return np.random.SeedSequence([root, t + 1, i]).generate_state(4)
+
+
+@contextlib.contextmanager
+def _global_rngs(words: np.ndarray) -> Iterator[None]:
+    """numpy's and Python's global generators seeded from ``words``, restored after."""
+    np_state, py_state = np.random.get_state(), random.getstate()
+    np.random.seed(words)
+    random.seed(int(words[0]))
+    try:
+        yield
+    finally:
+        np.random.set_state(np_state)
+        random.setstate(py_state)
+
+
+def _propose(blob: bytes, words: np.ndarray) -> Any:
+    """One proposal of pyabc's ``simulate_one`` (cloudpickled), in a worker or here."""
+    simulate_one = cloudpickle.loads(blob)
+    with _global_rngs(words):
+        return simulate_one()
+
+
+class StaticSampler(Sampler):  # type: ignore[misc]
+    """A pyabc sampler whose generations are functions of the seed (module docstring).
+
+    ``executor`` (a ``concurrent.futures.Executor``: briq's process pool, Dask's
+    ``client.get_executor()``) runs ``width`` proposals at once; None runs them here.
+    ``tick(Progress)`` is called after each evaluation.
+    """
+
+    def __init__(
+        self, root: int, executor: Executor | None = None, width: int = 1,
+        tick: Callable[[Progress], None] | None = None,
+    ) -> None:  # fmt: skip
+        super().__init__()
+        self.root, self.executor, self.width = root, executor, max(1, width)
+        self.tick = tick
+
+    def sample_until_n_accepted(
+        self, n: int, simulate_one: Callable[[], Any], t: int, *, max_eval: float = math.inf,
+        all_accepted: bool = False, ana_vars: Any = None,
+    ) -> Any:  # fmt: skip
+        blob = cloudpickle.dumps(simulate_one)
+        sample = self._create_empty_sample()
+        pending: deque[Future[Any]] = deque()
+        nxt = evaluated = accepted = 0
+        try:
+            while accepted < n:
+                if self.executor is None:
+                    particle = _propose(blob, _seed_words(self.root, t, nxt))
+                    nxt += 1
+                else:
+                    while len(pending) < self.width:
+                        pending.append(
+                            self.executor.submit(_propose, blob, _seed_words(self.root, t, nxt))
+                        )
+                        nxt += 1
+                    particle = pending.popleft().result()
+                sample.append(particle)
+                evaluated += 1
+                accepted += bool(particle.accepted)
+                if self.tick is not None:
+                    self.tick(Progress(f"generation {t}", accepted, n, evaluated))
+        finally:
+            for f in pending:
+                f.cancel()
+        self.nr_evaluations_ = evaluated
+        return sample
+
+
+def _map_ordered(
+    executor: Executor | None, width: int, fn: Callable[..., Any], args: Sequence[tuple[Any, ...]]
+) -> Iterator[Any]:
+    """``fn(*a)`` for each of ``args``, yielded in order, ``width`` at a time on ``executor``."""
+    if executor is None:
+        for a in args:
+            yield fn(*a)
+        return
+    pending: deque[Future[Any]] = deque()
+    it = iter(args)
+    try:
+        for a in it:
+            pending.append(executor.submit(fn, *a))
+            if len(pending) >= width:
+                break
+        while pending:
+            yield pending.popleft().result()
+            for a in it:
+                pending.append(executor.submit(fn, *a))
+                break
+    finally:
+        for f in pending:
+            f.cancel()
+
+
+# ----------------------------------------------------------------------------- the folder
+
+
+def _sha256(name: str) -> str:
+    return hashlib.sha256(resources.files("briq.data").joinpath(name).read_bytes()).hexdigest()
+
+
+def manifest(plan: Plan) -> dict[str, Any]:
+    """What a folder's run is: checked field by field when a call goes on with it."""
+    return {
+        "format": FORMAT,
+        "plan": asdict(plan),
+        "briq": __version__,
+        "priors_sha256": _sha256("calibration_priors.toml"),
+        "heldin_sha256": _sha256("heldin.toml"),
+    }
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def _differences(old: Any, new: Any, at: str) -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        return [d for k in sorted(set(old) | set(new))
+                for d in _differences(old.get(k), new.get(k), f"{at}.{k}" if at else k)]  # fmt: skip
+    return [] if old == new else [f"{at}: the folder's run has {old!r}, this call {new!r}"]
+
+
+def _check_manifest(folder: Path, want: dict[str, Any]) -> None:
+    path = folder / "manifest.json"
+    if not path.exists():
+        if any((folder / n).exists() for n in ("pilot.jsonl", "abc.db", "posterior.json")):
+            raise CalibrationRunError(f"{folder}: holds a calibration's files but no manifest.json")
+        _write_atomic(path, json.dumps(want, indent=1) + "\n")
+        return
+    try:
+        have = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise CalibrationRunError(f"{path}: unreadable ({exc})") from None
+    diff = _differences(have, want, "")
+    if diff:
+        raise CalibrationRunError(
+            f"{folder} holds another calibration ({'; '.join(diff)}): give another folder, "
+            "or the same options as the run that made it"
+        )
+
+
+def _read_pilot(path: Path, points: Sequence[Mapping[str, float]]) -> dict[int, dict[str, float]]:
+    """The pilot journal's finished evaluations, by index; a cut-off or foreign line is dropped."""
+    done: dict[int, dict[str, float]] = {}
+    if not path.exists():
+        return done
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            rec = json.loads(line)
+            i = rec["i"]
+            if rec["values"] == dict(points[i]):
+                done[i] = {
+                    k: (math.nan if v is None else float(v)) for k, v in rec["statistics"].items()
+                }
+        except (ValueError, KeyError, TypeError, IndexError):
+            continue
+    return done
+
+
+def _pilot_points(priors: cal.Priors, plan: Plan) -> list[dict[str, float]]:
+    rng = np.random.default_rng(np.random.SeedSequence(plan.seed, spawn_key=(1,)))
+    return [cal.draw_prior(priors, rng) for _ in range(plan.pilot)]
+
+
+def run_pilot(
+    folder: Path, priors: cal.Priors, plan: Plan, executor: Executor | None, width: int,
+    tick: Callable[[Progress], None] | None = None,
+) -> list[dict[str, float]]:  # fmt: skip
+    """The pilot's statistics, in draw order: those in ``pilot.jsonl`` kept, the rest run
+    and appended as each finishes."""
+    points = _pilot_points(priors, plan)
+    path = folder / "pilot.jsonl"
+    done = _read_pilot(path, points)
+    todo = [i for i in range(plan.pilot) if i not in done]
+    text = "".join(
+        json.dumps({"i": i, "values": points[i], "statistics": _none(done[i])}) + "\n"
+        for i in sorted(done)
+    )
+    _write_atomic(path, text)  # the journal holds exactly the kept lines
+    with open(path, "a", encoding="utf-8") as journal:
+        results = _map_ordered(executor, width, evaluate, [(points[i], plan) for i in todo])
+        for k, (i, stats) in enumerate(zip(todo, results, strict=False)):
+            done[i] = stats
+            journal.write(
+                json.dumps({"i": i, "values": points[i], "statistics": _none(stats)}) + "\n"
+            )
+            journal.flush()
+            if tick is not None:
+                tick(Progress("pilot", len(done), plan.pilot, k + 1))
+    return [done[i] for i in range(plan.pilot)]
+
+
+# ----------------------------------------------------------------------------- the run
+
+
+class _PilotMedian(pyabc.MedianEpsilon):  # type: ignore[misc]
+    """The median tolerance, starting at the pilot's median distance; on every ``load``
+    (each generation is one, see :func:`calibrate`) the weighted median of the last
+    population's distances, as pyabc's update would give it."""
+
+    def initialize(
+        self, t: int, get_weighted_distances: Callable[[], Any], *a: Any, **k: Any
+    ) -> None:
+        if t == 0:
+            self._look_up = {0: self._initial_epsilon}
+        else:
+            self._update(t, get_weighted_distances())
+
+
+def _abc(
+    priors: cal.Priors, plan: Plan, observed: Mapping[str, cal.Target],
+    scales: Mapping[str, float], eps0: float, sampler: StaticSampler,
+) -> Any:  # fmt: skip
+    prior = pyabc.Distribution(**{
+        p.name: pyabc.RV("uniform", cal.coordinate(p, p.low),
+                         cal.coordinate(p, p.high) - cal.coordinate(p, p.low))
+        for p in priors.params
+    })  # fmt: skip
+    model = functools.partial(_model, priors=priors, plan=plan)
+    dist = functools.partial(
+        _distance, observed=observed, scales=dict(scales), names=tuple(priors.statistics)
+    )
+    return pyabc.ABCSMC(model, prior, dist, population_size=plan.population,
+                        sampler=sampler, eps=_PilotMedian(initial_epsilon=eps0))  # fmt: skip
+
+
+def _generations(history: Any, pilot: int) -> list[Generation]:
+    pops = history.get_all_populations()
+    out = []
+    for _, row in pops[pops["t"] >= 0].iterrows():
+        t = int(row["t"])
+        _, w = history.get_distribution(0, t)
+        ess = float(1.0 / np.sum(np.asarray(w) ** 2))
+        n = int(row["samples"])
+        out.append(Generation(t, float(row["epsilon"]), n, int(row["particles"]) / n, ess))
+    return out
+
+
+def _stop_reason(gens: Sequence[Generation], plan: Plan) -> str | None:
+    if not gens:
+        return None
+    sims = plan.pilot + sum(g.evaluations for g in gens)
+    last = gens[-1]
+    if len(gens) >= plan.generations:
+        return f"{len(gens)} generations (plan.generations)"
+    expected = plan.population / last.acceptance if last.acceptance > 0 else math.inf
+    if sims + expected > plan.max_simulations:
+        return (
+            f"{sims} simulations; the next generation would pass plan.max_simulations "
+            f"{plan.max_simulations} (about {expected:.0f} more at the last one's acceptance)"
+        )
+    if last.acceptance < plan.min_acceptance:
+        return f"generation {last.t} accepted {last.acceptance:.3f} < plan.min_acceptance {plan.min_acceptance}"
+    return None
+
+
+def _posterior_file(
+    folder: Path, history: Any, priors: cal.Priors, gens: Sequence[Generation], stopped: str | None,
+    scales: Mapping[str, float], eps0: float, plan: Plan,
+) -> cal.Posterior:  # fmt: skip
+    t = gens[-1].t
+    df, w = history.get_distribution(0, t)
+    sums_w, sums = history.get_weighted_sum_stats(t)
+    points = [cal.values_of(priors, dict(row)) for _, row in df[list(priors.names())].iterrows()]
+    post = cal.Posterior(
+        priors.names(), tuple(points), tuple(float(x) for x in np.asarray(w) / np.sum(w))
+    )
+    doc = {
+        "format": FORMAT,
+        "seed": plan.seed,
+        "generation": t,
+        "stopped": stopped,
+        "simulations": plan.pilot + sum(g.evaluations for g in gens),
+        "generations": [asdict(g) for g in gens],
+        "scales": {k: (None if math.isinf(v) else v) for k, v in scales.items()},
+        "epsilon0": eps0,
+        **cal.posterior_to_dict(post),
+        # the accepted particles' own simulations: the posterior predictive of the held-in data
+        "statistics": [_none(s) for s in sums],
+        "statistics_weights": [float(x) for x in sums_w],
+    }
+    _write_atomic(folder / "posterior.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    return post
+
+
+@contextlib.contextmanager
+def _quiet_pyabc() -> Iterator[None]:
+    log = logging.getLogger("ABC")
+    level = log.level
+    log.setLevel(logging.WARNING)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
+
+
+def calibrate(
+    folder: str | Path,
+    plan: Plan = Plan(),
+    *,
+    executor: Executor | None = None,
+    width: int = 1,
+    tick: Callable[[Progress], None] | None = None,
+    on_generation: Callable[[Generation], None] | None = None,
+) -> Result:
+    """Run (or go on with) the calibration in ``folder``: the pilot, then ABC-SMC generations
+    until the plan stops them (module docstring: the files, the seeding, the resume).
+
+    ``executor`` runs ``width`` evaluations at once (None: here, one at a time); the
+    result does not depend on either.
+
+    Raises:
+        CalibrationError: the plan or the priors are invalid (every problem named).
+        CalibrationRunError: ``folder`` holds another run's files.
+    """
+    problems = plan.problems()
+    priors = cal.load_priors()
+    problems += cal.validate(priors)
+    if problems:
+        raise cal.CalibrationError("; ".join(problems))
+    observed = cal.observed_statistics(cal.load_heldin())
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    _check_manifest(folder, manifest(plan))
+    pilot = run_pilot(folder, priors, plan, executor, width, tick)
+    names = tuple(priors.statistics)
+    scales = {k: v for k, v in cal.robust_scales([_none(s) for s in pilot]).items() if k in names}
+    scales |= {k: math.inf for k in names if k not in scales}
+    eps0 = float(np.median([cal.distance(_none(s), observed, scales, names) for s in pilot]))
+    db = folder / "abc.db"
+    url = f"sqlite:///{db}"
+    sampler = StaticSampler(plan.seed, executor, width, tick)
+    with _quiet_pyabc():
+        gens: list[Generation] = []
+        if db.exists():
+            history = pyabc.History(url)
+            if history.n_populations == 0 or history.max_t < 0:
+                db.unlink()  # made, but no generation finished: nothing of it is kept
+            else:
+                gens = _generations(history, plan.pilot)
+        stopped = _stop_reason(gens, plan)
+        while stopped is None:
+            abc = _abc(priors, plan, observed, scales, eps0, sampler)
+            if not gens:
+                abc.new(url, {k: observed[k].value for k in names},
+                        meta_info={"briq": __version__, "seed": str(plan.seed)})  # fmt: skip
+            else:
+                abc.load(url, 1)
+            history = abc.run(max_nr_populations=1)
+            gens = _generations(history, plan.pilot)
+            stopped = _stop_reason(gens, plan)
+            _posterior_file(folder, history, priors, gens, stopped, scales, eps0, plan)
+            if on_generation is not None:
+                on_generation(gens[-1])
+        history = pyabc.History(url)
+        post = _posterior_file(folder, history, priors, gens, stopped, scales, eps0, plan)
+    return Result(post, tuple(gens), stopped, plan.pilot + sum(g.evaluations for g in gens),
+                  scales, folder)  # fmt: skip
