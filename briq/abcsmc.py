@@ -41,9 +41,11 @@ from concurrent.futures import Executor, Future
 from dataclasses import asdict, dataclass, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
+import numpy.typing as npt
+import pandas as pd
 
 from briq import calibration as cal
 from briq._version import __version__
@@ -84,7 +86,7 @@ class Plan:
     pilot: int = 100
     population: int = 100
     generations: int = 8
-    max_simulations: int = 1800
+    max_simulations: int = 3000
     min_acceptance: float = 0.02
     episodes: int = 32
     operator_episodes: int = 10
@@ -190,12 +192,13 @@ def _distance(
 # ----------------------------------------------------------------------------- the sampler
 
 
-def _seed_words(root: int, t: int, i: int) -> np.ndarray:
-    return np.random.SeedSequence([root, t + 1, i]).generate_state(4)
+def _seed_words(root: int, t: int, i: int) -> npt.NDArray[np.uint32]:
+    words = np.random.SeedSequence([root, t + 1, i]).generate_state(4, dtype=np.uint32)
+    return cast(npt.NDArray[np.uint32], words)
 
 
 @contextlib.contextmanager
-def _global_rngs(words: np.ndarray) -> Iterator[None]:
+def _global_rngs(words: npt.NDArray[np.uint32]) -> Iterator[None]:
     """numpy's and Python's global generators seeded from ``words``, restored after."""
     np_state, py_state = np.random.get_state(), random.getstate()
     np.random.seed(words)
@@ -207,7 +210,7 @@ def _global_rngs(words: np.ndarray) -> Iterator[None]:
         random.setstate(py_state)
 
 
-def _propose(blob: bytes, words: np.ndarray) -> Any:
+def _propose(blob: bytes, words: npt.NDArray[np.uint32]) -> Any:
     """One proposal of pyabc's ``simulate_one`` (cloudpickled), in a worker or here."""
     simulate_one = cloudpickle.loads(blob)
     with _global_rngs(words):
@@ -290,18 +293,25 @@ def _map_ordered(
 # ----------------------------------------------------------------------------- the folder
 
 
-def _sha256(name: str) -> str:
-    return hashlib.sha256(resources.files("briq.data").joinpath(name).read_bytes()).hexdigest()
+def _sha256(name_or_path: str, shipped: str) -> str:
+    """The SHA-256 of a data file: the shipped ``shipped`` when ``name_or_path`` names it,
+    else the file at ``name_or_path``."""
+    if name_or_path in (shipped, f"{shipped}.toml"):
+        data = resources.files("briq.data").joinpath(f"{shipped}.toml").read_bytes()
+    else:
+        data = Path(name_or_path).read_bytes()
+    return hashlib.sha256(data).hexdigest()
 
 
-def manifest(plan: Plan) -> dict[str, Any]:
+def manifest(plan: Plan, priors: str = "calibration_priors") -> dict[str, Any]:
     """What a folder's run is: checked field by field when a call goes on with it."""
     return {
         "format": FORMAT,
         "plan": asdict(plan),
         "briq": __version__,
-        "priors_sha256": _sha256("calibration_priors.toml"),
-        "heldin_sha256": _sha256("heldin.toml"),
+        "priors": priors,
+        "priors_sha256": _sha256(priors, "calibration_priors"),
+        "heldin_sha256": _sha256("heldin", "heldin"),
     }
 
 
@@ -412,6 +422,52 @@ class _PilotMedian(pyabc.MedianEpsilon):  # type: ignore[misc]
             self._update(t, get_weighted_distances())
 
 
+class DefensiveTransition(pyabc.MultivariateNormalTransition):  # type: ignore[misc]
+    """pyabc's Gaussian kernel mixture mixed with the prior: ``q = (1 − share) K + share π``.
+
+    An ABC-SMC weight is ``π(θ) / q(θ)``. With 25 parameters and 100 particles, pyabc's
+    kernel mixture alone is far denser near its centres than between them, and the
+    weights collapse (measured at 98779c3 on the default plan: an effective sample size
+    of 100, 6.8, 2.3 in generations 0, 1, 2), after which the next kernel, fitted to a
+    few particles, is narrower still. Mixing in the prior (defensive importance
+    sampling, Hesterberg 1995) bounds every weight by ``1 / share`` times the prior's
+    density and keeps the proposal's support the prior's; any such ``q`` gives valid
+    importance weights, and the share of prior draws is the price in acceptance.
+    ``low`` and ``high`` are the prior's box in sampling coordinates
+    (:func:`briq.calibration.coordinate`).
+    """
+
+    def __init__(
+        self, low: Mapping[str, float], high: Mapping[str, float], share: float = 0.25
+    ) -> None:
+        super().__init__()
+        self.low, self.high, self.share = dict(low), dict(high), float(share)
+        self.volume = math.prod(self.high[k] - self.low[k] for k in self.low)
+
+    def rvs_single(self) -> Any:
+        if np.random.uniform() < self.share:
+            return pyabc.Parameter(
+                {k: float(np.random.uniform(self.low[k], self.high[k])) for k in self.X.columns}
+            )
+        return super().rvs_single()
+
+    def rvs(self, size: int | None = None) -> Any:
+        if size is None:
+            return self.rvs_single()
+        return pd.DataFrame([dict(self.rvs_single()) for _ in range(size)])
+
+    def pdf(self, x: Any) -> Any:
+        kernel = super().pdf(x)
+        if isinstance(x, pyabc.Parameter | pd.Series | dict):
+            v = np.array([x[k] for k in self.X.columns], dtype=float)
+        else:
+            v = x[self.X.columns].to_numpy(dtype=float)
+        lo = np.array([self.low[k] for k in self.X.columns])
+        hi = np.array([self.high[k] for k in self.X.columns])
+        inside = np.all((v >= lo) & (v <= hi), axis=-1)
+        return (1.0 - self.share) * kernel + self.share * inside / self.volume
+
+
 def _abc(
     priors: cal.Priors, plan: Plan, observed: Mapping[str, cal.Target],
     scales: Mapping[str, float], eps0: float, sampler: StaticSampler,
@@ -425,8 +481,11 @@ def _abc(
     dist = functools.partial(
         _distance, observed=observed, scales=dict(scales), names=tuple(priors.statistics)
     )
-    return pyabc.ABCSMC(model, prior, dist, population_size=plan.population,
-                        sampler=sampler, eps=_PilotMedian(initial_epsilon=eps0))  # fmt: skip
+    low = {p.name: cal.coordinate(p, p.low) for p in priors.params}
+    high = {p.name: cal.coordinate(p, p.high) for p in priors.params}
+    return pyabc.ABCSMC(model, prior, dist, population_size=plan.population, sampler=sampler,
+                        transitions=DefensiveTransition(low, high),
+                        eps=_PilotMedian(initial_epsilon=eps0))  # fmt: skip
 
 
 def _generations(history: Any, pilot: int) -> list[Generation]:
@@ -503,6 +562,7 @@ def calibrate(
     folder: str | Path,
     plan: Plan = Plan(),
     *,
+    priors: str = "calibration_priors",
     executor: Executor | None = None,
     width: int = 1,
     tick: Callable[[Progress], None] | None = None,
@@ -511,24 +571,27 @@ def calibrate(
     """Run (or go on with) the calibration in ``folder``: the pilot, then ABC-SMC generations
     until the plan stops them (module docstring: the files, the seeding, the resume).
 
-    ``executor`` runs ``width`` evaluations at once (None: here, one at a time); the
-    result does not depend on either.
+    ``priors``: the shipped ``calibration_priors`` or a file of that shape, validated
+    before anything runs (:func:`briq.calibration.validate`: an unknown parameter,
+    bounds that contradict one another, a statistic the simulator cannot produce, each
+    named). ``executor`` runs ``width`` evaluations at once (None: here, one at a
+    time); the result does not depend on either.
 
     Raises:
         CalibrationError: the plan or the priors are invalid (every problem named).
         CalibrationRunError: ``folder`` holds another run's files.
     """
     problems = plan.problems()
-    priors = cal.load_priors()
-    problems += cal.validate(priors)
+    space = cal.load_priors(priors)
+    problems += cal.validate(space)
     if problems:
         raise cal.CalibrationError("; ".join(problems))
     observed = cal.observed_statistics(cal.load_heldin())
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    _check_manifest(folder, manifest(plan))
-    pilot = run_pilot(folder, priors, plan, executor, width, tick)
-    names = tuple(priors.statistics)
+    _check_manifest(folder, manifest(plan, priors))
+    pilot = run_pilot(folder, space, plan, executor, width, tick)
+    names = tuple(space.statistics)
     scales = {k: v for k, v in cal.robust_scales([_none(s) for s in pilot]).items() if k in names}
     scales |= {k: math.inf for k in names if k not in scales}
     eps0 = float(np.median([cal.distance(_none(s), observed, scales, names) for s in pilot]))
@@ -545,7 +608,7 @@ def calibrate(
                 gens = _generations(history, plan.pilot)
         stopped = _stop_reason(gens, plan)
         while stopped is None:
-            abc = _abc(priors, plan, observed, scales, eps0, sampler)
+            abc = _abc(space, plan, observed, scales, eps0, sampler)
             if not gens:
                 abc.new(url, {k: observed[k].value for k in names},
                         meta_info={"briq": __version__, "seed": str(plan.seed)})  # fmt: skip
@@ -554,10 +617,10 @@ def calibrate(
             history = abc.run(max_nr_populations=1)
             gens = _generations(history, plan.pilot)
             stopped = _stop_reason(gens, plan)
-            _posterior_file(folder, history, priors, gens, stopped, scales, eps0, plan)
+            _posterior_file(folder, history, space, gens, stopped, scales, eps0, plan)
             if on_generation is not None:
                 on_generation(gens[-1])
         history = pyabc.History(url)
-        post = _posterior_file(folder, history, priors, gens, stopped, scales, eps0, plan)
+        post = _posterior_file(folder, history, space, gens, stopped, scales, eps0, plan)
     return Result(post, tuple(gens), stopped, plan.pilot + sum(g.evaluations for g in gens),
                   scales, folder)  # fmt: skip

@@ -83,7 +83,7 @@ def run_command(**kw: Any) -> int:
 
         try:
             with stop_on_signals(executor):
-                result = abcsmc.calibrate(folder, plan, executor=executor,
+                result = abcsmc.calibrate(folder, plan, priors=kw["priors"], executor=executor,
                                           width=_width(executor, kw["jobs"]), tick=tick,
                                           on_generation=on_generation)  # fmt: skip
         except (KeyboardInterrupt, Terminated) as exc:
@@ -129,7 +129,11 @@ def read_run(folder: str) -> tuple[dict[str, Any], cal.Posterior, list[dict[str,
 def report_command(folder: str, plots: str | None) -> int:
     """`briq calibrate report DIR`: the held-in statistics and the parameters."""
     doc, post, pilot = read_run(folder)
-    priors = cal.load_priors()
+    try:
+        manifest = json.loads((Path(folder) / "manifest.json").read_text(encoding="utf-8"))
+        priors = cal.load_priors(manifest["priors"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise SetupError(f"{folder}/manifest.json: unreadable or without priors ({exc})") from None
     observed = cal.observed_statistics(cal.load_heldin())
     stats = doc.get("statistics") or []
     sw = doc.get("statistics_weights") or []

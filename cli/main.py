@@ -725,11 +725,18 @@ def state_show(file: str, as_json: bool) -> None:
     is_flag=True,
     help="Every step in about a minute (tiny pilot, population, episodes): a check, not a posterior.",
 )
+@click.option(
+    "--priors",
+    default="calibration_priors",
+    show_default=True,
+    metavar="FILE",
+    help="The parameter space: the shipped priors, or a .toml/.json file of that shape.",
+)
 @options.count("--pilot", "Prior predictive runs for the scales (default 100).")
 @options.count("--population", "Particles per generation (default 100).")
 @options.count("--generations", "At most this many generations (default 8).")
 @options.count(
-    "--max-simulations", "No new generation expected to pass this many evaluations (default 1800)."
+    "--max-simulations", "No new generation expected to pass this many evaluations (default 3000)."
 )
 @options.executors
 @options.quiet
