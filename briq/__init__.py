@@ -28,6 +28,9 @@ from typing import TYPE_CHECKING, Any
 from briq._version import __version__
 
 if TYPE_CHECKING:  # the same names, for mypy and IDEs (tests/unit/test_exports.py keeps them equal)
+    from briq.abcsmc import (  # the calibrate extra (pyabc), imported when first used
+        calibrate,
+    )
     from briq.agents.expertise import (
         ExpertiseError,
         expertise_measures,
@@ -216,6 +219,7 @@ if TYPE_CHECKING:  # the same names, for mypy and IDEs (tests/unit/test_exports.
 
 # module -> the names re-exported from it, each imported on first use (#22)
 _EXPORTS = {
+    "briq.abcsmc": "calibrate",
     "briq.agents.expertise": (
         "ExpertiseError expertise_measures expertise_score measures_of scores_of share_knowledge "
         "sharing_round sharing_weights"
@@ -442,3 +446,5 @@ __all__ += [
     "team_to_dict",
     "trajectory_goal",
 ]
+# the calibration run (#24, the calibrate extra: pyabc)
+__all__ += ["calibrate"]

@@ -46,6 +46,7 @@ from typing import Any, cast
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
+from scipy import stats as scipy_stats
 
 from briq import calibration as cal
 from briq._version import __version__
@@ -444,6 +445,21 @@ class DefensiveTransition(pyabc.MultivariateNormalTransition):  # type: ignore[m
         self.low, self.high, self.share = dict(low), dict(high), float(share)
         self.volume = math.prod(self.high[k] - self.low[k] for k in self.low)
 
+    def fit(self, X: pd.DataFrame, w: npt.NDArray[np.float64]) -> None:
+        """The kernel's covariance is the particles' unweighted covariance times pyabc's
+        Silverman factor for their number: a few heavy particles must not shrink it to
+        nothing (with pyabc's weighted one, a population whose effective size is near 1
+        gives a singular or NaN covariance and the run stops; measured on ``--quick``)."""
+        x = X.to_numpy(dtype=float)
+        n, d = x.shape
+        cov = np.atleast_2d(np.cov(x, rowvar=False)) if n > 1 else np.zeros((d, d))
+        width = np.array([self.high[k] - self.low[k] for k in X.columns])
+        cov = cov + np.diag((1e-6 * width) ** 2)  # never singular, even for one particle
+        self._X_arr = x
+        self.cov = cov * self.bandwidth_selector(n, d) ** 2 * self.scaling
+        self.normal = scipy_stats.multivariate_normal(cov=self.cov, allow_singular=True)
+        self._range = np.arange(n)
+
     def rvs_single(self) -> Any:
         if np.random.uniform() < self.share:
             return pyabc.Parameter(
@@ -520,7 +536,8 @@ def _stop_reason(gens: Sequence[Generation], plan: Plan) -> str | None:
 
 def _posterior_file(
     folder: Path, history: Any, priors: cal.Priors, gens: Sequence[Generation], stopped: str | None,
-    scales: Mapping[str, float], eps0: float, plan: Plan,
+    scales: Mapping[str, float], eps0: float, plan: Plan, pilot: Sequence[Mapping[str, float]],
+    priors_source: str,
 ) -> cal.Posterior:  # fmt: skip
     t = gens[-1].t
     df, w = history.get_distribution(0, t)
@@ -531,6 +548,8 @@ def _posterior_file(
     )
     doc = {
         "format": FORMAT,
+        "plan": asdict(plan),
+        "priors": priors_source,
         "seed": plan.seed,
         "generation": t,
         "stopped": stopped,
@@ -542,6 +561,8 @@ def _posterior_file(
         # the accepted particles' own simulations: the posterior predictive of the held-in data
         "statistics": [_none(s) for s in sums],
         "statistics_weights": [float(x) for x in sums_w],
+        # the pilot's: the prior predictive of the held-in data
+        "pilot_statistics": [_none(s) for s in pilot],
     }
     _write_atomic(folder / "posterior.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
     return post
@@ -617,10 +638,14 @@ def calibrate(
             history = abc.run(max_nr_populations=1)
             gens = _generations(history, plan.pilot)
             stopped = _stop_reason(gens, plan)
-            _posterior_file(folder, history, space, gens, stopped, scales, eps0, plan)
+            _posterior_file(
+                folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors
+            )
             if on_generation is not None:
                 on_generation(gens[-1])
         history = pyabc.History(url)
-        post = _posterior_file(folder, history, space, gens, stopped, scales, eps0, plan)
+        post = _posterior_file(
+            folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors
+        )
     return Result(post, tuple(gens), stopped, plan.pilot + sum(g.evaluations for g in gens),
                   scales, folder)  # fmt: skip

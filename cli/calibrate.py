@@ -25,6 +25,8 @@ from briq.cli.progress import bar as progress_bar
 from briq.cli.sweep import EX_INTERRUPTED, EX_TERMINATED
 
 POSTERIOR = "posterior.json"
+SHIPPED = "calibration_posterior.json"
+"""The shipped run's posterior.json (the simulator's defaults are its point estimate)."""
 
 
 def _abcsmc() -> Any:
@@ -102,43 +104,45 @@ def run_command(**kw: Any) -> int:
     return 0
 
 
-def read_run(folder: str) -> tuple[dict[str, Any], cal.Posterior, list[dict[str, float]]]:
-    """A calibration folder's posterior file, its posterior and its pilot's statistics."""
-    path = Path(folder) / POSTERIOR
+def read_run(source: str | None) -> tuple[dict[str, Any], cal.Posterior]:
+    """A calibration's ``posterior.json`` (a folder's, or the shipped run's when ``source``
+    is None) and its posterior."""
+    if source is None:
+        from importlib import resources
+
+        path: Any = resources.files("briq.data").joinpath(SHIPPED)
+        where = f"the shipped briq/data/{SHIPPED}"
+    else:
+        path = Path(source) / POSTERIOR if Path(source).is_dir() else Path(source)
+        where = str(path)
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise SetupError(
-            f"{folder}: no {POSTERIOR}; run briq calibrate --out {folder} first"
+            f"{source}: no {POSTERIOR}; run briq calibrate --out {source} first"
         ) from None
     except (OSError, ValueError) as exc:
-        raise SetupError(f"{path}: unreadable ({exc})") from None
+        raise SetupError(f"{where}: unreadable ({exc})") from None
     try:
-        post = cal.posterior_from_dict(doc, str(path))
+        post = cal.posterior_from_dict(doc, where)
     except cal.CalibrationError as exc:
         raise SetupError(str(exc)) from None
-    pilot = []
-    pilot_path = Path(folder) / "pilot.jsonl"
-    if pilot_path.exists():
-        for line in pilot_path.read_text(encoding="utf-8").splitlines():
-            with contextlib.suppress(ValueError, KeyError, TypeError):
-                pilot.append(json.loads(line)["statistics"])
-    return doc, post, pilot
+    return doc, post
 
 
-def report_command(folder: str, plots: str | None) -> int:
+def report_command(folder: str | None, plots: str | None) -> int:
     """`briq calibrate report DIR`: the held-in statistics and the parameters."""
-    doc, post, pilot = read_run(folder)
+    doc, post = read_run(folder)
     try:
-        manifest = json.loads((Path(folder) / "manifest.json").read_text(encoding="utf-8"))
-        priors = cal.load_priors(manifest["priors"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise SetupError(f"{folder}/manifest.json: unreadable or without priors ({exc})") from None
+        priors = cal.load_priors(doc["priors"])
+    except (KeyError, TypeError, cal.CalibrationError) as exc:
+        raise SetupError(f"{folder or SHIPPED}: its priors cannot be read ({exc})") from None
+    pilot = doc.get("pilot_statistics") or []
     observed = cal.observed_statistics(cal.load_heldin())
     stats = doc.get("statistics") or []
     sw = doc.get("statistics_weights") or []
     draws = _resampled(stats, sw, 1000, int(doc.get("seed", 0)))
-    click.echo(f"briq calibrate report {folder}: generation {doc['generation']}, "
+    click.echo(f"briq calibrate report {folder or '(the shipped run)'}: generation {doc['generation']}, "
                f"{doc['simulations']} simulations, stopped: {doc['stopped']}, "
                f"effective sample size {post.ess():.1f} of {len(post.points)}")  # fmt: skip
     rows = []
@@ -232,16 +236,16 @@ def _predict_one(values: dict[str, float], seed: int) -> dict[str, dict[str, flo
             for k, mm in cal.SIMPLE_THRESHOLDS_MM.items()}  # fmt: skip
 
 
-def predict_command(folder: str, **kw: Any) -> int:
+def predict_command(folder: str | None, **kw: Any) -> int:
     """`briq calibrate predict DIR`: the held-out tables' posterior-predictive intervals."""
     from briq.experiments import THESIS
 
-    _, post, _ = read_run(folder)
+    _, post = read_run(folder)
     check_executor(kw["executor"], kw["jobs"], kw["scheduler"])
     rng = np.random.default_rng(np.random.SeedSequence(kw["seed"], spawn_key=(3,)))
     points = post.draw(rng, kw["draws"])
     seeds = [int(s) for s in rng.integers(0, 2**31, size=len(points))]
-    click.echo(f"briq calibrate predict {folder}: {len(points)} posterior draws (root seed "
+    click.echo(f"briq calibrate predict {folder or '(the shipped run)'}: {len(points)} posterior draws (root seed "
                f"{kw['seed']}), one thesis-sized run of each experiment per draw")  # fmt: skip
     with contextlib.ExitStack() as stack:
         executor = stack.enter_context(open_executor(kw["executor"], kw["jobs"], kw["scheduler"]))

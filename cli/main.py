@@ -762,7 +762,7 @@ def calibrate(ctx: click.Context, **kwargs: Any) -> None:
 
 
 @calibrate.command("report")
-@click.argument("folder", type=click.Path(exists=True, file_okay=False))
+@click.argument("folder", required=False, type=click.Path(exists=True))
 @click.option(
     "--plots",
     default=None,
@@ -771,14 +771,15 @@ def calibrate(ctx: click.Context, **kwargs: Any) -> None:
 )
 def calibrate_report(folder: str, plots: str | None) -> None:
     """The held-in statistics (posterior and prior predictive) beside the thesis', and each
-    parameter's prior, posterior interval and point estimate."""
+    parameter's prior, posterior interval and point estimate, of FOLDER's run (or its
+    posterior.json), or of the shipped run whose point estimate the defaults are."""
     from briq.cli.calibrate import report_command
 
     sys.exit(report_command(folder, plots))
 
 
 @calibrate.command("predict")
-@click.argument("folder", type=click.Path(exists=True, file_okay=False))
+@click.argument("folder", required=False, type=click.Path(exists=True))
 @options.count(
     "--draws",
     "Posterior draws, one thesis-sized run of each experiment each.",
@@ -790,7 +791,8 @@ def calibrate_report(folder: str, plots: str | None) -> None:
 @options.quiet
 def calibrate_predict(folder: str, **kwargs: Any) -> None:
     """The held-out tables (4.2, 4.3's per-insect rates, 5.3) predicted over posterior draws,
-    under both readings of Algorithm 3's threshold (25 mm, 25 cm), beside the thesis'."""
+    under both readings of Algorithm 3's threshold (25 mm, 25 cm), beside the thesis', from
+    FOLDER's run or the shipped one."""
     from briq.cli.calibrate import predict_command
 
     sys.exit(predict_command(folder, **kwargs))

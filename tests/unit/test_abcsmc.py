@@ -50,7 +50,10 @@ def test_a_run_writes_its_folder_and_two_generations(straight):
 def test_the_first_tolerance_is_the_pilots_median_distance_by_hand(straight):
     observed = cal.observed_statistics(cal.load_heldin())
     names = cal.load_priors().statistics
-    pilot = [json.loads(x)["statistics"] for x in (straight.folder / "pilot.jsonl").read_text().splitlines()]
+    pilot = [
+        json.loads(x)["statistics"]
+        for x in (straight.folder / "pilot.jsonl").read_text().splitlines()
+    ]
     scales = cal.robust_scales(pilot)
     scales = {n: scales.get(n, math.inf) for n in names}
     d = sorted(cal.distance(s, observed, scales, names) for s in pilot)
@@ -73,52 +76,60 @@ class _Cut(Exception):
     pass
 
 
-@pytest.mark.parametrize("stage", ["pilot", "generation 1"])
-def test_an_interrupted_run_goes_on_to_the_same_posterior(straight, tmp_path, stage):
-    seen = []
-
+def _cut_at(stage: str, evaluated: int):
     def tick(p: abcsmc.Progress) -> None:
-        seen.append(p.stage)
-        if p.stage == stage and p.evaluated == 2:
+        if p.stage == stage and p.evaluated == evaluated:
             raise _Cut
 
+    return tick
+
+
+def test_a_run_interrupted_in_a_generation_goes_on_to_the_same_posterior(straight, tmp_path):
     with pytest.raises(_Cut):
-        abcsmc.calibrate(tmp_path, TINY, tick=tick)
-    if stage == "pilot":
-        assert len((tmp_path / "pilot.jsonl").read_text().splitlines()) == 2  # written, then ticked
+        abcsmc.calibrate(tmp_path, TINY, tick=_cut_at("generation 1", 1))
+    assert _doc(tmp_path)["generation"] == 0  # generation 0 was kept, 1 was cut off
     again = abcsmc.calibrate(tmp_path, TINY)
     assert again.posterior == straight.posterior
     assert again.generations == straight.generations
     # a finished run called again runs nothing more and says the same
-    assert abcsmc.calibrate(tmp_path, TINY).posterior == straight.posterior
+    assert (
+        abcsmc.calibrate(tmp_path, TINY, tick=_cut_at("pilot", 1)).posterior == straight.posterior
+    )
 
 
-def test_another_seed_gives_another_run(straight, tmp_path):
-    other = abcsmc.calibrate(tmp_path, replace(TINY, seed=1))
-    assert other.posterior != straight.posterior
+def test_a_run_interrupted_in_the_pilot_keeps_its_lines_and_drops_a_cut_off_one(straight, tmp_path):
+    with pytest.raises(_Cut):
+        abcsmc.calibrate(tmp_path, TINY, tick=_cut_at("pilot", 2))
+    path = tmp_path / "pilot.jsonl"
+    lines = path.read_text().splitlines()
+    assert len(lines) == 2  # written, then ticked
+    path.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])  # a write cut off
+    seen = []
+    again = abcsmc.calibrate(tmp_path, TINY, tick=lambda p: seen.append(p))
+    assert [p.done for p in seen if p.stage == "pilot"] == [2, 3]  # lines 2 and 3 ran again
+    assert again.posterior == straight.posterior
+    assert path.read_text() == (straight.folder / "pilot.jsonl").read_text()
+
+
+def test_the_seed_draws_the_pilot_and_seeds_every_simulation():
+    priors = cal.load_priors()
+    assert abcsmc._pilot_points(priors, TINY) == abcsmc._pilot_points(priors, TINY)
+    assert abcsmc._pilot_points(priors, TINY) != abcsmc._pilot_points(priors, replace(TINY, seed=1))
+    assert (abcsmc._seed_words(0, 1, 2) != abcsmc._seed_words(1, 1, 2)).any()
+    assert (abcsmc._seed_words(0, 1, 2) != abcsmc._seed_words(0, 2, 2)).any()
 
 
 def test_a_folder_of_another_run_is_refused_naming_the_field(straight):
-    with pytest.raises(abcsmc.CalibrationRunError, match=r"plan\.population: the folder's run has 2, this call 3"):
+    with pytest.raises(
+        abcsmc.CalibrationRunError, match=r"plan\.population: the folder's run has 2, this call 3"
+    ):
         abcsmc.calibrate(straight.folder, replace(TINY, population=3))
 
 
 def test_a_foreign_folder_without_a_manifest_is_refused(tmp_path):
     (tmp_path / "abc.db").write_bytes(b"")
-    with pytest.raises(abcsmc.CalibrationRunError, match="no manifest.json"):
+    with pytest.raises(abcsmc.CalibrationRunError, match=r"no manifest\.json"):
         abcsmc.calibrate(tmp_path, TINY)
-
-
-def test_a_cut_off_pilot_line_is_dropped_and_run_again(straight, tmp_path):
-    first = abcsmc.calibrate(tmp_path, replace(TINY, generations=1))
-    path = tmp_path / "pilot.jsonl"
-    lines = path.read_text().splitlines()
-    path.write_text("\n".join(lines[:-1]) + "\n" + lines[-1][: len(lines[-1]) // 2])
-    (tmp_path / "abc.db").unlink()
-    (tmp_path / "posterior.json").unlink()
-    again = abcsmc.calibrate(tmp_path, replace(TINY, generations=1))
-    assert again.posterior == first.posterior
-    assert path.read_text().splitlines() == lines
 
 
 @pytest.mark.parametrize(
@@ -139,7 +150,7 @@ def test_a_bad_plan_is_refused_before_anything_runs(tmp_path, change, message):
 
 def test_bad_priors_are_refused_up_front_naming_each_problem(tmp_path):
     text = Path(cal.__file__).with_name("data").joinpath("calibration_priors.toml").read_text()
-    text = text.replace("[insect.c_half]", "[insect.c_halve]")
+    text = text.replace('["insect.c_half"]', '["insect.c_halve"]')
     text = text.replace('"ch3.success_rate",', '"ch3.success_rate", "ch3.lap_mean_s",', 1)
     bad = tmp_path / "priors.toml"
     bad.write_text(text)

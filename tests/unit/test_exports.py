@@ -98,3 +98,15 @@ def test_neither_import_briq_nor_the_cli_loads_the_hardware_shim():
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert (r.returncode, r.stdout) == (0, "[]\n"), r.stderr
+
+
+def test_neither_import_briq_nor_the_cli_loads_the_calibration_run():
+    """briq.abcsmc (#24) is outside the pure core: `import briq`, briq.calibration and the
+    CLI's module load neither it nor pyabc (`briq calibrate` imports them in its commands)."""
+    code = (
+        "import sys, briq, briq.cli.main, briq.calibration\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('pyabc', 'cloudpickle')"
+        " or m == 'briq.abcsmc' or m == 'briq.cli.calibrate'))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert (r.returncode, r.stdout) == (0, "[]\n"), r.stderr
