@@ -4,7 +4,7 @@ The ``calibrate`` extra (pyabc), outside the pure core like :mod:`briq.hw`: noth
 ``briq/`` imports this module, ``import briq`` does not, and ``briq.calibrate`` and
 ``briq calibrate`` (cli/calibrate.py) import it when called. It writes one folder:
 
-- ``manifest.json``: the :class:`Plan`, briq's version, the SHA-256 of the priors and
+- ``manifest.json``: the :class:`Plan`, briq's version, the SHA-256 of the parameter space (bounds and shapes) and
   the held-in data; a second call on the folder refuses a different one, naming the field;
 - ``pilot.jsonl``: the prior predictive pilot, one evaluation a line, appended as each
   finishes (a cut-off last line is dropped and run again); the distance's scales
@@ -20,7 +20,11 @@ function of its seed. :class:`StaticSampler` is: proposal ``i`` of generation ``
 drawn and simulated with numpy's global generator seeded from ``(seed, t, i)`` (in the
 worker, or saved and restored here), and a generation is the proposals ``0, 1, …`` up
 to the ``n``-th accepted, in that order, however many run at once (the few that run
-past it are discarded). Every generation is one ``ABCSMC.load`` and ``run`` of one
+past it are discarded). The proposals draw from numpy's global generator (pyabc's
+kernels and priors do), so a worker must run one proposal at a time: a process pool, or
+Dask workers of one thread each (``--scheduler local:N`` starts them so; a remote
+cluster's workers must be started with ``--nthreads 1``). Every generation is one
+``ABCSMC.load`` and ``run`` of one
 population, so an uninterrupted run and one resumed after an interruption take the
 same steps: a generation cut off is sampled again from the same seeds.
 """
@@ -87,7 +91,7 @@ class Plan:
     pilot: int = 100
     population: int = 100
     generations: int = 8
-    max_simulations: int = 3000
+    max_simulations: int = 1500
     min_acceptance: float = 0.02
     episodes: int = 32
     operator_episodes: int = 10
@@ -121,6 +125,13 @@ QUICK = Plan(pilot=4, population=3, generations=2, max_simulations=200, episodes
 (8-episode learners, 3 operator episodes): a check that it works, not a posterior."""
 
 
+POINT_CANDIDATES = 10
+"""The point estimate is chosen among this many particles: those whose own simulation
+came closest to the thesis (:func:`choose_point`)."""
+POINT_RUNS = 4
+"""Fresh runs of each candidate, pooled, by which the closest is chosen."""
+
+
 class CalibrationRunError(cal.CalibrationError):
     """A folder that belongs to another run, or a run that cannot go on."""
 
@@ -150,7 +161,8 @@ class Generation:
 
 @dataclass(frozen=True, slots=True)
 class Result:
-    """A finished (or stopped) run: the posterior, its generations, why it stopped."""
+    """A finished (or stopped) run: the posterior, its generations, why it stopped, and its
+    point estimate (:func:`choose_point`)."""
 
     posterior: cal.Posterior
     generations: tuple[Generation, ...]
@@ -158,14 +170,13 @@ class Result:
     simulations: int
     scales: dict[str, float]
     folder: Path
+    point: dict[str, float]
 
 
 # ----------------------------------------------------------------------------- one evaluation
 
 
-def evaluate(
-    values: Mapping[str, float], plan: Plan, names: Sequence[str] | None = None
-) -> dict[str, float]:
+def evaluate(values: Mapping[str, float], plan: Plan) -> dict[str, float]:
     """The held-in statistics at ``values`` (the pilot's and pyabc's model): seeded by the
     point (:func:`briq.calibration.particle_seed`), NaN where the run gives none."""
     stats = cal.simulate(
@@ -304,6 +315,14 @@ def _sha256(name_or_path: str, shipped: str) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def space_sha256(priors: cal.Priors) -> str:
+    """The SHA-256 of what a run samples: each parameter's name, bounds and prior shape,
+    and the statistics used (not the defaults, the simulator's, nor the sources' text)."""
+    space = [[p.name, p.low, p.high, p.shape] for p in priors.params]
+    text = json.dumps({"params": space, "statistics": list(priors.statistics)})
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
 def manifest(plan: Plan, priors: str = "calibration_priors") -> dict[str, Any]:
     """What a folder's run is: checked field by field when a call goes on with it."""
     return {
@@ -311,7 +330,7 @@ def manifest(plan: Plan, priors: str = "calibration_priors") -> dict[str, Any]:
         "plan": asdict(plan),
         "briq": __version__,
         "priors": priors,
-        "priors_sha256": _sha256(priors, "calibration_priors"),
+        "space_sha256": space_sha256(cal.load_priors(priors)),
         "heldin_sha256": _sha256("heldin", "heldin"),
     }
 
@@ -504,7 +523,7 @@ def _abc(
                         eps=_PilotMedian(initial_epsilon=eps0))  # fmt: skip
 
 
-def _generations(history: Any, pilot: int) -> list[Generation]:
+def _generations(history: Any) -> list[Generation]:
     pops = history.get_all_populations()
     out = []
     for _, row in pops[pops["t"] >= 0].iterrows():
@@ -537,15 +556,18 @@ def _stop_reason(gens: Sequence[Generation], plan: Plan) -> str | None:
 def _posterior_file(
     folder: Path, history: Any, priors: cal.Priors, gens: Sequence[Generation], stopped: str | None,
     scales: Mapping[str, float], eps0: float, plan: Plan, pilot: Sequence[Mapping[str, float]],
-    priors_source: str,
-) -> cal.Posterior:  # fmt: skip
+    priors_source: str, point: tuple[dict[str, float], list[dict[str, Any]]] | None = None,
+) -> tuple[cal.Posterior, list[dict[str, float | None]]]:  # fmt: skip
+    """Write ``posterior.json``: the last generation's particles (values, weights and each
+    one's own statistics, in one order), the run's figures, the pilot's statistics and,
+    once the run stopped, the point estimate (:func:`choose_point`)."""
     t = gens[-1].t
-    df, w = history.get_distribution(0, t)
-    sums_w, sums = history.get_weighted_sum_stats(t)
-    points = [cal.values_of(priors, dict(row)) for _, row in df[list(priors.names())].iterrows()]
-    post = cal.Posterior(
-        priors.names(), tuple(points), tuple(float(x) for x in np.asarray(w) / np.sum(w))
-    )
+    particles = history.get_population(t=t).particles
+    points = [cal.values_of(priors, {n: float(q.parameter[n]) for n in priors.names()})
+              for q in particles]  # fmt: skip
+    w = np.asarray([q.weight for q in particles], dtype=float)
+    post = cal.Posterior(priors.names(), tuple(points), tuple(float(x) for x in w / w.sum()))
+    stats = [_none({k: float(v) for k, v in q.sum_stat.items()}) for q in particles]
     doc = {
         "format": FORMAT,
         "plan": asdict(plan),
@@ -558,14 +580,56 @@ def _posterior_file(
         "scales": {k: (None if math.isinf(v) else v) for k, v in scales.items()},
         "epsilon0": eps0,
         **cal.posterior_to_dict(post),
-        # the accepted particles' own simulations: the posterior predictive of the held-in data
-        "statistics": [_none(s) for s in sums],
-        "statistics_weights": [float(x) for x in sums_w],
+        # each particle's own simulation: the posterior predictive of the held-in data
+        "statistics": stats,
         # the pilot's: the prior predictive of the held-in data
         "pilot_statistics": [_none(s) for s in pilot],
     }
+    if point is not None:
+        doc["point"], doc["point_candidates"] = point
     _write_atomic(folder / "posterior.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
-    return post
+    return post, stats
+
+
+def _point_run(values: Mapping[str, float], plan: Plan) -> dict[str, float]:
+    """``POINT_RUNS`` fresh runs of ``values`` pooled (seeds apart from the ABC's own)."""
+    seed = (cal.particle_seed(values, plan.seed) + 1) % 2**128
+    stats = cal.simulate(
+        values, seed, runs=POINT_RUNS, episodes=plan.episodes,
+        operator_episodes=plan.operator_episodes, probe_trials=plan.probe_trials,
+    )  # fmt: skip
+    return {k: (math.nan if v is None else float(v)) for k, v in stats.items()}
+
+
+def choose_point(
+    post: cal.Posterior, statistics: Sequence[Mapping[str, float | None]],
+    observed: Mapping[str, cal.Target], scales: Mapping[str, float], names: Sequence[str],
+    plan: Plan, executor: Executor | None = None, width: int = 1,
+) -> tuple[dict[str, float], list[dict[str, Any]]]:  # fmt: skip
+    """The posterior's point estimate: of the :data:`POINT_CANDIDATES` particles whose own
+    simulation (``statistics[i]``) lies nearest the thesis, the one whose
+    :data:`POINT_RUNS` fresh runs, pooled, lie nearest.
+
+    Why not each parameter's weighted median: with 25 weakly identified parameters the
+    medians combine into a point no particle is near; measured on the shipped run, the
+    medians missed 7 of the 10 held-in bands of tests/unit/test_calibrated_defaults.py
+    (the seconds per iteration at 6.5 against 8.97, no untrained success in 96
+    episodes). A particle is a point the data accepted as a whole. The choice uses the
+    held-in data only; its runs are seeded by the point, so it is a function of the seed.
+
+    Returns:
+        the chosen values, and each candidate's ``{"index", "distance", "fresh_distance"}``.
+    """
+    own = [cal.distance(dict(s), observed, scales, names) for s in statistics]
+    order = sorted(range(len(own)), key=lambda i: (own[i], i))[: min(POINT_CANDIDATES, len(own))]
+    runs = _map_ordered(executor, width, _point_run, [(post.points[i], plan) for i in order])
+    fresh = [cal.distance(_none(r), observed, scales, names) for r in runs]
+    best = min(zip(fresh, order, strict=True))[1]
+    rows: list[dict[str, Any]] = [
+        {"index": i, "distance": own[i], "fresh_distance": f}
+        for i, f in zip(order, fresh, strict=True)
+    ]
+    return dict(post.points[best]), rows
 
 
 @contextlib.contextmanager
@@ -626,7 +690,7 @@ def calibrate(
             if history.n_populations == 0 or history.max_t < 0:
                 db.unlink()  # made, but no generation finished: nothing of it is kept
             else:
-                gens = _generations(history, plan.pilot)
+                gens = _generations(history)
         stopped = _stop_reason(gens, plan)
         while stopped is None:
             abc = _abc(space, plan, observed, scales, eps0, sampler)
@@ -636,16 +700,21 @@ def calibrate(
             else:
                 abc.load(url, 1)
             history = abc.run(max_nr_populations=1)
-            gens = _generations(history, plan.pilot)
+            gens = _generations(history)
             stopped = _stop_reason(gens, plan)
-            _posterior_file(
-                folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors
-            )
             if on_generation is not None:
                 on_generation(gens[-1])
+            if stopped is None:  # the last one is written below
+                _posterior_file(
+                    folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors
+                )
         history = pyabc.History(url)
-        post = _posterior_file(
+        post, stats = _posterior_file(
             folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors
         )
+        point = choose_point(post, stats, observed, scales, names, plan, executor, width)
+        _posterior_file(
+            folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors, point
+        )
     return Result(post, tuple(gens), stopped, plan.pilot + sum(g.evaluations for g in gens),
-                  scales, folder)  # fmt: skip
+                  scales, folder, point[0])  # fmt: skip

@@ -867,7 +867,7 @@ def predict(
     5.3 (Exp. B ``ch5`` and A ``ch5-noshare``, 30 episodes each on ``arena_ch5`` under
     chapter 5's preset of the point's insect and robot). ``simple_threshold_mm`` is
     Algorithm 3's threshold (:data:`SIMPLE_THRESHOLDS_MM`). Nothing here reads the
-    thesis' held-out numbers; :func:`prediction_lines` puts them beside.
+    thesis' held-out numbers; `briq calibrate predict` puts them beside.
     """
     from briq import experiments
     from briq.chapters import THESIS as CHAPTERS

@@ -736,7 +736,7 @@ def state_show(file: str, as_json: bool) -> None:
 @options.count("--population", "Particles per generation (default 100).")
 @options.count("--generations", "At most this many generations (default 8).")
 @options.count(
-    "--max-simulations", "No new generation expected to pass this many evaluations (default 3000)."
+    "--max-simulations", "No new generation expected to pass this many evaluations (default 1500)."
 )
 @options.executors
 @options.quiet

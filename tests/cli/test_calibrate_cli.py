@@ -115,3 +115,13 @@ def test_without_pyabc_the_command_names_the_extra(tmp_path):
                        capture_output=True, text=True, timeout=60)  # fmt: skip
     assert r.returncode == 2
     assert 'pip install "briq[calibrate]"' in r.stderr and "Traceback" not in r.stderr
+
+
+def test_on_a_terminal_the_bar_moves_through_the_pilot_and_the_generations(tmp_path):
+    from tests.cli.test_progress import BAR, on_a_terminal
+
+    code, out, err = on_a_terminal("calibrate", "--quick", "--out", str(tmp_path / "run"), "--jobs", "1")
+    assert code == 0, err
+    assert BAR in err and "pilot: 4 evaluated" in err and "generation 1: " in err
+    assert "generation 0: epsilon" in err  # a line per finished generation
+    assert BAR not in out and "stopped: 2 generations" in out

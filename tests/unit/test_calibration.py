@@ -344,3 +344,24 @@ def test_simulate_gives_every_statistic_and_repeats_itself():
     assert cal.simulate(point, 3, **kw) == got
     with pytest.raises(CalibrationError, match=re.escape("insect.wings: unknown parameter")):
         cal.simulate({"insect.wings": 2.0}, 3, **kw)
+
+
+def test_nothing_held_out_is_read_by_the_calibration():
+    """The held-out tables live in briq/data/thesis.toml (briq.experiments.THESIS) and
+    measured.toml (briq.experiments.measured); neither the calibration's core nor its
+    run reads them: only `briq calibrate predict` (cli/calibrate.py) hands THESIS to
+    thesis_heldout, to print it beside the predictions."""
+    import ast
+    from pathlib import Path
+
+    for module in ("calibration.py", "abcsmc.py"):
+        tree = ast.parse((Path(cal.__file__).parent / module).read_text())
+        reads = []
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and node.attr in ("THESIS", "measured"):
+                reads.append(ast.unparse(node))
+            if isinstance(node, ast.ImportFrom) and node.module == "briq.experiments":
+                reads += [a.name for a in node.names]
+            if isinstance(node, ast.Constant) and node.value in ("thesis.toml", "measured.toml"):
+                reads.append(repr(node.value))
+        assert reads == [], (module, reads)
