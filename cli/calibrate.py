@@ -164,11 +164,20 @@ def report_command(folder: str | None, plots: str | None) -> int:
     click.echo(
         f"{'parameter':32}  {'prior':>19}  {'posterior 90%':>21}  {'point':>9}  {'shipped':>9}"
     )
-    est = post.point_estimate()
+    est = doc.get("point") or post.point_estimate()
     for p in priors.params:
         a, b = post.quantile(p.name, 0.05), post.quantile(p.name, 0.95)
         click.echo(f"{p.name:32}  {f'[{p.low:g}, {p.high:g}]':>19}  "
                    f"{f'[{a:.4g}, {b:.4g}]':>21}  {est[p.name]:>9.4g}  {p.default:>9.4g}")  # fmt: skip
+    cands = doc.get("point_candidates") or []
+    if cands:
+        best = min(cands, key=lambda r: (r["fresh_distance"], r["index"]))
+        click.echo(
+            f"point: particle {best['index']} of generation {doc['generation']}, of the "
+            f"{len(cands)} whose own runs lay nearest the thesis the one whose fresh runs lie "
+            f"nearest (distance {best['distance']:.3f} own, {best['fresh_distance']:.3f} fresh); "
+            "shipped: the simulator's defaults (the maze's are the hand-read maze_ch4)"
+        )
     if plots is not None:
         _plots(Path(plots), priors, post, draws, pilot, observed)
     return 0

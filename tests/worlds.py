@@ -7,6 +7,22 @@ import math
 import numpy as np
 
 import briq
+from briq.sim.model import InsectParams, RobotParams, SimParams
+
+HAND_PARAMS = SimParams(
+    insect=InsectParams(
+        walk_speed_mm_s=8.0, follow_speed_mm_s=30.0, walk_turn_deg_sqrt_s=25.0,
+        rest_to_walk_per_s=0.015, walk_to_rest_per_s=0.08, response_rate_per_s=0.7,
+        c_half=0.3, p_ignore=0.05, ignore_s=6.0, steer_gain_deg_s=120.0, follow_mean_s=4.0,
+        follow_turn_deg_sqrt_s=10.0, sudden_turn_per_s=0.03, reactivity_sd_insect=0.25,
+        reactivity_sd_day=0.6, p_unreactive_day=0.2,
+    ),
+    robot=RobotParams(speed_mm_s=100.0, react_s=6.0),
+)  # fmt: skip
+"""The simulator's hand-calibrated defaults before #24's calibration (19a7c07): the
+parameters of the tests that check the model's mechanics by hand (a robot at 100 mm/s
+arrives in 7 s) or a recorded transcript, so that they keep testing the mechanics, not
+the defaults of the day."""
 
 
 def follow_world_episode(

@@ -16,9 +16,12 @@ from click.testing import CliRunner
 
 from briq import codec, sweeps
 from briq.cli.main import cli
+from briq.sim.model import SimParams
 
 SMALL = ["sweep", "ch4", "--set", "insect.follow_speed_mm_s=20,40", "--set", "standoff_mm=230",
          "--seeds", "2", "--episodes", "2", "--seed", "7", "--quiet"]  # fmt: skip
+
+REACT = SimParams().robot.react_s  # the default: a cell that sets it is the base
 
 
 def invoke(*args: str) -> Any:
@@ -280,7 +283,7 @@ def test_config_and_sim_config_are_the_base(tmp_path: Path) -> None:
     (tmp_path / "learner.toml").write_text("standoff_mm = 200\n")
     common = ["sweep", "ch4", "--seeds", "2", "--episodes", "2", "--quiet", "--jobs", "1"]
     a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
-    r = invoke(*common, "--set", "robot.react_s=6", "--sim-config", str(tmp_path / "sim.toml"),
+    r = invoke(*common, "--set", f"robot.react_s={REACT}", "--sim-config", str(tmp_path / "sim.toml"),
                "--config", str(tmp_path / "learner.toml"), "--json", str(a))  # fmt: skip
     assert r.exit_code == 0, r.output
     r = invoke(*common, "--set", "insect.follow_speed_mm_s=15", "--set", "standoff_mm=200",
@@ -297,7 +300,7 @@ def test_config_and_sim_config_are_the_base(tmp_path: Path) -> None:
     ]
     assert ra == rb
     plain = tmp_path / "c.jsonl"
-    assert invoke(*common, "--set", "robot.react_s=6", "--json", str(plain)).exit_code == 0
+    assert invoke(*common, "--set", f"robot.react_s={REACT}", "--json", str(plain)).exit_code == 0
     rc = [
         {k: v for k, v in codec.loads(x).items() if k not in drop}
         for x in plain.read_bytes().splitlines()

@@ -22,6 +22,7 @@ from briq.agents.expertise import measures_of
 from briq.agents.team import team_from_dict, team_scores, team_to_dict
 from briq.chapters import controller_params
 from briq.protocol import Controller, ControllerState, ObservationMsg
+from tests.worlds import HAND_PARAMS
 
 RUN = replace(briq.TeamConfig(), measures_over="run")
 
@@ -42,7 +43,7 @@ def observations():
     params = controller_params("ch5", seed=1)
     rec = _Recorder(Controller(params, np.random.default_rng(1)))
     sim.run_episodes(rec, ControllerState(briq.init_team(params.config)),
-                     sim.ArenaStage(params.config.task.arena, sim.ch5_sim_params()), 4,
+                     sim.ArenaStage(params.config.task.arena, sim.ch5_sim_params(HAND_PARAMS)), 4,
                      np.random.default_rng(2))  # fmt: skip
     return rec.seen
 

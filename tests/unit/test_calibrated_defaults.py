@@ -1,10 +1,11 @@
-"""The shipped simulator's held-in statistics inside the thesis' intervals (#24).
+"""The calibrated point's held-in statistics inside the thesis' intervals (#24).
 
-The simulator's defaults are the shipped calibration's point estimate
-(`briq calibrate report`). Here they are simulated as one evaluation is
-(`briq.calibration.simulate`: the operator on open_ch3 under chapter 3's protocol, both
-untrained chapter-4 learners on the maze), pooled over six seeds, and each held-in
-statistic must fall in a band made from the thesis' data alone, computed by hand:
+The shipped calibration's point estimate (``point`` of briq/data/calibration_posterior.json,
+`briq calibrate report`'s point column: insect, robot and maze) is simulated as one
+evaluation is (`briq.calibration.simulate`: the operator on open_ch3 under chapter 3's
+protocol, both untrained chapter-4 learners on the point's maze), pooled over six seeds,
+and each held-in statistic must fall in a band made from the thesis' data alone,
+computed by hand:
 
 - Table 3.1, 8 of 10: Wilson 95 % [0.490, 0.943]; its laps span 128.27-251.53 s;
 - episodes 1-8 of Tables 4.3-4.4, 3 of 16 successes: Wilson 95 % [0.066, 0.430];
@@ -15,11 +16,15 @@ statistic must fall in a band made from the thesis' data alone, computed by hand
 - the one-puff sentences: a head-side puff followed with p >= 0.8, a rear one <= 0.3
   (our numbers, heldin.toml).
 
-A band the shipped defaults miss is a strict xfail that states the measured value: it
-fails the day the defaults meet it, so that the note and the docs change with them.
+A band the point misses is a strict xfail that states the measured value: it fails the
+day a calibration meets it, so that the docs change with it. (The simulator's defaults
+are not the point yet: docs/calibration.md says why.)
 """
 
 from __future__ import annotations
+
+import json
+from importlib import resources
 
 import pytest
 
@@ -28,9 +33,14 @@ from briq import calibration as cal
 SEEDS = 6
 
 
+POINT = json.loads(
+    resources.files("briq.data").joinpath("calibration_posterior.json").read_text("utf-8")
+)["point"]
+
+
 @pytest.fixture(scope="module")
 def stats() -> dict[str, float | None]:
-    return cal.simulate({}, 2024, runs=SEEDS)
+    return cal.simulate(POINT, 2024, runs=SEEDS)
 
 
 def _wilson(k: int, n: int) -> tuple[float, float]:
@@ -51,10 +61,9 @@ def _within(stats, name, lo, hi):
     assert v is not None and lo <= v <= hi, f"{name} = {v}, band [{lo}, {hi}]"
 
 
-MISSED = "missed by the shipped defaults (measured at this commit, 6 seeds): "
+MISSED = "missed by the calibrated point (measured at this commit, 6 seeds): "
 
 
-@pytest.mark.xfail(strict=True, reason=MISSED + "the operator succeeds in 60 of 60 episodes")
 def test_operator_success_inside_table_3_1s_interval(stats):
     _within(stats, "ch3.success_rate", *_wilson(8, 10))
 
@@ -63,21 +72,16 @@ def test_operator_median_lap_inside_table_3_1s_laps(stats):
     _within(stats, "ch3.lap_q50_s", 128.27, 251.53)
 
 
+@pytest.mark.xfail(
+    strict=True, reason=MISSED + "5 of 96 untrained episodes succeed (0.052, band from 0.066)"
+)
 def test_untrained_success_inside_the_first_episodes_interval(stats):
     lo, hi = _wilson(3, 16)
     rate = (stats["ch4.first8_success_rate"] + stats["ch4-simple.first8_success_rate"]) / 2
     assert lo <= rate <= hi, f"pooled first-8 success {rate}, band [{lo:.3f}, {hi:.3f}]"
 
 
-@pytest.mark.parametrize(
-    "mode",
-    [
-        pytest.param("ch4", marks=pytest.mark.xfail(
-            strict=True, reason=MISSED + "Exp. 1's median failure at 20 iterations")),
-        pytest.param("ch4-simple", marks=pytest.mark.xfail(
-            strict=True, reason=MISSED + "Exp. 2's failures within 15 iterations 0.357")),
-    ],
-)  # fmt: skip
+@pytest.mark.parametrize("mode", cal.MODES)
 def test_failures_last_as_long_as_the_thesis(stats, mode):
     _within(stats, f"{mode}.failure_iterations_q50", 21, 44)
     _within(stats, f"{mode}.failure_share_short", 0.0, 0.30)

@@ -13,8 +13,9 @@ import pytest
 import briq
 from briq import sim, stats
 from briq.sim.model import robot_retreat, robot_toward, spray_point
+from tests.worlds import HAND_PARAMS
 
-P = sim.SimParams()
+P = HAND_PARAMS
 MAZE = briq.load_arena("maze_ch4")
 
 
@@ -158,7 +159,7 @@ def test_an_iteration_sprays_on_arrival_and_lasts_react_s_after():
 def test_params_from_dict_overrides_and_refuses_unknown_keys():
     p = sim.sim_params_from_dict({"insect": {"follow_speed_mm_s": 10}, "n_insects": 2})
     assert p.insect.follow_speed_mm_s == 10.0 and p.n_insects == 2
-    assert p.robot == P.robot
+    assert p.robot == sim.SimParams().robot
     assert sim.sim_params_from_dict(sim.sim_params_to_dict(p)) == p
     with pytest.raises(sim.SimError, match=re.escape("insect.speed: unknown parameter")):
         sim.sim_params_from_dict({"insect": {"speed": 1}})

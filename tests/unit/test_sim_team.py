@@ -15,8 +15,9 @@ from briq.geometry.segments import point_segment_distance
 from briq.protocol.messages import EpisodeEnd, ObservationMsg, message_to_dict
 from briq.sim.model import spray_point
 from briq.tasks.reaction import action_point
+from tests.worlds import HAND_PARAMS
 
-P = sim.SimParams()
+P = HAND_PARAMS
 P2 = replace(P, n_robots=2)
 MAZE = briq.load_arena("maze_ch4")
 SECOND = (1650.0, 1650.0, 180.0)  # 200 mm right of robot 1's start, clear of the walls
@@ -97,7 +98,7 @@ def test_ch5_sim_params_are_the_thesis_numbers_over_the_base():
     assert (p.n_robots, p.n_insects, p.episodes_per_day, p.max_episode_s) == (2, 4, 4, 900.0)
     assert p.robot.react_s == 5.0 and p.rest_between_s == 60.0 and p.insect == base.insect
     assert sim.ch5_sim_params() == replace(
-        P, n_robots=2, n_insects=4, episodes_per_day=4, max_episode_s=900.0
+        sim.SimParams(), n_robots=2, n_insects=4, episodes_per_day=4, max_episode_s=900.0
     )
     assert p.problems() == []
 

@@ -400,7 +400,8 @@ def test_to_pandas(small: Any) -> None:
 
 
 def test_sweep_in_one_call_ch3() -> None:
-    r = sweep("ch3", {"robot.react_s": [6]}, modes=["operator", "random"], seeds=2, episodes=2)
+    react = sim.SimParams().robot.react_s  # the default: the cell is the base
+    r = sweep("ch3", {"robot.react_s": [react]}, modes=["operator", "random"], seeds=2, episodes=2)
     assert [(x["mode"], x["seed"], x["episode"]) for x in r.records] == [
         ("operator", 0, 0), ("operator", 0, 1), ("random", 0, 0), ("random", 0, 1),
         ("operator", 1, 0), ("operator", 1, 1), ("random", 1, 0), ("random", 1, 1),
