@@ -119,6 +119,8 @@ def run(command: str, cwd: Path = ROOT, timeout: float = 1800) -> tuple[int, str
 def holds(claim: Sequence[str], printed: Sequence[str]) -> bool:
     """Every line of ``claim`` is a line of ``printed``, in order; ``...`` skips lines, and
     without one the lines must follow each other."""
+    if not any(line.strip() and line.strip() not in SKIP for line in claim):
+        return False  # an empty block claims nothing: it must not pass for a check
     out = [line.rstrip() for line in printed]
     parts: list[list[str]] = [[]]
     for line in claim:

@@ -535,7 +535,7 @@ def robust_scales(samples: Sequence[Mapping[str, float | None]]) -> dict[str, fl
     for k in names:
         v = np.asarray([s[k] for s in samples if s.get(k) is not None], dtype=float)
         spread = 0.0
-        if v.size >= 2:
+        if v.size >= 2 and np.ptp(v) > 0.0:  # equal values: numpy's std can still be 1e-16
             spread = 1.4826 * float(np.median(np.abs(v - np.median(v))))
             if spread == 0.0:
                 q1, q3 = np.percentile(v, [25.0, 75.0])

@@ -29,6 +29,8 @@ _spec.loader.exec_module(dn)
         (["b  "], ["b"], True),  # trailing blanks do not count
         (["B"], ["b"], False),
         (["3.6% (23/640)"], ["3.7% (24/640)"], False),
+        ([], ["a"], False),  # an empty block claims nothing: it fails, never passes
+        (["..."], ["a"], False),
     ],
 )
 def test_a_claim_holds_only_for_its_lines_in_order(claim, printed, ok):
