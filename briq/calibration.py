@@ -869,7 +869,6 @@ def predict(
     Algorithm 3's threshold (:data:`SIMPLE_THRESHOLDS_MM`). Nothing here reads the
     thesis' held-out numbers; `briq calibrate predict` puts them beside.
     """
-    from briq import experiments
     from briq.chapters import THESIS as CHAPTERS
     from briq.protocol.chapter import Setup
     from briq.sim.model import ch5_sim_params
@@ -883,21 +882,28 @@ def predict(
         if m == "ch4-simple":
             task = replace(task, simple_threshold=float(simple_threshold_mm))
         c4[m] = replace(c, task=task)
-    out: dict[str, float] = {}
-    (run4,) = experiments.experiment(c4, params, seeds=1, episodes=32, seed=seed)
-    for m in MODES:
-        rate, per = _rates(run4.by_mode[m], params.n_insects)
-        out[f"{m}.success_rate"] = rate
-        out |= {f"{m}.insect_{k + 1}_rate": v for k, v in enumerate(per)}
-    out["ch4.difference"] = out["ch4.success_rate"] - out["ch4-simple.success_rate"]
-    p5 = ch5_sim_params(params)
+    out = _one_run(c4, params, 32, seed, *MODES)
     c5 = {m: CHAPTERS[m].configure(m, Setup()) for m in ("ch5", "ch5-noshare")}
-    (run5,) = experiments.experiment(c5, p5, seeds=1, episodes=30, seed=seed)
-    for m in c5:
-        rate, per = _rates(run5.by_mode[m], p5.n_insects)
+    return out | _one_run(c5, ch5_sim_params(params), 30, seed, "ch5", "ch5-noshare")
+
+
+def _one_run(
+    configs: Mapping[str, Any], params: SimParams, episodes: int, seed: int,
+    treatment: str, control: str,
+) -> dict[str, float]:  # fmt: skip
+    """One thesis-sized run of a comparison: each mode's success rate and per-insect
+    rates, and the treatment's lead over the control."""
+    from briq import experiments
+
+    (run,) = experiments.experiment(dict(configs), params, seeds=1, episodes=episodes, seed=seed)
+    out: dict[str, float] = {}
+    for m in configs:
+        rate, per = _rates(run.by_mode[m], params.n_insects)
         out[f"{m}.success_rate"] = rate
         out |= {f"{m}.insect_{k + 1}_rate": v for k, v in enumerate(per)}
-    out["ch5.difference"] = out["ch5.success_rate"] - out["ch5-noshare.success_rate"]
+    out[f"{treatment}.difference"] = (
+        out[f"{treatment}.success_rate"] - out[f"{control}.success_rate"]
+    )
     return out
 
 

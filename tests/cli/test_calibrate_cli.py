@@ -66,10 +66,12 @@ def test_ctrl_c_keeps_what_finished_and_the_same_command_goes_on(quick, tmp_path
                             text=True)  # fmt: skip
     journal = tmp_path / "run" / "pilot.jsonl"
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (journal.exists() and journal.read_text().count("\n")):
+    while time.monotonic() < deadline and not (
+        journal.exists() and journal.read_text().count("\n")
+    ):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "briq calibrate: interrupted" in err and "the same command goes on" in err
     assert "Traceback" not in err
@@ -120,7 +122,9 @@ def test_without_pyabc_the_command_names_the_extra(tmp_path):
 def test_on_a_terminal_the_bar_moves_through_the_pilot_and_the_generations(tmp_path):
     from tests.cli.test_progress import BAR, on_a_terminal
 
-    code, out, err = on_a_terminal("calibrate", "--quick", "--out", str(tmp_path / "run"), "--jobs", "1")
+    code, out, err = on_a_terminal(
+        "calibrate", "--quick", "--out", str(tmp_path / "run"), "--jobs", "1"
+    )
     assert code == 0, err
     assert BAR in err and "pilot: 4 evaluated" in err and "generation 1: " in err
     assert "generation 0: epsilon" in err  # a line per finished generation
