@@ -139,12 +139,15 @@ def report_command(folder: str | None, plots: str | None) -> int:
         raise SetupError(f"{folder or SHIPPED}: its priors cannot be read ({exc})") from None
     pilot = doc.get("pilot_statistics") or []
     observed = cal.observed_statistics(cal.load_heldin())
-    stats = doc.get("statistics") or []
-    sw = doc.get("statistics_weights") or []
-    draws = _resampled(stats, sw, 1000, int(doc.get("seed", 0)))
+    stats = doc.get("statistics") or []  # each particle's own, in the particles' order
+    draws = _resampled(stats, list(post.weights), 1000, int(doc.get("seed", 0)))
     click.echo(f"briq calibrate report {folder or '(the shipped run)'}: generation {doc['generation']}, "
                f"{doc['simulations']} simulations, stopped: {doc['stopped']}, "
                f"effective sample size {post.ess():.1f} of {len(post.points)}")  # fmt: skip
+    for g in doc.get("generations") or []:
+        click.echo(f"generation {g['t']}: epsilon {g['epsilon']:.4f}, {g['evaluations']} "
+                   f"evaluations, acceptance {g['acceptance']:.3f}, effective sample size "
+                   f"{g['ess']:.1f}")  # fmt: skip
     rows = []
     for name in priors.statistics:
         t = observed[name]
@@ -183,10 +186,14 @@ def report_command(folder: str | None, plots: str | None) -> int:
     return 0
 
 
-def _resampled(stats: list[Any], weights: list[Any], k: int, seed: int) -> list[dict[str, Any]]:
+def _resampled(stats: list[Any], weights: list[float], k: int, seed: int) -> list[dict[str, Any]]:
+    """``k`` of the particles' statistics drawn by the particles' weights (the posterior
+    predictive); a file whose statistics do not match its particles is refused."""
     if not stats:
         return []
-    w = np.asarray(weights, dtype=float) if len(weights) == len(stats) else np.ones(len(stats))
+    if len(weights) != len(stats):
+        raise SetupError(f"posterior: {len(stats)} statistics for {len(weights)} particles")
+    w = np.asarray(weights, dtype=float)
     idx = np.random.default_rng(seed).choice(len(stats), size=k, p=w / w.sum())
     return [stats[i] for i in idx]
 
