@@ -34,13 +34,14 @@ from __future__ import annotations
 import contextlib
 import functools
 import hashlib
+import itertools
 import json
 import logging
 import math
 import os
 import random
 from collections import deque
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, Future
 from dataclasses import asdict, dataclass, fields
 from importlib import resources
@@ -251,35 +252,27 @@ class StaticSampler(Sampler):  # type: ignore[misc]
     ) -> Any:  # fmt: skip
         blob = cloudpickle.dumps(simulate_one)
         sample = self._create_empty_sample()
-        pending: deque[Future[Any]] = deque()
-        nxt = evaluated = accepted = 0
+        proposals = ((blob, _seed_words(self.root, t, i)) for i in itertools.count())
+        evaluated = accepted = 0
+        results = _map_ordered(self.executor, self.width, _propose, proposals)
         try:
-            while accepted < n:
-                if self.executor is None:
-                    particle = _propose(blob, _seed_words(self.root, t, nxt))
-                    nxt += 1
-                else:
-                    while len(pending) < self.width:
-                        pending.append(
-                            self.executor.submit(_propose, blob, _seed_words(self.root, t, nxt))
-                        )
-                        nxt += 1
-                    particle = pending.popleft().result()
+            for particle in results:
                 sample.append(particle)
                 evaluated += 1
                 accepted += bool(particle.accepted)
                 if self.tick is not None:
                     self.tick(Progress(f"generation {t}", accepted, n, evaluated))
+                if accepted >= n:
+                    break
         finally:
-            for f in pending:
-                f.cancel()
+            results.close()  # the proposals still running are cancelled
         self.nr_evaluations_ = evaluated
         return sample
 
 
 def _map_ordered(
-    executor: Executor | None, width: int, fn: Callable[..., Any], args: Sequence[tuple[Any, ...]]
-) -> Iterator[Any]:
+    executor: Executor | None, width: int, fn: Callable[..., Any], args: Iterable[tuple[Any, ...]]
+) -> Generator[Any, None, None]:
     """``fn(*a)`` for each of ``args``, yielded in order, ``width`` at a time on ``executor``."""
     if executor is None:
         for a in args:
