@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 import briq
+from briq.geometry.maze import MazeGeometry
 from briq.sim.model import InsectParams, RobotParams, SimParams
 
 HAND_PARAMS = SimParams(
@@ -23,6 +24,14 @@ HAND_PARAMS = SimParams(
 parameters of the tests that check the model's mechanics by hand (a robot at 100 mm/s
 arrives in 7 s) or a recorded transcript, so that they keep testing the mechanics, not
 the defaults of the day."""
+
+HAND_MAZE = MazeGeometry(
+    wall_left_mm=1375.0, wall_y_mm=900.0, block_right_mm=2200.0 / 3, block_bottom_mm=1125.0,
+    band_mm=60.0, start_x_mm=1145.8333333333333, start_y_mm=1406.25,
+)  # fmt: skip
+"""Issue #12's hand-placed maze_ch4 (before #24's calibration, 8e98d23): the geometry of
+the tests that check the maze's mechanics cell by cell (a band one cell wide between 56
+and 72 mm, the wall's end's corner cell)."""
 
 
 def follow_world_episode(

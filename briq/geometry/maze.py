@@ -60,13 +60,13 @@ class MazeError(ValueError):
 class MazeGeometry:
     """The numbers of Fig. 4.1 our reading leaves free (mm; defaults: the shipped maze)."""
 
-    wall_left_mm: float = 1375.0  # the maze wall's left end (cell boundary 15)
-    wall_y_mm: float = 900.0  # its height (cell boundary 8)
-    block_right_mm: float = 733.3333333333334  # the block's right side (boundary 8)
-    block_bottom_mm: float = 1125.0  # the block's lower side (boundary 10)
-    band_mm: float = 60.0  # a cell whose centre is this near a wall is restricted
-    start_x_mm: float = 1145.8333333333333  # the insect's start: centre of cell (12, 12)
-    start_y_mm: float = 1406.25
+    wall_left_mm: float = 1320.0  # the maze wall's left end (cell boundary 15)
+    wall_y_mm: float = 851.0  # its height (cell boundary 8)
+    block_right_mm: float = 752.0  # the block's right side (boundary 8)
+    block_bottom_mm: float = 1050.0  # the block's lower side (boundary 10)
+    band_mm: float = 70.3  # a cell whose centre is this near a wall is restricted
+    start_x_mm: float = 1730.0  # the insect's start: centre of cell (12, 12)
+    start_y_mm: float = 1370.0
 
 
 GEOMETRY_KEYS = tuple(f.name for f in fields(MazeGeometry))

@@ -76,7 +76,14 @@ from briq.hw.servo import ServoError
 from briq.hw.tracker import Fix, Memory, Sighting, Tracker
 from briq.sim.ch6 import CH6_ROBOT, Ch6SimParams
 from briq.sim.episode import BUDGET, stop_result
-from briq.sim.model import Insect, SimParams, contact_mm, interior_walls, reachable_target
+from briq.sim.model import (
+    Insect,
+    RobotParams,
+    SimParams,
+    contact_mm,
+    interior_walls,
+    reachable_target,
+)
 from briq.sim.world import cell_end
 
 Record = Callable[[dict[str, Any]], None]
@@ -146,7 +153,7 @@ class ShimParams:
     lost_s: float = 2.5  # tracking lost longer than this stops the robot
     reply_timeout_s: float = 30.0
     spray_s: float = 0.5
-    react_s: float = 6.0  # spray start to the next observation (the simulator's)
+    react_s: float = RobotParams().react_s  # spray start to the next observation (the simulator's)
     travel_timeout_s: float = 20.0
     face_timeout_s: float = 4.0
     lookahead_s: float = 0.6
@@ -164,6 +171,10 @@ class ShimParams:
     near_mm: float = 200.0  # an insect this near a robot is looked at as while driving
     # a waiting robot backs off from an insect nearer than this (None: the simulator's 110)
     retreat_mm: float | None = 130.0
+    # robot and insect nearer than their bodies' contact by more than this are a collision:
+    # the trackers' combined error (p99 1.7 mm and 2.0 mm, docs/hardware.md), so that an
+    # insect resting against a robot, as the simulator's does, is not read as one
+    collision_margin_mm: float = 4.0
 
 
 class ControllerGone(Exception):
@@ -350,7 +361,7 @@ class Shim:
         self.actions = 0  # actions carried out in the run (its budget: sp.iterations)
         self.memory = Memory()
         self.walls = interior_walls(hw.arena)
-        self.contact = contact_mm(hw.params)
+        self.contact = contact_mm(hw.params) - sp.collision_margin_mm
         n = len(ids)
         self.robot_pose: list[Pose3 | None] = [None] * n
         self.robot_seen: list[float] = [-math.inf] * n

@@ -21,9 +21,10 @@ installed on the artificial robot"), one frame at a time (:func:`track`):
    heading's end, the jaws being perhaps hidden), a
    second blob half as large is "two blobs". Its (x, y) is the contour's centroid
    (``cv2.moments``) in mm. Its body axis is the contour's principal axis (second
-   moments); which end is the head is :func:`resolve_front_back`'s choice, from
-   :func:`briq.geometry.contour.heading_from_contour` (the jaws), the last heading
-   and the motion.
+   moments); which end is the head is :func:`resolve_front_back`'s choice, from the
+   darkness' skew along the axis (:func:`axis_skew`: the head and jaws are the thin
+   end) or, when the skew is not clear, :func:`briq.geometry.contour.heading_from_contour`
+   (the jaws that stick out of the outline), the last heading and the motion.
 
 Lost and ambiguous detections are :class:`Lost` with the reason; nothing is guessed.
 """
@@ -80,6 +81,8 @@ class Memory:
     disputed: int = 0  # frames in a row the jaws have disagreed with the last heading
     robots: tuple[Fix | None, ...] = ()  # each robot's last fix (its search window's centre)
     robots_t: tuple[float, ...] = ()  # and when it was
+    extent: tuple[float, float] | None = None  # the insect's outline behind and ahead of its
+    # centre along its heading (mm), measured on the last frame it was wholly in view
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,6 +110,37 @@ def angle_between(a_deg: float, b_deg: float) -> float:
     """
     d = (a_deg - b_deg) % 360.0
     return min(d, 360.0 - d)
+
+
+def anchored_centre(
+    points: npt.ArrayLike,
+    centre: tuple[float, float],
+    heading_deg: float,
+    robot: tuple[float, float],
+    extent: tuple[float, float],
+) -> tuple[float, float]:
+    """The centre of an insect whose one end is hidden under a robot's card, from its other.
+
+    ``points`` outline the part in view (mm), ``centre`` is that part's centre and
+    ``heading_deg`` the insect's heading; ``extent`` = (behind, ahead) is how far the
+    whole outline reaches behind and ahead of the whole insect's centre along its
+    heading (measured when it was last wholly in view). The end nearer the ``robot``
+    is the hidden one: the other end's farthest point, moved back by its reach, is the
+    centre along the heading; across it, the part's centre stays.
+
+    >>> anchored_centre([[0.0, 0.0], [10.0, 3.0], [20.0, 0.0], [10.0, -3.0]], (10.0, 0.0),
+    ...                 0.0, (60.0, 0.0), (30.0, 40.0))
+    (30.0, 0.0)
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    a = math.radians(heading_deg)
+    ux, uy = math.cos(a), math.sin(a)
+    along = (p[:, 0] - centre[0]) * ux + (p[:, 1] - centre[1]) * uy
+    if (robot[0] - centre[0]) * ux + (robot[1] - centre[1]) * uy > 0.0:
+        shift = float(along.min()) + extent[0]  # the head under the card: the rear in view
+    else:
+        shift = float(along.max()) - extent[1]  # the rear under it: the head in view
+    return centre[0] + shift * ux, centre[1] + shift * uy
 
 
 def resolve_front_back(
@@ -354,17 +388,17 @@ class Tracker:
                 continue
             x, y, h = pose_from_corners(mm)
             robots.append(Fix(x, y, h))
-        insect, disputed = self._insect(frame, t, robots, memory)
+        insect, disputed, extent = self._insect(frame, t, robots, memory)
         new = memory
         if isinstance(insect, Fix) and insect.heading is not None:
-            new = Memory(insect, t, disputed, memory.robots, memory.robots_t)
+            new = Memory(insect, t, disputed, memory.robots, memory.robots_t, extent)
         if any(isinstance(r, Fix) for r in robots):
             n = len(robots)
             olds = [*new.robots, *([None] * n)][:n]
             old_t = [*new.robots_t, *([-math.inf] * n)][:n]
             kept = tuple(r if isinstance(r, Fix) else olds[k] for k, r in enumerate(robots))
             times = tuple(t if isinstance(r, Fix) else old_t[k] for k, r in enumerate(robots))
-            new = Memory(new.insect, new.t, new.disputed, kept, times)
+            new = Memory(new.insect, new.t, new.disputed, kept, times, new.extent)
         return Sighting(t, insect, tuple(robots)), new
 
     def _robot_markers(
@@ -394,7 +428,9 @@ class Tracker:
 
     def _insect(
         self, frame: npt.NDArray[np.uint8], t: float, robots: list[Seen], memory: Memory
-    ) -> tuple[Seen, int]:
+    ) -> tuple[Seen, int, tuple[float, float] | None]:
+        """The insect's sighting, the new dispute count and its outline's extent (the
+        memory's: measured when it is wholly in view, kept otherwise)."""
         pp, lay = self.params, self.layout
         _, dark = cv2.threshold(frame, pp.dark_grey, 255, cv2.THRESH_BINARY_INV)
         dark = cv2.bitwise_and(dark, self.platform)
@@ -408,9 +444,13 @@ class Tracker:
             dark = cv2.bitwise_and(dark, cv2.bitwise_not(cards))
         picked = pick_blob(dark, self.insect_px2, pp.area_range, "on the platform")
         if isinstance(picked, Lost):
-            return picked, 0
+            return picked, 0, memory.extent
         big, area = picked
-        partial = False  # the blob touches a robot's card, but nearly all of it is in view
+        recent_fix = memory.insect is not None and t - memory.t <= pp.memory_s
+        # a blob against a robot's card with its extent known is placed by its end in view
+        anchor = recent_fix and memory.extent is not None
+        partial = False  # the blob touches a robot's card (``against``)
+        against: Fix | None = None
         if cards.any():
             bx, by, bw, bh = cv2.boundingRect(big)
             ring = cards[max(0, by - 2) : by + bh + 2, max(0, bx - 2) : bx + bw + 2]
@@ -421,33 +461,40 @@ class Tracker:
                 )
                 touches = cv2.bitwise_and(cv2.dilate(blob, np.ones((5, 5), np.uint8)), ring)
                 if touches.any():
-                    if area < pp.partial_area * self.insect_px2:
-                        return Lost("the insect is against a robot (maybe under it)"), 0
+                    if area < pp.partial_area * self.insect_px2 and not anchor:
+                        why = "the insect is against a robot (maybe under it)"
+                        return Lost(why), 0, memory.extent
                     partial = True
+                    cx, cy = self._mm(big.reshape(-1, 2)).mean(axis=0)
+                    fixes = [r for r in robots if isinstance(r, Fix)]
+                    against = min(fixes, key=lambda r: math.hypot(r.x - cx, r.y - cy))
         got = darkness_moments(frame, big, cards)
         if got is None:
-            return Lost("a degenerate blob"), 0
+            return Lost("a degenerate blob"), 0, memory.extent
         m, x0, y0 = got
         cu, cv_ = x0 + m["m10"] / m["m00"], y0 + m["m01"] / m["m00"]
         th = math.radians(axis_deg(m["mu20"], m["mu02"], m["mu11"]))
         c, s = math.cos(th), math.sin(th)
         (x, y), (ax, ay) = self._mm([[cu, cv_], [cu + 5.0 * c, cv_ + 5.0 * s]])
         axis = math.degrees(math.atan2(ay - y, ax - x)) % 360.0
-        try:
-            recent_fix = memory.insect is not None and t - memory.t <= pp.memory_s
-            if partial and recent_fix:  # the jaws may be under the card: the last heading decides
-                raise ContourError("partly hidden")
-            jaws: float | None = heading_from_contour(self._mm(big.reshape(-1, 2)))
-        except ContourError:
-            # no jaws stick out of the outline: the darkness' skew along the axis (the
-            # jaws and head are a long thin end, the abdomen a heavy one), if clear
+        # The head's end: the darkness' skew along the axis (the jaws and head are a long
+        # thin end, the abdomen a heavy one) when it is clear, else the jaws that stick out
+        # of the outline. The skew comes first: on axis-aligned poses the outline's
+        # farthest points misread the head on 4.8 % of frames (the jaws, 2 px wide, fall
+        # apart on the pixel grid), the skew on none (docs/hardware.md).
+        jaws: float | None = None
+        if not (partial and recent_fix):  # the jaws may be under the card: the last heading decides
             n = m["m00"]
             third = (m["mu30"] / n, m["mu21"] / n, m["mu12"] / n, m["mu03"] / n)
             skew = axis_skew(third, (m["mu20"] / n, m["mu02"] / n, m["mu11"] / n), th)
-            jaws = None
-            if abs(skew) >= pp.min_skew and not (partial and recent_fix):
+            if abs(skew) >= pp.min_skew:
                 # the skew is along th in the image; the axis in the arena is its image
                 jaws = axis if skew > 0 else (axis + 180.0) % 360.0
+            else:
+                try:
+                    jaws = heading_from_contour(self._mm(big.reshape(-1, 2)))
+                except ContourError:
+                    jaws = None
         last = memory.insect
         recent = last is not None and t - memory.t <= pp.memory_s
         last_h = last.heading if recent and last is not None else None
@@ -462,7 +509,15 @@ class Tracker:
             disputed=memory.disputed,
             jaw_tolerance_deg=pp.jaw_tolerance_deg,
         )
-        return Fix(float(x), float(y), heading), disputed
+        outline = self._mm(big.reshape(-1, 2))
+        extent = memory.extent
+        if heading is not None and against is not None and anchor and extent is not None:
+            x, y = anchored_centre(outline, (x, y), heading, (against.x, against.y), extent)
+        elif heading is not None and against is None:
+            a = math.radians(heading)
+            along = (outline[:, 0] - x) * math.cos(a) + (outline[:, 1] - y) * math.sin(a)
+            extent = (-float(along.min()), float(along.max()))
+        return Fix(float(x), float(y), heading), disputed, extent
 
 
 def detect_markers(

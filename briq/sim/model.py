@@ -109,27 +109,27 @@ class InsectParams:
     head_mm: float = 20.0  # body centre to head
     antenna_mm: float = 12.0  # head to each antenna tip
     antenna_angle_deg: float = 35.0  # each antenna off the heading
-    walk_speed_mm_s: float = 8.0
-    follow_speed_mm_s: float = 30.0
-    walk_turn_deg_sqrt_s: float = 25.0  # heading diffusion while walking
-    rest_to_walk_per_s: float = 0.015
-    walk_to_rest_per_s: float = 0.08
-    response_rate_per_s: float = 0.7
-    c_half: float = 0.3
+    walk_speed_mm_s: float = 17.6
+    follow_speed_mm_s: float = 38.5
+    walk_turn_deg_sqrt_s: float = 5.25  # heading diffusion while walking
+    rest_to_walk_per_s: float = 0.0282
+    walk_to_rest_per_s: float = 0.211
+    response_rate_per_s: float = 1.09
+    c_half: float = 0.086
     c_min: float = 0.005  # below this, nothing is sensed
-    p_ignore: float = 0.05
-    ignore_s: float = 6.0
-    steer_gain_deg_s: float = 120.0
-    follow_mean_s: float = 4.0
+    p_ignore: float = 0.00228
+    ignore_s: float = 4.8
+    steer_gain_deg_s: float = 356.0
+    follow_mean_s: float = 1.03
     arrive_mm: float = 0.0  # head this near a puff's source: it stops there (0: off)
-    follow_turn_deg_sqrt_s: float = 10.0
-    sudden_turn_per_s: float = 0.03
+    follow_turn_deg_sqrt_s: float = 5.17
+    sudden_turn_per_s: float = 0.0234
     habituation_gain_per_s: float = 0.004
     recovery_s: float = 300.0
     wall_mean_s: float = 15.0
-    reactivity_sd_insect: float = 0.25  # log-normal σ of the per-insect factor
-    reactivity_sd_day: float = 0.6  # log-normal σ of the per-day factor
-    p_unreactive_day: float = 0.2  # chance that an insect-day is an unreactive one
+    reactivity_sd_insect: float = 0.317  # log-normal σ of the per-insect factor
+    reactivity_sd_day: float = 0.708  # log-normal σ of the per-day factor
+    p_unreactive_day: float = 0.149  # chance that an insect-day is an unreactive one
     unreactive_factor: float = 0.01  # reactivity multiplier on an unreactive day
     body_radius_mm: float = 30.0  # the beetle as a disc: about the robot's size
 
@@ -149,11 +149,11 @@ class OdorParams:
 class RobotParams:
     """The e-puck: speed, size, spraying and waiting times (docs/simulator.md)."""
 
-    speed_mm_s: float = 100.0
+    speed_mm_s: float = 78.6
     radius_mm: float = 37.0  # an e-puck is 74 mm across
     jet_reach_mm: float = 350.0  # how far beyond its body the air pump carries the odor
     retreat_mm: float = 110.0  # centre to centre: nearer than this, the waiting robot backs off
-    react_s: float = 6.0  # spray start to the next observation
+    react_s: float = 5.73  # spray start to the next observation
     travel_timeout_s: float = 20.0
 
 

@@ -133,7 +133,7 @@ def test_hello_and_ids_are_echoed():
         "arena": {
             "name": "maze_ch4",
             "size_mm": [2200.0, 1800.0],
-            "insect_start": [1145.8333333333333, 1406.25, 180.0],
+            "insect_start": [1730.0, 1370.0, 180.0],
             "robot_start": [1450.0, 1650.0, 180.0],
         },
         "id": 42,

@@ -70,12 +70,12 @@ def test_state_space_and_ch5_sizes():
 
 
 def test_first_observation_is_the_arena_start_by_hand():
-    # maze_ch4: insect at (1145.83, 1406.25) heading 180°, robot at (1450, 1650) heading
+    # maze_ch4: insect at (1730, 1370) heading 180°, robot at (1450, 1650) heading
     # 180°, area 1's sub-goal (595.83, 618.75). Heading sector 5 ((157.5, 202.5]); the
-    # sub-goal lies at 235.1° (atan2(−787.5, −550)), sector 6: state 8·4 + 5 = 37.
+    # sub-goal lies at 213.5° (atan2(−751.25, −1134.17)), sector 6: state 8·4 + 5 = 37.
     obs, info = BeetleEnv().reset(seed=0)
     assert obs.tolist() == pytest.approx(
-        [1145.8333333333333, 1406.25, PI, 1450.0, 1650.0, PI, 595.8333333333334, 618.75]
+        [1730.0, 1370.0, PI, 1450.0, 1650.0, PI, 595.8333333333334, 618.75]
     )
     assert info["state"] == 37 and info["area"] == 1 and info["episode"] == 0
     assert info["t"] == 0.0 and info["iterations"] == 0 and info["end"] is None
@@ -345,8 +345,8 @@ def test_render_ansi_draws_the_grid_and_the_status():
     text = env.render()
     lines = text.splitlines()
     assert len(lines) == 17 and all(len(r) == 24 for r in lines[:16])
-    # the insect's cell (12, 12) is row 16 − 1 − 12 = 3 from the top; the robot's (15, 14)
-    assert lines[3][12] == "B" and lines[1][15] == "1"
+    # the insect's cell (18, 12) is row 16 − 1 − 12 = 3 from the top; the robot's (15, 14)
+    assert lines[3][18] == "B" and lines[1][15] == "1"
     assert lines[16] == "episode 0 t=0.0s iterations=0 area=1 state=37"
     bare = BeetleEnv()
     bare.reset(seed=0)

@@ -32,7 +32,7 @@ def test_agents_spaces_and_first_observations_by_hand():
     assert box.high.tolist() == [2200.0, 1800.0, PI] * 3 + [2200.0, 1800.0]
     obs, infos = env.reset(seed=0)
     assert env.agents == ["epuck1", "epuck2"]
-    insect, goal = [1145.8333333333333, 1406.25, PI], [595.8333333333334, 618.75]
+    insect, goal = [1730.0, 1370.0, PI], [595.8333333333334, 618.75]
     # each agent sees itself first, then the other robot (arena_ch5's start poses)
     assert obs["epuck1"].tolist() == pytest.approx(
         [*insect, 1450.0, 1650.0, PI, 850.0, 1650.0, 0.0, *goal]

@@ -99,14 +99,18 @@ def test_ch6_transcript():
 
 
 def one_robot_records() -> bytes:
+    from dataclasses import replace
+
     import numpy as np
 
     from briq import experiments, sim
-    from tests.worlds import HAND_PARAMS  # the defaults it was written with
+    from briq.geometry.maze import maze_ch4
+    from tests.worlds import HAND_MAZE, HAND_PARAMS  # the defaults it was written with
 
     out: list[dict] = []
     for mode, seed in (("ch4", 3), ("ch4-simple", 4)):
         cfg = controller_params(mode).config
+        cfg = replace(cfg, task=replace(cfg.task, arena=maze_ch4(HAND_MAZE)))
         experiments.learn_on_sim(mode, cfg, HAND_PARAMS, 2, np.random.default_rng(seed),
                                  sim.sim_rng(seed, 0), seed=seed, on_record=out.append)  # fmt: skip
     return "".join(codec.dumps(r) + "\n" for r in out).encode("utf-8")

@@ -334,7 +334,9 @@ def test_one_ch6_episode_over_real_pipes_is_plotted_as_a_run_on_a_track(tmp_path
     kinds = [x["out"]["type"] for x in obs]
     assert kinds.count("actions") == 8 and "search" in kinds
     # a search reply is carried out: the servos to (0, elevation), the robot turning in place
-    # toward the heading (counter-clockwise: the right wheel forward) before anything else
+    # toward the heading (counter-clockwise: the right wheel forward) before anything else;
+    # a robot still moving when the search comes (backing off a near insect) gets there
+    # within the acceleration limit's three commands (400 mm/s², 0.2 s a command)
     searched = 0
     for k, rec in enumerate(records):
         if rec["type"] != "line" or rec["out"].get("type") != "search":
@@ -345,9 +347,14 @@ def test_one_ch6_episode_over_real_pipes_is_plotted_as_a_run_on_a_track(tmp_path
         view = next(x for x in after if x["type"] == "view")
         tracked = "camera" in view or "frame's edge" in view["lost"]  # then the servos follow it
         assert tracked or view["pointing"] == [0.0, cmd["camera"]["elevation"]], view
-        first = next(x for x in after if x["type"] in ("command", "line"))
+        before = [x for x in records[:k] if x["type"] == "command"]
+        moving = bool(before) and (before[-1]["left"], before[-1]["right"]) != (0, 0)
+        upto = after[: next((i for i, x in enumerate(after) if x["type"] == "line"), len(after))]
+        commands = [x for x in upto if x["type"] == "command"]
         if abs(turn) > 10.0:
-            assert first["type"] == "command" and first["left"] == -first["right"], first
+            spins = [i for i, c in enumerate(commands) if c["left"] == -c["right"] != 0]
+            assert spins and spins[0] <= (2 if moving else 0), (moving, commands[:4])
+            first = commands[spins[0]]
             assert (first["right"] > 0) == (turn > 0), (turn, first)
             searched += 1
     assert searched >= 3

@@ -20,6 +20,7 @@ from briq.hw.tracker import (
     Lost,
     Memory,
     Tracker,
+    anchored_centre,
     angle_between,
     axis_deg,
     calibrate,
@@ -119,6 +120,62 @@ def test_an_insect_under_the_robot_is_lost_not_guessed(rig):
             "no dark blob on the platform",
             "the insect is against a robot (maybe under it)",
         ) or s.insect.reason.startswith("the largest dark blob is too small")
+
+
+@pytest.mark.parametrize("heading", [0.0, 2.0, 88.0, 90.0, 178.0, 180.0, 182.0, 270.0, 358.0])
+def test_the_head_is_told_on_axis_aligned_headings_from_a_cold_start(rig, heading):
+    # #24: the outline's farthest points misread the head on 4.8 % of axis-aligned frames
+    # (the jaws, 2 px wide, break up on the pixel grid); the darkness' skew reads it first.
+    renderer, tracker = rig
+    rng = np.random.default_rng(int(heading * 10))
+    for _ in range(12):
+        x, y = float(rng.uniform(300, 1900)), float(rng.uniform(300, 900))
+        frame = renderer.frame(Scene((x, y, heading), ((x + 250.0, y + 300.0, 0.0),)), rng)
+        s, _ = tracker.track(frame, 0.0, Memory())
+        assert isinstance(s.insect, Fix) and s.insect.heading is not None, s.insect
+        assert angle_between(s.insect.heading, heading) < 5.0, (x, y, s.insect)
+
+
+def test_anchored_centre_by_hand():
+    # an outline reaching 12 mm behind and 20 mm ahead of (5, 0) along the heading 0°; the
+    # whole insect reaches 30 behind and 40 ahead of its centre
+    outline = [[-7.0, 0.0], [5.0, 4.0], [25.0, 0.0], [5.0, -4.0]]
+    # robot ahead: the head is hidden, the rear end (x = -7) is 30 mm behind the centre
+    assert anchored_centre(outline, (5.0, 0.0), 0.0, (80.0, 0.0), (30.0, 40.0)) == (23.0, 0.0)
+    # robot behind: the rear is hidden, the head's end (x = 25) is 40 mm ahead of it
+    assert anchored_centre(outline, (5.0, 0.0), 0.0, (-80.0, 0.0), (30.0, 40.0)) == (-15.0, 0.0)
+    # heading 90°: the same along y, and x (across) is the part's
+    up = [[y, x] for x, y in outline]
+    got = anchored_centre(up, (0.0, 5.0), 90.0, (0.0, 80.0), (30.0, 40.0))
+    assert got == pytest.approx((0.0, 23.0), abs=1e-12)
+
+
+@pytest.mark.parametrize("bearing", [0.0, 20.0, 45.0, 90.0, 135.0, 180.0])
+def test_an_insect_against_a_robots_card_is_placed_by_its_end_in_view(rig, bearing):
+    # The insect at contact (67 mm centre to centre) with the robot at ``bearing`` from its
+    # heading: its head (or rear) under the card. Seen wholly 0.2 s before, its extent is
+    # known and it is placed within 5 mm (the tracker's bound); from a cold start it was
+    # (and is) lost or 8 mm off. Its heading is the axis of the part in view, which the
+    # card's slanted cut tilts: within 15° (measured up to 11.6°).
+    renderer, tracker = rig
+    rng = np.random.default_rng(int(bearing) + 1)
+    for _ in range(6):
+        x, y, h = (
+            float(rng.uniform(500, 1700)),
+            float(rng.uniform(500, 1300)),
+            float(rng.uniform(0, 360)),
+        )
+        a = math.radians(h + bearing)
+        clear = renderer.frame(
+            Scene((x, y, h), ((x - 400 * math.cos(a), y - 400 * math.sin(a), 0.0),)), rng
+        )
+        _, memory = tracker.track(clear, 0.0, Memory())
+        assert memory.extent is not None
+        near = (x + 67.0 * math.cos(a), y + 67.0 * math.sin(a), float(rng.uniform(0, 360)))
+        s, _ = tracker.track(renderer.frame(Scene((x, y, h), (near,)), rng), 0.2, memory)
+        assert isinstance(s.insect, Fix), s.insect
+        assert math.hypot(s.insect.x - x, s.insect.y - y) < 5.0, (bearing, s.insect, (x, y))
+        assert angle_between(s.insect.heading, h) < 15.0
 
 
 def test_a_hidden_marker_loses_the_robot_and_keeps_the_insect(rig):

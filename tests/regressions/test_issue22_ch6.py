@@ -100,7 +100,7 @@ def test_5_a_camera_reading_whose_floor_point_is_off_the_track_is_refused():
     )
     error = (
         "observation.camera (azimuth 1.0, elevation 89.99999999999999): insect position "
-        "(3.623573434675269e+17, -1.918541385302596e+16) is outside the platform "
+        "(3.573104397643585e+17, 6.3246929608922264e+16) is outside the platform "
         "[0, 1960.0] x [0, 1470.0] mm"
     )
     out = replies(r)

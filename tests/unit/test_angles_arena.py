@@ -67,9 +67,9 @@ def test_maze_geometry():
     assert location_cell(91.67, 112.5, MAZE) == (1, 1)
     assert location_cell(91.66, 112.49, MAZE) == (0, 0)
     start = location_cell(*MAZE.insect_start[:2], MAZE)
-    assert start == (12, 12)
+    assert start == (18, 12)  # (1730, 1370) mm: the calibrated start (maze_ch4.toml)
     assert not briq.is_restricted(start, MAZE)
-    assert briq.is_restricted((0, 5), MAZE) and briq.is_restricted((15, 8), MAZE)
+    assert briq.is_restricted((0, 5), MAZE) and briq.is_restricted((15, 7), MAZE)
     assert briq.in_goal((20, 2), MAZE) and not briq.in_goal((18, 2), MAZE)
     assert subgoal(3, MAZE) == (1925.0, 337.5)
     assert briq.validate_arena(MAZE) == []

@@ -17,8 +17,9 @@ computed by hand:
   (our numbers, heldin.toml).
 
 A band the point misses is a strict xfail that states the measured value: it fails the
-day a calibration meets it, so that the docs change with it. (The simulator's defaults
-are not the point yet: docs/calibration.md says why.)
+day a calibration meets it, so that the docs change with it. The simulator's shipped
+defaults (``SimParams()``, ``MazeGeometry()``, hence maze_ch4.toml) are this point rounded
+to three significant digits: the last test checks it.
 """
 
 from __future__ import annotations
@@ -103,3 +104,18 @@ def test_a_head_side_puff_is_followed_with_a_high_probability(stats):
 
 def test_a_rear_puff_is_followed_with_a_low_probability(stats):
     _within(stats, "probe.rear_follow_p", 0.0, 0.3)
+
+
+def test_the_simulators_defaults_are_the_point():
+    # #24: the shipped defaults are the posterior's point estimate, to three significant
+    # digits (benchmarks/apply_calibration.py --maze writes them); the maze's are
+    # tests/unit/test_maze_geometry.py's.
+    from briq.sim.model import SimParams
+
+    defaults = SimParams()
+    for name, value in POINT.items():
+        group, _, field = name.partition(".")
+        if group == "maze":
+            continue
+        got = getattr(getattr(defaults, group), field)
+        assert got == float(f"{value:.3g}"), (name, got, value)

@@ -1,4 +1,5 @@
-"""Learning, honestly: the chapter-4 learner in a tiny deterministic world on maze_ch4.
+"""Learning, honestly: the chapter-4 learner in a tiny deterministic world on issue #12's
+hand-placed maze_ch4 (tests.worlds.HAND_MAZE: these measurements are that maze's).
 
 The world (tests/worlds.py): the robot sprays at its action point, 230 mm from the
 insect (kept on the platform), and the insect always steps 30 mm toward that point,
@@ -16,14 +17,15 @@ import numpy as np
 import pytest
 
 import briq
-from tests.worlds import train
+from briq.geometry.maze import maze_ch4
+from tests.worlds import HAND_MAZE, train
 
 SEEDS = (1, 2, 3, 4, 5)
 
 
 @pytest.fixture(scope="module")
 def runs():
-    cfg = briq.LearnerConfig(briq.Ch4Task(max_iterations=80))
+    cfg = briq.LearnerConfig(briq.Ch4Task(arena=maze_ch4(HAND_MAZE), max_iterations=80))
     return {seed: train(cfg, 40, seed) for seed in SEEDS}
 
 
@@ -49,7 +51,7 @@ def test_successful_episodes_get_shorter(runs):
 
 
 def test_greedy_action_at_the_start_points_toward_the_sub_goal(runs):
-    arena = briq.load_arena("maze_ch4")
+    arena = maze_ch4(HAND_MAZE)
     x, y, heading = arena.insect_start
     goal_dir = briq.direction_deg((x, y), briq.subgoal(1, arena))
     s = briq.state_index(briq.sector8(heading), briq.sector8(goal_dir))

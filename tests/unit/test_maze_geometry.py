@@ -1,5 +1,7 @@
-"""briq.geometry.maze builds chapter 4's maze from its free numbers (#24's groundwork):
-the shipped maze_ch4 at the defaults, and a refusal naming what is wrong otherwise."""
+"""briq.geometry.maze builds chapter 4's maze from its free numbers (#24): the shipped
+maze_ch4 at the defaults, and a refusal naming what is wrong otherwise. The band's and the
+walls' mechanics are checked cell by cell on issue #12's hand-placed maze
+(tests.worlds.HAND_MAZE), whose cells these hand computations name."""
 
 from __future__ import annotations
 
@@ -18,8 +20,10 @@ from briq.geometry.maze import (
     maze_problems,
     restricted_cells,
 )
+from tests.worlds import HAND_MAZE
 
 SHIPPED = briq.load_arena("maze_ch4")
+HAND = maze_ch4(HAND_MAZE)
 
 
 def test_defaults_give_the_shipped_maze_field_by_field():
@@ -33,20 +37,20 @@ def test_band_reads_one_cell_between_56_and_72_mm():
     # A cell touching a wall along a side has its centre 45.8 or 56.25 mm from it; one
     # touching it only at a corner, 72.5 mm: any band in between gives the shipped set.
     for band in (56.3, 60.0, 72.4):
-        assert restricted_cells(MazeGeometry(band_mm=band)) == SHIPPED.restricted
-    assert (14, 7) in restricted_cells(MazeGeometry(band_mm=73.0))  # the wall end's corner cell
-    assert (14, 7) not in SHIPPED.restricted
+        assert restricted_cells(replace(HAND_MAZE, band_mm=band)) == HAND.restricted
+    assert (14, 7) in restricted_cells(replace(HAND_MAZE, band_mm=73.0))  # the wall end's corner
+    assert (14, 7) not in HAND.restricted
 
 
 @pytest.mark.parametrize(
     ("geometry", "cells_in", "cells_out"),
     [
         # the wall one cell shorter: its band starts one column earlier
-        (MazeGeometry(wall_left_mm=1283.3333333333333), [(14, 7), (14, 8)], []),
+        (replace(HAND_MAZE, wall_left_mm=1283.3333333333333), [(14, 7), (14, 8)], []),
         # the wall a row higher: the band moves up with it
-        (MazeGeometry(wall_y_mm=1012.5), [(16, 8), (16, 9)], [(16, 7)]),
+        (replace(HAND_MAZE, wall_y_mm=1012.5), [(16, 8), (16, 9)], [(16, 7)]),
         # the block a column wider: the band right of it moves right
-        (MazeGeometry(block_right_mm=825.0), [(9, 11), (8, 9)], [(10, 11)]),
+        (replace(HAND_MAZE, block_right_mm=825.0), [(9, 11), (8, 9)], [(10, 11)]),
     ],
 )
 def test_the_band_follows_the_walls(geometry, cells_in, cells_out):
@@ -65,7 +69,8 @@ def test_start_moves_the_insect_only():
 
 
 def test_cell_centre():
-    assert cell_centre((12, 12)) == pytest.approx(SHIPPED.insect_start[:2])
+    assert cell_centre((12, 12)) == pytest.approx(HAND.insect_start[:2])
+    assert cell_centre((0, 0)) == pytest.approx((2200 / 48, 1800 / 32))
 
 
 @pytest.mark.parametrize(
@@ -74,7 +79,7 @@ def test_cell_centre():
         (MazeGeometry(band_mm=140.0), "maze.band_mm = 140 restricts goal cells [(22, 1)"),
         (
             MazeGeometry(block_right_mm=1400.0),
-            "maze.block_right_mm must lie between 0 and maze.wall_left_mm = 1375.0",
+            "maze.block_right_mm must lie between 0 and maze.wall_left_mm = 1320.0",
         ),
         (
             MazeGeometry(start_y_mm=843.75),
@@ -82,7 +87,7 @@ def test_cell_centre():
         ),
         (
             MazeGeometry(start_y_mm=1750.0),
-            "the insect's start (1145.83, 1750) mm lies in cell (12, 15), a restricted cell",
+            "the insect's start (1730, 1750) mm lies in cell (18, 15), a restricted cell",
         ),
         (MazeGeometry(band_mm=-1.0), "maze.band_mm must be positive, got -1.0"),
         (MazeGeometry(wall_y_mm=float("nan")), "maze.wall_y_mm must be a finite number, got nan"),
@@ -101,3 +106,16 @@ def test_every_problem_at_once():
 
 def test_goal_cells_are_the_shipped_goal():
     assert SHIPPED.goal == GOAL_CELLS
+
+
+def test_the_defaults_are_the_shipped_calibrations_point():
+    # #24: MazeGeometry's defaults are the point estimate of the shipped posterior (`briq
+    # calibrate report`'s point column), rounded to three significant digits
+    # (benchmarks/apply_calibration.py writes them).
+    import json
+    from importlib import resources
+
+    doc = resources.files("briq.data").joinpath("calibration_posterior.json").read_text("utf-8")
+    point = json.loads(doc)["point"]
+    for f in fields(MazeGeometry):
+        assert getattr(MazeGeometry(), f.name) == float(f"{point['maze.' + f.name]:.3g}"), f.name

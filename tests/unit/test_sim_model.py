@@ -12,11 +12,12 @@ import pytest
 
 import briq
 from briq import sim, stats
+from briq.geometry.maze import maze_ch4
 from briq.sim.model import robot_retreat, robot_toward, spray_point
-from tests.worlds import HAND_PARAMS
+from tests.worlds import HAND_MAZE, HAND_PARAMS
 
 P = HAND_PARAMS
-MAZE = briq.load_arena("maze_ch4")
+MAZE = maze_ch4(HAND_MAZE)  # the coordinates below are this maze's
 
 
 def test_concentration_is_the_spread_decayed_gaussian_by_hand():
