@@ -11,9 +11,11 @@ to three significant digits, and writes it as:
 - the ``default`` of the parameter in ``briq/data/calibration_priors.toml``;
 
 and copies posterior.json to ``briq/data/calibration_posterior.json`` (what
-``briq calibrate report`` and ``predict`` read without a folder). The shipped arena
-``maze_ch4.toml`` is not rewritten: a changed maze is reported, not shipped (see the
-note it prints). Only source text changes; nothing here is imported by briq.
+``briq calibrate report`` and ``predict`` read without a folder). The maze's defaults
+are written with ``--maze`` only; the arena files ``maze_ch4.toml`` and
+``arena_ch5.toml`` are then rebuilt by hand to match (their comments say what each
+number means; tests/unit/test_maze_geometry.py and test_arenas.py fail until they
+do). Only source text changes; nothing here is imported by briq.
 """
 
 from __future__ import annotations

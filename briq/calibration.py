@@ -864,10 +864,11 @@ def predict(
     """The held-out results at one point of the parameter space, as one run of the
     thesis' experiments: Table 4.2 (Exp. 1 ``ch4`` and Exp. 2 ``ch4-simple``, 32 episodes
     each on the point's maze, their difference, Table 4.3's per-insect rates) and Table
-    5.3 (Exp. B ``ch5`` and A ``ch5-noshare``, 30 episodes each on ``arena_ch5`` under
-    chapter 5's preset of the point's insect and robot). ``simple_threshold_mm`` is
-    Algorithm 3's threshold (:data:`SIMPLE_THRESHOLDS_MM`). Nothing here reads the
-    thesis' held-out numbers; `briq calibrate predict` puts them beside.
+    5.3 (Exp. B ``ch5`` and A ``ch5-noshare``, 30 episodes each on ``arena_ch5`` with
+    the point's maze, under chapter 5's preset of the point's insect and robot).
+    ``simple_threshold_mm`` is Algorithm 3's threshold (:data:`SIMPLE_THRESHOLDS_MM`).
+    Nothing here reads the thesis' held-out numbers; `briq calibrate predict` puts them
+    beside.
     """
     from briq.chapters import THESIS as CHAPTERS
     from briq.protocol.chapter import Setup
@@ -883,7 +884,13 @@ def predict(
             task = replace(task, simple_threshold=float(simple_threshold_mm))
         c4[m] = replace(c, task=task)
     out = _one_run(c4, params, 32, seed, *MODES)
-    c5 = {m: CHAPTERS[m].configure(m, Setup()) for m in ("ch5", "ch5-noshare")}
+    c5 = {}
+    for m in ("ch5", "ch5-noshare"):
+        c = CHAPTERS[m].configure(m, Setup())
+        # arena_ch5 is the chapter-4 test bed with a second robot: the point's maze too
+        bed = replace(c.task.arena, walls=maze.walls, restricted=maze.restricted,
+                      insect_start=maze.insect_start)  # fmt: skip
+        c5[m] = replace(c, task=replace(c.task, arena=bed))
     return out | _one_run(c5, ch5_sim_params(params), 30, seed, "ch5", "ch5-noshare")
 
 
