@@ -48,6 +48,16 @@ def test_quick_runs_every_step_and_report_reads_it(quick, tmp_path):
         assert p.name in r.stdout
     assert (tmp_path / "plots" / "calibration-marginals.png").stat().st_size > 10_000
     assert (tmp_path / "plots" / "calibration-checks.png").stat().st_size > 10_000
+    # a quick run's point is not what the simulator ships; the shipped run's is (#24)
+    point = [x for x in r.stdout.splitlines() if x.startswith("point: particle")]
+    assert len(point) == 1 and point[0].endswith("shipped: the simulator's defaults, not the point")
+
+
+def test_the_shipped_report_says_the_defaults_are_its_point(tmp_path):
+    r = briq("calibrate", "report", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    last = r.stdout.rstrip().splitlines()[-1]
+    assert last.endswith("shipped: the simulator's defaults, the point to three significant digits")
 
 
 def test_predict_puts_the_held_out_tables_beside_the_thesis_under_both_readings(quick, tmp_path):
