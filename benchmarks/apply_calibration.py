@@ -31,10 +31,6 @@ from briq import calibration as cal
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _sig3(v: float) -> float:
-    return float(f"{v:.3g}")
-
-
 def _set_field(text: str, field: str, value: float, where: str) -> str:
     pattern = re.compile(rf"^(    {re.escape(field)}: float = )([-0-9.e]+)", re.M)
     if len(pattern.findall(text)) != 1:
@@ -57,7 +53,7 @@ def main() -> None:
     src = Path(args.folder) / "posterior.json"
     post = cal.posterior_from_dict(json.loads(src.read_text(encoding="utf-8")), str(src))
     doc = json.loads(src.read_text(encoding="utf-8"))
-    est = {k: _sig3(float(doc["point"][k])) for k in post.names}
+    est = {k: cal.shipped_value(float(doc["point"][k])) for k in post.names}
     model = ROOT / "briq/sim/model.py"
     maze = ROOT / "briq/geometry/maze.py"
     priors = ROOT / "briq/data/calibration_priors.toml"

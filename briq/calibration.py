@@ -37,7 +37,7 @@ import numpy as np
 from briq.codec import is_finite_number, show
 from briq.data import Kind, load
 from briq.geometry.arena import Arena
-from briq.geometry.maze import GEOMETRY_KEYS, MazeGeometry, maze_ch4, maze_problems
+from briq.geometry.maze import GEOMETRY_KEYS, MazeGeometry, maze_ch4, maze_ch5, maze_problems
 from briq.sim.model import (
     FOLLOW,
     REST,
@@ -227,6 +227,22 @@ def split_values(
     except SimError as exc:
         raise CalibrationError(str(exc)) from None
     return params, replace(MazeGeometry(), **maze)
+
+
+def shipped_value(value: float) -> float:
+    """A point estimate's value as the simulator's default: three significant digits.
+
+    >>> shipped_value(1315.148873616579), shipped_value(0.002283943364024965)
+    (1320.0, 0.00228)
+    """
+    return float(f"{value:.3g}")
+
+
+def ships(point: Mapping[str, float]) -> bool:
+    """Whether the simulator's defaults (``SimParams()``, ``MazeGeometry()``) are ``point``,
+    each value to :func:`shipped_value`'s digits."""
+    rounded = {k: shipped_value(v) for k, v in point.items()}
+    return split_values(rounded) == (SimParams(), MazeGeometry())
 
 
 def _corners(priors: Sequence[Prior]) -> Iterable[dict[str, float]]:
@@ -884,12 +900,10 @@ def predict(
             task = replace(task, simple_threshold=float(simple_threshold_mm))
         c4[m] = replace(c, task=task)
     out = _one_run(c4, params, 32, seed, *MODES)
+    bed = maze_ch5(geometry)  # arena_ch5: the same test bed with a second robot
     c5 = {}
     for m in ("ch5", "ch5-noshare"):
         c = CHAPTERS[m].configure(m, Setup())
-        # arena_ch5 is the chapter-4 test bed with a second robot: the point's maze too
-        bed = replace(c.task.arena, walls=maze.walls, restricted=maze.restricted,
-                      insect_start=maze.insect_start)  # fmt: skip
         c5[m] = replace(c, task=replace(c.task, arena=bed))
     return out | _one_run(c5, ch5_sim_params(params), 30, seed, "ch5", "ch5-noshare")
 

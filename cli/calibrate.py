@@ -175,13 +175,12 @@ def report_command(folder: str | None, plots: str | None) -> int:
     cands = doc.get("point_candidates") or []
     if cands:
         best = min(cands, key=lambda r: (r["fresh_distance"], r["index"]))
-        same = all(p.default == float(f"{est[p.name]:.3g}") for p in priors.params)
         click.echo(
             f"point: particle {best['index']} of generation {doc['generation']}, of the "
             f"{len(cands)} whose own runs lay nearest the thesis the one whose fresh runs lie "
             f"nearest (distance {best['distance']:.3f} own, {best['fresh_distance']:.3f} fresh); "
             "shipped: the simulator's defaults, "
-            + ("the point to three significant digits" if same else "not the point")
+            + ("the point to three significant digits" if cal.ships(est) else "not the point")
         )
     if plots is not None:
         _plots(Path(plots), priors, post, draws, pilot, observed)

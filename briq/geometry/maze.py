@@ -19,7 +19,8 @@ the defaults gives exactly the shipped arena (tests/unit/test_maze_geometry.py):
   the goal cells, the sub-goals and Algorithm 1's thresholds are the shipped ones
   (text, not picture: the thresholds; ours: the rest).
 
-:func:`maze_problems` says why a geometry cannot make a maze (the start in a
+:func:`maze_ch5` is chapter 5's test bed on the same geometry (``arena_ch5``: a second
+robot). :func:`maze_problems` says why a geometry cannot make a maze (the start in a
 restricted cell, the band over the goal or a sub-goal, the block meeting the wall,
 …), every problem at once. Pure: no I/O.
 """
@@ -27,7 +28,7 @@ restricted cell, the band over the goal or a sub-goal, the block meeting the wal
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 from briq.geometry.arena import Arena, Transition, validate_arena
 
@@ -46,6 +47,13 @@ TRANSITIONS = (  # Algorithm 1, in order (thesis lines 1571-1615)
     Transition(3, 2, "x", "<", 14),
 )
 ROBOT_START = (1450.0, 1650.0, 180.0)
+CH5_ROBOT_2_RIGHT_OF_BLOCK_MM = 98.0
+"""Chapter 5's second robot starts this far right of the block, at the first robot's
+height, facing right (our reading of Fig. 5.5: ``arena_ch5.toml``)."""
+CH5_DESCRIPTION = (
+    "Chapter 5 platform (Fig. 5.5, reconstructed): the chapter-4 maze, 2200 x 1800 mm, "
+    "24 x 16 cells, two robots"
+)
 DESCRIPTION = (
     "Chapter 4 maze (Fig. 4.1, reconstructed): 2200 x 1800 mm, 24 x 16 cells, "
     "a wall and a walled-off block"
@@ -194,6 +202,24 @@ def maze_ch4(g: MazeGeometry | None = None, name: str = "maze_ch4") -> Arena:
         robot_start=ROBOT_START,
         description=DESCRIPTION,
     )
+    p = validate_arena(arena)
+    if p:
+        raise MazeError("; ".join(p))
+    return arena
+
+
+def maze_ch5(g: MazeGeometry | None = None) -> Arena:
+    """Chapter 5's test bed from ``g``: :func:`maze_ch4` with a second robot
+    :data:`CH5_ROBOT_2_RIGHT_OF_BLOCK_MM` right of the block (default: the shipped
+    ``arena_ch5``, equal field by field).
+
+    Raises:
+        MazeError: as :func:`maze_ch4`, or the second robot's start is not clear of the
+            walls (:func:`briq.geometry.arena.validate_arena`).
+    """
+    g = MazeGeometry() if g is None else g
+    other = ((g.block_right_mm + CH5_ROBOT_2_RIGHT_OF_BLOCK_MM, ROBOT_START[1], 0.0),)
+    arena = replace(maze_ch4(g, "arena_ch5"), description=CH5_DESCRIPTION, other_robot_starts=other)
     p = validate_arena(arena)
     if p:
         raise MazeError("; ".join(p))

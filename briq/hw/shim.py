@@ -78,7 +78,6 @@ from briq.sim.ch6 import CH6_ROBOT, Ch6SimParams
 from briq.sim.episode import BUDGET, stop_result
 from briq.sim.model import (
     Insect,
-    RobotParams,
     SimParams,
     contact_mm,
     interior_walls,
@@ -153,7 +152,8 @@ class ShimParams:
     lost_s: float = 2.5  # tracking lost longer than this stops the robot
     reply_timeout_s: float = 30.0
     spray_s: float = 0.5
-    react_s: float = RobotParams().react_s  # spray start to the next observation (the simulator's)
+    # spray start to the next observation (None: the rig's simulator parameters' robot.react_s)
+    react_s: float | None = None
     travel_timeout_s: float = 20.0
     face_timeout_s: float = 4.0
     lookahead_s: float = 0.6
@@ -175,6 +175,11 @@ class ShimParams:
     # the trackers' combined error (p99 1.7 mm and 2.0 mm, docs/hardware.md), so that an
     # insect resting against a robot, as the simulator's does, is not read as one
     collision_margin_mm: float = 4.0
+
+    def __post_init__(self) -> None:
+        m = self.collision_margin_mm
+        if isinstance(m, bool) or not isinstance(m, float | int) or not 0.0 <= m < math.inf:
+            raise ValueError(f"collision_margin_mm must be a finite number >= 0, got {m!r}")
 
 
 class ControllerGone(Exception):
@@ -361,7 +366,7 @@ class Shim:
         self.actions = 0  # actions carried out in the run (its budget: sp.iterations)
         self.memory = Memory()
         self.walls = interior_walls(hw.arena)
-        self.contact = contact_mm(hw.params) - sp.collision_margin_mm
+        self.collision_mm = contact_mm(hw.params) - sp.collision_margin_mm
         n = len(ids)
         self.robot_pose: list[Pose3 | None] = [None] * n
         self.robot_seen: list[float] = [-math.inf] * n
@@ -432,10 +437,10 @@ class Shim:
                 )
         poses = [p for p in self.robot_pose if p is not None]
         if self.insect is not None:
-            near = too_close(poses, self.insect, self.contact)
+            near = too_close(poses, self.insect, self.collision_mm)
             if near is not None:
                 raise Stop(
-                    f"collision: robot {self.ids[near]} within {self.contact:g} mm of the insect",
+                    f"collision: robot {self.ids[near]} within {self.collision_mm:g} mm of the insect",
                     "failure",
                 )
 
@@ -741,7 +746,9 @@ class Shim:
                 for i, p in zip(self.ids, poses, strict=True)
             ],
         }
-        react_s = sp.react_s if self.mode.react_s is None else self.mode.react_s
+        react_s = self.mode.react_s
+        if react_s is None:
+            react_s = hw.params.robot.react_s if sp.react_s is None else sp.react_s
         while hw.clock.now() < t_s + react_s - 1e-9:
             for k in range(n):
                 self.hold(k)

@@ -16,10 +16,11 @@ installed on the artificial robot"), one frame at a time (:func:`track`):
    wider, at the robot's pose), the pixels darker than ``dark_grey`` are the insect's candidates:
    the largest outer contour is the insect if its area is within ``area_range`` of
    the silhouette's (:func:`briq.hw.render.silhouette_area_mm2`); a blob that
-   touches a robot's card is "against a robot" (it may be partly under it) unless
-   ``partial_area`` of the silhouette's area is in view (then its front is the last
-   heading's end, the jaws being perhaps hidden), a
-   second blob half as large is "two blobs". Its (x, y) is the contour's centroid
+   touches a robot's card (it may be partly under it) is placed by its end in view
+   (:func:`anchored_centre`, from the outline's reach measured when the insect was
+   last wholly in view, ``Memory.extent``), its front the last heading's end; with no
+   recent whole sighting it is "against a robot" unless ``partial_area`` of the
+   silhouette's area is in view. A second blob half as large is "two blobs". Its (x, y) is the contour's centroid
    (``cv2.moments``) in mm. Its body axis is the contour's principal axis (second
    moments); which end is the head is :func:`resolve_front_back`'s choice, from the
    darkness' skew along the axis (:func:`axis_skew`: the head and jaws are the thin
@@ -74,15 +75,17 @@ class Sighting:
 
 @dataclass(frozen=True, slots=True)
 class Memory:
-    """What the tracker keeps between frames: the insect's last fix and when it was."""
+    """What the tracker keeps between frames: the insect's last fix and when it was, and
+    how far its outline reaches (``extent``)."""
 
     insect: Fix | None = None
     t: float = -math.inf
     disputed: int = 0  # frames in a row the jaws have disagreed with the last heading
     robots: tuple[Fix | None, ...] = ()  # each robot's last fix (its search window's centre)
     robots_t: tuple[float, ...] = ()  # and when it was
-    extent: tuple[float, float] | None = None  # the insect's outline behind and ahead of its
-    # centre along its heading (mm), measured on the last frame it was wholly in view
+    # how far the insect's outline reaches behind and ahead of its centre along its
+    # heading (mm), measured on the last frame it was wholly in view
+    extent: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,7 +101,8 @@ class TrackerParams:
     memory_s: float = 10.0  # the last heading counts this long
     motion_mm: float = 8.0  # a displacement this long tells the heading
     window_mm: float = 250.0  # a robot's marker is searched this far around its last fix first
-    partial_area: float = 0.85  # a blob against a card is the insect if this much of it is seen
+    # a blob against a card, with no recent whole sighting, is the insect if this much is seen
+    partial_area: float = 0.85
     min_skew: float = 0.08  # the darkness' skew (of unit mass) that tells the head, without jaws
 
 
@@ -132,15 +136,28 @@ def anchored_centre(
     ...                 0.0, (60.0, 0.0), (30.0, 40.0))
     (30.0, 0.0)
     """
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    behind, ahead = outline_extent(points, centre, heading_deg)
     a = math.radians(heading_deg)
     ux, uy = math.cos(a), math.sin(a)
-    along = (p[:, 0] - centre[0]) * ux + (p[:, 1] - centre[1]) * uy
-    if (robot[0] - centre[0]) * ux + (robot[1] - centre[1]) * uy > 0.0:
-        shift = float(along.min()) + extent[0]  # the head under the card: the rear in view
-    else:
-        shift = float(along.max()) - extent[1]  # the rear under it: the head in view
+    head_hidden = (robot[0] - centre[0]) * ux + (robot[1] - centre[1]) * uy > 0.0
+    # the head under the card: the rear in view, and the other way round
+    shift = extent[0] - behind if head_hidden else ahead - extent[1]
     return centre[0] + shift * ux, centre[1] + shift * uy
+
+
+def outline_extent(
+    points: npt.ArrayLike, centre: tuple[float, float], heading_deg: float
+) -> tuple[float, float]:
+    """How far the outline ``points`` reaches behind and ahead of ``centre`` along
+    ``heading_deg`` (mm, both positive for an outline round its centre).
+
+    >>> outline_extent([[-7.0, 0.0], [5.0, 4.0], [25.0, 0.0]], (5.0, 0.0), 0.0)
+    (12.0, 20.0)
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    a = math.radians(heading_deg)
+    along = (p[:, 0] - centre[0]) * math.cos(a) + (p[:, 1] - centre[1]) * math.sin(a)
+    return -float(along.min()), float(along.max())
 
 
 def resolve_front_back(
@@ -446,9 +463,11 @@ class Tracker:
         if isinstance(picked, Lost):
             return picked, 0, memory.extent
         big, area = picked
-        recent_fix = memory.insect is not None and t - memory.t <= pp.memory_s
+        last = memory.insect
+        recent = last is not None and t - memory.t <= pp.memory_s
         # a blob against a robot's card with its extent known is placed by its end in view
-        anchor = recent_fix and memory.extent is not None
+        anchor = recent and memory.extent is not None
+        outline = self._mm(big.reshape(-1, 2))
         partial = False  # the blob touches a robot's card (``against``)
         against: Fix | None = None
         if cards.any():
@@ -465,7 +484,7 @@ class Tracker:
                         why = "the insect is against a robot (maybe under it)"
                         return Lost(why), 0, memory.extent
                     partial = True
-                    cx, cy = self._mm(big.reshape(-1, 2)).mean(axis=0)
+                    cx, cy = outline.mean(axis=0)
                     fixes = [r for r in robots if isinstance(r, Fix)]
                     against = min(fixes, key=lambda r: math.hypot(r.x - cx, r.y - cy))
         got = darkness_moments(frame, big, cards)
@@ -483,7 +502,7 @@ class Tracker:
         # farthest points misread the head on 4.8 % of frames (the jaws, 2 px wide, fall
         # apart on the pixel grid), the skew on none (docs/hardware.md).
         jaws: float | None = None
-        if not (partial and recent_fix):  # the jaws may be under the card: the last heading decides
+        if not (partial and recent):  # the jaws may be under the card: the last heading decides
             n = m["m00"]
             third = (m["mu30"] / n, m["mu21"] / n, m["mu12"] / n, m["mu03"] / n)
             skew = axis_skew(third, (m["mu20"] / n, m["mu02"] / n, m["mu11"] / n), th)
@@ -492,11 +511,9 @@ class Tracker:
                 jaws = axis if skew > 0 else (axis + 180.0) % 360.0
             else:
                 try:
-                    jaws = heading_from_contour(self._mm(big.reshape(-1, 2)))
+                    jaws = heading_from_contour(outline)
                 except ContourError:
                     jaws = None
-        last = memory.insect
-        recent = last is not None and t - memory.t <= pp.memory_s
         last_h = last.heading if recent and last is not None else None
         motion = None
         if recent and last is not None and math.hypot(x - last.x, y - last.y) >= pp.motion_mm:
@@ -509,14 +526,13 @@ class Tracker:
             disputed=memory.disputed,
             jaw_tolerance_deg=pp.jaw_tolerance_deg,
         )
-        outline = self._mm(big.reshape(-1, 2))
         extent = memory.extent
-        if heading is not None and against is not None and anchor and extent is not None:
+        if heading is not None and against is not None and extent is not None and anchor:
             x, y = anchored_centre(outline, (x, y), heading, (against.x, against.y), extent)
-        elif heading is not None and against is None:
-            a = math.radians(heading)
-            along = (outline[:, 0] - x) * math.cos(a) + (outline[:, 1] - y) * math.sin(a)
-            extent = (-float(along.min()), float(along.max()))
+        elif heading is not None and against is None and area >= pp.partial_area * self.insect_px2:
+            # wholly in view (off every card, not clipped: the blurred blob is 1.1-1.25
+            # times the silhouette's area): its reach, measured
+            extent = outline_extent(outline, (x, y), heading)
         return Fix(float(x), float(y), heading), disputed, extent
 
 

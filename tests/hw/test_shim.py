@@ -255,6 +255,13 @@ def twenty_seeds():
     return rows
 
 
+def test_a_collision_margin_that_is_not_a_finite_non_negative_number_is_refused():
+    for bad in (-1.0, float("nan"), float("inf"), True, "4"):
+        with pytest.raises(ValueError, match="collision_margin_mm must be a finite number >= 0"):
+            ShimParams(collision_margin_mm=bad)
+    assert ShimParams(collision_margin_mm=0).collision_margin_mm == 0
+
+
 def test_the_outcome_agrees_with_the_pure_simulator_on_90_percent_of_20_seeds(twenty_seeds):
     same = [ref["result"] == ep["result"] for ref, ep in twenty_seeds]
     assert sum(same) >= 18, [

@@ -118,4 +118,6 @@ def test_the_simulators_defaults_are_the_point():
         if group == "maze":
             continue
         got = getattr(getattr(defaults, group), field)
-        assert got == float(f"{value:.3g}"), (name, got, value)
+        assert got == cal.shipped_value(value), (name, got, value)
+    assert cal.ships(POINT)
+    assert not cal.ships({**POINT, "insect.c_half": POINT["insect.c_half"] * 1.1})

@@ -17,6 +17,7 @@ from briq.geometry.maze import (
     MazeGeometry,
     cell_centre,
     maze_ch4,
+    maze_ch5,
     maze_problems,
     restricted_cells,
 )
@@ -78,16 +79,16 @@ def test_cell_centre():
     [
         (MazeGeometry(band_mm=140.0), "maze.band_mm = 140 restricts goal cells [(22, 1)"),
         (
-            MazeGeometry(block_right_mm=1400.0),
-            "maze.block_right_mm must lie between 0 and maze.wall_left_mm = 1320.0",
+            replace(HAND_MAZE, block_right_mm=1400.0),
+            "maze.block_right_mm must lie between 0 and maze.wall_left_mm = 1375.0",
         ),
         (
             MazeGeometry(start_y_mm=843.75),
             "the insect's start must lie in area 1: above the maze wall and right of the block",
         ),
         (
-            MazeGeometry(start_y_mm=1750.0),
-            "the insect's start (1730, 1750) mm lies in cell (18, 15), a restricted cell",
+            replace(HAND_MAZE, start_y_mm=1750.0),
+            "the insect's start (1145.83, 1750) mm lies in cell (12, 15), a restricted cell",
         ),
         (MazeGeometry(band_mm=-1.0), "maze.band_mm must be positive, got -1.0"),
         (MazeGeometry(wall_y_mm=float("nan")), "maze.wall_y_mm must be a finite number, got nan"),
@@ -115,7 +116,21 @@ def test_the_defaults_are_the_shipped_calibrations_point():
     import json
     from importlib import resources
 
+    from briq.calibration import shipped_value
+
     doc = resources.files("briq.data").joinpath("calibration_posterior.json").read_text("utf-8")
     point = json.loads(doc)["point"]
     for f in fields(MazeGeometry):
-        assert getattr(MazeGeometry(), f.name) == float(f"{point['maze.' + f.name]:.3g}"), f.name
+        assert getattr(MazeGeometry(), f.name) == shipped_value(point["maze." + f.name]), f.name
+
+
+def test_chapter_5s_test_bed_is_the_maze_with_a_second_robot_right_of_the_block():
+    shipped = briq.load_arena("arena_ch5")
+    assert maze_ch5() == shipped  # field by field, at the defaults
+    # the second robot follows the block (a calibration's draw moves it), clear of it
+    for right in (733.3333333333334, 752.0, 916.0):
+        bed = maze_ch5(replace(HAND_MAZE, block_right_mm=right))
+        ((x, y, _),) = bed.other_robot_starts
+        assert (x, y) == (right + 98.0, 1650.0)
+        assert x - right > 37.0  # the e-puck's radius
+        assert bed.walls == maze_ch4(replace(HAND_MAZE, block_right_mm=right)).walls
