@@ -546,21 +546,29 @@ def _stop_reason(gens: Sequence[Generation], plan: Plan) -> str | None:
     return None
 
 
-def _posterior_file(
-    folder: Path, history: Any, priors: cal.Priors, gens: Sequence[Generation], stopped: str | None,
-    scales: Mapping[str, float], eps0: float, plan: Plan, pilot: Sequence[Mapping[str, float]],
-    priors_source: str, point: tuple[dict[str, float], list[dict[str, Any]]] | None = None,
-) -> tuple[cal.Posterior, list[dict[str, float | None]]]:  # fmt: skip
-    """Write ``posterior.json``: the last generation's particles (values, weights and each
-    one's own statistics, in one order), the run's figures, the pilot's statistics and,
-    once the run stopped, the point estimate (:func:`choose_point`)."""
-    t = gens[-1].t
+def _particles(
+    history: Any, priors: cal.Priors, t: int
+) -> tuple[cal.Posterior, list[dict[str, float | None]]]:
+    """Generation ``t``'s particles: the posterior (values and weights) and each one's own
+    statistics, in one order."""
     particles = history.get_population(t=t).particles
     points = [cal.values_of(priors, {n: float(q.parameter[n]) for n in priors.names()})
               for q in particles]  # fmt: skip
     w = np.asarray([q.weight for q in particles], dtype=float)
     post = cal.Posterior(priors.names(), tuple(points), tuple(float(x) for x in w / w.sum()))
-    stats = [_none({k: float(v) for k, v in q.sum_stat.items()}) for q in particles]
+    return post, [_none({k: float(v) for k, v in q.sum_stat.items()}) for q in particles]
+
+
+def _posterior_file(
+    folder: Path, post: cal.Posterior, stats: Sequence[Mapping[str, float | None]],
+    gens: Sequence[Generation], stopped: str | None, scales: Mapping[str, float], eps0: float,
+    plan: Plan, pilot: Sequence[Mapping[str, float]], priors_source: str,
+    point: tuple[dict[str, float], list[dict[str, Any]]] | None = None,
+) -> None:  # fmt: skip
+    """Write ``posterior.json``: the last generation's particles (:func:`_particles`), the
+    run's figures, the pilot's statistics and, once the run stopped, the point estimate
+    (:func:`choose_point`)."""
+    t = gens[-1].t
     doc = {
         "format": FORMAT,
         "plan": asdict(plan),
@@ -574,14 +582,13 @@ def _posterior_file(
         "epsilon0": eps0,
         **cal.posterior_to_dict(post),
         # each particle's own simulation: the posterior predictive of the held-in data
-        "statistics": stats,
+        "statistics": list(stats),
         # the pilot's: the prior predictive of the held-in data
         "pilot_statistics": [_none(s) for s in pilot],
     }
     if point is not None:
         doc["point"], doc["point_candidates"] = point
     _write_atomic(folder / "posterior.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
-    return post, stats
 
 
 def _point_run(values: Mapping[str, float], plan: Plan) -> dict[str, float]:
@@ -698,16 +705,15 @@ def calibrate(
             if on_generation is not None:
                 on_generation(gens[-1])
             if stopped is None:  # the last one is written below
-                _posterior_file(
-                    folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors
-                )
-        history = pyabc.History(url)
-        post, stats = _posterior_file(
-            folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors
-        )
+                post, stats = _particles(history, space, gens[-1].t)
+                _posterior_file(folder, post, stats, gens, stopped, scales, eps0, plan, pilot,
+                                priors)  # fmt: skip
+        post, stats = _particles(pyabc.History(url), space, gens[-1].t)
+        # written before the point is chosen too (its fresh runs take minutes): a run cut
+        # off then still has its last generation on file, and goes on to the point
+        _posterior_file(folder, post, stats, gens, stopped, scales, eps0, plan, pilot, priors)
         point = choose_point(post, stats, observed, scales, names, plan, executor, width)
-        _posterior_file(
-            folder, history, space, gens, stopped, scales, eps0, plan, pilot, priors, point
-        )
+        _posterior_file(folder, post, stats, gens, stopped, scales, eps0, plan, pilot, priors,
+                        point)  # fmt: skip
     return Result(post, tuple(gens), stopped, plan.pilot + sum(g.evaluations for g in gens),
                   scales, folder, point[0])  # fmt: skip

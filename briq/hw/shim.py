@@ -76,13 +76,7 @@ from briq.hw.servo import ServoError
 from briq.hw.tracker import Fix, Memory, Sighting, Tracker
 from briq.sim.ch6 import CH6_ROBOT, Ch6SimParams
 from briq.sim.episode import BUDGET, stop_result
-from briq.sim.model import (
-    Insect,
-    SimParams,
-    contact_mm,
-    interior_walls,
-    reachable_target,
-)
+from briq.sim.model import Insect, SimParams, contact_mm, interior_walls, reachable_target
 from briq.sim.world import cell_end
 
 Record = Callable[[dict[str, Any]], None]
@@ -172,7 +166,7 @@ class ShimParams:
     # a waiting robot backs off from an insect nearer than this (None: the simulator's 110)
     retreat_mm: float | None = 130.0
     # robot and insect nearer than their bodies' contact by more than this are a collision:
-    # the trackers' combined error (p99 1.7 mm and 2.0 mm, docs/hardware.md), so that an
+    # the trackers' combined error (p99 about 2 mm each, docs/hardware.md), so that an
     # insect resting against a robot, as the simulator's does, is not read as one
     collision_margin_mm: float = 4.0
 

@@ -33,7 +33,7 @@ Lost and ambiguous detections are :class:`Lost` with the reason; nothing is gues
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -408,14 +408,14 @@ class Tracker:
         insect, disputed, extent = self._insect(frame, t, robots, memory)
         new = memory
         if isinstance(insect, Fix) and insect.heading is not None:
-            new = Memory(insect, t, disputed, memory.robots, memory.robots_t, extent)
+            new = replace(memory, insect=insect, t=t, disputed=disputed, extent=extent)
         if any(isinstance(r, Fix) for r in robots):
             n = len(robots)
             olds = [*new.robots, *([None] * n)][:n]
             old_t = [*new.robots_t, *([-math.inf] * n)][:n]
             kept = tuple(r if isinstance(r, Fix) else olds[k] for k, r in enumerate(robots))
             times = tuple(t if isinstance(r, Fix) else old_t[k] for k, r in enumerate(robots))
-            new = Memory(new.insect, new.t, new.disputed, kept, times, new.extent)
+            new = replace(new, robots=kept, robots_t=times)
         return Sighting(t, insect, tuple(robots)), new
 
     def _robot_markers(
@@ -468,8 +468,7 @@ class Tracker:
         # a blob against a robot's card with its extent known is placed by its end in view
         anchor = recent and memory.extent is not None
         outline = self._mm(big.reshape(-1, 2))
-        partial = False  # the blob touches a robot's card (``against``)
-        against: Fix | None = None
+        against: Fix | None = None  # the robot whose card the blob touches
         if cards.any():
             bx, by, bw, bh = cv2.boundingRect(big)
             ring = cards[max(0, by - 2) : by + bh + 2, max(0, bx - 2) : bx + bw + 2]
@@ -483,7 +482,6 @@ class Tracker:
                     if area < pp.partial_area * self.insect_px2 and not anchor:
                         why = "the insect is against a robot (maybe under it)"
                         return Lost(why), 0, memory.extent
-                    partial = True
                     cx, cy = outline.mean(axis=0)
                     fixes = [r for r in robots if isinstance(r, Fix)]
                     against = min(fixes, key=lambda r: math.hypot(r.x - cx, r.y - cy))
@@ -502,7 +500,9 @@ class Tracker:
         # farthest points misread the head on 4.8 % of frames (the jaws, 2 px wide, fall
         # apart on the pixel grid), the skew on none (docs/hardware.md).
         jaws: float | None = None
-        if not (partial and recent):  # the jaws may be under the card: the last heading decides
+        if (
+            against is None or not recent
+        ):  # the jaws may be under the card: the last heading decides
             n = m["m00"]
             third = (m["mu30"] / n, m["mu21"] / n, m["mu12"] / n, m["mu03"] / n)
             skew = axis_skew(third, (m["mu20"] / n, m["mu02"] / n, m["mu11"] / n), th)
