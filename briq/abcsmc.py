@@ -325,6 +325,7 @@ def manifest(plan: Plan, priors: str = "calibration_priors") -> dict[str, Any]:
         "priors": priors,
         "space_sha256": space_sha256(cal.load_priors(priors)),
         "heldin_sha256": _sha256("heldin", "heldin"),
+        "scale_floors": dict(cal.SCALE_FLOORS),
     }
 
 
@@ -677,7 +678,11 @@ def calibrate(
     _check_manifest(folder, manifest(plan, priors))
     pilot = run_pilot(folder, space, plan, executor, width, tick)
     names = tuple(space.statistics)
-    scales = {k: v for k, v in cal.robust_scales([_none(s) for s in pilot]).items() if k in names}
+    scales = {
+        k: v
+        for k, v in cal.robust_scales([_none(s) for s in pilot], cal.SCALE_FLOORS).items()
+        if k in names
+    }
     scales |= {k: math.inf for k in names if k not in scales}
     eps0 = float(np.median([cal.distance(_none(s), observed, scales, names) for s in pilot]))
     db = folder / "abc.db"

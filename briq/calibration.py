@@ -536,16 +536,40 @@ def load_heldin(name_or_path: str = "heldin") -> dict[str, Any]:
 # ----------------------------------------------------------------------------- distance
 
 
-def robust_scales(samples: Sequence[Mapping[str, float | None]]) -> dict[str, float]:
+def _scale_floors() -> dict[str, float]:
+    table_3_1 = 10  # Table 3.1's trials (lines 1411-1433)
+    out = {"ch3.success_rate": 1.0 / table_3_1}
+    out |= {f"{m}.first8_success_rate": 1.0 / FIRST for m in MODES}
+    return out
+
+
+SCALE_FLOORS: Final = _scale_floors()
+"""The smallest scale of a share of the thesis' episodes: one episode's worth, 1/n of the
+thesis' n (Table 3.1's 10 trials; the 8 untrained episodes of each chapter-4 table), the
+least difference its data can show. Without it a share the prior's worlds almost never
+move is weighed by their rare exceptions: the shipped run of 2026-12-17 gave the
+fuzzy learner's untrained success (0 in all 100 pilot runs) a scale of ``inf``, weight
+0, and the simple one's (6 runs of 100 above 0) 0.030, a quarter of the binomial spread
+of a share of 8 at the thesis' 1 in 8 (0.117).
+The failure shares get none: their n is the number of failures, held out."""
+
+
+def robust_scales(
+    samples: Sequence[Mapping[str, float | None]], floors: Mapping[str, float] | None = None
+) -> dict[str, float]:
     """Each statistic's robust spread over ``samples`` (prior predictive runs): the median
     absolute deviation × 1.4826 (the standard deviation for normal data), or, when that
-    is 0, the interquartile range / 1.349, or, when that is 0 too, the standard deviation.
-    A statistic constant over the samples (or given by fewer than two) gets ``inf``: it
-    cannot tell parameters apart, and :func:`distance` weighs it 0.
+    is 0, the interquartile range / 1.349, or, when that is 0 too, the standard deviation;
+    never below its ``floors`` entry (:data:`SCALE_FLOORS` in a calibration). A statistic
+    constant over the samples (or given by fewer than two) and without a floor gets
+    ``inf``: it cannot tell parameters apart, and :func:`distance` weighs it 0.
 
     >>> robust_scales([{"a": 1.0}, {"a": 2.0}, {"a": 3.0}])["a"]
     1.4826
+    >>> robust_scales([{"a": 0.0}, {"a": 0.0}], {"a": 0.125})["a"]
+    0.125
     """
+    floors = {} if floors is None else floors
     names = sorted({k for s in samples for k in s})
     out = {}
     for k in names:
@@ -558,6 +582,7 @@ def robust_scales(samples: Sequence[Mapping[str, float | None]]) -> dict[str, fl
                 spread = float(q3 - q1) / 1.349
             if spread == 0.0:
                 spread = float(np.std(v))
+        spread = max(spread, floors.get(k, 0.0))
         out[k] = spread if spread > 0.0 else math.inf
     return out
 
