@@ -102,3 +102,19 @@ def test_robust_scale_follows_shift_and_scaling(v, shift, c):
 def test_a_wider_band_restricts_at_least_as_much(a, b):
     lo, hi = sorted((a, b))
     assert restricted_cells(MazeGeometry(band_mm=lo)) <= restricted_cells(MazeGeometry(band_mm=hi))
+
+
+@given(
+    st.lists(st.one_of(st.none(), st.floats(-1e3, 1e3)), min_size=0, max_size=30),
+    st.floats(1e-3, 1e2),
+)
+def test_a_floor_raises_a_scale_to_it_and_no_further(v, floor):
+    samples = [{"s": x} for x in v]
+    bare = cal.robust_scales(samples).get("s")
+    floored = cal.robust_scales(samples, {"s": floor}).get("s")
+    if bare is None:  # no sample names the statistic: nothing to scale
+        assert floored is None
+    elif math.isinf(bare):
+        assert floored == floor
+    else:
+        assert floored == max(bare, floor)

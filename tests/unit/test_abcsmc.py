@@ -54,8 +54,11 @@ def test_the_first_tolerance_is_the_pilots_median_distance_by_hand(straight):
         json.loads(x)["statistics"]
         for x in (straight.folder / "pilot.jsonl").read_text().splitlines()
     ]
-    scales = cal.robust_scales(pilot)
+    scales = cal.robust_scales(pilot, cal.SCALE_FLOORS)
     scales = {n: scales.get(n, math.inf) for n in names}
+    # the untrained successes are never weighed less than one episode's worth
+    for m in cal.MODES:
+        assert scales[f"{m}.first8_success_rate"] >= 0.125
     d = sorted(cal.distance(s, observed, scales, names) for s in pilot)
     assert straight.generations[0].epsilon == pytest.approx(d[1])  # the median of three
     # and each accepted particle of generation 1 lies within generation 1's tolerance
@@ -124,6 +127,19 @@ def test_a_folder_of_another_run_is_refused_naming_the_field(straight):
         abcsmc.CalibrationRunError, match=r"plan\.population: the folder's run has 2, this call 3"
     ):
         abcsmc.calibrate(straight.folder, replace(TINY, population=3))
+
+
+def test_a_folder_of_a_run_with_other_scale_floors_is_refused(straight, tmp_path):
+    # a run of before the floors (its manifest has none) measured distances another way:
+    # going on with it would mix two distances in one posterior
+    have = json.loads((straight.folder / "manifest.json").read_text(encoding="utf-8"))
+    assert have["scale_floors"] == cal.SCALE_FLOORS
+    del have["scale_floors"]
+    (tmp_path / "manifest.json").write_text(json.dumps(have), encoding="utf-8")
+    with pytest.raises(
+        abcsmc.CalibrationRunError, match=r"scale_floors: the folder's run has None, this call \{"
+    ):
+        abcsmc.calibrate(tmp_path, TINY)
 
 
 def test_a_foreign_folder_without_a_manifest_is_refused(tmp_path):

@@ -280,6 +280,24 @@ def test_robust_scales_by_hand():
     assert got["b"] == math.inf  # constant: it tells no parameters apart
 
 
+def test_scale_floors_are_one_thesis_episodes_worth_by_hand():
+    # Table 3.1: 10 trials; Tables 4.3-4.4: episodes 1-8; the failure shares (their n is
+    # the held-out number of failures) and everything else get none
+    assert cal.SCALE_FLOORS == {
+        "ch3.success_rate": 0.1,
+        "ch4.first8_success_rate": 0.125,
+        "ch4-simple.first8_success_rate": 0.125,
+    }
+    rare = [{"r": 0.0}] * 94 + [{"r": 0.125}] * 6  # the simple learner's pilot of 2026-12-17
+    assert cal.robust_scales(rare)["r"] == pytest.approx(0.02968, abs=1e-5)  # the std
+    assert cal.robust_scales(rare, {"r": 0.125})["r"] == 0.125
+    never = [{"r": 0.0}] * 100  # the fuzzy learner's: weight 0 without a floor
+    assert cal.robust_scales(never)["r"] == math.inf
+    assert cal.robust_scales(never, {"r": 0.125})["r"] == 0.125
+    wide = [{"r": 0.1 * i} for i in range(11)]  # MAD 0.3 x 1.4826: above the floor, kept
+    assert cal.robust_scales(wide, {"r": 0.125})["r"] == pytest.approx(0.44478)
+
+
 def test_distance_by_hand():
     obs = {"x": Target(10.0), "p": Target(0.8, "at_least"), "r": Target(0.3, "at_most")}
     scales = {"x": 2.0, "p": 0.1, "r": 0.1}
