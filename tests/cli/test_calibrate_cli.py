@@ -91,6 +91,16 @@ def test_ctrl_c_keeps_what_finished_and_the_same_command_goes_on(quick, tmp_path
     assert _posterior(tmp_path / "run") == _posterior(quick)
 
 
+def test_a_dask_local_cluster_gives_the_same_posterior(quick, tmp_path):
+    # the second executor: Dask's, through briq sweep's options (cli/executors.py)
+    if not os.environ.get("CI"):  # CI installs every extra: there a missing one fails
+        pytest.importorskip("distributed")
+    r = briq("calibrate", "--quick", "--out", "run", "--executor", "dask", "--scheduler",
+             "local:2", "--quiet", cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert _posterior(tmp_path / "run") == _posterior(quick)
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
