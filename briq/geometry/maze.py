@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass, fields, replace
 
 from briq.geometry.arena import Arena, Transition, validate_arena
+from briq.geometry.segments import point_segment_distance
 
 SIZE_MM = (2200.0, 1800.0)
 GRID = (24, 16)
@@ -81,14 +82,6 @@ GEOMETRY_KEYS = tuple(f.name for f in fields(MazeGeometry))
 """The names a calibration may vary, as ``maze.<name>``."""
 
 
-def _segment_distance(px: float, py: float, s: tuple[float, float, float, float]) -> float:
-    x0, y0, x1, y1 = s
-    dx, dy = x1 - x0, y1 - y0
-    n2 = dx * dx + dy * dy
-    u = 0.0 if n2 == 0.0 else max(0.0, min(1.0, ((px - x0) * dx + (py - y0) * dy) / n2))
-    return math.hypot(px - (x0 + u * dx), py - (y0 + u * dy))
-
-
 def maze_walls(g: MazeGeometry) -> tuple[tuple[float, float, float, float], ...]:
     """The platform's four edges, the maze wall and the block's two sides, in the shipped order."""
     w, h = SIZE_MM
@@ -117,7 +110,7 @@ def restricted_cells(g: MazeGeometry) -> frozenset[tuple[int, int]]:
         for iy in range(GRID[1]):
             cx, cy = cell_centre((ix, iy))
             inside = cx < g.block_right_mm and cy > g.block_bottom_mm
-            if inside or min(_segment_distance(cx, cy, s) for s in walls) < g.band_mm:
+            if inside or min(point_segment_distance(cx, cy, s) for s in walls) < g.band_mm:
                 out.add((ix, iy))
     return frozenset(out)
 

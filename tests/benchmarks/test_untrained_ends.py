@@ -1,0 +1,55 @@
+"""benchmarks/untrained_ends.py (#24): a restricted cell is named by the wall whose band
+holds it, worked by hand on the shipped maze; a log's episodes are read with where they
+ended and the highest area; end to end on one seed, every episode is counted once."""
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from briq.geometry.maze import MazeGeometry
+
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "untrained_ends.py"
+spec = importlib.util.spec_from_file_location("untrained_ends", SCRIPT)
+ends = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(ends)
+
+
+def test_a_restricted_cell_is_named_by_its_wall_by_hand():
+    g = MazeGeometry()  # wall at y = 851 from x = 1320, block to x = 752 and down to 1050
+    assert ends.by_wall((12, 15), g) == "edge"  # centre y 1743.75: 56 mm below the top
+    assert ends.by_wall((23, 10), g) == "edge"  # centre x 2154: 46 mm from the right
+    assert ends.by_wall((16, 7), g) == "maze wall"  # centre y 843.75: 7 mm below the wall
+    assert ends.by_wall((8, 11), g) == "block"  # centre x 779: 27 mm right of the block
+    assert ends.by_wall((4, 9), g) == "block"  # centre y 1069: 19 mm under the block
+    assert ends.cell_of(1730.0, 1370.0) == (18, 12)  # the insect's start
+
+
+def test_a_log_is_read_episode_by_episode(tmp_path):
+    lines = [
+        {"type": "run"},
+        {"type": "step", "episode": 0, "insect": [1730.0, 1370.0, 180.0], "reply": {"area": 1}},
+        {"type": "step", "episode": 0, "insect": [600.0, 700.0, 90.0], "reply": {"area": 2}},
+        {"type": "step", "episode": 0, "insect": [700.0, 1000.0, 90.0], "reply": {"type": "end"}},
+        {"type": "episode", "episode": 0, "result": "failure", "reason": "restricted"},
+        {"type": "step", "episode": 1, "insect": [1730.0, 1370.0, 180.0], "reply": None},
+        {"type": "episode", "episode": 1, "result": "failure", "reason": "time-out"},
+    ]
+    log = tmp_path / "log.jsonl"
+    log.write_text("".join(json.dumps(x) + "\n" for x in lines))
+    got = ends.episode_ends(log)
+    assert [(e["episode"], insect[:2], area) for e, insect, area in got] == [
+        (0, [700.0, 1000.0], 2),
+        (1, [1730.0, 1370.0], 1),
+    ]
+
+
+def test_one_seed_end_to_end_counts_every_episode_once():
+    out = subprocess.run([sys.executable, str(SCRIPT), "--seeds", "1"], capture_output=True,
+                         text=True, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    rows = {r.split()[0]: [int(x) for x in r.split()[1:]] for r in out.stdout.splitlines()[2:]}
+    assert set(rows) == {"ch4", "ch4-simple"}
+    for n, success, left, *failures in rows.values():
+        assert n == 8 and success + sum(failures) == n and success <= left <= n
