@@ -4,8 +4,10 @@ The ``calibrate`` extra (pyabc), outside the pure core like :mod:`briq.hw`: noth
 ``briq/`` imports this module, ``import briq`` does not, and ``briq.calibrate`` and
 ``briq calibrate`` (cli/calibrate.py) import it when called. It writes one folder:
 
-- ``manifest.json``: the :class:`Plan`, briq's version, the SHA-256 of the parameter space (bounds and shapes) and
-  the held-in data; a second call on the folder refuses a different one, naming the field;
+- ``manifest.json``: the :class:`Plan`, briq's version, the SHA-256 of the parameter
+  space (bounds and shapes) and of the held-in data, and the distance's scale floors
+  (:data:`briq.calibration.SCALE_FLOORS`); a second call on the folder refuses a
+  different one, naming the field;
 - ``pilot.jsonl``: the prior predictive pilot, one evaluation a line, appended as each
   finishes (a cut-off last line is dropped and run again); the distance's scales
   (:func:`briq.calibration.robust_scales`) and the first tolerance (the pilot's median

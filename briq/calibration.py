@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
+from types import MappingProxyType
 from typing import Any, Final
 
 import numpy as np
@@ -536,18 +537,18 @@ def load_heldin(name_or_path: str = "heldin") -> dict[str, Any]:
 # ----------------------------------------------------------------------------- distance
 
 
-def _scale_floors() -> dict[str, float]:
-    table_3_1 = 10  # Table 3.1's trials (lines 1411-1433)
+def _scale_floors() -> Mapping[str, float]:
+    table_3_1 = 10  # Table 3.1's trials (lines 1411-1433; heldin.toml's, a test checks)
     out = {"ch3.success_rate": 1.0 / table_3_1}
     out |= {f"{m}.first8_success_rate": 1.0 / FIRST for m in MODES}
-    return out
+    return MappingProxyType(out)
 
 
 SCALE_FLOORS: Final = _scale_floors()
 """The smallest scale of a share of the thesis' episodes: one episode's worth, 1/n of the
 thesis' n (Table 3.1's 10 trials; the 8 untrained episodes of each chapter-4 table), the
 least difference its data can show. Without it a share the prior's worlds almost never
-move is weighed by their rare exceptions: the shipped run of 2026-12-17 gave the
+move is weighed by their rare exceptions: the first shipped run (263128b) gave the
 fuzzy learner's untrained success (0 in all 100 pilot runs) a scale of ``inf``, weight
 0, and the simple one's (6 runs of 100 above 0) 0.030, a quarter of the binomial spread
 of a share of 8 at the thesis' 1 in 8 (0.117).
@@ -560,9 +561,13 @@ def robust_scales(
     """Each statistic's robust spread over ``samples`` (prior predictive runs): the median
     absolute deviation × 1.4826 (the standard deviation for normal data), or, when that
     is 0, the interquartile range / 1.349, or, when that is 0 too, the standard deviation;
-    never below its ``floors`` entry (:data:`SCALE_FLOORS` in a calibration). A statistic
-    constant over the samples (or given by fewer than two) and without a floor gets
-    ``inf``: it cannot tell parameters apart, and :func:`distance` weighs it 0.
+    never below its ``floors`` entry (:data:`SCALE_FLOORS` in a calibration; a floored
+    statistic no sample gives gets its floor). A statistic constant over the samples (or
+    given by fewer than two) and without a floor gets ``inf``: it cannot tell parameters
+    apart, and :func:`distance` weighs it 0.
+
+    Raises:
+        CalibrationError: a floor that is not a finite positive number, naming it.
 
     >>> robust_scales([{"a": 1.0}, {"a": 2.0}, {"a": 3.0}])["a"]
     1.4826
@@ -570,7 +575,12 @@ def robust_scales(
     0.125
     """
     floors = {} if floors is None else floors
-    names = sorted({k for s in samples for k in s})
+    for k, f in floors.items():
+        if not (is_finite_number(f) and f > 0.0):
+            raise CalibrationError(
+                f"the scale floor of {k} must be a positive number, got {show(f)}"
+            )
+    names = sorted({k for s in samples for k in s} | set(floors))
     out = {}
     for k in names:
         v = np.asarray([s[k] for s in samples if s.get(k) is not None], dtype=float)

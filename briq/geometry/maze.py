@@ -69,17 +69,21 @@ class MazeError(ValueError):
 class MazeGeometry:
     """The numbers of Fig. 4.1 our reading leaves free (mm; defaults: the shipped maze)."""
 
-    wall_left_mm: float = 1320.0  # the maze wall's left end (cell boundary 15)
-    wall_y_mm: float = 851.0  # its height (cell boundary 8)
-    block_right_mm: float = 752.0  # the block's right side (boundary 8)
-    block_bottom_mm: float = 1050.0  # the block's lower side (boundary 10)
+    wall_left_mm: float = 1320.0  # the maze wall's left end (it runs to the right edge)
+    wall_y_mm: float = 851.0  # its height
+    block_right_mm: float = 752.0  # the block's right side
+    block_bottom_mm: float = 1050.0  # the block's lower side
     band_mm: float = 70.3  # a cell whose centre is this near a wall is restricted
-    start_x_mm: float = 1730.0  # the insect's start: centre of cell (12, 12)
+    start_x_mm: float = 1730.0  # the insect's start (facing left)
     start_y_mm: float = 1370.0
 
 
 GEOMETRY_KEYS = tuple(f.name for f in fields(MazeGeometry))
 """The names a calibration may vary, as ``maze.<name>``."""
+
+
+WALL_KINDS = ("edge", "edge", "edge", "edge", "maze wall", "block", "block")
+"""What each of :func:`maze_walls`' walls is, in its order."""
 
 
 def maze_walls(g: MazeGeometry) -> tuple[tuple[float, float, float, float], ...]:

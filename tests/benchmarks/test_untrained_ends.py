@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from briq.geometry.arena import load_arena
 from briq.geometry.maze import MazeGeometry
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "untrained_ends.py"
@@ -23,7 +24,18 @@ def test_a_restricted_cell_is_named_by_its_wall_by_hand():
     assert ends.by_wall((16, 7), g) == "maze wall"  # centre y 843.75: 7 mm below the wall
     assert ends.by_wall((8, 11), g) == "block"  # centre x 779: 27 mm right of the block
     assert ends.by_wall((4, 9), g) == "block"  # centre y 1069: 19 mm under the block
-    assert ends.cell_of(1730.0, 1370.0) == (18, 12)  # the insect's start
+
+
+def test_an_episode_counts_where_it_ended():
+    arena = load_arena("maze_ch4")
+    fail = {"result": "failure", "reason": "restricted"}
+    assert ends.where_it_ended(fail, [1512.0, 843.0, 0.0], arena) == "maze wall"  # (16, 7)
+    assert ends.where_it_ended(fail, [1730.0, 1370.0, 0.0], arena) == "other"  # not restricted
+    assert ends.where_it_ended(fail, None, arena) == "other"  # no observation in the log
+    assert (
+        ends.where_it_ended({"result": "failure", "reason": "time-out"}, None, arena) == "time-out"
+    )
+    assert ends.where_it_ended({"result": "success", "reason": "goal"}, None, arena) == "successes"
 
 
 def test_a_log_is_read_episode_by_episode(tmp_path):
@@ -35,14 +47,16 @@ def test_a_log_is_read_episode_by_episode(tmp_path):
         {"type": "episode", "episode": 0, "result": "failure", "reason": "restricted"},
         {"type": "step", "episode": 1, "insect": [1730.0, 1370.0, 180.0], "reply": None},
         {"type": "episode", "episode": 1, "result": "failure", "reason": "time-out"},
+        {"type": "episode", "episode": 2, "result": "failure", "reason": "time-out"},
     ]
     log = tmp_path / "log.jsonl"
     log.write_text("".join(json.dumps(x) + "\n" for x in lines))
     got = ends.episode_ends(log)
-    assert [(e["episode"], insect[:2], area) for e, insect, area in got] == [
+    assert [(e["episode"], insect[:2], area) for e, insect, area in got[:2]] == [
         (0, [700.0, 1000.0], 2),
         (1, [1730.0, 1370.0], 1),
     ]
+    assert (got[2][0]["episode"], got[2][1], got[2][2]) == (2, None, 1)  # none observed
 
 
 def test_one_seed_end_to_end_counts_every_episode_once():
@@ -53,3 +67,4 @@ def test_one_seed_end_to_end_counts_every_episode_once():
     assert set(rows) == {"ch4", "ch4-simple"}
     for n, success, left, *failures in rows.values():
         assert n == 8 and success + sum(failures) == n and success <= left <= n
+        assert failures[-1] == 0  # "other": every failure ended in a restricted cell or late

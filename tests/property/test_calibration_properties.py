@@ -112,9 +112,7 @@ def test_a_floor_raises_a_scale_to_it_and_no_further(v, floor):
     samples = [{"s": x} for x in v]
     bare = cal.robust_scales(samples).get("s")
     floored = cal.robust_scales(samples, {"s": floor}).get("s")
-    if bare is None:  # no sample names the statistic: nothing to scale
-        assert floored is None
-    elif math.isinf(bare):
+    if bare is None or math.isinf(bare):  # no sample names it, or it is constant: the floor
         assert floored == floor
     else:
         assert floored == max(bare, floor)

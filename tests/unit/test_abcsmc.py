@@ -56,9 +56,11 @@ def test_the_first_tolerance_is_the_pilots_median_distance_by_hand(straight):
     ]
     scales = cal.robust_scales(pilot, cal.SCALE_FLOORS)
     scales = {n: scales.get(n, math.inf) for n in names}
-    # the untrained successes are never weighed less than one episode's worth
-    for m in cal.MODES:
-        assert scales[f"{m}.first8_success_rate"] >= 0.125
+    # the scales the run weighed its distances with, floors and all, are on file
+    recorded = _doc(straight.folder)["scales"]
+    assert {n: recorded.get(n) for n in names} == {
+        n: (None if math.isinf(v) else v) for n, v in scales.items()
+    }
     d = sorted(cal.distance(s, observed, scales, names) for s in pilot)
     assert straight.generations[0].epsilon == pytest.approx(d[1])  # the median of three
     # and each accepted particle of generation 1 lies within generation 1's tolerance

@@ -288,7 +288,11 @@ def test_scale_floors_are_one_thesis_episodes_worth_by_hand():
         "ch4.first8_success_rate": 0.125,
         "ch4-simple.first8_success_rate": 0.125,
     }
-    rare = [{"r": 0.0}] * 94 + [{"r": 0.125}] * 6  # the simple learner's pilot of 2026-12-17
+    heldin = cal.load_heldin()
+    assert cal.SCALE_FLOORS["ch3.success_rate"] == 1.0 / len(heldin["table_3_1"]["episodes"])
+    for table in ("table_4_3", "table_4_4"):  # the untrained phase: the first FIRST episodes
+        assert len(heldin[table]["episodes"]) == cal.FIRST
+    rare = [{"r": 0.0}] * 94 + [{"r": 0.125}] * 6  # the simple learner's pilot (263128b's run)
     assert cal.robust_scales(rare)["r"] == pytest.approx(0.02968, abs=1e-5)  # the std
     assert cal.robust_scales(rare, {"r": 0.125})["r"] == 0.125
     never = [{"r": 0.0}] * 100  # the fuzzy learner's: weight 0 without a floor
@@ -296,6 +300,12 @@ def test_scale_floors_are_one_thesis_episodes_worth_by_hand():
     assert cal.robust_scales(never, {"r": 0.125})["r"] == 0.125
     wide = [{"r": 0.1 * i} for i in range(11)]  # MAD 0.3 x 1.4826: above the floor, kept
     assert cal.robust_scales(wide, {"r": 0.125})["r"] == pytest.approx(0.44478)
+    assert cal.robust_scales([], {"r": 0.125}) == {"r": 0.125}  # no sample: the floor
+    for bad in (0.0, -0.1, math.nan, math.inf, True, "0.1"):
+        with pytest.raises(CalibrationError, match=r"the scale floor of r must be a positive"):
+            cal.robust_scales(never, {"r": bad})
+    with pytest.raises(TypeError):  # the shipped floors are read-only
+        cal.SCALE_FLOORS["ch3.success_rate"] = 1.0  # type: ignore[index]
 
 
 def test_distance_by_hand():
