@@ -33,6 +33,7 @@ Lost and ambiguous detections are :class:`Lost` with the reason; nothing is gues
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import cv2
@@ -143,6 +144,41 @@ def anchored_centre(
     # the head under the card: the rear in view, and the other way round
     shift = extent[0] - behind if head_hidden else ahead - extent[1]
     return centre[0] + shift * ux, centre[1] + shift * uy
+
+
+def hidden_ends(robots: Sequence[Fix], centre: tuple[float, float], axis_deg: float) -> set[int]:
+    """Which ends of a blob along ``axis_deg`` the ``robots`` touching it hide: +1 the end
+    the axis points to, −1 the other. A robot within about 63° of the axis, seen from
+    ``centre`` (its offset along the axis more than half its offset across), hides an
+    end (at contact, 45° off the axis, a card still covers the end: anchored from the
+    other end's card the insect was up to 16 mm off on the emulated rig); one farther
+    round hides a flank, no end.
+
+    >>> sorted(hidden_ends([Fix(60.0, 5.0, 0.0), Fix(-60.0, 0.0, 0.0)], (0.0, 0.0), 0.0))
+    [-1, 1]
+    >>> hidden_ends([Fix(10.0, 60.0, 0.0)], (0.0, 0.0), 0.0)
+    set()
+    """
+    a = math.radians(axis_deg)
+    ux, uy = math.cos(a), math.sin(a)
+    out = set()
+    for r in robots:
+        along = (r.x - centre[0]) * ux + (r.y - centre[1]) * uy
+        across = abs((r.y - centre[1]) * ux - (r.x - centre[0]) * uy)
+        if abs(along) > 0.5 * across:
+            out.add(1 if along > 0.0 else -1)
+    return out
+
+
+def _touches(
+    card: npt.NDArray[np.int32], xs: npt.NDArray[np.intp], ys: npt.NDArray[np.intp]
+) -> bool:
+    """Whether any of the pixels (xs, ys) lies in (or within a pixel of) the card polygon."""
+    poly = card.reshape(-1, 1, 2).astype(np.float32)
+    return any(
+        cv2.pointPolygonTest(poly, (float(x), float(y)), True) >= -1.5
+        for x, y in zip(xs, ys, strict=True)
+    )
 
 
 def outline_extent(
@@ -453,10 +489,12 @@ class Tracker:
         dark = cv2.bitwise_and(dark, self.platform)
         cards = np.zeros_like(dark)
         side = lay.card_mm + 2.0 * pp.card_margin_mm
+        polygons: list[tuple[Fix, npt.NDArray[np.int32]]] = []  # each robot's card, pixels
         for r in robots:
             if isinstance(r, Fix) and r.heading is not None:
-                card = self._px(square(r.x, r.y, side, r.heading))
-                cv2.fillConvexPoly(cards, np.round(card).astype(np.int32), 255)
+                card = np.round(self._px(square(r.x, r.y, side, r.heading))).astype(np.int32)
+                cv2.fillConvexPoly(cards, card, 255)
+                polygons.append((r, card))
         if cards.any():
             dark = cv2.bitwise_and(dark, cv2.bitwise_not(cards))
         picked = pick_blob(dark, self.insect_px2, pp.area_range, "on the platform")
@@ -468,23 +506,25 @@ class Tracker:
         # a blob against a robot's card with its extent known is placed by its end in view
         anchor = recent and memory.extent is not None
         outline = self._mm(big.reshape(-1, 2))
-        against: Fix | None = None  # the robot whose card the blob touches
+        touched: list[Fix] = []  # the robots whose cards the blob touches
         if cards.any():
             bx, by, bw, bh = cv2.boundingRect(big)
-            ring = cards[max(0, by - 2) : by + bh + 2, max(0, bx - 2) : bx + bw + 2]
+            ox, oy = max(0, bx - 2), max(0, by - 2)
+            ring = cards[oy : by + bh + 2, ox : bx + bw + 2]
             if ring.any():
                 blob = np.zeros_like(ring)
-                cv2.drawContours(
-                    blob, [big], -1, 255, -1, offset=(-max(0, bx - 2), -max(0, by - 2))
-                )
+                cv2.drawContours(blob, [big], -1, 255, -1, offset=(-ox, -oy))
                 touches = cv2.bitwise_and(cv2.dilate(blob, np.ones((5, 5), np.uint8)), ring)
                 if touches.any():
                     if area < pp.partial_area * self.insect_px2 and not anchor:
                         why = "the insect is against a robot (maybe under it)"
                         return Lost(why), 0, memory.extent
-                    cx, cy = outline.mean(axis=0)
-                    fixes = [r for r in robots if isinstance(r, Fix)]
-                    against = min(fixes, key=lambda r: math.hypot(r.x - cx, r.y - cy))
+                    ys, xs = np.nonzero(touches)
+                    touched = [r for r, card in polygons if _touches(card, xs + ox, ys + oy)]
+                    if not touched:  # (rounding at a card's edge) the card nearest the blob
+                        cx, cy = outline.mean(axis=0)
+                        touched = [min((r for r, _ in polygons),
+                                       key=lambda r: math.hypot(r.x - cx, r.y - cy))]  # fmt: skip
         got = darkness_moments(frame, big, cards)
         if got is None:
             return Lost("a degenerate blob"), 0, memory.extent
@@ -494,6 +534,12 @@ class Tracker:
         c, s = math.cos(th), math.sin(th)
         (x, y), (ax, ay) = self._mm([[cu, cv_], [cu + 5.0 * c, cv_ + 5.0 * s]])
         axis = math.degrees(math.atan2(ay - y, ax - x)) % 360.0
+        ends = hidden_ends(touched, (x, y), axis)
+        if ends == {1, -1}:
+            return Lost("the insect is between two robots (both its ends hidden)"), 0, memory.extent
+        # the card over an end places the blob; over its flanks only, the nearer one
+        at_end = [r for r in touched if hidden_ends([r], (x, y), axis)]
+        against = min(at_end or touched, key=lambda r: math.hypot(r.x - x, r.y - y), default=None)
         # The head's end: the darkness' skew along the axis (the jaws and head are a long
         # thin end, the abdomen a heavy one) when it is clear, else the jaws that stick out
         # of the outline. The skew comes first: on axis-aligned poses the outline's

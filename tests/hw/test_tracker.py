@@ -178,6 +178,47 @@ def test_an_insect_against_a_robots_card_is_placed_by_its_end_in_view(rig, beari
         assert angle_between(s.insect.heading, h) < 15.0
 
 
+@pytest.mark.parametrize(
+    ("bearings", "both_ends"),
+    [((0.0, 180.0), True), ((20.0, 200.0), True), ((45.0, 180.0), True),
+     ((0.0, 90.0), False), ((90.0, 270.0), False)],
+)  # fmt: skip
+def test_an_insect_between_two_robots_is_placed_from_an_end_in_view_or_lost(
+    rig, bearings, both_ends
+):
+    # Two robots at contact (67 mm) at these bearings from the insect's heading, seen
+    # wholly 0.2 s before. With an end under each card there is no end in view: it is
+    # lost, not guessed (anchored from the nearer card, as before, it was 14-22 mm off
+    # on 7 of 12 poses, lost on the rest). With one end and a flank, or both flanks,
+    # hidden, it is placed within 5 mm.
+    renderer, tracker = rig
+    rng = np.random.default_rng(int(sum(bearings)) + 3)
+    found = 0
+    for _ in range(6):
+        x, y, h = (
+            float(rng.uniform(700, 1500)),
+            float(rng.uniform(700, 1100)),
+            float(rng.uniform(0, 360)),
+        )
+        a = [math.radians(h + b) for b in bearings]
+        far = tuple((x - 300 * math.cos(t), y - 300 * math.sin(t), 0.0) for t in a)
+        _, memory = tracker.track(renderer.frame(Scene((x, y, h), far), rng), 0.0, Memory())
+        assert memory.extent is not None
+        near = tuple(
+            (x + 67.0 * math.cos(t), y + 67.0 * math.sin(t), float(rng.uniform(0, 360))) for t in a
+        )
+        s, _ = tracker.track(renderer.frame(Scene((x, y, h), near), rng), 0.2, memory)
+        if isinstance(s.insect, Fix):
+            found += 1
+            assert math.hypot(s.insect.x - x, s.insect.y - y) < 5.0, (bearings, s.insect, (x, y))
+        else:
+            assert isinstance(s.insect, Lost)
+    if both_ends:  # (a fix here is one whose axis put a card on a flank: within 5 mm too)
+        assert found <= 1
+    else:
+        assert found >= 4  # (measured: 11 of 12 and 12 of 12)
+
+
 def test_a_hidden_marker_loses_the_robot_and_keeps_the_insect(rig):
     renderer, tracker = rig
     frame = renderer.frame(
