@@ -729,6 +729,16 @@ def particle_seed(values: Mapping[str, float], root: int) -> int:
     return int.from_bytes(h.digest()[:16], "little")
 
 
+def _shipped_learner(mode: str, arena: Arena, **task: Any) -> Any:
+    """``mode``'s shipped learner configuration (SPEC.md's: nothing calibrated) with its
+    task on ``arena`` and ``task``'s other fields."""
+    from briq.chapters import THESIS as CHAPTERS
+    from briq.protocol.chapter import Setup
+
+    c = CHAPTERS[mode].configure(mode, Setup())
+    return replace(c, task=replace(c.task, arena=arena, **task))
+
+
 def simulate(
     values: Mapping[str, float],
     seed: int,
@@ -752,9 +762,7 @@ def simulate(
     draw from the same seed's children, on different arenas and agents.
     """
     from briq import experiments
-    from briq.chapters import THESIS as CHAPTERS
     from briq.geometry.arena import load_arena
-    from briq.protocol.chapter import Setup
 
     params, geometry = split_values(values, base)
     maze = maze_ch4(geometry)
@@ -763,10 +771,7 @@ def simulate(
         ("operator",), arena, experiments.ch3_params(params),
         seeds=runs, episodes=operator_episodes, seed=seed,
     )  # fmt: skip
-    configs = {}
-    for m in MODES:
-        c = CHAPTERS[m].configure(m, Setup())
-        configs[m] = replace(c, task=replace(c.task, arena=maze))
+    configs = {m: _shipped_learner(m, maze) for m in MODES}
     learned = experiments.experiment(configs, params, seeds=runs, episodes=episodes, seed=seed)
     probe_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2**31,)))
     probe = puff_probe(params, arena, probe_rng, trials=probe_trials)
@@ -921,25 +926,19 @@ def predict(
     Nothing here reads the thesis' held-out numbers; `briq calibrate predict` puts them
     beside.
     """
-    from briq.chapters import THESIS as CHAPTERS
-    from briq.protocol.chapter import Setup
     from briq.sim.model import ch5_sim_params
 
     params, geometry = split_values(values, base)
     maze = maze_ch4(geometry)
-    c4 = {}
-    for m in MODES:
-        c = CHAPTERS[m].configure(m, Setup())
-        task = replace(c.task, arena=maze)
-        if m == "ch4-simple":
-            task = replace(task, simple_threshold=float(simple_threshold_mm))
-        c4[m] = replace(c, task=task)
+    c4 = {
+        "ch4": _shipped_learner("ch4", maze),
+        "ch4-simple": _shipped_learner(
+            "ch4-simple", maze, simple_threshold=float(simple_threshold_mm)
+        ),
+    }
     out = _one_run(c4, params, 32, seed, *MODES)
     bed = maze_ch5(geometry)  # arena_ch5: the same test bed with a second robot
-    c5 = {}
-    for m in ("ch5", "ch5-noshare"):
-        c = CHAPTERS[m].configure(m, Setup())
-        c5[m] = replace(c, task=replace(c.task, arena=bed))
+    c5 = {m: _shipped_learner(m, bed) for m in ("ch5", "ch5-noshare")}
     return out | _one_run(c5, ch5_sim_params(params), 30, seed, "ch5", "ch5-noshare")
 
 

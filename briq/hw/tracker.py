@@ -33,7 +33,6 @@ Lost and ambiguous detections are :class:`Lost` with the reason; nothing is gues
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import cv2
@@ -146,39 +145,24 @@ def anchored_centre(
     return centre[0] + shift * ux, centre[1] + shift * uy
 
 
-def hidden_ends(robots: Sequence[Fix], centre: tuple[float, float], axis_deg: float) -> set[int]:
-    """Which ends of a blob along ``axis_deg`` the ``robots`` touching it hide: +1 the end
-    the axis points to, −1 the other. A robot within about 63° of the axis, seen from
-    ``centre`` (its offset along the axis more than half its offset across), hides an
-    end (at contact, 45° off the axis, a card still covers the end: anchored from the
+def hidden_end(robot: Fix, centre: tuple[float, float], axis_deg: float) -> int:
+    """Which end of a blob along ``axis_deg`` a ``robot`` touching it hides: +1 the end the
+    axis points to, −1 the other, 0 a flank. A robot within about 63° of the axis, seen
+    from ``centre`` (its offset along the axis more than half its offset across), hides
+    an end (at contact, 45° off the axis, a card still covers the end: anchored from the
     other end's card the insect was up to 16 mm off on the emulated rig); one farther
-    round hides a flank, no end.
+    round hides a flank.
 
-    >>> sorted(hidden_ends([Fix(60.0, 5.0, 0.0), Fix(-60.0, 0.0, 0.0)], (0.0, 0.0), 0.0))
-    [-1, 1]
-    >>> hidden_ends([Fix(10.0, 60.0, 0.0)], (0.0, 0.0), 0.0)
-    set()
+    >>> [hidden_end(Fix(x, y, 0.0), (0.0, 0.0), 0.0) for x, y in ((60, 5), (-60, 0), (10, 60))]
+    [1, -1, 0]
     """
     a = math.radians(axis_deg)
     ux, uy = math.cos(a), math.sin(a)
-    out = set()
-    for r in robots:
-        along = (r.x - centre[0]) * ux + (r.y - centre[1]) * uy
-        across = abs((r.y - centre[1]) * ux - (r.x - centre[0]) * uy)
-        if abs(along) > 0.5 * across:
-            out.add(1 if along > 0.0 else -1)
-    return out
-
-
-def _touches(
-    card: npt.NDArray[np.int32], xs: npt.NDArray[np.intp], ys: npt.NDArray[np.intp]
-) -> bool:
-    """Whether any of the pixels (xs, ys) lies in (or within a pixel of) the card polygon."""
-    poly = card.reshape(-1, 1, 2).astype(np.float32)
-    return any(
-        cv2.pointPolygonTest(poly, (float(x), float(y)), True) >= -1.5
-        for x, y in zip(xs, ys, strict=True)
-    )
+    along = (robot.x - centre[0]) * ux + (robot.y - centre[1]) * uy
+    across = abs((robot.y - centre[1]) * ux - (robot.x - centre[0]) * uy)
+    if abs(along) <= 0.5 * across:
+        return 0
+    return 1 if along > 0.0 else -1
 
 
 def outline_extent(
@@ -519,12 +503,11 @@ class Tracker:
                     if area < pp.partial_area * self.insect_px2 and not anchor:
                         why = "the insect is against a robot (maybe under it)"
                         return Lost(why), 0, memory.extent
-                    ys, xs = np.nonzero(touches)
-                    touched = [r for r, card in polygons if _touches(card, xs + ox, ys + oy)]
-                    if not touched:  # (rounding at a card's edge) the card nearest the blob
-                        cx, cy = outline.mean(axis=0)
-                        touched = [min((r for r, _ in polygons),
-                                       key=lambda r: math.hypot(r.x - cx, r.y - cy))]  # fmt: skip
+                    for r, card in polygons:  # which cards: each drawn alone, as in ``cards``
+                        one = np.zeros_like(ring)
+                        cv2.fillConvexPoly(one, card - np.array([ox, oy], np.int32), 255)
+                        if cv2.bitwise_and(one, touches).any():
+                            touched.append(r)
         got = darkness_moments(frame, big, cards)
         if got is None:
             return Lost("a degenerate blob"), 0, memory.extent
@@ -534,21 +517,20 @@ class Tracker:
         c, s = math.cos(th), math.sin(th)
         (x, y), (ax, ay) = self._mm([[cu, cv_], [cu + 5.0 * c, cv_ + 5.0 * s]])
         axis = math.degrees(math.atan2(ay - y, ax - x)) % 360.0
-        ends = hidden_ends(touched, (x, y), axis)
-        if ends == {1, -1}:
+        ends = [hidden_end(r, (x, y), axis) for r in touched]
+        if 1 in ends and -1 in ends:
             return Lost("the insect is between two robots (both its ends hidden)"), 0, memory.extent
         # the card over an end places the blob; over its flanks only, the nearer one
-        at_end = [r for r in touched if hidden_ends([r], (x, y), axis)]
-        against = min(at_end or touched, key=lambda r: math.hypot(r.x - x, r.y - y), default=None)
+        at_end = [r for r, e in zip(touched, ends, strict=True) if e] or touched
+        against = min(at_end, key=lambda r: math.hypot(r.x - x, r.y - y), default=None)
         # The head's end: the darkness' skew along the axis (the jaws and head are a long
         # thin end, the abdomen a heavy one) when it is clear, else the jaws that stick out
         # of the outline. The skew comes first: on axis-aligned poses the outline's
         # farthest points misread the head on 4.8 % of frames (the jaws, 2 px wide, fall
         # apart on the pixel grid), the skew on none (docs/hardware.md).
         jaws: float | None = None
-        if (
-            against is None or not recent
-        ):  # the jaws may be under the card: the last heading decides
+        # (against a card with a recent heading the jaws may be under it: that heading decides)
+        if against is None or not recent:
             n = m["m00"]
             third = (m["mu30"] / n, m["mu21"] / n, m["mu12"] / n, m["mu03"] / n)
             skew = axis_skew(third, (m["mu20"] / n, m["mu02"] / n, m["mu11"] / n), th)
