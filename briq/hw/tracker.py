@@ -165,6 +165,17 @@ def hidden_end(robot: Fix, centre: tuple[float, float], axis_deg: float) -> int:
     return 1 if along > 0.0 else -1
 
 
+def _touches(
+    card: npt.NDArray[np.int32], xs: npt.NDArray[np.intp], ys: npt.NDArray[np.intp]
+) -> bool:
+    """Whether any of the pixels (xs, ys) lies in (or within a pixel of) the card polygon."""
+    poly = card.reshape(-1, 1, 2).astype(np.float32)
+    return any(
+        cv2.pointPolygonTest(poly, (float(x), float(y)), True) >= -1.5
+        for x, y in zip(xs, ys, strict=True)
+    )
+
+
 def outline_extent(
     points: npt.ArrayLike, centre: tuple[float, float], heading_deg: float
 ) -> tuple[float, float]:
@@ -503,11 +514,12 @@ class Tracker:
                     if area < pp.partial_area * self.insect_px2 and not anchor:
                         why = "the insect is against a robot (maybe under it)"
                         return Lost(why), 0, memory.extent
-                    for r, card in polygons:  # which cards: each drawn alone, as in ``cards``
-                        one = np.zeros_like(ring)
-                        cv2.fillConvexPoly(one, card - np.array([ox, oy], np.int32), 255)
-                        if cv2.bitwise_and(one, touches).any():
-                            touched.append(r)
+                    ys, xs = np.nonzero(touches)
+                    touched = [r for r, card in polygons if _touches(card, xs + ox, ys + oy)]
+                    if not touched:  # (rounding at a card's edge) the card nearest the blob
+                        cx, cy = outline.mean(axis=0)
+                        touched = [min((r for r, _ in polygons),
+                                       key=lambda r: math.hypot(r.x - cx, r.y - cy))]  # fmt: skip
         got = darkness_moments(frame, big, cards)
         if got is None:
             return Lost("a degenerate blob"), 0, memory.extent
