@@ -10,14 +10,11 @@ the defaults gives exactly the shipped arena (tests/unit/test_maze_geometry.py):
 - a walled-off block fills the top-left corner, right side at ``block_right_mm``,
   lower side at ``block_bottom_mm`` (SPEC.md §3: the way from area 1 into area 2
   crosses x = 8 at rows <= 9);
-- restricted cells: every cell a wall runs through, every cell whose centre lies
-  within ``band_mm`` of a wall or of the platform's edge ("restricted states shaded
-  red near the wall", thesis lines 1539-1541), and every cell inside the block. A
-  wall's own cells are "near the wall" at any width, so ``band_mm = 0`` leaves those
-  and the block; below 45.8 mm the platform's edge (on the cells' sides) has no band.
-  At 60 mm this is the band one cell wide: a cell that touches a wall along a side
-  (centre 45.8 or 56.25 mm from it) is in, one that touches it only at a corner
-  (72.5 mm) is out;
+- restricted cells: every cell whose centre lies within ``band_mm`` of a wall or of
+  the platform's edge ("restricted states shaded red near the wall", thesis
+  lines 1539-1541), and every cell inside the block. At 60 mm this is the shipped
+  band one cell wide: a cell that touches a wall along a side (centre 45.8 or
+  56.25 mm from it) is in, one that touches it only at a corner (72.5 mm) is out;
 - the insect starts at ``(start_x_mm, start_y_mm)`` facing left; the robot's start,
   the goal cells, the sub-goals and Algorithm 1's thresholds are the shipped ones
   (text, not picture: the thresholds; ours: the rest).
@@ -76,7 +73,7 @@ class MazeGeometry:
     wall_y_mm: float = 851.0  # its height
     block_right_mm: float = 752.0  # the block's right side
     block_bottom_mm: float = 1050.0  # the block's lower side
-    band_mm: float = 70.3  # a cell whose centre is this near a wall is restricted (>= 0)
+    band_mm: float = 70.3  # a cell whose centre is this near a wall is restricted
     start_x_mm: float = 1730.0  # the insect's start (facing left)
     start_y_mm: float = 1370.0
 
@@ -109,42 +106,15 @@ def cell_centre(cell: tuple[int, int]) -> tuple[float, float]:
     return (cell[0] + 0.5) * cw, (cell[1] + 0.5) * ch
 
 
-def runs_through(wall: tuple[float, float, float, float], cell: tuple[int, int]) -> bool:
-    """Whether ``wall`` passes through the inside of ``cell``, not only along its side
-    or over a corner (the platform's edges lie on cells' sides and run through none).
-
-    >>> runs_through((0.0, 851.0, 2200.0, 851.0), (3, 7)), runs_through((0.0, 900.0, 2200.0, 900.0), (3, 7))
-    (True, False)
-    """
-    cw, ch = SIZE_MM[0] / GRID[0], SIZE_MM[1] / GRID[1]
-    x0, y0 = cell[0] * cw, cell[1] * ch
-    x1, y1 = (cell[0] + 1) * cw, (cell[1] + 1) * ch
-    ax, ay, bx, by = wall
-    lo, hi = 0.0, 1.0  # the part of the wall inside the closed cell (Liang-Barsky)
-    for d, a, low, high in ((bx - ax, ax, x0, x1), (by - ay, ay, y0, y1)):
-        if d == 0.0:
-            if not low <= a <= high:
-                return False
-            continue
-        t0, t1 = sorted(((low - a) / d, (high - a) / d))
-        lo, hi = max(lo, t0), min(hi, t1)
-    if hi <= lo:
-        return False  # outside, or over a corner only
-    mx, my = ax + (lo + hi) / 2 * (bx - ax), ay + (lo + hi) / 2 * (by - ay)
-    return x0 < mx < x1 and y0 < my < y1
-
-
 def restricted_cells(g: MazeGeometry) -> frozenset[tuple[int, int]]:
-    """Cells a wall runs through, cells whose centre is within ``band_mm`` of a wall or
-    edge, and cells inside the block."""
+    """Cells whose centre is within ``band_mm`` of a wall or edge, and cells inside the block."""
     walls = maze_walls(g)
     out = set()
     for ix in range(GRID[0]):
         for iy in range(GRID[1]):
             cx, cy = cell_centre((ix, iy))
             inside = cx < g.block_right_mm and cy > g.block_bottom_mm
-            near = min(point_segment_distance(cx, cy, s) for s in walls) < g.band_mm
-            if inside or near or any(runs_through(s, (ix, iy)) for s in walls):
+            if inside or min(point_segment_distance(cx, cy, s) for s in walls) < g.band_mm:
                 out.add((ix, iy))
     return frozenset(out)
 
@@ -174,8 +144,8 @@ def maze_problems(g: MazeGeometry) -> list[str]:
         p.append(
             f"maze.block_bottom_mm must lie inside the platform (0, {h:g}), got {g.block_bottom_mm!r}"
         )
-    if g.band_mm < 0.0:
-        p.append(f"maze.band_mm must be zero or more, got {g.band_mm!r}")
+    if g.band_mm <= 0.0:
+        p.append(f"maze.band_mm must be positive, got {g.band_mm!r}")
     if not (0.0 < g.start_x_mm < w and 0.0 < g.start_y_mm < h):
         p.append(
             f"maze.start_x_mm, maze.start_y_mm must lie on the platform, got "

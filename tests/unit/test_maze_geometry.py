@@ -20,7 +20,6 @@ from briq.geometry.maze import (
     maze_ch5,
     maze_problems,
     restricted_cells,
-    runs_through,
 )
 from tests.worlds import HAND_MAZE
 
@@ -42,36 +41,6 @@ def test_band_reads_one_cell_between_56_and_72_mm():
         assert restricted_cells(replace(HAND_MAZE, band_mm=band)) == HAND.restricted
     assert (14, 7) in restricted_cells(replace(HAND_MAZE, band_mm=73.0))  # the wall end's corner
     assert (14, 7) not in HAND.restricted
-
-
-def test_band_zero_leaves_the_walls_own_cells_and_the_block():
-    # Shipped walls: the maze wall at y = 851 runs through row 7 (787.5-900) from column
-    # 14 (1283-1375 holds its end, 1320) to 23; the block's right side, x = 752, through
-    # column 8 (733-825) from row 9 (1012.5-1125 holds the lower side, 1050) up; its
-    # lower side through (8, 9) too. The platform's edges lie on cells' sides: none.
-    inside = {(x, y) for x in range(8) for y in range(10, 16)} | {(x, 9) for x in range(8)}
-    walls_own = {(x, 7) for x in range(14, 24)} | {(8, y) for y in range(9, 16)}
-    got = restricted_cells(replace(MazeGeometry(), band_mm=0.0))
-    assert got == inside | walls_own
-    assert restricted_cells(replace(MazeGeometry(), band_mm=45.0)) == got  # edge cells: 45.8 mm
-    assert (0, 3) in restricted_cells(replace(MazeGeometry(), band_mm=46.0))
-
-
-@pytest.mark.parametrize(
-    ("wall", "cell", "through"),
-    [
-        ((0.0, 851.0, 2200.0, 851.0), (3, 7), True),  # across the inside
-        ((0.0, 900.0, 2200.0, 900.0), (3, 7), False),  # along its top side
-        ((0.0, 900.0, 2200.0, 900.0), (3, 8), False),  # along its bottom side
-        ((1320.0, 851.0, 2200.0, 851.0), (14, 7), True),  # ends inside it
-        ((1375.0, 851.0, 2200.0, 851.0), (14, 7), False),  # starts on its right side
-        ((0.0, 0.0, 91.7, 112.5), (0, 0), True),  # its diagonal
-        ((91.66666666666667, 0.0, 200.0, 300.0), (0, 0), False),  # leaves from its corner
-        ((100.0, 0.0, 100.0, 1800.0), (0, 5), False),  # beside it
-    ],
-)
-def test_runs_through_by_hand(wall, cell, through):
-    assert runs_through(wall, cell) is through
 
 
 @pytest.mark.parametrize(
@@ -121,7 +90,7 @@ def test_cell_centre():
             replace(HAND_MAZE, start_y_mm=1750.0),
             "the insect's start (1145.83, 1750) mm lies in cell (12, 15), a restricted cell",
         ),
-        (MazeGeometry(band_mm=-1.0), "maze.band_mm must be zero or more, got -1.0"),
+        (MazeGeometry(band_mm=-1.0), "maze.band_mm must be positive, got -1.0"),
         (MazeGeometry(wall_y_mm=float("nan")), "maze.wall_y_mm must be a finite number, got nan"),
     ],
 )
