@@ -3,7 +3,9 @@
 The shipped calibration's point estimate (``point`` of briq/data/calibration_posterior.json,
 `briq calibrate report`'s point column: insect, robot and maze) is simulated as one
 evaluation is (`briq.calibration.simulate`: the operator on open_ch3 under chapter 3's
-protocol, both untrained chapter-4 learners on the point's maze), pooled over six seeds,
+protocol, both untrained chapter-4 learners on the point's maze), pooled over 20 seeds
+(200 operator episodes, 160 untrained episodes per learner: six seeds, 60 and 48, put
+the operator's success on either side of its band's edge from one seed to the next),
 and each held-in statistic must fall in a band made from the thesis' data alone,
 computed by hand:
 
@@ -31,7 +33,7 @@ import pytest
 
 from briq import calibration as cal
 
-SEEDS = 6
+SEEDS = 20
 
 
 POINT = json.loads(
@@ -62,9 +64,14 @@ def _within(stats, name, lo, hi):
     assert v is not None and lo <= v <= hi, f"{name} = {v}, band [{lo}, {hi}]"
 
 
-MISSED = "missed by the calibrated point (measured at this commit, 6 seeds): "
+MISSED = "missed by the calibrated point (measured at this commit, 20 seeds): "
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason=MISSED + "189 of 200 operator episodes succeed (0.945, band to 0.943: on its edge; "
+    "six runs at each of the roots 2024-2033, 600 episodes, give 567: 0.945 too)",
+)
 def test_operator_success_inside_table_3_1s_interval(stats):
     _within(stats, "ch3.success_rate", *_wilson(8, 10))
 
@@ -74,7 +81,9 @@ def test_operator_median_lap_inside_table_3_1s_laps(stats):
 
 
 @pytest.mark.xfail(
-    strict=True, reason=MISSED + "5 of 96 untrained episodes succeed (0.052, band from 0.066)"
+    strict=True,
+    reason=MISSED + "9 of 320 untrained episodes succeed (fuzzy 2 of 160, simple 7 of 160: "
+    "0.028, band from 0.066)",
 )
 def test_untrained_success_inside_the_first_episodes_interval(stats):
     lo, hi = _wilson(3, 16)
