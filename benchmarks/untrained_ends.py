@@ -1,6 +1,6 @@
 """Where chapter 4's untrained episodes end, at the simulator's defaults (#24).
 
-Run:  python benchmarks/untrained_ends.py [--seeds 12]
+Run:  python benchmarks/untrained_ends.py [--seeds 12] [--set insect.follow_mean_s=15 ...]
 
 The held-in statistic the calibrated point misses is the untrained success (episodes
 1-8 of Tables 4.3-4.4: 3 of 16 in the thesis). This runs the README's main job the way a
@@ -13,10 +13,15 @@ insect where the episode ended) and counts:
   edge, the maze wall, or the block (the nearest of ``briq.geometry.maze.maze_walls``
   to the cell's centre, named by ``WALL_KINDS``);
 - the failures at the time limit, and anything else ("other": a failure outside a
-  restricted cell, or an episode the log has no observation of; 0 is expected).
+  restricted cell, or an episode the log has no observation of; 0 is expected);
+- the failed episodes' median length in iterations (``briq.calibration.quantile``, as
+  the held-in statistics take it; the thesis': 34 and 28 over all 32 episodes).
 
 It says where an untrained learner's world is lethal; the calibration's parameters
-(the band's width, the walls, the start) are what could move it.
+(the band's width, the walls, the start) are what could move it. ``--set NAME=VALUE``
+(repeatable; a simulator parameter as ``briq sweep --set`` names it, ``insect.*``,
+``odor.*``, ``robot.*``) runs the same episodes in another world, through ``briq run
+--sim-config``; the maze stays the shipped one.
 """
 
 from __future__ import annotations
@@ -29,10 +34,11 @@ import tempfile
 from collections import Counter
 from pathlib import Path
 
-from briq.calibration import FIRST, MODES
+from briq.calibration import FIRST, MODES, quantile
 from briq.geometry.arena import Arena, load_arena, location_cell
 from briq.geometry.maze import WALL_KINDS, MazeGeometry, cell_centre, maze_walls
 from briq.geometry.segments import point_segment_distance
+from briq.sim.model import sim_params_from_dict
 
 
 def by_wall(cell: tuple[int, int], g: MazeGeometry) -> str:
@@ -74,28 +80,65 @@ def where_it_ended(episode: dict, insect: list[float] | None, arena: Arena) -> s
     return "other"
 
 
+def sim_config(settings: list[str]) -> dict[str, dict[str, float]]:
+    """``--set`` values as a ``--sim-config`` mapping: ``insect.c_half=0.2`` gives
+    ``{"insect": {"c_half": 0.2}}``; a malformed one is refused, naming it."""
+    out: dict[str, dict[str, float]] = {}
+    for item in settings:
+        name, eq, value = item.partition("=")
+        group, dot, field = name.partition(".")
+        try:
+            number = float(value)
+        except ValueError:
+            number = float("nan")
+        if not (eq and dot and group and field and number == number):
+            raise SystemExit(f"untrained_ends: --set wants GROUP.FIELD=NUMBER, got {item!r}")
+        out.setdefault(group, {})[field] = number
+    try:
+        sim_params_from_dict(out)  # refused here, before any episode runs
+    except ValueError as exc:
+        raise SystemExit(f"untrained_ends: --set: {exc}") from None
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=12)
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     args = ap.parse_args()
+    overrides = sim_config(args.set)
     arena = load_arena("maze_ch4")
-    print(f"untrained episodes 1-{FIRST}, {args.seeds} seeds per learner (100 on), at the "
-          "simulator's defaults (maze_ch4): where they end")  # fmt: skip
+    world = "the simulator's defaults" + "".join(f", {x}" for x in args.set)
+    print(f"untrained episodes 1-{FIRST}, {args.seeds} seeds per learner (100 on), at "
+          f"{world} (maze_ch4): where they end")  # fmt: skip
     cols = ("successes", "left area 1", "edge", "maze wall", "block", "time-out", "other")
-    print(f"{'mode':12}{'episodes':>9}" + "".join(f"{c:>13}" for c in cols))
+    print(
+        f"{'mode':12}{'episodes':>9}" + "".join(f"{c:>13}" for c in cols) + f"{'failure q50':>13}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
+        extra = []
+        if overrides:
+            config = Path(tmp) / "sim.json"
+            config.write_text(json.dumps(overrides), encoding="utf-8")
+            extra = ["--sim-config", str(config)]
         for mode in MODES:
-            n, count = 0, Counter[str]()
+            n, count, failed = 0, Counter[str](), []
             for s in range(100, 100 + args.seeds):
                 log = Path(tmp) / f"{mode}-{s}.jsonl"
                 cmd = [sys.executable, "-m", "briq.cli", "run", "--mode", mode, "--episodes",
-                       str(FIRST), "--seed", str(s), "--log", str(log), "--quiet"]  # fmt: skip
-                subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+                       str(FIRST), "--seed", str(s), "--log", str(log), "--quiet", *extra]  # fmt: skip
+                done = subprocess.run(cmd, stdout=subprocess.DEVNULL)
+                if done.returncode:
+                    raise SystemExit(done.returncode)  # briq run said why, on stderr
                 for episode, insect, area in episode_ends(log):
                     n += 1
                     count["left area 1"] += area > 1
                     count[where_it_ended(episode, insect, arena)] += 1
-            print(f"{mode:12}{n:>9}" + "".join(f"{count[c]:>13}" for c in cols))
+                    if episode["result"] != "success":
+                        failed.append(episode["iterations"])
+            q50 = quantile(failed, 0.5)
+            print(f"{mode:12}{n:>9}" + "".join(f"{count[c]:>13}" for c in cols)
+                  + f"{'-' if q50 is None else f'{q50:g}':>13}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -4,9 +4,12 @@ ended and the highest area; end to end on one seed, every episode is counted onc
 
 import importlib.util
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from briq.geometry.arena import load_arena
 from briq.geometry.maze import MazeGeometry
@@ -68,3 +71,21 @@ def test_one_seed_end_to_end_counts_every_episode_once():
     for n, success, left, *failures in rows.values():
         assert n == 8 and success + sum(failures) == n and success <= left <= n
         assert failures[-1] == 0  # "other": every failure ended in a restricted cell or late
+
+
+def test_set_values_become_a_sim_config_or_are_refused_by_name():
+    assert ends.sim_config([]) == {}
+    assert ends.sim_config(["insect.follow_mean_s=15", "robot.react_s=6", "insect.c_half=0.2"]) == {
+        "insect": {"follow_mean_s": 15.0, "c_half": 0.2},
+        "robot": {"react_s": 6.0},
+    }
+    for bad, says in [
+        ("insect.follow_mean_s", "GROUP.FIELD=NUMBER, got 'insect.follow_mean_s'"),
+        ("follow_mean_s=15", "GROUP.FIELD=NUMBER, got 'follow_mean_s=15'"),
+        ("insect.c_half=x", "GROUP.FIELD=NUMBER, got 'insect.c_half=x'"),
+        ("insect.c_half=nan", "GROUP.FIELD=NUMBER, got 'insect.c_half=nan'"),
+        ("insect.nope=3", "insect.nope: unknown parameter"),
+        ("insect.c_half=-1", "insect.c_half must be a number"),
+    ]:
+        with pytest.raises(SystemExit, match=re.escape(says)):
+            ends.sim_config([bad])
