@@ -62,15 +62,28 @@ def test_a_log_is_read_episode_by_episode(tmp_path):
     assert (got[2][0]["episode"], got[2][1], got[2][2]) == (2, None, 1)  # none observed
 
 
-def test_one_seed_end_to_end_counts_every_episode_once():
-    out = subprocess.run([sys.executable, str(SCRIPT), "--seeds", "1"], capture_output=True,
-                         text=True, timeout=300)  # fmt: skip
+def _table(*extra: str) -> tuple[str, dict[str, list[str]]]:
+    out = subprocess.run([sys.executable, str(SCRIPT), "--seeds", "1", *extra],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
     assert out.returncode == 0, out.stderr
-    rows = {r.split()[0]: [int(x) for x in r.split()[1:]] for r in out.stdout.splitlines()[2:]}
+    head, _columns, *lines = out.stdout.splitlines()
+    rows = {r.split()[0]: r.split()[1:] for r in lines}
     assert set(rows) == {"ch4", "ch4-simple"}
-    for n, success, left, *failures in rows.values():
+    for cells in rows.values():
+        n, success, left, *failures = (int(x) for x in cells[:-1])
         assert n == 8 and success + sum(failures) == n and success <= left <= n
         assert failures[-1] == 0  # "other": every failure ended in a restricted cell or late
+        q50 = cells[-1]  # the failures' median length, "-" when every episode succeeded
+        assert q50 == "-" if success == n else 1 <= float(q50) <= 300
+    return head, rows
+
+
+def test_one_seed_end_to_end_counts_every_episode_once_in_either_world():
+    head, shipped = _table()
+    assert head.endswith("at the simulator's defaults (maze_ch4): where they end")
+    head, longer = _table("--set", "insect.follow_mean_s=15")
+    assert "defaults, insect.follow_mean_s=15 (maze_ch4)" in head
+    assert longer != shipped  # the setting reached the simulator
 
 
 def test_set_values_become_a_sim_config_or_are_refused_by_name():
