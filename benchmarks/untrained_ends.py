@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 import tempfile
@@ -90,8 +91,8 @@ def sim_config(settings: list[str]) -> dict[str, dict[str, float]]:
         try:
             number = float(value)
         except ValueError:
-            number = float("nan")
-        if not (eq and dot and group and field and number == number):
+            number = math.nan
+        if not (eq and dot and group and field and math.isfinite(number)):
             raise SystemExit(f"untrained_ends: --set wants GROUP.FIELD=NUMBER, got {item!r}")
         out.setdefault(group, {})[field] = number
     try:

@@ -97,6 +97,7 @@ def test_set_values_become_a_sim_config_or_are_refused_by_name():
         ("follow_mean_s=15", "GROUP.FIELD=NUMBER, got 'follow_mean_s=15'"),
         ("insect.c_half=x", "GROUP.FIELD=NUMBER, got 'insect.c_half=x'"),
         ("insect.c_half=nan", "GROUP.FIELD=NUMBER, got 'insect.c_half=nan'"),
+        ("insect.c_half=inf", "GROUP.FIELD=NUMBER, got 'insect.c_half=inf'"),
         ("insect.nope=3", "insect.nope: unknown parameter"),
         ("insect.c_half=-1", "insect.c_half must be a number"),
     ]:
