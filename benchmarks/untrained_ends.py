@@ -28,18 +28,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import subprocess
 import sys
 import tempfile
 from collections import Counter
 from pathlib import Path
+from typing import Any
 
+from briq import sweeps
 from briq.calibration import FIRST, MODES, quantile
 from briq.geometry.arena import Arena, load_arena, location_cell
 from briq.geometry.maze import WALL_KINDS, MazeGeometry, cell_centre, maze_walls
 from briq.geometry.segments import point_segment_distance
-from briq.sim.model import sim_params_from_dict
+from briq.sim.model import SimParams, sim_params_to_dict
 
 
 def by_wall(cell: tuple[int, int], g: MazeGeometry) -> str:
@@ -81,25 +82,24 @@ def where_it_ended(episode: dict, insect: list[float] | None, arena: Arena) -> s
     return "other"
 
 
-def sim_config(settings: list[str]) -> dict[str, dict[str, float]]:
-    """``--set`` values as a ``--sim-config`` mapping: ``insect.c_half=0.2`` gives
-    ``{"insect": {"c_half": 0.2}}``; a malformed one is refused, naming it."""
-    out: dict[str, dict[str, float]] = {}
-    for item in settings:
-        name, eq, value = item.partition("=")
-        group, dot, field = name.partition(".")
-        try:
-            number = float(value)
-        except ValueError:
-            number = math.nan
-        if not (eq and dot and group and field and math.isfinite(number)):
-            raise SystemExit(f"untrained_ends: --set wants GROUP.FIELD=NUMBER, got {item!r}")
-        out.setdefault(group, {})[field] = number
+def sim_config(settings: list[str]) -> dict[str, Any]:
+    """``--set`` values (one value each, as ``briq sweep --set`` reads them:
+    :func:`briq.sweeps.parse_axis`) as the ``--sim-config`` mapping of the world they
+    make: the simulator's defaults with them, checked as a sweep's cell is
+    (:func:`briq.sweeps.cell_params`); a malformed or unknown one is refused, naming it."""
+    values = []
     try:
-        sim_params_from_dict(out)  # refused here, before any episode runs
-    except ValueError as exc:
-        raise SystemExit(f"untrained_ends: --set: {exc}") from None
-    return out
+        for item in settings:
+            axis = sweeps.parse_axis(item)
+            if len(axis.values) != 1 or axis.side != "sim":
+                raise sweeps.SweepError(
+                    f"--set wants one value of a simulator parameter, got {item!r}"
+                )
+            values.append((axis.name, axis.values[0]))
+        params = sweeps.cell_params(sweeps.Cell(0, tuple(values)), SimParams())
+    except sweeps.SweepError as exc:
+        raise SystemExit(f"untrained_ends: {exc}") from None
+    return sim_params_to_dict(params) if values else {}
 
 
 def main() -> None:

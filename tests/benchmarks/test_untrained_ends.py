@@ -7,12 +7,14 @@ import json
 import re
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from briq.geometry.arena import load_arena
 from briq.geometry.maze import MazeGeometry
+from briq.sim.model import SimParams, sim_params_from_dict
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "untrained_ends.py"
 spec = importlib.util.spec_from_file_location("untrained_ends", SCRIPT)
@@ -88,16 +90,20 @@ def test_one_seed_end_to_end_counts_every_episode_once_in_either_world():
 
 def test_set_values_become_a_sim_config_or_are_refused_by_name():
     assert ends.sim_config([]) == {}
-    assert ends.sim_config(["insect.follow_mean_s=15", "robot.react_s=6", "insect.c_half=0.2"]) == {
-        "insect": {"follow_mean_s": 15.0, "c_half": 0.2},
-        "robot": {"react_s": 6.0},
-    }
+    got = sim_params_from_dict(
+        ends.sim_config(["insect.follow_mean_s=15", "robot.react_s=6", "insect.c_half=0.2"])
+    )
+    want = SimParams()
+    want = replace(want, insect=replace(want.insect, follow_mean_s=15.0, c_half=0.2),
+                   robot=replace(want.robot, react_s=6.0))  # fmt: skip
+    assert got == want  # the defaults with the three values, nothing else
     for bad, says in [
-        ("insect.follow_mean_s", "GROUP.FIELD=NUMBER, got 'insect.follow_mean_s'"),
-        ("follow_mean_s=15", "GROUP.FIELD=NUMBER, got 'follow_mean_s=15'"),
-        ("insect.c_half=x", "GROUP.FIELD=NUMBER, got 'insect.c_half=x'"),
-        ("insect.c_half=nan", "GROUP.FIELD=NUMBER, got 'insect.c_half=nan'"),
-        ("insect.c_half=inf", "GROUP.FIELD=NUMBER, got 'insect.c_half=inf'"),
+        ("insect.follow_mean_s", "--set must be NAME=V1,V2,..., got 'insect.follow_mean_s'"),
+        ("follow_mean_s=15", "one value of a simulator parameter, got 'follow_mean_s=15'"),
+        ("insect.c_half=1,2", "one value of a simulator parameter, got 'insect.c_half=1,2'"),
+        ("insect.c_half=x", "--set insect.c_half: value 'x' is not a JSON number"),
+        ("insect.c_half=nan", "--set insect.c_half: value 'nan' is not a JSON number"),
+        ("insect.c_half=inf", "--set insect.c_half: value 'inf' is not a JSON number"),
         ("insect.nope=3", "insect.nope: unknown parameter"),
         ("insect.c_half=-1", "insect.c_half must be a number"),
     ]:

@@ -4,8 +4,9 @@ The shipped calibration's point estimate (``point`` of briq/data/calibration_pos
 `briq calibrate report`'s point column: insect, robot and maze) is simulated as one
 evaluation is (`briq.calibration.simulate`: the operator on open_ch3 under chapter 3's
 protocol, both untrained chapter-4 learners on the point's maze), pooled over 20 seeds
-(200 operator episodes, 160 untrained episodes per learner: six seeds, 60 and 48, put
-the operator's success on either side of its band's edge from one seed to the next),
+(200 operator episodes, 160 untrained episodes per learner: at six seeds, 60 and 48,
+the operator's success, near 0.945, had a standard error of 0.03 against a band whose
+edge is 0.943),
 and each held-in statistic must fall in a band made from the thesis' data alone,
 computed by hand:
 
@@ -69,8 +70,7 @@ MISSED = "missed by the calibrated point (measured at this commit, 20 seeds): "
 
 @pytest.mark.xfail(
     strict=True,
-    reason=MISSED + "189 of 200 operator episodes succeed (0.945, band to 0.943: on its edge; "
-    "six runs at each of the roots 2024-2033, 600 episodes, give 567: 0.945 too)",
+    reason=MISSED + "189 of 200 operator episodes succeed (0.945, band to 0.943: on its edge)",
 )
 def test_operator_success_inside_table_3_1s_interval(stats):
     _within(stats, "ch3.success_rate", *_wilson(8, 10))
